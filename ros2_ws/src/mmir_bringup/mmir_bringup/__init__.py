@@ -1,0 +1,1 @@
+"""Launch files of the MMIR stack and the sim/hardware backend switch."""

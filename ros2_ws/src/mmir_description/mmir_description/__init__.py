@@ -1,0 +1,1 @@
+"""Robot description of the MMIR inchworm robot: physical parameters, URDF, frames."""

@@ -1,0 +1,1 @@
+"""Keyboard teleoperation of the MMIR inchworm robot."""
