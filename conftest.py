@@ -1,6 +1,6 @@
 """Shared pytest fixtures of the MMIR stack (pytest's rootdir is the repository root).
 
-Fixtures for tests that start ROS 2 processes (implementation in ``tools/testing/mmir_testing.py``):
+Fixtures for tests that start ROS 2 processes (implemented in tools/testing/mmir_testing.py):
 
 ``ros_env``
     Gives the test its own ``ROS_DOMAIN_ID`` (1..101, unique per test and across parallel
@@ -38,11 +38,12 @@ from __future__ import annotations
 
 import itertools
 import os
-from pathlib import Path
 import re
+from pathlib import Path
+
+import pytest
 
 from mmir_testing import RosEnv, RosProcess, acquire_domain_id, child_env, ros_param_args
-import pytest
 
 _names = itertools.count()
 

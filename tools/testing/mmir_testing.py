@@ -14,18 +14,18 @@ limited to the machine (``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``).
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterable, Mapping
 import contextlib
 import dataclasses
 import fcntl
 import itertools
 import os
-from pathlib import Path
 import re
 import signal
 import subprocess
 import tempfile
 import time
+from collections.abc import Callable, Iterable, Mapping
+from pathlib import Path
 from typing import Any
 
 DOMAIN_ID_MIN = 1

@@ -7,10 +7,11 @@ once its publishers and subscriptions exist. Exits 0 on SIGINT.
 
 import sys
 
-from mmir_msgs.msg import GaitCommand, GaitState, LinkStatus, ModulePoses
 import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
+
+from mmir_msgs.msg import GaitCommand, GaitState, LinkStatus, ModulePoses
 
 TYPES = (GaitCommand, GaitState, ModulePoses, LinkStatus)
 

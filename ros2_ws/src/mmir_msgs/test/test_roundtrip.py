@@ -1,12 +1,13 @@
 """mmir_msgs: the generated Python types, and a round trip through another process over DDS."""
 
 import math
-from pathlib import Path
 import sys
+from pathlib import Path
+
+import pytest
 
 from mmir_msgs.msg import GaitCommand, GaitState, LinkStatus, ModulePoses
 from mmir_testing import spin_until
-import pytest
 
 ECHO = Path(__file__).with_name('msg_echo.py')
 
