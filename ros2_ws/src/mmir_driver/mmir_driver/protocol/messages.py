@@ -15,9 +15,17 @@ from typing import ClassVar
 
 from .frame import MAX_PAYLOAD_SIZE
 
+
+def float32(value: float) -> float:
+    """The nearest float32, so range limits compare alike in Python and in C."""
+    return struct.unpack('<f', struct.pack('<f', value))[0]
+
+
 NONCE_SIZE = 8
 MAX_CRANK_HZ = 6.0  # paper, Section 7.2: the motor reaches 6 Hz on the V2 crank
-MAX_THETA_RAD = math.pi / 2  # servo travel either side of straight
+MAX_THETA_RAD = float32(math.pi / 2)  # servo travel either side of straight
+MAX_CRANK_ANGLE_RAD = float32(2 * math.pi)
+MAX_SERVO_ANGLE_RAD = float32(math.pi)
 MAX_TELEMETRY_HZ = 200  # IMU output rate
 MAX_FAILSAFE_TIMEOUT_MS = 250
 MIN_FAILSAFE_TIMEOUT_MS = 20
@@ -191,7 +199,7 @@ class GaitCommand(Message):
     STRUCT: ClassVar[struct.Struct] = struct.Struct('<ffB')
 
     crank_hz: float  # crank revolutions per second, [0, 6]
-    theta_rad: float  # servo angle between the modules, rad, positive turns left, [-pi/2, pi/2]
+    theta_rad: float  # servo angle between the modules, rad, positive turns left, |.| <= pi/2
     enable: bool  # False stops the crank (the servo holds theta)
 
     def pack(self) -> bytes:
@@ -301,8 +309,10 @@ class Telemetry(Message):
             or _finite(
                 'crank/servo/battery', self.crank_angle_rad, self.servo_angle_rad, self.battery_v
             )
-            or _within('crank_angle_rad', self.crank_angle_rad, 0.0, 2 * math.pi)
-            or _within('servo_angle_rad', self.servo_angle_rad, -math.pi, math.pi)
+            or _within('crank_angle_rad', self.crank_angle_rad, 0.0, MAX_CRANK_ANGLE_RAD)
+            or _within(
+                'servo_angle_rad', self.servo_angle_rad, -MAX_SERVO_ANGLE_RAD, MAX_SERVO_ANGLE_RAD
+            )
             or _within('battery_v', self.battery_v, 0.0, MAX_BATTERY_V)
             or (
                 None

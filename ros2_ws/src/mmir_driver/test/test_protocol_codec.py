@@ -1,0 +1,316 @@
+"""Codec: handshake, version negotiation, rejection reasons, replay and spoof rejection."""
+
+import struct
+from dataclasses import dataclass
+from typing import ClassVar
+
+import pytest
+
+from mmir_driver.protocol import (
+    LAYOUTS,
+    CameraChunk,
+    Codec,
+    Config,
+    FaultFlags,
+    GaitCommand,
+    Heartbeat,
+    Hello,
+    ImageEncoding,
+    Message,
+    MsgType,
+    Reason,
+    Received,
+    Rejected,
+    Role,
+    Telemetry,
+    VersionRange,
+    negotiate_version,
+)
+from mmir_driver.protocol.frame import CRC, HEADER_SIZE, crc16
+from mmir_driver.protocol.messages import MESSAGES_V1
+from mmir_driver.protocol.vectors import handshake
+
+KEY = bytes(range(100, 132))
+TELEMETRY = Telemetry(
+    (0.0, 0.0, 9.8125), (0.0, 0.0, 0.5), (2e-5, 0.0, -4e-5), 1.0, 0.0, 7.4, FaultFlags(0), 0
+)
+
+
+def connected(key_pc=KEY, key_mcu=KEY, **kwargs):
+    pc = Codec(key_pc, Role.PC, **kwargs.get('pc', {}))
+    mcu = Codec(key_mcu, Role.MCU, **kwargs.get('mcu', {}))
+    handshake(pc, mcu)
+    return pc, mcu
+
+
+def refit_crc(frame: bytes) -> bytes:
+    """Recompute the CRC of an edited frame, as an attacker would."""
+    body = frame[: -CRC.size]
+    return body + CRC.pack(crc16(body))
+
+
+def reason(result):
+    assert isinstance(result, Rejected), result
+    return result.reason
+
+
+def test_handshake_opens_a_v1_session():
+    pc, mcu = connected()
+    assert pc.session_version == mcu.session_version == 1
+
+
+def test_every_session_message_reaches_the_other_end():
+    pc, mcu = connected()
+    for message in (Heartbeat(), GaitCommand(3.0, -0.5, True), Config(100, 200, 500)):
+        result = mcu.decode(pc.encode(message))
+        assert isinstance(result, Received) and result.message == message
+    chunk = CameraChunk(3, 0, 1, 2, 2, ImageEncoding.GRAY8, b'\x01\x02\x03\x04')
+    for message in (TELEMETRY, chunk):
+        result = pc.decode(mcu.encode(message, timestamp_us=123))
+        assert isinstance(result, Received)
+        assert result.header.timestamp_us == 123
+    assert pc.decode(mcu.encode(TELEMETRY)).message == Telemetry.unpack(TELEMETRY.pack())
+
+
+def test_sequence_gaps_count_as_lost():
+    pc, mcu = connected()
+    frames = [mcu.encode(TELEMETRY) for _ in range(10)]
+    for index in (0, 1, 4, 9):
+        pc.decode(frames[index])
+    assert pc.stats.lost == 6
+    assert pc.stats.received == 1 + 4  # the HELLO_ACK and four telemetry frames
+
+
+def test_replayed_frame_is_rejected():
+    pc, mcu = connected()
+    frame = pc.encode(GaitCommand(2.0, 0.0, True))
+    assert isinstance(mcu.decode(frame), Received)
+    assert reason(mcu.decode(frame)) is Reason.REPLAY
+    assert mcu.stats.rejected[Reason.REPLAY] == 1
+
+
+def test_reordered_frames_count_one_lost_and_one_replay():
+    pc, mcu = connected()
+    first, second = pc.encode(Heartbeat()), pc.encode(Heartbeat())
+    assert isinstance(mcu.decode(second), Received)
+    assert reason(mcu.decode(first)) is Reason.REPLAY
+    assert mcu.stats.lost == 1
+
+
+def test_frame_from_an_earlier_session_is_rejected():
+    pc, mcu = connected()
+    old = pc.encode(GaitCommand(2.0, 0.0, True))
+    handshake(pc, mcu)
+    assert reason(mcu.decode(old)) is Reason.AUTH
+
+
+def test_replay_after_mcu_reboot_is_rejected():
+    pc, _ = connected()
+    old = pc.encode(GaitCommand(6.0, 0.0, True))
+    rebooted = Codec(KEY, Role.MCU)
+    assert reason(rebooted.decode(old)) is Reason.AUTH
+    handshake(pc, rebooted)
+    assert reason(rebooted.decode(old)) is Reason.AUTH
+
+
+def test_spoofed_command_with_wrong_key_is_rejected():
+    _, mcu = connected()
+    attacker, _ = connected(key_pc=bytes(32), key_mcu=bytes(32))
+    assert reason(mcu.decode(attacker.encode(GaitCommand(6.0, 0.0, True)))) is Reason.AUTH
+
+
+def test_spoofed_hello_is_rejected():
+    mcu = Codec(KEY, Role.MCU)
+    assert reason(mcu.decode(Codec(bytes(32), Role.PC).hello())) is Reason.AUTH
+
+
+def test_spoofed_telemetry_is_rejected():
+    pc, _ = connected()
+    _, attacker = connected(key_pc=bytes(32), key_mcu=bytes(32))
+    assert reason(pc.decode(attacker.encode(TELEMETRY))) is Reason.AUTH
+
+
+def test_edited_payload_with_refitted_crc_fails_auth():
+    pc, mcu = connected()
+    frame = bytearray(pc.encode(GaitCommand(1.0, 0.0, True)))
+    frame[HEADER_SIZE + 3] ^= 0x01
+    assert reason(mcu.decode(refit_crc(bytes(frame)))) is Reason.AUTH
+
+
+def test_reflected_frame_is_rejected():
+    pc, _ = connected()
+    assert reason(pc.decode(pc.encode(Heartbeat()))) is Reason.VERSION
+
+
+def test_duplicated_hello_keeps_the_session():
+    pc = Codec(KEY, Role.PC)
+    mcu = Codec(KEY, Role.MCU)
+    hello = pc.hello()
+    ack = mcu.answer_hello(mcu.decode(hello).message)
+    assert reason(mcu.decode(hello)) is Reason.REPLAY
+    assert isinstance(pc.decode(ack), Received)
+    assert reason(pc.decode(ack)) is Reason.REPLAY
+    assert isinstance(mcu.decode(pc.encode(Heartbeat())), Received)
+
+
+def test_answer_to_an_older_hello_is_rejected():
+    pc = Codec(KEY, Role.PC)
+    mcu = Codec(KEY, Role.MCU)
+    first = mcu.answer_hello(mcu.decode(pc.hello()).message)
+    second = mcu.answer_hello(mcu.decode(pc.hello()).message)
+    assert reason(pc.decode(first)) is Reason.AUTH
+    assert isinstance(pc.decode(second), Received)
+    assert isinstance(mcu.decode(pc.encode(Heartbeat())), Received)
+
+
+def test_no_session_means_auth_rejection():
+    pc, mcu = connected()
+    assert reason(Codec(KEY, Role.MCU).decode(pc.encode(Heartbeat()))) is Reason.AUTH
+    assert reason(Codec(KEY, Role.PC).decode(mcu.encode(TELEMETRY))) is Reason.AUTH
+
+
+def test_encode_refuses_bad_messages_and_missing_session():
+    pc, _ = connected()
+    with pytest.raises(ValueError, match='crank_hz'):
+        pc.encode(GaitCommand(7.0, 0.0, True))
+    with pytest.raises(ValueError, match='not sent by the pc'):
+        pc.encode(TELEMETRY)
+    with pytest.raises(RuntimeError, match='no session'):
+        Codec(KEY, Role.PC).encode(Heartbeat())
+    with pytest.raises(ValueError, match='key'):
+        Codec(b'short', Role.PC)
+
+
+@pytest.mark.parametrize(
+    ('make_frame', 'expected'),
+    [
+        (lambda pc: b'', Reason.LENGTH),
+        (lambda pc: b'\xa5' * 23, Reason.LENGTH),
+        (lambda pc: pc.encode(Heartbeat()) + b'\x00', Reason.LENGTH),
+        (lambda pc: b'\x5a' + pc.encode(Heartbeat())[1:], Reason.CRC),
+        (lambda pc: pc.encode(Heartbeat())[:-1] + b'\x00', Reason.CRC),
+        (lambda pc: pc.encode(Heartbeat())[:12] + b'\x05\x00' + bytes(10), Reason.LENGTH),
+        (
+            lambda pc: refit_crc(
+                pc.encode(Heartbeat())[:3] + b'\x01' + pc.encode(Heartbeat())[4:]
+            ),
+            Reason.VERSION,
+        ),
+        (
+            lambda pc: pc.encode_raw(
+                MsgType.GAIT_COMMAND, GaitCommand(1, 0, True).pack(), version=2
+            ),
+            Reason.VERSION,
+        ),
+        (lambda pc: pc.encode_raw(0x33, b''), Reason.VERSION),
+        (lambda pc: pc.encode_raw(MsgType.TELEMETRY, TELEMETRY.pack()), Reason.VERSION),
+        (lambda pc: pc.encode_raw(MsgType.GAIT_COMMAND, b'\x00' * 8), Reason.LENGTH),
+        (lambda pc: pc.encode_raw(MsgType.HEARTBEAT, b'\x00'), Reason.LENGTH),
+        (
+            lambda pc: pc.encode_raw(MsgType.GAIT_COMMAND, struct.pack('<ffB', 7, 0, 1)),
+            Reason.RANGE,
+        ),
+        (
+            lambda pc: pc.encode_raw(MsgType.GAIT_COMMAND, struct.pack('<ffB', 1, 0, 9)),
+            Reason.RANGE,
+        ),
+        (
+            lambda pc: pc.encode_raw(MsgType.CONFIG, struct.pack('<HHH', 200, 1000, 0)),
+            Reason.RANGE,
+        ),
+    ],
+)
+def test_each_bad_input_class_has_its_reason(make_frame, expected):
+    pc, mcu = connected()
+    assert reason(mcu.decode(make_frame(pc))) is expected
+    assert mcu.stats.rejected[expected] == 1
+    assert sum(mcu.stats.rejected.values()) == 1
+
+
+def test_out_of_range_frame_consumes_its_seq():
+    pc, mcu = connected()
+    bad = pc.encode_raw(MsgType.GAIT_COMMAND, struct.pack('<ffB', 9, 0, 1))
+    assert reason(mcu.decode(bad)) is Reason.RANGE
+    assert reason(mcu.decode(bad)) is Reason.REPLAY
+
+
+def test_decode_accepts_bytearray_and_memoryview():
+    pc, mcu = connected()
+    frame = pc.encode(Heartbeat())
+    assert isinstance(mcu.decode(memoryview(bytearray(frame))), Received)
+
+
+# ---------------------------------------------------------------- version negotiation
+
+
+@dataclass(frozen=True)
+class GaitCommandV2(GaitCommand):
+    """A hypothetical v2 gait command with a ramp time, to exercise negotiation."""
+
+    STRUCT: ClassVar[struct.Struct] = struct.Struct('<ffBf')
+    MIN_PAYLOAD_SIZE: ClassVar[int] = 13
+    MAX_PAYLOAD_SIZE: ClassVar[int] = 13
+
+    ramp_s: float = 0.0
+
+    def pack(self) -> bytes:
+        return self.STRUCT.pack(self.crank_hz, self.theta_rad, self.enable, self.ramp_s)
+
+    @classmethod
+    def unpack(cls, payload: bytes) -> Message:
+        return cls(*cls.STRUCT.unpack(payload))
+
+
+V1_AND_V2 = {**LAYOUTS, 2: {**MESSAGES_V1, MsgType.GAIT_COMMAND: GaitCommandV2}}
+V2_ONLY = {2: V1_AND_V2[2]}
+
+
+def test_negotiate_picks_the_highest_common_version():
+    assert negotiate_version(VersionRange(1, 3), VersionRange(1, 2)) == 2
+    assert negotiate_version(VersionRange(2, 3), VersionRange(1, 1)) is None
+    assert negotiate_version(VersionRange(1, 1), VersionRange(2, 2)) is None
+
+
+def test_newer_driver_talks_to_older_firmware_in_its_version():
+    pc, mcu = connected(pc={'layouts': V1_AND_V2})
+    assert pc.session_version == mcu.session_version == 1
+    frame = pc.encode(GaitCommand(2.0, 0.0, True))
+    assert frame[1] == 1
+    assert mcu.decode(frame).message == GaitCommand(2.0, 0.0, True)
+    with pytest.raises(ValueError, match='protocol v1'):
+        pc.encode(GaitCommandV2(2.0, 0.0, True, 0.5))
+
+
+def test_newer_driver_and_firmware_use_the_newer_version():
+    pc, mcu = connected(pc={'layouts': V1_AND_V2}, mcu={'layouts': V1_AND_V2})
+    assert pc.session_version == 2
+    message = GaitCommandV2(2.0, 0.0, True, 0.5)
+    assert mcu.decode(pc.encode(message)).message == message
+
+
+def test_driver_refuses_firmware_without_a_common_version():
+    pc = Codec(KEY, Role.PC, layouts=V2_ONLY)
+    mcu = Codec(KEY, Role.MCU)
+    hello = mcu.decode(pc.hello())
+    assert isinstance(hello, Received) and hello.message == Hello(hello.message.nonce, 2, 2)
+    ack = mcu.answer_hello(hello.message)
+    assert mcu.session_version is None
+    result = pc.decode(ack)
+    assert reason(result) is Reason.VERSION
+    assert result.detail == (
+        'robot firmware speaks protocol versions 1..1, this driver 2..2: update the robot firmware'
+    )
+    assert pc.session_version is None
+
+
+def test_older_driver_is_told_to_update_itself():
+    pc = Codec(KEY, Role.PC)
+    mcu = Codec(KEY, Role.MCU, layouts=V2_ONLY)
+    result = pc.decode(mcu.answer_hello(mcu.decode(pc.hello()).message))
+    assert reason(result) is Reason.VERSION
+    assert result.detail.endswith('update the driver')
+
+
+def test_layouts_must_be_contiguous():
+    with pytest.raises(ValueError, match='contiguous'):
+        Codec(KEY, Role.PC, layouts={1: MESSAGES_V1, 3: MESSAGES_V1})
