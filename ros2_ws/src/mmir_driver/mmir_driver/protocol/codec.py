@@ -273,7 +273,9 @@ class Codec:
         session.rx_seq = header.seq
         return _checked(header, cls.unpack(payload))
 
-    def _decode_hello(self, header: Header, signed: bytes, tag: bytes, payload: bytes):
+    def _decode_hello(
+        self, header: Header, signed: bytes, tag: bytes, payload: bytes
+    ) -> Received | Rejected:
         size_problem = _size_problem(Hello, header.payload_size)
         if size_problem:
             return size_problem
@@ -284,7 +286,9 @@ class Codec:
             return Rejected(Reason.REPLAY, 'HELLO of the current session')
         return _checked(header, hello)
 
-    def _decode_hello_ack(self, header: Header, signed: bytes, tag: bytes, payload: bytes):
+    def _decode_hello_ack(
+        self, header: Header, signed: bytes, tag: bytes, payload: bytes
+    ) -> Received | Rejected:
         size_problem = _size_problem(HelloAck, header.payload_size)
         if size_problem:
             return size_problem
