@@ -43,6 +43,8 @@ HEARTBEAT_PERIOD_S = 0.05  # driver -> MCU, 20 Hz
 FAILSAFE_TIMEOUT_S = 0.25  # MCU stops the crank this long after the last valid PC frame
 LINK_TIMEOUT_S = 0.25  # driver reports link loss this long after the last valid MCU frame
 HELLO_RETRY_S = 0.5  # driver repeats HELLO this often until answered
+REFUSED_HELLO_RETRY_S = 5.0  # ... and this often after a version refusal
+REHANDSHAKE_AFTER_S = 1.0  # driver restarts the handshake after this long without MCU frames
 GAIT_COMMAND_REPEAT_S = 0.1  # driver repeats the latest gait command this often
 CONFIG_REPEAT_S = 1.0  # driver repeats CONFIG this often
 
@@ -60,6 +62,8 @@ __all__ = [
     'MAX_THETA_RAD',
     'OVERHEAD_SIZE',
     'PROTOCOL_VERSION',
+    'REFUSED_HELLO_RETRY_S',
+    'REHANDSHAKE_AFTER_S',
     'STILL_TIMEOUT_S',
     'AssemblerStats',
     'CameraChunk',
