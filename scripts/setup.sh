@@ -3,8 +3,8 @@
 #   .venv with ROS 2 Jazzy from the PyPI wheels (pinned: requirements/ros-jazzy.{txt,lock}),
 #   the wheel fix-ups, a `ros2 run` fallback when no ros2cli exists, venv shims (mmir-model),
 #   a colcon build of ros2_ws, env.sh, and a self-check.
-# Idempotent: pip runs only when the requirements' hash differs from the stamp in .venv;
-# colcon builds incrementally. Each step logs to logs/setup/<step>.log; a failure prints
+# Idempotent: pip runs only when the requirements' hash differs from the stamp in .venv; colcon
+# runs (incrementally) only when a build input under ros2_ws/src changed (MMIR_FORCE_BUILD=1). Each step logs to logs/setup/<step>.log; a failure prints
 #   setup: step '<name>' failed: <reason> (log: <file>)
 # and exits non-zero. Environment: MMIR_PYTHON (default python3.11), MMIR_SETUP_QUIET=1.
 set -euo pipefail
@@ -140,7 +140,25 @@ ros_env() {
   export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 }
 
+build_inputs_hash() {
+  # What a --symlink-install build depends on: every file under src except Python sources
+  # (linked, not copied: edits and new modules need no rebuild) and tests; setup.py counts.
+  # Name, size and mtime suffice (a checkout changes mtimes). Plus the venv's requirement stamp.
+  find "$WS/src" -type f \( -name setup.py -o ! -name '*.py' \) \
+    ! -path '*/test/*' ! -path '*/__pycache__/*' ! -path '*/.*' -printf '%P %s %T@\n' \
+    | LC_ALL=C sort | sha256sum | cut -d' ' -f1
+  cat "$STAMP"
+}
+
 colcon_build() {
+  local stamp="$WS/install/.mmir-build-inputs.sha256" hash
+  hash=$(build_inputs_hash)
+  if [ "${MMIR_FORCE_BUILD:-0}" != 1 ] && [ -f "$WS/install/setup.bash" ] && [ -f "$stamp" ] \
+    && [ "$(cat "$stamp")" = "$hash" ]; then
+    echo "up to date: no build input changed since the last build (MMIR_FORCE_BUILD=1 to build)"
+    return 0
+  fi
+  rm -f "$stamp"
   (
     ros_env
     cd "$WS"
@@ -148,6 +166,7 @@ colcon_build() {
       --event-handlers console_direct- console_cohesion+ \
       --cmake-args -DBUILD_TESTING=OFF -DPython3_EXECUTABLE="$VENV/bin/python"
   )
+  printf '%s\n' "$hash" >"$stamp"
 }
 
 write_env() {
