@@ -28,6 +28,7 @@ say() { [ "${MMIR_SETUP_QUIET:-0}" = 1 ] || echo "setup: $*"; }
 elapsed() { awk -v a="$1" -v b="$(date +%s.%N)" 'BEGIN { printf "%.1f", b - a }'; }
 
 # step NAME CMD...: run CMD with all output to logs/setup/NAME.log; one clear line on failure.
+# CMD runs on the left of `||`, where bash ignores errexit: step functions return explicitly.
 step() {
   local name=$1 log="$LOG_DIR/$1.log" t0 rc=0 reason
   shift
@@ -66,7 +67,7 @@ make_venv() {
     return 0
   fi
   rm -rf "$VENV"
-  "$PYTHON" -m venv "$VENV"
+  "$PYTHON" -m venv "$VENV" || return 1
 }
 
 req_hash() {
@@ -78,8 +79,8 @@ install_requirements() {
   [ -f "$STAMP" ] && [ "$(cat "$STAMP")" = "$(req_hash)" ] && { echo "up to date"; return 0; }
   rm -f "$STAMP"
   "$VENV/bin/python" -m pip install --disable-pip-version-check --no-input \
-    -r "$REQ" -c "$LOCK"
-  "$VENV/bin/python" "$ROOT/tools/fixup_wheels.py"
+    -r "$REQ" -c "$LOCK" || return 1
+  "$VENV/bin/python" "$ROOT/tools/fixup_wheels.py" || return 1
   req_hash >"$STAMP"
 }
 
@@ -108,8 +109,7 @@ install_tools() {
     echo "ros2: real ros2cli present, fallback not installed"
   else
     { echo "#!$py"; tail -n +2 "$ROOT/tools/ros2_fallback/ros2_fallback.py"; } >"$VENV/bin/ros2.new"
-    chmod +x "$VENV/bin/ros2.new"
-    mv "$VENV/bin/ros2.new" "$VENV/bin/ros2"
+    chmod +x "$VENV/bin/ros2.new" && mv "$VENV/bin/ros2.new" "$VENV/bin/ros2" || return 1
     echo "ros2: fallback installed"
   fi
   for entry in "${SHIMS[@]}"; do
@@ -126,7 +126,7 @@ exe="$WS/install/$pkg/lib/$pkg/$name"
 [ -x "\$exe" ] || { echo "$name: not installed yet (no \$exe: $pkg has no '$name' entry point)" >&2; exit 127; }
 exec "\$exe" "\$@"
 EOF
-    chmod +x "$VENV/bin/$name"
+    chmod +x "$VENV/bin/$name" || return 1
     echo "shim: $name -> $pkg"
   done
 }
@@ -159,13 +159,28 @@ colcon_build() {
     return 0
   fi
   rm -f "$stamp"
+  local rc=0 failed pkg first log
   (
     ros_env
     cd "$WS"
     colcon --log-base "$WS/log" build --symlink-install \
       --event-handlers console_direct- console_cohesion+ \
       --cmake-args -DBUILD_TESTING=OFF -DPython3_EXECUTABLE="$VENV/bin/python"
-  )
+  ) >"$LOG_DIR/colcon.out" 2>&1 || rc=$?
+  cat "$LOG_DIR/colcon.out"
+  if [ "$rc" -ne 0 ]; then
+    failed=$(sed -n 's/^Failed *<<< \([^ ]*\) .*/\1/p' "$LOG_DIR/colcon.out" | paste -sd' ' -)
+    pkg=${failed%% *}
+    log="$WS/log/latest_build/$pkg/stdout_stderr.log"
+    # A Python exception line (SyntaxError: ...) if any, else the first error line.
+    first=$( { grep -h -E '^[[:space:]]*[A-Za-z_.]*Error: ' "$log" | tail -n 1
+               grep -h -E 'Error|error:' "$log" | grep -v -E 'CMake Error at|^gmake'; } \
+             2>/dev/null | head -n 1 | sed 's/^[[:space:]]*//' || true)
+    echo "error: colcon build failed in ${failed:-a package}${first:+: $first}"
+    rm -f "$LOG_DIR/colcon.out"
+    return 1
+  fi
+  rm -f "$LOG_DIR/colcon.out"
   printf '%s\n' "$hash" >"$stamp"
 }
 
@@ -192,7 +207,7 @@ export MMIR_ENV="$ROOT"
 case \$_mmir_opts in *u*) set -u ;; esac
 unset _mmir_opts
 EOF
-  mv "$tmp" "$ENV_FILE"
+  mv "$tmp" "$ENV_FILE" || return 1
 }
 
 self_check() {
