@@ -1,0 +1,23 @@
+"""The MMIR dynamic model: two planar modules, a slider-crank, anisotropic friction.
+
+Plain numpy/numba, no ROS. Typical use::
+
+    from mmir_sim.model import ModelParameters, CommandSchedule, simulate
+    params = ModelParameters.load('mmir_v2', 'carpet')
+    run = simulate(params, CommandSchedule.constant(6.0), duration_s=10.0)
+"""
+
+from .commands import CommandError, CommandSchedule
+from .effects import Effect, EffectError, EffectParameter, create_effect, effect_names
+from .imu import imu_signals
+from .metrics import average_forward_velocity, peak_module_speed
+from .parameters import STANDARD_GRAVITY, ModelParameters
+from .simulate import Simulation, apply_effects, simulate
+from .trajectory import (Trajectory, TrajectoryError, read_trajectory_csv,
+                         write_trajectory_csv)
+
+__all__ = ['STANDARD_GRAVITY', 'CommandError', 'CommandSchedule', 'Effect', 'EffectError',
+           'EffectParameter', 'ModelParameters', 'Simulation', 'Trajectory',
+           'TrajectoryError', 'apply_effects', 'average_forward_velocity', 'create_effect',
+           'effect_names', 'imu_signals', 'peak_module_speed', 'read_trajectory_csv',
+           'simulate', 'write_trajectory_csv']

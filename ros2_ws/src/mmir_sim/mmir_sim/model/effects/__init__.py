@@ -1,0 +1,9 @@
+"""Physical effects that plug into the base model (see base.py for the interface)."""
+
+from .base import Effect, EffectError, EffectParameter
+from .builtin import CATALOGUE
+from .registry import (create_effect, effect_class, effect_names, load_effect_file,
+                       parse_assignments)
+
+__all__ = ['CATALOGUE', 'Effect', 'EffectError', 'EffectParameter', 'create_effect',
+           'effect_class', 'effect_names', 'load_effect_file', 'parse_assignments']

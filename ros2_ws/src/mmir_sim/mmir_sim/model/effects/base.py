@@ -1,0 +1,76 @@
+"""The interface every physical effect implements.
+
+An effect is a named physical ingredient that the paper's base model lacks
+(an uneven mass split, kinetic friction below static, ...). It declares its
+parameters, each with a unit and physical bounds, and changes the model
+through one method:
+
+* ``apply(model)`` edits a copy of the :class:`ModelParameters` in place
+  (masses, friction table, servo mapping, ...); it runs once per simulation,
+  so the compiled kernel stays fast.
+
+Each parameter's ``neutral`` value is the one at which the effect changes
+nothing, so a fit can start from the base model. To add an effect, subclass
+:class:`Effect` in any Python file and pass that file to ``--effect-file``
+(see docs/effects.md).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import ClassVar
+
+
+class EffectError(ValueError):
+    """An effect name, parameter name or value is not valid."""
+
+
+@dataclass(frozen=True)
+class EffectParameter:
+    """One parameter of an effect: its name, unit, neutral value and bounds."""
+
+    name: str
+    unit: str
+    neutral: float
+    lower: float
+    upper: float
+    description: str
+
+    def check(self, effect: str, value: float) -> float:
+        """The value as a float, or EffectError if it is NaN or out of bounds."""
+        try:
+            value = float(value)
+        except (TypeError, ValueError):
+            raise EffectError(f'{effect}.{self.name}: {value!r} is not a number') from None
+        if not math.isfinite(value):
+            raise EffectError(f'{effect}.{self.name}: must be finite, got {value}')
+        if not self.lower <= value <= self.upper:
+            raise EffectError(f'{effect}.{self.name}: {value:g} {self.unit} is outside '
+                              f'[{self.lower:g}, {self.upper:g}]')
+        return value
+
+
+class Effect:
+    """Base class of effects; subclasses set the class attributes and apply()."""
+
+    name: ClassVar[str] = ''
+    summary: ClassVar[str] = ''
+    parameters: ClassVar[tuple[EffectParameter, ...]] = ()
+
+    def __init__(self, **values: float):
+        known = {p.name: p for p in self.parameters}
+        unknown = sorted(set(values) - set(known))
+        if unknown:
+            raise EffectError(f'{self.name}: unknown parameter(s) {", ".join(unknown)} '
+                              f'(known: {", ".join(known) or "none"})')
+        self.values = {p.name: p.check(self.name, values.get(p.name, p.neutral))
+                       for p in self.parameters}
+
+    def apply(self, model) -> None:
+        """Change the model parameters in place (model is a private copy)."""
+        raise NotImplementedError
+
+    def __repr__(self) -> str:
+        args = ', '.join(f'{k}={v:g}' for k, v in self.values.items())
+        return f'{self.name}({args})'

@@ -1,0 +1,104 @@
+"""Effects that ship with the model (the catalogue).
+
+Each changes only ModelParameters; the kernel implements the terms they set.
+"""
+
+from __future__ import annotations
+
+import math
+
+from .. import layout as L
+from .base import Effect, EffectParameter
+
+STATIC = (L.MU_STATIC_POS, L.MU_STATIC_NEG)
+KINETIC = (L.MU_KINETIC_POS, L.MU_KINETIC_NEG)
+
+
+class MassSplit(Effect):
+    """Uneven front/rear weight: the total mass is kept, its split changes.
+
+    The paper found 45 % front, 55 % rear on the assembled V2 (Section
+    7.2.1.1). Inertial mass, yaw inertia and normal load move together.
+    """
+
+    name = 'mass_split'
+    summary = 'uneven front/rear mass (share of the total on the electronics module)'
+    parameters = (EffectParameter('front_fraction', '1', 0.5, 0.3, 0.7,
+                                  'share of the total mass on the electronics module'),)
+
+    def apply(self, model) -> None:
+        total = model.mass1_kg + model.mass2_kg
+        front = self.values['front_fraction']
+        model.set_module_masses(front * total, (1.0 - front) * total)
+
+
+class Stribeck(Effect):
+    """Kinetic friction below static: sliding friction falls with speed.
+
+    mu(v) = mu_k + (mu_s - mu_k) exp(-(v / v_s)^2), mu_k = ratio * mu_s, in
+    every direction of both modules; mu_s stays Table I's static value.
+    """
+
+    name = 'stribeck'
+    summary = 'sliding friction falls from static to kinetic with speed'
+    parameters = (
+        EffectParameter('kinetic_ratio', '1', 1.0, 0.2, 1.0,
+                        'kinetic over static coefficient at high speed'),
+        EffectParameter('stribeck_speed_m_s', 'm/s', 0.02, 0.001, 0.5,
+                        'speed over which friction falls to kinetic'),
+    )
+
+    def apply(self, model) -> None:
+        table = model.friction
+        for static, kinetic in zip(STATIC, KINETIC):
+            table[:, kinetic] = self.values['kinetic_ratio'] * table[:, static]
+        table[:, L.STRIBECK_SPEED] = self.values['stribeck_speed_m_s']
+        table[:, L.STRIBECK_EXPONENT] = 2.0
+
+
+class ViscousFriction(Effect):
+    """Friction growing with sliding speed: mu(v) = mu + k |v| while sliding."""
+
+    name = 'viscous_friction'
+    summary = 'friction coefficient grows linearly with sliding speed'
+    parameters = (EffectParameter('mu_per_speed_s_per_m', 's/m', 0.0, 0.0, 5.0,
+                                  'increase of the friction coefficient per m/s of '
+                                  'sliding speed'),)
+
+    def apply(self, model) -> None:
+        normals = (model.normal1_n, model.normal1_n, model.normal2_n, model.normal2_n)
+        for contact, normal in enumerate(normals):
+            model.friction[contact, L.VISCOUS] = self.values['mu_per_speed_s_per_m'] * normal
+
+
+class FrictionDrift(Effect):
+    """Friction coefficients changing steadily over the run (debris, wear)."""
+
+    name = 'friction_drift'
+    summary = 'all friction coefficients change linearly over the run'
+    parameters = (EffectParameter('rate_per_s', '1/s', 0.0, -0.05, 0.05,
+                                  'relative change of every coefficient per second'),)
+
+    def apply(self, model) -> None:
+        model.friction[:, L.DRIFT_PER_S] = self.values['rate_per_s']
+
+
+class ServoMisalignment(Effect):
+    """Offset and left/right asymmetry of the servo's relative angle."""
+
+    name = 'servo_misalignment'
+    summary = 'servo zero offset and left/right gain asymmetry'
+    parameters = (
+        EffectParameter('offset_deg', 'deg', 0.0, -10.0, 10.0,
+                        'angle added to every command'),
+        EffectParameter('asymmetry', '1', 0.0, -0.5, 0.5,
+                        'left commands scaled by 1 + a, right ones by 1 - a'),
+    )
+
+    def apply(self, model) -> None:
+        model.theta_offset_rad += math.radians(self.values['offset_deg'])
+        model.theta_gain_left *= 1.0 + self.values['asymmetry']
+        model.theta_gain_right *= 1.0 - self.values['asymmetry']
+
+
+CATALOGUE = (MassSplit, Stribeck, ViscousFriction, FrictionDrift, ServoMisalignment)

@@ -1,0 +1,90 @@
+"""Find effects by name, from the catalogue or from a user's Python file."""
+
+from __future__ import annotations
+
+import importlib.util
+import inspect
+import sys
+from pathlib import Path
+
+from .base import Effect, EffectError
+from .builtin import CATALOGUE
+
+_REGISTRY: dict[str, type[Effect]] = {cls.name: cls for cls in CATALOGUE}
+
+
+def effect_names() -> list[str]:
+    """Names of every known effect, catalogue and loaded files alike."""
+    return sorted(_REGISTRY)
+
+
+def effect_class(name: str) -> type[Effect]:
+    """The effect class of that name, or EffectError listing the known ones."""
+    try:
+        return _REGISTRY[name]
+    except KeyError:
+        raise EffectError(f"unknown effect '{name}' (known: {', '.join(effect_names())})"
+                          ) from None
+
+
+def create_effect(name: str, **values: float) -> Effect:
+    """An effect by name with the given parameter values (others neutral)."""
+    return effect_class(name)(**values)
+
+
+def load_effect_file(path: str | Path) -> list[str]:
+    """Import a Python file and register every Effect subclass it defines.
+
+    Returns the names registered. A file that fails to import, defines no
+    effect, or reuses a catalogue name raises EffectError.
+    """
+    path = Path(path)
+    spec = importlib.util.spec_from_file_location(f'mmir_user_effect_{path.stem}', path)
+    if spec is None or not path.is_file():
+        raise EffectError(f'{path}: no such Python file')
+    module = importlib.util.module_from_spec(spec)
+    try:
+        sys.modules[spec.name] = module
+        spec.loader.exec_module(module)
+    except Exception as error:  # noqa: BLE001 - report any failure of user code in one line
+        raise EffectError(f'{path}: failed to import: {type(error).__name__}: {error}'
+                          ) from None
+    found = [obj for _, obj in inspect.getmembers(module, inspect.isclass)
+             if issubclass(obj, Effect) and obj is not Effect
+             and obj.__module__ == module.__name__]
+    if not found:
+        raise EffectError(f'{path}: defines no subclass of mmir_sim.model.effects.Effect')
+    for cls in found:
+        if not cls.name:
+            raise EffectError(f'{path}: {cls.__name__} has no name')
+        if cls.name in _REGISTRY and _REGISTRY[cls.name].__module__ != cls.__module__:
+            raise EffectError(f"{path}: effect name '{cls.name}' is already taken")
+        _REGISTRY[cls.name] = cls
+    return [cls.name for cls in found]
+
+
+def parse_assignments(assignments: list[str], effects: list[str]) -> dict[str, dict]:
+    """Turn ['mass_split.front_fraction=0.45', 'front_fraction=0.45'] into values per effect.
+
+    A bare parameter name is allowed when exactly one of the given effects has it.
+    """
+    values: dict[str, dict] = {name: {} for name in effects}
+    for item in assignments:
+        key, sep, text = item.partition('=')
+        if not sep:
+            raise EffectError(f"--param '{item}': expected NAME=VALUE")
+        effect, dot, param = key.strip().rpartition('.')
+        if not dot:
+            owners = [e for e in effects
+                      if any(p.name == param for p in effect_class(e).parameters)]
+            if len(owners) != 1:
+                raise EffectError(f"--param '{item}': parameter '{param}' belongs to "
+                                  f"{'no' if not owners else 'more than one'} chosen effect")
+            effect = owners[0]
+        if effect not in values:
+            raise EffectError(f"--param '{item}': effect '{effect}' is not switched on")
+        try:
+            values[effect][param] = float(text)
+        except ValueError:
+            raise EffectError(f"--param '{item}': '{text}' is not a number") from None
+    return values

@@ -1,0 +1,35 @@
+"""What an IMU on the electronics module measures during a simulated run."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .parameters import STANDARD_GRAVITY
+
+
+def imu_signals(t: np.ndarray, pose1: np.ndarray, velocity1: np.ndarray,
+                lever_arm_m: tuple[float, float] = (0.0, 0.0)
+                ) -> tuple[np.ndarray, np.ndarray]:
+    """Specific force (m/s^2) and angular rate (rad/s) in the IMU frame, (n, 3) each.
+
+    pose1 and velocity1 are the electronics module's (x, y, phi) and
+    (vx, vy, omega) over time t; lever_arm_m is the IMU's position in that
+    module's frame (forward, left). The IMU axes are the module's (x forward,
+    y left, z up, REP-103), so a resting IMU reads +g on z. Accelerations are
+    central differences of the sampled velocities: the average over two sample
+    intervals, like a sensor's anti-alias filter.
+    """
+    phi = pose1[:, 2]
+    omega = velocity1[:, 2]
+    accel = np.gradient(velocity1[:, :2], t, axis=0)
+    alpha = np.gradient(omega, t)
+    cos, sin = np.cos(phi), np.sin(phi)
+    lx, ly = lever_arm_m
+    rx = cos * lx - sin * ly
+    ry = sin * lx + cos * ly
+    ax = accel[:, 0] - alpha * ry - omega ** 2 * rx
+    ay = accel[:, 1] + alpha * rx - omega ** 2 * ry
+    specific_force = np.column_stack([cos * ax + sin * ay, -sin * ax + cos * ay,
+                                      np.full_like(phi, STANDARD_GRAVITY)])
+    angular_rate = np.column_stack([np.zeros_like(omega), np.zeros_like(omega), omega])
+    return specific_force, angular_rate

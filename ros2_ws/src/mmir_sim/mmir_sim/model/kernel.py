@@ -1,0 +1,300 @@
+"""Compiled time-stepping kernel of the two-module model (Section 6).
+
+Coordinates. Body 1 is the electronics module, body 2 the motor module; each
+has a planar pose (x, y, phi) in the world frame, with the module's forward
+axis e(phi) = (cos phi, sin phi) and its left axis n(phi) = (-sin phi, cos phi).
+The slider axis is fixed in the motor module and passes through the
+electronics module's centre, where the servo axis is; so the constraints of
+Eq. (1) and the translational joint are, with theta the servo angle,
+
+    r1 = r2 + K(psi) e(phi2),      phi1 = phi2 + theta.
+
+The free coordinates are body 2's pose; psi(t) and theta(t) are driven. The
+generalized velocity is u = (vx2, vy2, omega2) and the six body velocities are
+V = T(q) u + c(q, t), with c the velocity the drives impose.
+
+Step. Each step of length h solves, for the velocity at its end, the
+momentum balance M (V+ - V-) = constraint impulse + friction impulse, with
+the friction impulse set-valued (Coulomb: stick or slide), by minimising a
+convex function (contact_solver). This is Moreau's time-stepping scheme, with
+no regularisation of stick-slip. Poses advance with the trapezoidal rule from
+the body that is stuck (if body 1 sticks, body 2 is placed from the
+constraint; otherwise body 1 is), so a stuck module does not move at all.
+
+Events. A step in which a contact changes mode (sticks, breaks free, or
+reverses) is redone as two steps split at the estimated switching time, found
+by linear interpolation of the switching quantity (sliding speed, or stick
+force against its limit). Without this, each event costs an O(h) velocity
+error that lasts the whole next sliding phase; with it the average velocity
+converges about quadratically in h.
+"""
+
+import math
+
+import numpy as np
+from numba import njit
+
+from . import layout as L
+from .contact_solver import make_workspace, solve, try_active_set
+from .slider_crank import extension, extension_rate
+
+N_VELOCITIES = 3
+
+# Layout of the float state vector of one instant.
+POSE = 0          # 6 values: x1, y1, phi1, x2, y2, phi2 (m, rad)
+VEL = 6           # 6 values: body velocities (m/s, rad/s)
+PSI = 12          # crank angle (rad)
+RATE = 13         # crank rate (rad/s)
+THETA = 14        # servo angle (rad)
+SPEED = 15        # 4 values: contact sliding speeds at the end of the step (m/s)
+FORCE = 19        # 4 values: contact friction forces over the step (N)
+N_STATE = 23
+
+EVENT_MARGIN = 0.02   # events closer than this fraction to a step end are not split
+
+
+@njit(cache=True, inline="always")
+def _interpolate(times, values, t, hint):
+    """Piecewise-linear value at t (held constant outside); returns (value, hint)."""
+    last = times.shape[0] - 1
+    while hint > 0 and times[hint] > t:
+        hint -= 1
+    while hint < last and times[hint + 1] <= t:
+        hint += 1
+    if t <= times[0]:
+        return values[0], hint
+    if hint >= last:
+        return values[last], hint
+    span = times[hint + 1] - times[hint]
+    f = (t - times[hint]) / span if span > 0.0 else 1.0
+    return values[hint] + f * (values[hint + 1] - values[hint]), hint
+
+
+@njit(cache=True, inline="always")
+def _friction_levels(fr, j, t, was_stuck, speed_prev, normal, out_pos, out_neg):
+    """Force levels (N) for sliding contact j each way during this step.
+
+    A contact that was stuck starts sliding against its static limit; one that
+    was already sliding feels the sliding law at its last speed.
+    """
+    drift = 1.0 + fr[j, L.DRIFT_PER_S] * t
+    mu_pos = fr[j, L.MU_STATIC_POS]
+    mu_neg = fr[j, L.MU_STATIC_NEG]
+    if not was_stuck:
+        v_s = fr[j, L.STRIBECK_SPEED]
+        share = 0.0
+        if v_s > 0.0:
+            share = math.exp(-(abs(speed_prev) / v_s) ** fr[j, L.STRIBECK_EXPONENT])
+        mu_pos = fr[j, L.MU_KINETIC_POS] + share * (mu_pos - fr[j, L.MU_KINETIC_POS])
+        mu_neg = fr[j, L.MU_KINETIC_NEG] + share * (mu_neg - fr[j, L.MU_KINETIC_NEG])
+    out_pos[j] = max(mu_pos * drift, 0.0) * normal
+    out_neg[j] = max(mu_neg * drift, 0.0) * normal
+
+
+@njit(cache=True, inline="always")
+def _servo_target(p, command):
+    """Servo angle the joint settles at for a commanded theta (rad)."""
+    gain = p[L.THETA_GAIN_LEFT] if command >= 0.0 else p[L.THETA_GAIN_RIGHT]
+    return gain * command + p[L.THETA_OFFSET]
+
+
+@njit(cache=True)
+def _scratch(n, m):
+    """Scratch arrays of one simulation, in the order _step unpacks them."""
+    return (np.zeros((6, n)), np.zeros(6), np.empty((n, n)), np.empty(n),
+            np.empty((m, n)), np.empty(m), np.empty(m), np.empty(m),
+            np.empty(m), np.empty(n), np.empty(m), np.empty(m), make_workspace(n, m),
+            np.empty(m), np.empty(m), np.empty(n))
+
+
+@njit(cache=True)
+def _step(p, fr, cmd_t, cmd_hz, cmd_theta, hints, t, h, s, modes, s_new, modes_new, scratch):
+    """Advance state s (modes) over [t, t + h] into s_new (modes_new).
+
+    Returns (active sets tried, estimated fraction of the step at which the
+    first mode change happened, 1.0 when no contact changed mode).
+    """
+    T, c, H, g, A, d, Fp, Fn, visc, u, eta, w, work, w_old, eta_old, u_old = scratch
+    m = L.N_CONTACTS
+    n = N_VELOCITIES
+    t1 = t + h
+    hz1, hints[0] = _interpolate(cmd_t, cmd_hz, t1, hints[0])
+    rate1 = 2.0 * math.pi * hz1
+    psi1 = s[PSI] + 0.5 * h * (s[RATE] + rate1)
+    cmd, hints[1] = _interpolate(cmd_t, cmd_theta, t1, hints[1])
+    limit = h * p[L.SERVO_RATE]
+    servo_step = min(max(_servo_target(p, cmd) - s[THETA], -limit), limit)
+    theta1 = s[THETA] + servo_step
+
+    r = p[L.CRANK_RADIUS]
+    ext = extension(psi1, r, p[L.COUPLER_LENGTH])
+    ext_rate = extension_rate(psi1, r, p[L.COUPLER_LENGTH]) * rate1
+    phi2 = s[POSE + 5] + h * s[VEL + 5]
+    phi1 = phi2 + theta1
+    s1 = math.sin(phi1)
+    c1 = math.cos(phi1)
+    s2 = math.sin(phi2)
+    c2 = math.cos(phi2)
+
+    # V = T u + c with u = body 2's velocity (vx2, vy2, omega2):
+    # V1 = u[:2] + K omega2 n(phi2) + dK/dt e(phi2), omega1 = omega2 + dtheta/dt.
+    T[0, 0] = 1.0
+    T[0, 2] = -ext * s2
+    T[1, 1] = 1.0
+    T[1, 2] = ext * c2
+    T[2, 2] = 1.0
+    T[3, 0] = 1.0
+    T[4, 1] = 1.0
+    T[5, 2] = 1.0
+    c[0] = ext_rate * c2
+    c[1] = ext_rate * s2
+    c[2] = servo_step / h
+    m1 = p[L.MASS_1]
+    m2 = p[L.MASS_2]
+    i1 = p[L.INERTIA_1]
+    # H = T' M T and g = T' M (c - V-), written out.
+    H[0, 0] = m1 + m2
+    H[0, 1] = 0.0
+    H[0, 2] = -m1 * ext * s2
+    H[1, 1] = m1 + m2
+    H[1, 2] = m1 * ext * c2
+    H[2, 2] = m1 * ext * ext + i1 + p[L.INERTIA_2]
+    H[1, 0] = 0.0
+    H[2, 0] = H[0, 2]
+    H[2, 1] = H[1, 2]
+    dv1x = c[0] - s[VEL]
+    dv1y = c[1] - s[VEL + 1]
+    g[0] = m1 * dv1x - m2 * s[VEL + 3]
+    g[1] = m1 * dv1y - m2 * s[VEL + 4]
+    g[2] = (m1 * ext * (c2 * dv1y - s2 * dv1x) + i1 * (c[2] - s[VEL + 2])
+            - p[L.INERTIA_2] * s[VEL + 5])
+
+    # Contact speeds w = A u + d in each module's own frame (L along e, T along n).
+    sin_rel = math.sin(theta1)
+    cos_rel = math.cos(theta1)
+    A[L.CONTACT_1L, 0] = c1
+    A[L.CONTACT_1L, 1] = s1
+    A[L.CONTACT_1L, 2] = ext * sin_rel
+    d[L.CONTACT_1L] = ext_rate * cos_rel
+    A[L.CONTACT_1T, 0] = -s1
+    A[L.CONTACT_1T, 1] = c1
+    A[L.CONTACT_1T, 2] = ext * cos_rel
+    d[L.CONTACT_1T] = -ext_rate * sin_rel
+    A[L.CONTACT_2L, 0] = c2
+    A[L.CONTACT_2L, 1] = s2
+    A[L.CONTACT_2L, 2] = 0.0
+    d[L.CONTACT_2L] = 0.0
+    A[L.CONTACT_2T, 0] = -s2
+    A[L.CONTACT_2T, 1] = c2
+    A[L.CONTACT_2T, 2] = 0.0
+    d[L.CONTACT_2T] = 0.0
+    for j in range(m):
+        normal = p[L.NORMAL_1] if j < 2 else p[L.NORMAL_2]
+        _friction_levels(fr, j, t1, modes[j] == L.STICK, s[SPEED + j], normal, Fp, Fn)
+        visc[j] = fr[j, L.VISCOUS]
+
+    for j in range(m):
+        modes_new[j] = modes[j]
+    tries = solve(modes_new, H, g, A, d, Fp, Fn, visc, h, n, m, u, eta, w, work)
+
+    # Where in the step did the first contact change mode?
+    fraction = 1.0
+    changed = False
+    for j in range(m):
+        changed = changed or modes_new[j] != modes[j]
+    if changed:
+        try_active_set(modes, H, g, A, d, Fp, Fn, visc, h, n, m, u_old, eta_old, w_old, work)
+        for j in range(m):
+            if modes_new[j] == modes[j]:
+                continue
+            if modes[j] == L.STICK:
+                start = -s[FORCE + j] * h
+                bound = h * Fp[j] if eta_old[j] > h * Fp[j] else -h * Fn[j]
+                span = eta_old[j] - start
+                f = (bound - start) / span if span != 0.0 else 1.0
+            else:
+                span = s[SPEED + j] - w_old[j]
+                f = s[SPEED + j] / span if span != 0.0 else 1.0
+            fraction = min(fraction, max(f, 0.0))
+
+    for i in range(6):
+        acc = c[i]
+        for a in range(n):
+            acc += T[i, a] * u[a]
+        s_new[VEL + i] = acc
+    for j in range(m):
+        if modes_new[j] == L.STICK:
+            s_new[FORCE + j] = -eta[j] / h
+        elif modes_new[j] == L.SLIDE_POS:
+            s_new[FORCE + j] = -Fp[j] - visc[j] * w[j]
+        else:
+            s_new[FORCE + j] = Fn[j] - visc[j] * w[j]
+        s_new[SPEED + j] = w[j]
+
+    if modes_new[L.CONTACT_1L] == L.STICK and modes_new[L.CONTACT_1T] == L.STICK:
+        for i in range(3):
+            s_new[POSE + i] = s[POSE + i] + 0.5 * h * (s[VEL + i] + s_new[VEL + i])
+        s_new[POSE + 5] = s_new[POSE + 2] - theta1
+        s_new[POSE + 3] = s_new[POSE + 0] - ext * math.cos(s_new[POSE + 5])
+        s_new[POSE + 4] = s_new[POSE + 1] - ext * math.sin(s_new[POSE + 5])
+    else:
+        for i in range(3, 6):
+            s_new[POSE + i] = s[POSE + i] + 0.5 * h * (s[VEL + i] + s_new[VEL + i])
+        s_new[POSE + 2] = s_new[POSE + 5] + theta1
+        s_new[POSE + 0] = s_new[POSE + 3] + ext * math.cos(s_new[POSE + 5])
+        s_new[POSE + 1] = s_new[POSE + 4] + ext * math.sin(s_new[POSE + 5])
+    s_new[PSI] = psi1
+    s_new[RATE] = rate1
+    s_new[THETA] = theta1
+    return tries, fraction
+
+
+@njit(cache=True)
+def integrate(p, fr, cmd_t, cmd_hz, cmd_theta, h, n_out, n_sub, pose0, psi0, theta0):
+    """Integrate the model and sample it every n_sub steps of h seconds.
+
+    p: scalar parameters (layout), fr: friction table (layout), cmd_*: the
+    piecewise-linear command schedule (s, Hz, rad), pose0: the six initial
+    poses (consistent with the constraints), psi0/theta0: initial crank and
+    servo angles (rad). Velocities start at zero, every contact stuck.
+
+    Returns the states (n_out x N_STATE, see the layout above), the contact
+    modes (n_out x 4) and the largest number of active sets a step needed.
+    """
+    m = L.N_CONTACTS
+    states = np.zeros((n_out, N_STATE))
+    modes_out = np.zeros((n_out, m), np.int8)
+    scratch = _scratch(N_VELOCITIES, m)
+    s = np.zeros(N_STATE)
+    s_mid = np.zeros(N_STATE)
+    s_new = np.zeros(N_STATE)
+    modes = np.zeros(m, np.int8)
+    modes_mid = np.zeros(m, np.int8)
+    modes_new = np.zeros(m, np.int8)
+    hints = np.zeros(2, np.int64)
+    s[POSE:POSE + 6] = pose0
+    s[PSI] = psi0
+    s[THETA] = theta0
+    hz0, hints[0] = _interpolate(cmd_t, cmd_hz, 0.0, hints[0])
+    s[RATE] = 2.0 * math.pi * hz0
+    steps_done = 0
+    max_tries = 0
+    states[0] = s
+    for k in range(1, n_out):
+        for _ in range(n_sub):
+            t = steps_done * h
+            tries, fraction = _step(p, fr, cmd_t, cmd_hz, cmd_theta, hints, t, h, s, modes,
+                                    s_new, modes_new, scratch)
+            if EVENT_MARGIN < fraction < 1.0 - EVENT_MARGIN:
+                h1 = fraction * h
+                tries, _ = _step(p, fr, cmd_t, cmd_hz, cmd_theta, hints, t, h1, s, modes,
+                                 s_mid, modes_mid, scratch)
+                tries, _ = _step(p, fr, cmd_t, cmd_hz, cmd_theta, hints, t + h1, h - h1,
+                                 s_mid, modes_mid, s_new, modes_new, scratch)
+            max_tries = max(max_tries, tries)
+            s[:] = s_new
+            modes[:] = modes_new
+            steps_done += 1
+        states[k] = s
+        modes_out[k] = modes
+    return states, modes_out, max_tries

@@ -1,0 +1,34 @@
+"""Summary numbers of a run: average forward velocity, peak module speeds."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def average_forward_velocity(t: np.ndarray, x1: np.ndarray, x2: np.ndarray,
+                             crank_hz: np.ndarray, skip_s: float = 1.0) -> float:
+    """Average forward velocity of the robot (m/s) over whole crank cycles.
+
+    The robot's position is the midpoint of the two module centres along the
+    world x axis (the initial forward direction). The window starts after
+    skip_s seconds of start-up and spans as many whole cycles of the median
+    commanded frequency as fit, so the answer does not depend on where in a
+    cycle the run stops. This is how the paper's Table II speeds are compared.
+    """
+    centre = 0.5 * (np.asarray(x1) + np.asarray(x2))
+    start = min(skip_s, 0.5 * t[-1])
+    running = crank_hz[t >= start]
+    frequency = float(np.median(running)) if running.size else 0.0
+    span = t[-1] - start
+    if frequency > 0.0 and span * frequency >= 1.0:
+        span = np.floor(span * frequency) / frequency
+    if span <= 0.0:
+        return 0.0
+    end = start + span
+    return float((np.interp(end, t, centre) - np.interp(start, t, centre)) / span)
+
+
+def peak_module_speed(velocities: np.ndarray, t: np.ndarray, skip_s: float = 1.0) -> float:
+    """Largest forward speed of either module after start-up (m/s)."""
+    keep = t >= min(skip_s, 0.5 * t[-1])
+    return float(max(velocities[keep, 0].max(), velocities[keep, 3].max()))

@@ -1,0 +1,25 @@
+"""Slider-crank kinematics, Eq. (1) of the paper.
+
+K(psi) = r cos(psi) + sqrt(l^2 - r^2 sin^2(psi)) is the distance between the
+module centres (m) for crank angle psi (rad), crank radius r (m) and coupler
+length l (m). psi = 0 is full extension, K = l + r.
+"""
+
+import math
+
+from numba import njit
+
+
+@njit(cache=True, inline="always")
+def extension(psi, r, l):
+    """Slider extension K(psi) (m)."""
+    s = math.sin(psi)
+    return r * math.cos(psi) + math.sqrt(l * l - r * r * s * s)
+
+
+@njit(cache=True, inline="always")
+def extension_rate(psi, r, l):
+    """dK/dpsi (m/rad)."""
+    s = math.sin(psi)
+    c = math.cos(psi)
+    return -r * s - r * r * s * c / math.sqrt(l * l - r * r * s * s)
