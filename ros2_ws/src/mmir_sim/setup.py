@@ -34,6 +34,7 @@ setup(
     tests_require=['pytest'],
     entry_points={
         'console_scripts': [
+            'mmir-model = mmir_sim.cli:main',
         ],
     },
 )

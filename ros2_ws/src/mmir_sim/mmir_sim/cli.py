@@ -1,0 +1,148 @@
+"""mmir-model: the dynamic model from the command line.
+
+    mmir-model simulate --robot mmir_v2 --surface carpet --crank-hz 6 \\
+        --theta-deg 0 --duration 10 --out run.csv
+
+writes the model's trajectory as mmir-trajectory-v1. Every error is one line
+on stderr and exit status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+
+import numpy as np
+
+from mmir_description.params import ParameterError
+
+from .model import (CommandError, CommandSchedule, EffectError, ModelParameters,
+                    TrajectoryError, average_forward_velocity, simulate,
+                    write_trajectory_csv)
+from .model.effects import create_effect, effect_names, load_effect_file, parse_assignments
+
+EXPECTED_ERRORS = (ParameterError, CommandError, EffectError, TrajectoryError, ValueError,
+                   OSError)
+
+
+def _add_model_options(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument('--effect', action='append', default=[], metavar='NAME',
+                        help='switch on an effect (repeatable); see "mmir-model effects"')
+    parser.add_argument('--param', action='append', default=[], metavar='[EFFECT.]NAME=VALUE',
+                        help="set an effect's parameter (repeatable)")
+    parser.add_argument('--effect-file', action='append', default=[], metavar='FILE.py',
+                        help='load effects defined in a Python file (repeatable)')
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of mmir-model."""
+    parser = argparse.ArgumentParser(prog='mmir-model', description=__doc__.split('\n')[0])
+    commands = parser.add_subparsers(dest='command', required=True)
+
+    sim = commands.add_parser('simulate', help='simulate a run and write it as CSV')
+    sim.add_argument('--robot', default='mmir_v2', help='robot name in mmir_description')
+    sim.add_argument('--surface', default='carpet', help='surface name (Table I)')
+    sim.add_argument('--crank-hz', type=float, default=6.0, help='crank frequency (Hz)')
+    sim.add_argument('--theta-deg', type=float, default=0.0,
+                     help='relative angle between the modules (deg, positive turns left)')
+    sim.add_argument('--commands', metavar='CSV',
+                     help='time-varying commands: a CSV with columns t, crank_hz, theta_cmd '
+                          '(s, Hz, rad), such as a trajectory file; replaces --crank-hz and '
+                          '--theta-deg')
+    sim.add_argument('--duration', type=float, default=10.0, help='simulated time (s)')
+    sim.add_argument('--out', required=True, help='output CSV (mmir-trajectory-v1)')
+    sim.add_argument('--sample-hz', type=float, default=200.0, help='output rate (Hz)')
+    sim.add_argument('--steps-per-sample', type=int, default=4,
+                     help='integrator steps per output sample')
+    sim.add_argument('--noise-m', type=float, default=0.0,
+                     help='standard deviation of tracking noise added to x, y (m)')
+    sim.add_argument('--noise-rad', type=float, default=None,
+                     help='tracking noise on phi (rad); default noise-m / 0.1 m')
+    sim.add_argument('--seed', type=int, default=0, help='seed of the tracking noise')
+    _add_model_options(sim)
+
+    commands.add_parser('effects', help='list the effects and their parameters')
+    return parser
+
+
+def effects_from_args(args: argparse.Namespace) -> list:
+    """The effects named on the command line, with their parameter values."""
+    for path in args.effect_file:
+        load_effect_file(path)
+    values = parse_assignments(args.param, args.effect)
+    return [create_effect(name, **values[name]) for name in args.effect]
+
+
+def _finite(name: str, value: float, minimum: float = 0.0) -> float:
+    if not math.isfinite(value) or value < minimum:
+        raise ValueError(f'{name} must be finite and >= {minimum:g}, got {value}')
+    return value
+
+
+def run_simulate(args: argparse.Namespace) -> int:
+    """The simulate subcommand."""
+    params = ModelParameters.load(args.robot, args.surface)
+    if args.commands:
+        schedule = CommandSchedule.from_csv(args.commands)
+    else:
+        schedule = CommandSchedule.constant(_finite('--crank-hz', args.crank_hz),
+                                            math.radians(_finite('--theta-deg', args.theta_deg,
+                                                                 -math.inf)))
+    effects = effects_from_args(args)
+    run = simulate(params, schedule, _finite('--duration', args.duration), effects=effects,
+                   sample_hz=args.sample_hz, steps_per_sample=args.steps_per_sample)
+    trajectory = run.to_trajectory()
+    noise_m = _finite('--noise-m', args.noise_m)
+    if noise_m > 0.0 or args.noise_rad:
+        noise_rad = noise_m / 0.1 if args.noise_rad is None else _finite('--noise-rad',
+                                                                         args.noise_rad)
+        rng = np.random.default_rng(args.seed)
+        for name in ('x1', 'y1', 'x2', 'y2'):
+            column = getattr(trajectory, name)
+            column += rng.normal(0.0, noise_m, column.shape)
+        for name in ('phi1', 'phi2'):
+            column = getattr(trajectory, name)
+            column += rng.normal(0.0, noise_rad, column.shape)
+    write_trajectory_csv(trajectory, args.out)
+    speed = average_forward_velocity(run.t, run.poses[:, 0], run.poses[:, 3],
+                                     schedule.at(run.t)[0])
+    slipping = np.mean(run.modes != 0, axis=0)
+    print(f'{args.out}: {len(trajectory)} samples over {run.t[-1]:.2f} s, '
+          f'{run.params.robot} on {run.params.surface}, effects: '
+          f'{", ".join(map(repr, effects)) or "none"}')
+    print(f'  electronics module moved {run.poses[-1, 0] - run.poses[0, 0]:+.4f} m in x, '
+          f'{run.poses[-1, 1] - run.poses[0, 1]:+.4f} m in y, heading '
+          f'{math.degrees(run.poses[-1, 2]):+.1f} deg')
+    print(f'  average forward velocity {speed * 1000:.1f} mm/s; longitudinal slip share '
+          f'electronics {slipping[0]:.0%}, motor {slipping[2]:.0%}')
+    return 0
+
+
+def run_effects() -> int:
+    """The effects subcommand."""
+    from .model.effects import effect_class
+
+    for name in effect_names():
+        cls = effect_class(name)
+        print(f'{name}: {cls.summary}')
+        for p in cls.parameters:
+            print(f'  {p.name} [{p.unit}] neutral {p.neutral:g}, bounds '
+                  f'[{p.lower:g}, {p.upper:g}]: {p.description}')
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of mmir-model."""
+    args = build_parser().parse_args(argv)
+    try:
+        if args.command == 'simulate':
+            return run_simulate(args)
+        return run_effects()
+    except EXPECTED_ERRORS as error:
+        print(f'mmir-model: error: {error}', file=sys.stderr)
+        return 2
+
+
+if __name__ == '__main__':
+    sys.exit(main())
