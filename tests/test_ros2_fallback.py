@@ -56,10 +56,17 @@ def prefix(tmp_path, monkeypatch):
     return root
 
 
-def _run(cmd, *args, env=None):
-    return subprocess.run(
-        [*cmd, *args], capture_output=True, text=True, timeout=30, env=env or os.environ.copy()
+def _path_without_real_ros2():
+    """PATH minus folders holding a real ros2 (on a full ROS install the fallback would run it)."""
+    dirs = os.environ.get('PATH', '').split(os.pathsep)
+    return os.pathsep.join(
+        d for d in dirs if ros2_fallback.find_real_ros2(path_env=d, self_path=str(SOURCE)) is None
     )
+
+
+def _run(cmd, *args, env=None):
+    env = env or {**os.environ, 'PATH': _path_without_real_ros2()}
+    return subprocess.run([*cmd, *args], capture_output=True, text=True, timeout=30, env=env)
 
 
 @pytest.mark.parametrize('cmd', COMMANDS)
@@ -140,6 +147,7 @@ def test_starts_a_node_by_package_and_executable(cmd, prefix, ros_popen, ros_nod
         [*cmd, 'run', FIXTURE_PKG, 'echo', '--ros-args', '-r', '__node:=renamed_echo',
          '-p', 'prefix:=fallback_test'],
         name='ros2 run echo',
+        env={'PATH': _path_without_real_ros2()},
     )  # fmt: skip
     node.wait_for_output(r'^ready: node=/renamed_echo prefix=fallback_test$', timeout=20.0)
     got = []

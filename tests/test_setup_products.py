@@ -9,6 +9,10 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
+needs_venv = pytest.mark.skipif(
+    Path(sys.prefix).resolve() != (ROOT / '.venv').resolve(),
+    reason='checks the PyPI set-up (.venv, env.sh); not run on a full ROS install',
+)
 
 
 def _load(path):
@@ -18,6 +22,7 @@ def _load(path):
     return module
 
 
+@needs_venv
 def test_env_file_exports():
     text = (ROOT / 'env.sh').read_text()
     assert 'export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST' in text
@@ -36,6 +41,7 @@ def test_every_workspace_package_in_ament_index():
         assert package_xml.parent.name in packages
 
 
+@needs_venv
 def test_mmir_model_shim():
     shim = ROOT / '.venv' / 'bin' / 'mmir-model'
     assert shim.exists()
@@ -59,6 +65,7 @@ def test_fixup_rewrites_build_machine_paths():
     assert fix.fix_text(fixed, 'a', 'b') == fixed
 
 
+@needs_venv
 def test_no_build_machine_paths_left_in_venv():
     fix = _load(ROOT / 'tools' / 'fixup_wheels.py')
     for path in (Path(sys.prefix) / 'share').glob('**/*__rosidl_generator_pyExport.cmake'):
