@@ -12,6 +12,7 @@ ENV DEBIAN_FRONTEND=noninteractive \
 WORKDIR /ws
 
 # Dependencies first (package.xml files only), so source edits do not re-run rosdep.
+# numba is installed from Ubuntu by name whether or not rosdep knows the python3-numba key.
 COPY ros2_ws/src/mmir_msgs/package.xml src/mmir_msgs/package.xml
 COPY ros2_ws/src/mmir_description/package.xml src/mmir_description/package.xml
 COPY ros2_ws/src/mmir_sim/package.xml src/mmir_sim/package.xml
@@ -22,6 +23,7 @@ COPY ros2_ws/src/mmir_bag/package.xml src/mmir_bag/package.xml
 RUN apt-get update \
  && rosdep update --rosdistro "$ROS_DISTRO" \
  && rosdep install --from-paths src --ignore-src -y --rosdistro "$ROS_DISTRO" \
+      --skip-keys python3-numba \
  && apt-get install -y --no-install-recommends python3-pip python3-numba \
  && rm -rf /var/lib/apt/lists/*
 
