@@ -1,4 +1,4 @@
-"""mmir-model: the dynamic model from the command line.
+r"""mmir-model: the dynamic model from the command line.
 
     mmir-model simulate --robot mmir_v2 --surface carpet --crank-hz 6 \\
         --theta-deg 0 --duration 10 --out run.csv
@@ -17,9 +17,16 @@ import numpy as np
 
 from mmir_description.params import ParameterError
 
-from .model import (CommandError, CommandSchedule, EffectError, ModelParameters,
-                    TrajectoryError, average_forward_velocity, simulate,
-                    write_trajectory_csv)
+from .model import (
+    CommandError,
+    CommandSchedule,
+    EffectError,
+    ModelParameters,
+    TrajectoryError,
+    average_forward_velocity,
+    simulate,
+    write_trajectory_csv,
+)
 from .model.effects import create_effect, effect_names, load_effect_file, parse_assignments
 
 EXPECTED_ERRORS = (ParameterError, CommandError, EffectError, TrajectoryError, ValueError,

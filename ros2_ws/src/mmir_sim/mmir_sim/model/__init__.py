@@ -9,15 +9,42 @@ Plain numpy/numba, no ROS. Typical use::
 
 from .commands import CommandError, CommandSchedule
 from .effects import Effect, EffectError, EffectParameter, create_effect, effect_names
+from .gait_map import SpeedFrequencyMap
 from .imu import imu_signals
 from .metrics import average_forward_velocity, peak_module_speed
 from .parameters import STANDARD_GRAVITY, ModelParameters
 from .simulate import Simulation, apply_effects, simulate
-from .trajectory import (Trajectory, TrajectoryError, read_trajectory_csv,
-                         write_trajectory_csv)
+from .stepper import ModelSample, ModelStepper
+from .trajectory import (
+                         ImuSeries,
+                         Trajectory,
+                         TrajectoryError,
+                         read_trajectory_csv,
+                         write_trajectory_csv,
+)
 
-__all__ = ['STANDARD_GRAVITY', 'CommandError', 'CommandSchedule', 'Effect', 'EffectError',
-           'EffectParameter', 'ModelParameters', 'Simulation', 'Trajectory',
-           'TrajectoryError', 'apply_effects', 'average_forward_velocity', 'create_effect',
-           'effect_names', 'imu_signals', 'peak_module_speed', 'read_trajectory_csv',
-           'simulate', 'write_trajectory_csv']
+__all__ = [
+                         'STANDARD_GRAVITY',
+                         'CommandError',
+                         'CommandSchedule',
+                         'Effect',
+                         'EffectError',
+                         'EffectParameter',
+                         'ImuSeries',
+                         'ModelParameters',
+                         'ModelSample',
+                         'ModelStepper',
+                         'Simulation',
+                         'SpeedFrequencyMap',
+                         'Trajectory',
+                         'TrajectoryError',
+                         'apply_effects',
+                         'average_forward_velocity',
+                         'create_effect',
+                         'effect_names',
+                         'imu_signals',
+                         'peak_module_speed',
+                         'read_trajectory_csv',
+                         'simulate',
+                         'write_trajectory_csv',
+]

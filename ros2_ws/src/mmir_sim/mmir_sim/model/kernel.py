@@ -249,40 +249,48 @@ def _step(p, fr, cmd_t, cmd_hz, cmd_theta, hints, t, h, s, modes, s_new, modes_n
     return tries, fraction
 
 
+def initial_state(pose0, psi0, theta0, crank_rate0):
+    """State vector at rest: poses pose0 (6), crank psi0 (rad) turning at
+    crank_rate0 (rad/s), servo at theta0 (rad).
+    """
+    s = np.zeros(N_STATE)
+    s[POSE:POSE + 6] = pose0
+    s[PSI] = psi0
+    s[RATE] = crank_rate0
+    s[THETA] = theta0
+    return s
+
+
 @njit(cache=True)
-def integrate(p, fr, cmd_t, cmd_hz, cmd_theta, h, n_out, n_sub, pose0, psi0, theta0):
-    """Integrate the model and sample it every n_sub steps of h seconds.
+def integrate(p, fr, cmd_t, cmd_hz, cmd_theta, h, n_out, n_sub, state0, modes0, t0):
+    """Integrate the model from state0 at time t0 and sample it every n_sub steps of h s.
 
     p: scalar parameters (layout), fr: friction table (layout), cmd_*: the
-    piecewise-linear command schedule (s, Hz, rad), pose0: the six initial
-    poses (consistent with the constraints), psi0/theta0: initial crank and
-    servo angles (rad). Velocities start at zero, every contact stuck.
+    piecewise-linear command schedule (s, Hz, rad), state0: the state vector
+    (see the layout above; poses consistent with the constraints), modes0:
+    the contact modes (all STICK for a start from rest).
 
-    Returns the states (n_out x N_STATE, see the layout above), the contact
-    modes (n_out x 4) and the largest number of active sets a step needed.
+    Returns the sampled states (n_out x N_STATE, the first being state0), the
+    contact modes (n_out x 4) and the largest number of active sets a step needed.
     """
     m = L.N_CONTACTS
     states = np.zeros((n_out, N_STATE))
     modes_out = np.zeros((n_out, m), np.int8)
     scratch = _scratch(N_VELOCITIES, m)
-    s = np.zeros(N_STATE)
+    s = state0.copy()
     s_mid = np.zeros(N_STATE)
     s_new = np.zeros(N_STATE)
-    modes = np.zeros(m, np.int8)
+    modes = modes0.copy()
     modes_mid = np.zeros(m, np.int8)
     modes_new = np.zeros(m, np.int8)
     hints = np.zeros(2, np.int64)
-    s[POSE:POSE + 6] = pose0
-    s[PSI] = psi0
-    s[THETA] = theta0
-    hz0, hints[0] = _interpolate(cmd_t, cmd_hz, 0.0, hints[0])
-    s[RATE] = 2.0 * math.pi * hz0
     steps_done = 0
     max_tries = 0
     states[0] = s
+    modes_out[0] = modes
     for k in range(1, n_out):
         for _ in range(n_sub):
-            t = steps_done * h
+            t = t0 + steps_done * h
             tries, fraction = _step(p, fr, cmd_t, cmd_hz, cmd_theta, hints, t, h, s, modes,
                                     s_new, modes_new, scratch)
             if EVENT_MARGIN < fraction < 1.0 - EVENT_MARGIN:

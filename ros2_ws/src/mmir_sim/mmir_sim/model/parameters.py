@@ -13,8 +13,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from mmir_description.params import (ParameterError, RobotSpec, SurfaceSpec, load_robot,
-                                     load_surface)
+from mmir_description.params import (
+    ParameterError,
+    RobotSpec,
+    SurfaceSpec,
+    load_robot,
+    load_surface,
+)
 
 from . import layout as L
 
@@ -51,7 +56,8 @@ class ModelParameters:
     @classmethod
     def from_specs(cls, robot: RobotSpec, surface: SurfaceSpec) -> 'ModelParameters':
         """The paper's base model: nominal masses, Coulomb friction with Table I's
-        static coefficients in every direction, no slopes."""
+        static coefficients in every direction, no slopes.
+        """
         m1 = robot.electronics.mass_kg
         m2 = robot.motor.mass_kg
         servo_rate = robot.servo.max_speed_rad_s if robot.servo else 0.0

@@ -107,9 +107,11 @@ def simulate(params: ModelParameters, commands: CommandSchedule, duration_s: flo
         cmd_theta = np.repeat(commands.theta_rad, 2)
     else:
         cmd_hz, cmd_theta = commands.crank_hz, commands.theta_rad
+    state0 = kernel.initial_state(pose0, initial_crank_angle_rad, 0.0,
+                                  2.0 * math.pi * float(cmd_hz[0]))
     states, modes, _ = kernel.integrate(p, fr, cmd_t, cmd_hz, cmd_theta, h, n_out,
-                                        steps_per_sample, pose0, initial_crank_angle_rad,
-                                        0.0)
+                                        steps_per_sample, state0,
+                                        np.zeros(L.N_CONTACTS, np.int8), 0.0)
     return Simulation(
         t=np.arange(n_out) / sample_hz,
         poses=states[:, kernel.POSE:kernel.POSE + 6],

@@ -38,6 +38,26 @@ class TrajectoryError(ValueError):
 
 
 @dataclass
+class ImuSeries:
+    """IMU samples of a run, in the IMU frame (x forward, y left, z up).
+
+    t (s); accel: (n, 3) specific force (m/s^2); gyro: (n, 3) angular rate
+    (rad/s); mag: (n, 3) magnetic field (T), or None when not recorded.
+    """
+
+    t: np.ndarray
+    accel: np.ndarray
+    gyro: np.ndarray
+    mag: np.ndarray | None = None
+
+    def between(self, start_s: float, stop_s: float) -> 'ImuSeries':
+        """The samples with start_s <= t < stop_s."""
+        keep = (self.t >= start_s) & (self.t < stop_s)
+        return ImuSeries(self.t[keep], self.accel[keep], self.gyro[keep],
+                         None if self.mag is None else self.mag[keep])
+
+
+@dataclass
 class Trajectory:
     """Poses of both modules and the commands, sampled at times t (s)."""
 
@@ -52,6 +72,7 @@ class Trajectory:
     theta_cmd: np.ndarray
     metadata: dict = field(default_factory=dict)
     source: str = '<memory>'
+    imu: ImuSeries | None = None
 
     def __post_init__(self):
         n = None
@@ -89,9 +110,13 @@ class Trajectory:
         return np.column_stack([self.x1, self.y1, self.phi1, self.x2, self.y2, self.phi2])
 
     def slice(self, start: int, stop: int) -> 'Trajectory':
-        """Samples start..stop-1 as a new trajectory (same metadata)."""
-        return Trajectory(*(getattr(self, c)[start:stop] for c in COLUMNS),
+        """Samples start..stop-1 as a new trajectory (same metadata, IMU cut to match)."""
+        part = Trajectory(*(getattr(self, c)[start:stop] for c in COLUMNS),
                           metadata=dict(self.metadata), source=self.source)
+        if self.imu is not None:
+            end = self.t[stop] if stop < len(self) else np.inf
+            part.imu = self.imu.between(self.t[start], end)
+        return part
 
     def overrides(self) -> dict[str, float]:
         """Numeric metadata that override the robot's nominal parameters."""
@@ -133,7 +158,7 @@ def read_csv_columns(path: str | Path, names: tuple[str, ...]
         try:
             numbers = [float(row[i]) for i in index]
         except (IndexError, ValueError):
-            bad = next((n for n, i in zip(names, index) if not _is_number(row, i)), '?')
+            bad = next((n for n, i in zip(names, index, strict=True) if not _is_number(row, i)), '?')
             raise TrajectoryError(f'{path}: data row {row_no}: column {bad} is not a '
                                   'number') from None
         if not all(math.isfinite(v) for v in numbers):

@@ -50,7 +50,7 @@ class Stribeck(Effect):
 
     def apply(self, model) -> None:
         table = model.friction
-        for static, kinetic in zip(STATIC, KINETIC):
+        for static, kinetic in zip(STATIC, KINETIC, strict=True):
             table[:, kinetic] = self.values['kinetic_ratio'] * table[:, static]
         table[:, L.STRIBECK_SPEED] = self.values['stribeck_speed_m_s']
         table[:, L.STRIBECK_EXPONENT] = 2.0
