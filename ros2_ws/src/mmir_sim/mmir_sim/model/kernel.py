@@ -250,8 +250,10 @@ def _step(p, fr, cmd_t, cmd_hz, cmd_theta, hints, t, h, s, modes, s_new, modes_n
 
 
 def initial_state(pose0, psi0, theta0, crank_rate0):
-    """State vector at rest: poses pose0 (6), crank psi0 (rad) turning at
-    crank_rate0 (rad/s), servo at theta0 (rad).
+    """State vector of a robot at rest.
+
+    pose0: the six poses, psi0: crank angle (rad) turning at crank_rate0
+    (rad/s), theta0: servo angle (rad).
     """
     s = np.zeros(N_STATE)
     s[POSE:POSE + 6] = pose0

@@ -55,8 +55,10 @@ class ModelParameters:
 
     @classmethod
     def from_specs(cls, robot: RobotSpec, surface: SurfaceSpec) -> 'ModelParameters':
-        """The paper's base model: nominal masses, Coulomb friction with Table I's
-        static coefficients in every direction, no slopes.
+        """Parameters of the paper's base model.
+
+        Nominal masses, and Coulomb friction with Table I's static
+        coefficients in every direction (no slopes).
         """
         m1 = robot.electronics.mass_kg
         m2 = robot.motor.mass_kg

@@ -93,7 +93,7 @@ def simulate(params: ModelParameters, commands: CommandSchedule, duration_s: flo
     model = apply_effects(params, effects)
     p, fr = model.kernel_arrays()
     commands = commands.clamped(model.max_crank_hz, model.max_theta_rad)
-    n_out = int(round(duration_s * sample_hz)) + 1
+    n_out = round(duration_s * sample_hz) + 1
     h = 1.0 / (sample_hz * steps_per_sample)
     x2, y2, phi2 = (float(v) for v in initial_pose)
     ext = float(extension(initial_crank_angle_rad, model.crank_radius_m,

@@ -158,7 +158,8 @@ def read_csv_columns(path: str | Path, names: tuple[str, ...]
         try:
             numbers = [float(row[i]) for i in index]
         except (IndexError, ValueError):
-            bad = next((n for n, i in zip(names, index, strict=True) if not _is_number(row, i)), '?')
+            bad = next((n for n, i in zip(names, index, strict=True)
+                        if not _is_number(row, i)), '?')
             raise TrajectoryError(f'{path}: data row {row_no}: column {bad} is not a '
                                   'number') from None
         if not all(math.isfinite(v) for v in numbers):
