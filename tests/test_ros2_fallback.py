@@ -159,3 +159,11 @@ def test_starts_a_node_by_package_and_executable(cmd, prefix, ros_popen, ros_nod
     # exec: the node is the process itself, so SIGINT reaches it and it exits cleanly.
     assert node.stop() == 0, node.tail()
 
+
+
+@pytest.mark.parametrize('cmd', COMMANDS)
+def test_runs_a_real_workspace_executable(cmd):
+    """ros2 run mmir_sim mmir-model --help: the installed console script, args passed through."""
+    result = _run(cmd, 'run', 'mmir_sim', 'mmir-model', '--help')
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.startswith('usage: mmir-model')
