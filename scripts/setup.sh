@@ -4,7 +4,8 @@
 #   the wheel fix-ups, a `ros2 run` fallback when no ros2cli exists, venv shims (mmir-model),
 #   a colcon build of ros2_ws, env.sh, and a self-check.
 # Idempotent: pip runs only when the requirements' hash differs from the stamp in .venv; colcon
-# runs (incrementally) only when a build input under ros2_ws/src changed (MMIR_FORCE_BUILD=1). Each step logs to logs/setup/<step>.log; a failure prints
+# runs (incrementally) only when a build input under ros2_ws/src changed (MMIR_FORCE_BUILD=1).
+# Each step logs to logs/setup/<step>.log; a failure prints
 #   setup: step '<name>' failed: <reason> (log: <file>)
 # and exits non-zero. Environment: MMIR_PYTHON (default python3.11), MMIR_SETUP_QUIET=1.
 set -euo pipefail
