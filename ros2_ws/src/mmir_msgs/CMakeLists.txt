@@ -10,6 +10,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/GaitState.msg"
   "msg/ModulePoses.msg"
   "msg/LinkStatus.msg"
+  "msg/Heading.msg"
   DEPENDENCIES std_msgs
 )
 
