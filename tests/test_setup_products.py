@@ -37,8 +37,9 @@ def test_every_workspace_package_in_ament_index():
     from ament_index_python.packages import get_packages_with_prefixes
 
     packages = get_packages_with_prefixes()
-    for package_xml in (ROOT / 'ros2_ws' / 'src').glob('*/package.xml'):
-        assert package_xml.parent.name in packages
+    names = [p.parent.name for p in (ROOT / 'ros2_ws' / 'src').glob('*/package.xml')]
+    missing = [name for name in names if name not in packages]
+    assert not missing, f'not built (run make setup): {missing}'
 
 
 @needs_venv

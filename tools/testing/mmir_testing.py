@@ -96,6 +96,17 @@ def ros_param_args(params: Mapping[str, Any]) -> list[str]:
     return args
 
 
+def _default_signals() -> None:
+    """In the child: SIGINT and SIGTERM back to their defaults.
+
+    A shell starts background jobs with SIGINT ignored, and the child would inherit that: Python
+    then installs no KeyboardInterrupt handler and rclpy's handler shuts the context down under a
+    spinning executor, so a node could not stop cleanly on SIGINT.
+    """
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+
+
 class RosProcess:
     """A process under test (usually a ROS node), in its own process group.
 
@@ -116,6 +127,7 @@ class RosProcess:
             stdout=self._log,
             stderr=subprocess.STDOUT,
             start_new_session=True,
+            preexec_fn=_default_signals,
         )
         self.killed = False
 
