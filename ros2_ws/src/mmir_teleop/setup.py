@@ -34,6 +34,7 @@ setup(
     tests_require=['pytest'],
     entry_points={
         'console_scripts': [
+            'key_teleop = mmir_teleop.key_teleop:main',
         ],
     },
 )
