@@ -34,6 +34,8 @@ setup(
     tests_require=['pytest'],
     entry_points={
         'console_scripts': [
+            'driver_node = mmir_driver.driver_node:main',
+            'mcu_emulator = mmir_driver.emulator:main',
         ],
     },
 )

@@ -1,0 +1,329 @@
+"""mcu_emulator: the robot's firmware on loopback UDP or a pseudo-terminal, with fault injection.
+
+Runs the dynamic model in real time as the robot (``EmulatedFirmware``),
+speaks the link protocol to a driver, and injects faults on request. What it
+injected and what its codec counted are written as JSON to ``--report``
+(rewritten every 0.2 s and at exit) and printed at exit, for tests.
+
+    ros2 run mmir_driver mcu_emulator --udp-port 47600 --loss-pct 10 --report faults.json
+    ros2 run mmir_driver mcu_emulator --pty          # prints the serial device to open
+
+Without ``--psk-file`` it uses the public test key (with a loud warning), and
+only on loopback or a pseudo-terminal.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import json
+import math
+import os
+import random
+import select
+import signal
+import socket
+import sys
+import time
+import tty
+from pathlib import Path
+
+from .faults import FaultChannel, FaultSettings
+from .firmware import DEFAULT_MAG_FIELD_T, EmulatedFirmware
+from .keys import TEST_KEY, TEST_KEY_WARNING, PskError, is_loopback_host, key_id, load_psk
+from .protocol import Reason, StreamParser
+from .transport import RECEIVE_BUFFER_SIZE
+
+REPORT_PERIOD_S = 0.2
+DEFAULT_MCU_PORT = 47600
+
+
+class UdpEndpoint:
+    """The MCU's UDP socket: answers the source of the last accepted HELLO."""
+
+    def __init__(self, host: str, port: int):
+        self._sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self._sock.setblocking(False)
+        self._sock.bind((host, port))
+        self.address = self._sock.getsockname()
+        self.description = f'udp://{self.address[0]}:{self.address[1]}'
+        self.peer = None
+
+    def fileno(self) -> int:
+        return self._sock.fileno()
+
+    def receive(self) -> list[tuple[bytes, object]]:
+        got = []
+        while True:
+            try:
+                got.append(self._sock.recvfrom(RECEIVE_BUFFER_SIZE))
+            except OSError:  # nothing waiting (BlockingIOError) or an ICMP error
+                return got
+
+    def send(self, frame: bytes):
+        if self.peer is not None:
+            with contextlib.suppress(OSError):
+                self._sock.sendto(frame, self.peer)
+
+    def close(self):
+        self._sock.close()
+
+
+class PtyEndpoint:
+    """The MCU's UART as the master side of a pseudo-terminal; the driver opens ``slave_path``."""
+
+    def __init__(self):
+        self._master, self._slave = os.openpty()
+        tty.setraw(self._slave)
+        os.set_blocking(self._master, False)
+        self.slave_path = os.ttyname(self._slave)
+        self.description = f'serial://{self.slave_path}'
+        self._parser = StreamParser()
+        self.peer = 'serial'
+        self.overflows = 0  # frames dropped because nobody read the line
+
+    def fileno(self) -> int:
+        return self._master
+
+    def receive(self) -> list[tuple[bytes, object]]:
+        try:
+            data = os.read(self._master, 65536)
+        except (BlockingIOError, InterruptedError):
+            return []
+        except OSError:  # no reader on the other side yet
+            return []
+        return [(frame, 'serial') for frame in self._parser.feed(data)]
+
+    def send(self, frame: bytes):
+        try:
+            written = os.write(self._master, frame)
+        except (BlockingIOError, OSError):
+            written = 0
+        if written < len(frame):
+            self.overflows += 1
+
+    def close(self):
+        os.close(self._master)
+        os.close(self._slave)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The command line of mcu_emulator."""
+    parser = argparse.ArgumentParser(
+        prog='mcu_emulator', description='Emulated MMIR robot firmware (see docs/protocol.md).'
+    )
+    link = parser.add_argument_group('link')
+    link.add_argument('--udp-host', default='127.0.0.1', help='address to listen on')
+    link.add_argument(
+        '--udp-port', type=int, default=DEFAULT_MCU_PORT, help='UDP port, 0 = any free one'
+    )
+    link.add_argument('--pty', action='store_true', help='serial on a new pseudo-terminal')
+    link.add_argument('--psk-file', default='', help='key file (hex); default: the test key')
+    robot = parser.add_argument_group('robot')
+    robot.add_argument('--robot', default='mmir_v2', help='robot description name')
+    robot.add_argument('--surface', default='carpet', help='surface name')
+    robot.add_argument(
+        '--mag-field-t',
+        type=float,
+        nargs=3,
+        default=DEFAULT_MAG_FIELD_T,
+        metavar=('X', 'Y', 'Z'),
+        help='Earth magnetic field in the odom frame, T',
+    )
+    robot.add_argument('--battery-v', type=float, default=7.4, help='battery voltage, V')
+    faults = parser.add_argument_group('fault injection (both directions)')
+    faults.add_argument('--loss-pct', type=float, default=0.0, help='frames dropped, %%')
+    faults.add_argument('--reorder-pct', type=float, default=0.0, help='frames swapped, %%')
+    faults.add_argument('--corrupt-pct', type=float, default=0.0, help='frames damaged, %%')
+    faults.add_argument('--delay-ms', type=float, default=0.0, help='added one-way delay, ms')
+    faults.add_argument('--faults-start-s', type=float, default=0.0, help='faults from, s')
+    faults.add_argument('--faults-duration-s', type=float, default=math.inf, help='faults for, s')
+    faults.add_argument('--blackout-at-s', type=float, default=math.inf, help='link cut at, s')
+    faults.add_argument('--blackout-s', type=float, default=0.0, help='link cut for, s')
+    faults.add_argument(
+        '--reboot-at-s', type=float, action='append', default=[], help='MCU reboots at, s'
+    )
+    faults.add_argument('--seed', type=int, default=1, help='seed of the fault decisions')
+    parser.add_argument('--report', default='', help='JSON file of counters, for tests')
+    return parser
+
+
+def strip_ros_args(argv: list[str]) -> list[str]:
+    """Arguments before ``--ros-args`` (so ``ros2 run`` with ROS arguments works)."""
+    return argv[: argv.index('--ros-args')] if '--ros-args' in argv else argv
+
+
+class Emulator:
+    """The emulator's loop: endpoint <-> fault channels <-> emulated firmware."""
+
+    def __init__(self, args, psk: bytes, endpoint, stepper):
+        self.args = args
+        self.endpoint = endpoint
+        self.start_s = time.monotonic()
+        settings = FaultSettings(
+            loss_pct=args.loss_pct,
+            reorder_pct=args.reorder_pct,
+            corrupt_pct=args.corrupt_pct,
+            delay_ms=args.delay_ms,
+            start_s=args.faults_start_s,
+            duration_s=args.faults_duration_s,
+            blackout_at_s=args.blackout_at_s,
+            blackout_s=args.blackout_s,
+        )
+        rng = random.Random(args.seed)
+        self.tx = FaultChannel(settings, rng)
+        self.rx = FaultChannel(settings, rng)
+        self.settings = settings
+        self.firmware = EmulatedFirmware(
+            psk,
+            stepper,
+            now_s=self.start_s,
+            mag_field_t=tuple(args.mag_field_t),
+            battery_v=args.battery_v,
+        )
+        self.reboots = sorted(args.reboot_at_s)
+        self.running = True
+        self._next_report_s = self.start_s
+
+    def run(self):
+        while self.running:
+            now = time.monotonic()
+            deadline = min(
+                self.firmware.next_deadline_s(),
+                self.start_s + self.tx.next_due_s(),
+                self.start_s + self.rx.next_due_s(),
+                self._next_report_s,
+            )
+            if deadline > now:
+                with contextlib.suppress(InterruptedError):
+                    select.select([self.endpoint], [], [], deadline - now)
+                now = time.monotonic()
+            self.step(now)
+
+    def step(self, now: float):
+        t = now - self.start_s
+        if self.reboots and t >= self.reboots[0]:
+            self.reboots.pop(0)
+            self.firmware.reboot(now)
+        for frame, source in self.endpoint.receive():
+            self.rx.push(frame, t, source)
+        for frame, source in self.rx.due(t):
+            replies, new_session = self.firmware.receive(frame, now)
+            if new_session:
+                self.endpoint.peer = source
+            for reply in replies:
+                self.tx.push(reply, t)
+        for frame in self.firmware.step(now):
+            self.tx.push(frame, t)
+        for frame, _ in self.tx.due(t):
+            self.endpoint.send(frame)
+        if now >= self._next_report_s:
+            self._next_report_s = now + REPORT_PERIOD_S
+            self.write_report(now)
+
+    def report(self, now: float) -> dict:
+        firmware = self.firmware
+        sample = firmware.sample
+        t = now - self.start_s
+        stats = firmware.codec.stats
+        return {
+            't_s': t,
+            'link': self.endpoint.description,
+            'faults_active': self.settings.active(t),
+            'faults_done': t >= self.settings.start_s + self.settings.duration_s,
+            'blackout_active': self.settings.blacked_out(t),
+            'injected_tx': self.tx.counts.as_dict(),  # MCU -> PC
+            'injected_rx': self.rx.counts.as_dict(),  # PC -> MCU
+            'codec': {  # the MCU's receiving side, since the last reboot
+                'received': stats.received,
+                'lost': stats.lost,
+                'rejected': {reason.value: stats.rejected[reason] for reason in Reason},
+            },
+            'firmware': {
+                **{k: v for k, v in vars(firmware.counters).items()},
+                'session_version': firmware.codec.session_version,
+                'running': firmware.running,
+                'crank_hz': firmware.crank_hz,
+                'theta_rad': firmware.theta_rad,
+                'faults': int(firmware.faults),
+            },
+            'model': None
+            if sample is None
+            else {
+                't_s': sample.t,
+                'poses': [float(v) for v in sample.poses],
+                'crank_angle_rad': sample.crank_angle,
+                'theta_rad': sample.theta,
+            },
+        }
+
+    def write_report(self, now: float):
+        path = self.args.report
+        if not path:
+            return
+        tmp = f'{path}.tmp'
+        Path(tmp).write_text(json.dumps(self.report(now), indent=1))
+        os.replace(tmp, path)
+
+
+def _load_key(args, loopback: bool) -> bytes:
+    if args.psk_file:
+        psk = load_psk(args.psk_file)
+        print(f'mcu_emulator: key {key_id(psk)} from {args.psk_file}', flush=True)
+        return psk
+    if not loopback:
+        raise PskError('the test key is only for loopback: give --psk-file')
+    print(f'mcu_emulator: {TEST_KEY_WARNING}', file=sys.stderr, flush=True)
+    return TEST_KEY
+
+
+def _stepper(args):
+    from mmir_description.params import load_robot
+    from mmir_sim.model import ModelParameters, ModelStepper
+
+    robot = load_robot(args.robot)
+    params = ModelParameters.load(args.robot, args.surface)
+    return ModelStepper(params, imu_lever_arm_m=tuple(robot.imu.xyz_m[:2]))
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the emulator until SIGINT or SIGTERM; exit code 2 on a bad option or key."""
+    args = build_parser().parse_args(strip_ros_args(sys.argv[1:] if argv is None else argv))
+    try:
+        loopback = args.pty or is_loopback_host(args.udp_host)
+        psk = _load_key(args, loopback)
+        stepper = _stepper(args)
+        endpoint = PtyEndpoint() if args.pty else UdpEndpoint(args.udp_host, args.udp_port)
+        emulator = Emulator(args, psk, endpoint, stepper)
+    except (ValueError, OSError) as err:  # PskError, ParameterError, bad fault settings
+        print(f'mcu_emulator: {err}', file=sys.stderr, flush=True)
+        return 2
+    if args.pty:
+        print(f'mcu_emulator: serial on {endpoint.slave_path}', flush=True)
+    else:
+        print(f'mcu_emulator: listening on {endpoint.description}', flush=True)
+
+    def stop(signum, frame):
+        emulator.running = False
+
+    signal.signal(signal.SIGINT, stop)
+    signal.signal(signal.SIGTERM, stop)
+    try:
+        emulator.run()
+    finally:
+        now = time.monotonic()
+        emulator.write_report(now)
+        summary = emulator.report(now)
+        print(
+            'mcu_emulator: injected MCU->PC',
+            json.dumps(summary['injected_tx']),
+            'PC->MCU',
+            json.dumps(summary['injected_rx']),
+            flush=True,
+        )
+        endpoint.close()
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

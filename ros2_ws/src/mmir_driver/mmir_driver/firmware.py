@@ -1,0 +1,274 @@
+"""The robot firmware's behaviour around the dynamic model, for the MCU emulator (no ROS, no I/O).
+
+:class:`EmulatedFirmware` follows the MCU rules of docs/protocol.md §2: no
+session and a stopped crank at boot, a new session on each accepted HELLO,
+the failsafe (crank stopped ``failsafe_timeout_ms`` after the last accepted
+HEARTBEAT, GAIT_COMMAND or CONFIG, restarted only by a new GAIT_COMMAND with
+enable = 1), telemetry from the 200 Hz IMU, camera stills in chunks sent
+between telemetry frames. Time is passed in (``now_s``, monotonic seconds).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections import deque
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .protocol import (
+    FAILSAFE_TIMEOUT_S,
+    Codec,
+    Config,
+    FaultFlags,
+    GaitCommand,
+    Hello,
+    ImageEncoding,
+    Received,
+    Role,
+    Telemetry,
+    split_still,
+)
+from .protocol.messages import MAX_CRANK_ANGLE_RAD
+
+IMU_RATE_HZ = 200
+IMU_PERIOD_S = 1.0 / IMU_RATE_HZ
+BATTERY_LOW_V = 6.8
+BATTERY_CRITICAL_V = 6.4
+DEFAULT_MAG_FIELD_T = (2.1e-5, 0.0, -4.3e-5)  # odom frame: x to magnetic north, z up
+TWO_PI = 2.0 * math.pi
+
+
+@dataclass
+class FirmwareCounters:
+    """What the emulated firmware did since it was created (across reboots)."""
+
+    sessions: int = 0  # HELLOs accepted
+    failsafe_stops: int = 0  # times the failsafe stopped a running crank
+    commands_accepted: int = 0  # GAIT_COMMAND frames accepted
+    telemetry_sent: int = 0
+    chunks_sent: int = 0
+    stills_sent: int = 0
+    overruns: int = 0  # 200 Hz sample slots skipped because the emulator ran late
+    reboots: int = 0
+    failsafe_delays_s: list[float] = field(default_factory=list)
+    # time from the last accepted PC frame to each failsafe stop, s
+
+
+class SyntheticCamera:
+    """VGA GRAY8 stills: a gradient with a bar that moves with the image number."""
+
+    def __init__(self, width_px: int = 640, height_px: int = 480):
+        self.width_px = width_px
+        self.height_px = height_px
+        self._base = np.add.outer(np.arange(height_px) // 2, np.arange(width_px) // 3) % 256
+
+    def capture(self, image_id: int) -> bytes:
+        """The encoded still number ``image_id``."""
+        image = self._base.astype(np.uint8)
+        column = (image_id * 40) % self.width_px
+        image[:, column : column + 20] = 255
+        return image.tobytes()
+
+
+class EmulatedFirmware:
+    """One emulated MCU: its codec, failsafe, the model as the robot, telemetry and stills.
+
+    ``stepper``: a ``mmir_sim.model.ModelStepper`` (advanced one IMU sample at a time).
+    ``mag_field_t``: Earth's field in the odom frame (x, y, z), T.
+    ``chunks_per_slot``: camera chunks sent at most after each telemetry frame.
+    """
+
+    def __init__(
+        self,
+        psk: bytes,
+        stepper,
+        *,
+        now_s: float,
+        mag_field_t: tuple[float, float, float] = DEFAULT_MAG_FIELD_T,
+        battery_v: float = 7.4,
+        camera: SyntheticCamera | None = None,
+        chunks_per_slot: int = 4,
+        rng: Callable[[int], bytes] = os.urandom,
+    ):
+        self.stepper = stepper
+        self.mag_field_t = tuple(float(v) for v in mag_field_t)
+        self.battery_v = float(battery_v)
+        self.camera = camera or SyntheticCamera()
+        self.chunks_per_slot = chunks_per_slot
+        self.counters = FirmwareCounters()
+        self.sample = None  # the latest ModelSample
+        self._psk = psk
+        self._rng = rng
+        self._boot(now_s)
+
+    # ------------------------------------------------------------------ lifecycle
+
+    def _boot(self, now_s: float):
+        self._boot_s = now_s
+        self._now_s = now_s
+        self.codec = Codec(self._psk, Role.MCU, clock_us=self._clock_us, rng=self._rng)
+        self.config = Config(200, 250, 0)
+        self.crank_hz = 0.0  # commanded crank frequency being applied
+        self.theta_rad = self.sample.theta if self.sample is not None else 0.0
+        self.running = False  # crank enabled by an accepted command
+        self.faults = FaultFlags(0)
+        self._last_valid_s: float | None = None
+        self._ack_seq = 0
+        self._next_slot_s = now_s + IMU_PERIOD_S
+        self._next_telemetry_s = now_s
+        self._next_still_s = math.inf
+        self._image_id = 0
+        self._chunks: deque = deque()
+        self._chunk_timestamp_us = 0
+
+    def reboot(self, now_s: float):
+        """Power-cycle: session, commands and counters of the codec forgotten, crank stopped."""
+        self.counters.reboots += 1
+        self._boot(now_s)
+
+    def _clock_us(self) -> int:
+        return int((self._now_s - self._boot_s) * 1e6)
+
+    # ------------------------------------------------------------------ inputs
+
+    def receive(self, frame: bytes, now_s: float) -> tuple[list[bytes], bool]:
+        """Handle one frame from the PC; return (frames to send, whether it was a new HELLO)."""
+        self._now_s = now_s
+        result = self.codec.decode(frame)
+        if not isinstance(result, Received):
+            return [], False
+        message = result.message
+        self._ack_seq = result.header.seq
+        if isinstance(message, Hello):
+            self._stop()
+            answer = self.codec.answer_hello(message)
+            if self.codec.session_version is not None:
+                self.counters.sessions += 1
+                self._session_started(now_s)
+            return [answer], True
+        self._last_valid_s = now_s
+        if isinstance(message, GaitCommand):
+            self.counters.commands_accepted += 1
+            self.theta_rad = message.theta_rad
+            if message.enable and not self.faults & FaultFlags.BATTERY_CRITICAL:
+                self.crank_hz = message.crank_hz
+                self.running = True
+                self.faults &= ~FaultFlags.FAILSAFE_STOP
+            else:
+                self._stop()
+        elif isinstance(message, Config):
+            self._apply_config(message, now_s)
+        return [], False
+
+    def _session_started(self, now_s: float):
+        self._last_valid_s = now_s
+        self._ack_seq = 0
+        self.faults &= ~FaultFlags.FAILSAFE_STOP
+        self._next_telemetry_s = now_s
+        self._chunks.clear()
+        self._apply_config(Config(200, 250, 0), now_s)
+
+    def _apply_config(self, config: Config, now_s: float):
+        if config.camera_period_ms != self.config.camera_period_ms:
+            self._next_still_s = now_s if config.camera_period_ms else math.inf
+        self.config = config
+
+    def _stop(self):
+        self.running = False
+        self.crank_hz = 0.0
+
+    # ------------------------------------------------------------------ time
+
+    def next_deadline_s(self) -> float:
+        """When ``step`` next has a sample slot to process."""
+        return self._next_slot_s
+
+    def step(self, now_s: float) -> list[bytes]:
+        """Process every 200 Hz sample slot due by ``now_s``; return the frames to send."""
+        self._now_s = now_s
+        due = int((now_s - self._next_slot_s) // IMU_PERIOD_S) + 1
+        if due <= 0:
+            return []
+        if due > 1:  # running late: integrate the missed slots at once, flag the overrun
+            self.counters.overruns += due - 1
+            self.faults |= FaultFlags.TELEMETRY_OVERRUN
+        slot_s = self._next_slot_s + (due - 1) * IMU_PERIOD_S
+        self._next_slot_s = slot_s + IMU_PERIOD_S
+        self._check_failsafe(slot_s - due * IMU_PERIOD_S, slot_s)
+        self.sample = self.stepper.advance(due * IMU_PERIOD_S, self.crank_hz, self.theta_rad)
+        if self.codec.session_version is None:
+            return []
+        frames = []
+        if slot_s >= self._next_telemetry_s:
+            self._next_telemetry_s += 1.0 / self.config.telemetry_hz
+            if self._next_telemetry_s < slot_s:
+                self._next_telemetry_s = slot_s + 1.0 / self.config.telemetry_hz
+            frames.append(self._telemetry(slot_s))
+            self.faults &= ~FaultFlags.TELEMETRY_OVERRUN
+        frames.extend(self._camera(slot_s))
+        return frames
+
+    def _check_failsafe(self, start_s: float, end_s: float):
+        """Stop the crank for the interval [start_s, end_s] if it would pass the failsafe time."""
+        if self.battery_v < BATTERY_CRITICAL_V:
+            self.faults |= FaultFlags.BATTERY_CRITICAL
+            self._stop()
+        if self._last_valid_s is None:
+            return
+        timeout_s = min(self.config.failsafe_timeout_ms * 1e-3, FAILSAFE_TIMEOUT_S)
+        if end_s - self._last_valid_s > timeout_s and not self.faults & FaultFlags.FAILSAFE_STOP:
+            self.faults |= FaultFlags.FAILSAFE_STOP
+            if self.running:
+                self.counters.failsafe_stops += 1
+                self.counters.failsafe_delays_s.append(max(start_s - self._last_valid_s, 0.0))
+            self._stop()
+
+    def _telemetry(self, slot_s: float) -> bytes:
+        sample = self.sample
+        phi = float(sample.poses[2])
+        fx, fy, fz = self.mag_field_t
+        cos, sin = math.cos(phi), math.sin(phi)
+        faults = self.faults
+        if self.battery_v < BATTERY_LOW_V:
+            faults |= FaultFlags.BATTERY_LOW
+        telemetry = Telemetry(
+            tuple(float(v) for v in sample.specific_force),
+            tuple(float(v) for v in sample.angular_rate),
+            (cos * fx + sin * fy, -sin * fx + cos * fy, fz),
+            min(sample.crank_angle % TWO_PI, MAX_CRANK_ANGLE_RAD),
+            max(-math.pi, min(math.pi, sample.theta)),
+            self.battery_v,
+            faults,
+            self._ack_seq,
+        )
+        self.counters.telemetry_sent += 1
+        timestamp_us = int((slot_s - self._boot_s) * 1e6)
+        return self.codec.encode(telemetry, timestamp_us=timestamp_us)
+
+    def _camera(self, slot_s: float) -> list[bytes]:
+        if not self._chunks and slot_s >= self._next_still_s:
+            self._next_still_s += self.config.camera_period_ms * 1e-3
+            if self._next_still_s < slot_s:
+                self._next_still_s = slot_s + self.config.camera_period_ms * 1e-3
+            data = self.camera.capture(self._image_id)
+            self._chunks.extend(
+                split_still(
+                    self._image_id,
+                    self.camera.width_px,
+                    self.camera.height_px,
+                    ImageEncoding.GRAY8,
+                    data,
+                )
+            )
+            self._chunk_timestamp_us = int((slot_s - self._boot_s) * 1e6)
+            self._image_id = (self._image_id + 1) & 0xFFFF
+            self.counters.stills_sent += 1
+        frames = []
+        for _ in range(min(self.chunks_per_slot, len(self._chunks))):
+            chunk = self._chunks.popleft()
+            frames.append(self.codec.encode(chunk, timestamp_us=self._chunk_timestamp_us))
+            self.counters.chunks_sent += 1
+        return frames
