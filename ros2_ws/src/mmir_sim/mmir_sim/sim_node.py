@@ -1,0 +1,268 @@
+"""The MMIR simulator node: the dynamic model in real time, publishing what the sensors would.
+
+Subscribes gait_command (mmir_msgs/GaitCommand) and cmd_vel (geometry_msgs/Twist, or
+TwistStamped with cmd_vel_stamped); publishes the standard backend topics through
+:class:`mmir_sim.robot_topics.RobotTopics` (the hardware driver publishes the same),
+plus ground_truth/module_poses and, with use_sim_time, /clock. Parameters:
+:mod:`mmir_sim.sim_settings` and README.md.
+
+Timing: simulated time follows the wall clock (times real_time_factor), not the
+timer's callbacks. Each callback runs every IMU sample that has come due since the
+last, so a late callback is caught up in bounded steps; a lag beyond max_catch_up_s
+(a stall of the machine) is skipped, simulated time pausing, and reported. Without
+use_sim_time each sample is stamped with the wall time it was due; with use_sim_time
+with its simulated time, which /clock also carries.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+
+import numpy as np
+import rclpy
+from geometry_msgs.msg import Twist, TwistStamped
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.clock import Clock, ClockType
+from rclpy.exceptions import ParameterException
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rosgraph_msgs.msg import Clock as ClockMsg
+
+from mmir_msgs.msg import GaitCommand, GaitState, ModulePoses
+
+from .camera_stub import FloorCamera
+from .commanding import CommandMapper
+from .model import ModelStepper, layout
+from .model.slider_crank import extension
+from .robot_topics import CrankOdometry, ImuNoise, RobotFrames, RobotTopics, time_from_ns
+from .sensors import ImuNoiseSpec, InertialSensor, Magnetometer, rotation_from_rpy
+from .sim_settings import NO_DEFAULT_STRINGS, PARAMETERS, SettingsError, validate
+
+
+class RateDivider:
+    """Says which samples fall due for a slower topic (rate_hz <= the sample rate)."""
+
+    def __init__(self, rate_hz: float):
+        self.period_s = 1.0 / rate_hz if rate_hz > 0.0 else math.inf
+        self._next = 0.0
+
+    def due(self, t_s: float) -> bool:
+        """True at the first sample at or after each period boundary."""
+        if t_s + 1e-9 < self._next:
+            return False
+        self._next = max(self._next + self.period_s, t_s)
+        return True
+
+
+def contact_state(modes: np.ndarray, module: int) -> int:
+    """GaitState contact code of one module (0 electronics, 1 motor) from the model's modes."""
+    longitudinal, transverse = modes[2 * module], modes[2 * module + 1]
+    if longitudinal == layout.SLIDE_POS:
+        return GaitState.SLIP_FORWARD
+    if longitudinal == layout.SLIDE_NEG:
+        return GaitState.SLIP_BACKWARD
+    if transverse != layout.STICK:
+        return GaitState.SLIP_SIDEWAYS
+    return GaitState.STICK
+
+
+class SimNode(Node):
+    """Runs ModelStepper against the wall clock and publishes the robot's topics."""
+
+    def __init__(self):
+        super().__init__('sim_node')
+        settings = validate(self._declare_parameters())
+        self.settings = settings
+        v = settings.values
+        robot = settings.robot
+        self.use_sim_time = bool(self.get_parameter('use_sim_time').value)
+        self.rtf = v['real_time_factor']
+        self.dt = 1.0 / v['imu_rate_hz']
+        self.frames = RobotFrames(v['odom_frame_id'], v['base_frame_id'], v['imu_frame_id'],
+                                  v['camera_frame_id'])
+
+        self.mapper = CommandMapper(settings.model, settings.effects, self._report_command)
+        yaw0 = v['initial_yaw_rad']
+        ext0 = float(extension(0.0, settings.model.crank_radius_m,
+                               settings.model.coupler_length_m))
+        motor_pose = (v['initial_x_m'] - ext0 * math.cos(yaw0),
+                      v['initial_y_m'] - ext0 * math.sin(yaw0), yaw0)
+        self.stepper = ModelStepper(settings.model, settings.effects, initial_pose=motor_pose,
+                                    imu_lever_arm_m=robot.imu.xyz_m[:2])
+
+        rng = np.random.default_rng(v['imu_seed'])
+        rate = v['imu_rate_hz']
+        mount = robot.imu.rpy_rad
+        self.accel = InertialSensor(ImuNoiseSpec(v['accel_noise_density'], tuple(v['accel_bias']),
+                                                 v['accel_bias_random_walk']), rate, mount, rng)
+        self.gyro = InertialSensor(ImuNoiseSpec(v['gyro_noise_density'], tuple(v['gyro_bias']),
+                                                v['gyro_bias_random_walk']), rate, mount, rng)
+        self.mag = Magnetometer(v['mag_field'], v['mag_hard_iron'], v['mag_noise'], mount, rng)
+        self._imu_to_body = rotation_from_rpy(*mount)
+        noise = ImuNoise(self.accel.variance, self.gyro.variance, self.mag.variance)
+        self.topics = RobotTopics(self, self.frames, noise, publish_tf=v['publish_tf'])
+        self.odometry = CrankOdometry(self.mapper.speed_map.frequencies_hz,
+                                      self.mapper.speed_map.speeds_m_s,
+                                      v['odom_distance_stddev_fraction'], self.gyro.variance,
+                                      (v['initial_x_m'], v['initial_y_m'], yaw0))
+        self.camera = FloorCamera(robot.camera.width_px, robot.camera.height_px,
+                                  math.radians(robot.camera.horizontal_fov_deg),
+                                  robot.camera.xyz_m, robot.camera.rpy_rad)
+        self.camera_fov = math.radians(robot.camera.horizontal_fov_deg)
+        self.ground_truth = self.create_publisher(ModulePoses, 'ground_truth/module_poses', 10)
+        self.clock_pub = self.create_publisher(ClockMsg, '/clock', 10) if self.use_sim_time \
+            else None
+        self._dividers = {name: RateDivider(v[f'{name}_rate_hz'])
+                          for name in ('mag', 'state', 'ground_truth', 'camera')}
+
+        self.crank_hz = 0.0
+        self.theta_cmd = 0.0
+        self._last_command = None  # monotonic time of the last valid command
+        self._timed_out = True
+        self._skipped_s = 0.0
+        self.create_subscription(GaitCommand, 'gait_command', self._on_gait_command, 10)
+        twist_type = TwistStamped if v['cmd_vel_stamped'] else Twist
+        self.create_subscription(twist_type, 'cmd_vel', self._on_cmd_vel, 10)
+
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self._mono0 = time.monotonic()
+        self._system0_ns = time.time_ns()
+        self._wall_origin = None
+        self._sim_origin = 0.0
+        self.create_timer(self.dt / self.rtf, self._on_timer, clock=steady)
+        self.get_logger().info(
+            f"ready: {robot.name} on {settings.model.surface}, effects "
+            f"[{', '.join(map(repr, settings.effects))}], IMU {rate:g} Hz, real-time factor "
+            f"{self.rtf:g}, {'sim' if self.use_sim_time else 'wall'} time stamps")
+
+    def _declare_parameters(self) -> dict:
+        values = {}
+        for spec in PARAMETERS:
+            text = spec.description + (f' [{spec.unit}]' if spec.unit else '')
+            descriptor = ParameterDescriptor(description=text)
+            default = Parameter.Type.STRING_ARRAY if spec.default == NO_DEFAULT_STRINGS \
+                else spec.default
+            values[spec.name] = self.declare_parameter(spec.name, default, descriptor).value
+        return values
+
+    # ------------------------------------------------------------------ commands
+
+    def _report_command(self, key: str, text: str) -> None:
+        self.get_logger().warning(text)
+
+    def _accept(self, command: tuple[float, float] | None) -> None:
+        if command is None:
+            return
+        self.crank_hz, self.theta_cmd = command
+        self._last_command = time.monotonic()
+        if self._timed_out:
+            self._timed_out = False
+
+    def _on_gait_command(self, msg: GaitCommand) -> None:
+        self._accept(self.mapper.gait(msg.crank_hz, msg.theta_rad, msg.enable, self.theta_cmd))
+
+    def _on_cmd_vel(self, msg) -> None:
+        twist = msg.twist if isinstance(msg, TwistStamped) else msg
+        self._accept(self.mapper.velocity(twist.linear.x, twist.angular.z))
+
+    def _check_timeout(self, now: float) -> None:
+        if self._timed_out or self._last_command is None:
+            return
+        if now - self._last_command > self.settings.values['command_timeout_s']:
+            self._timed_out = True
+            if self.crank_hz > 0.0:
+                self.get_logger().warning(
+                    f"no command for {self.settings.values['command_timeout_s']:g} s: crank "
+                    'stopped, servo holding')
+            self.crank_hz = 0.0
+
+    # ------------------------------------------------------------------ time stepping
+
+    def _stamp_ns(self, t_s: float) -> int:
+        """Stamp of the sample at simulated time t_s (see the module docstring)."""
+        if self.use_sim_time:
+            return round(t_s * 1e9)
+        wall = (self._wall_origin - self._mono0) + (t_s - self._sim_origin) / self.rtf
+        return self._system0_ns + round(wall * 1e9)
+
+    def _on_timer(self) -> None:
+        now = time.monotonic()
+        if self._wall_origin is None:  # simulated time starts with the first callback
+            self._wall_origin = now - self.dt / self.rtf
+        self._check_timeout(now)
+        target = self._sim_origin + (now - self._wall_origin) * self.rtf
+        lag = target - self.stepper.t
+        if lag > self.settings.values['max_catch_up_s']:
+            skipped = lag - self.dt
+            self._skipped_s += skipped
+            self.get_logger().warning(
+                f'fell {lag:.3f} s behind real time (machine stalled?): skipped '
+                f'{skipped:.3f} s of simulated time ({self._skipped_s:.3f} s in total)',
+                throttle_duration_sec=5.0)
+            self._sim_origin = self.stepper.t
+            self._wall_origin = now - self.dt / self.rtf
+            target = self.stepper.t + self.dt
+        while self.stepper.t + self.dt <= target + 1e-9:
+            self._step()
+
+    def _step(self) -> None:
+        sample = self.stepper.advance(self.dt, self.crank_hz, self.theta_cmd)
+        t = sample.t
+        stamp = self._stamp_ns(t)
+        if self.clock_pub is not None:
+            self.clock_pub.publish(ClockMsg(clock=time_from_ns(stamp)))
+        gyro = self.gyro.measure(sample.angular_rate)
+        self.topics.publish_imu(stamp, self.accel.measure(sample.specific_force), gyro)
+        self.odometry.update(self.dt, sample.crank_angle, float((self._imu_to_body @ gyro)[2]))
+        poses = sample.poses
+        if self._dividers['mag'].due(t):
+            self.topics.publish_mag(stamp, self.mag.measure(poses[2]))
+        if self._dividers['state'].due(t):
+            self.topics.publish_odometry(stamp, self.odometry.estimate())
+            self.topics.publish_joints(stamp, sample.slider_extension_m, sample.theta,
+                                       sample.crank_angle, sample.crank_rate)
+            self.topics.publish_gait_state(
+                stamp, crank_angle_rad=sample.crank_angle,
+                crank_hz=sample.crank_rate / (2.0 * math.pi),
+                slider_extension_m=sample.slider_extension_m, servo_angle_rad=sample.theta,
+                theta_cmd_rad=self.theta_cmd,
+                contacts=(contact_state(sample.modes, 0), contact_state(sample.modes, 1)),
+                friction_force_n=(sample.friction_n[layout.CONTACT_1L],
+                                  sample.friction_n[layout.CONTACT_2L]))
+        if self._dividers['ground_truth'].due(t):
+            msg = ModulePoses()
+            msg.header.stamp = time_from_ns(stamp)
+            msg.header.frame_id = self.frames.odom
+            msg.x1, msg.y1, msg.phi1, msg.x2, msg.y2, msg.phi2 = (float(p) for p in poses)
+            msg.crank_hz = float(self.crank_hz)
+            msg.theta_cmd_rad = float(self.theta_cmd)
+            self.ground_truth.publish(msg)
+        if self._dividers['camera'].due(t):
+            self.topics.publish_camera(stamp, self.camera.render(poses[0], poses[1], poses[2]),
+                                       self.camera_fov)
+
+
+def main(args=None) -> int:
+    """Run the simulator node; a bad parameter exits 2 after one line on stderr."""
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = SimNode()
+        rclpy.spin(node)
+    except (SettingsError, ParameterException) as error:
+        print(f'sim_node: error: {error}', file=sys.stderr)
+        return 2
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
