@@ -35,6 +35,7 @@ setup(
     entry_points={
         'console_scripts': [
             'mmir-model = mmir_sim.cli:main',
+            'paper_check = mmir_sim.paper_check:main',
             'sim_node = mmir_sim.sim_node:main',
         ],
     },

@@ -17,8 +17,11 @@ modules:
     width_m: 0.044
     height_m: 0.044
 slider_crank:
-  crank_radius_m: 0.012     # 24 mm stroke as in Fig. 6
-  coupler_length_m: 0.040   # same stand-in geometry as V2
+  # Table II's V1 column (12.5 mm/s on carpet at 1 Hz, "less than half" of
+  # the module speed in Fig. 6) implies about 12.5 mm of travel per cycle,
+  # half the 24 mm stroke quoted for Fig. 6: modelled as a 6.25 mm crank.
+  crank_radius_m: 0.00625
+  coupler_length_m: 0.044   # same stand-in coupler as V2
   max_crank_hz: 1.0         # Fig. 6 runs at 1 Hz, the actuator's limit
 # No crank motor: V1's linear actuator (20 mm stroke, 35 N, 25 mm/s no load)
 # is driven as a prescribed stroke, so the motor torque-speed effect does

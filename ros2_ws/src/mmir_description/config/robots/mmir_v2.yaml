@@ -19,10 +19,11 @@ modules:
 slider_crank:
   crank_radius_m: 0.012     # 24 mm stroke (Section 7.2.1.2)
   # Not given in the paper. Chosen by the coupler scan in docs/model.md:
-  # 40 mm reproduces Table II's simulated V2 column best of the lengths that
-  # fit inside a 100 mm module, and it is the value the independent
-  # simulator of the dev set uses.
-  coupler_length_m: 0.040
+  # with one geometry for all six surfaces, 43-46 mm is the only window in
+  # which Table II's simulated V2 column is matched within 20 % everywhere
+  # (and within 10 % on tiles, polished wood and carpet); 44 mm sits in its
+  # middle, and fits in a 100 mm module. Trajectory files may override it.
+  coupler_length_m: 0.044
   max_crank_hz: 6.0         # maximum oscillation frequency (Section 7.2.2)
 dc_motor:
   stall_torque_N_m: 0.176   # 176 N mm (Section 4.2)

@@ -22,9 +22,11 @@ the body that is stuck (if body 1 sticks, body 2 is placed from the
 constraint; otherwise body 1 is), so a stuck module does not move at all.
 
 Events. A step in which a contact changes mode (sticks, breaks free, or
-reverses) is redone as two steps split at the estimated switching time, found
-by linear interpolation of the switching quantity (sliding speed, or stick
-force against its limit). Without this, each event costs an O(h) velocity
+reverses) is redone as two steps split at the switching time: the longest
+sub-step after which no contact has changed mode, found by bisection started
+from a linear interpolation of the switching quantity (sliding speed, or stick
+force against its limit). The rest of the step is searched the same way for
+a further event, up to MAX_EVENTS per step. Without this, each event costs an O(h) velocity
 error that lasts the whole next sliding phase; with it the average velocity
 converges about quadratically in h.
 """
@@ -51,6 +53,8 @@ FORCE = 19        # 4 values: contact friction forces over the step (N)
 N_STATE = 23
 
 EVENT_MARGIN = 0.02   # events closer than this fraction to a step end are not split
+MAX_EVENTS = 3        # events located within one step
+BISECTIONS = 5        # sub-steps tried to locate each event
 
 
 @njit(cache=True, inline="always")
@@ -281,6 +285,7 @@ def integrate(p, fr, cmd_t, cmd_hz, cmd_theta, h, n_out, n_sub, state0, modes0, 
     scratch = _scratch(N_VELOCITIES, m)
     s = state0.copy()
     s_mid = np.zeros(N_STATE)
+    s_lo = np.zeros(N_STATE)
     s_new = np.zeros(N_STATE)
     modes = modes0.copy()
     modes_mid = np.zeros(m, np.int8)
@@ -293,15 +298,35 @@ def integrate(p, fr, cmd_t, cmd_hz, cmd_theta, h, n_out, n_sub, state0, modes0, 
     for k in range(1, n_out):
         for _ in range(n_sub):
             t = t0 + steps_done * h
-            tries, fraction = _step(p, fr, cmd_t, cmd_hz, cmd_theta, hints, t, h, s, modes,
-                                    s_new, modes_new, scratch)
-            if EVENT_MARGIN < fraction < 1.0 - EVENT_MARGIN:
-                h1 = fraction * h
-                tries, _ = _step(p, fr, cmd_t, cmd_hz, cmd_theta, hints, t, h1, s, modes,
-                                 s_mid, modes_mid, scratch)
-                tries, _ = _step(p, fr, cmd_t, cmd_hz, cmd_theta, hints, t + h1, h - h1,
-                                 s_mid, modes_mid, s_new, modes_new, scratch)
-            max_tries = max(max_tries, tries)
+            remaining = h
+            for _event in range(MAX_EVENTS):
+                tries, fraction = _step(p, fr, cmd_t, cmd_hz, cmd_theta, hints, t, remaining,
+                                        s, modes, s_new, modes_new, scratch)
+                max_tries = max(max_tries, tries)
+                if fraction >= 1.0 - EVENT_MARGIN:
+                    break
+                # Locate the event: the longest sub-step after which every contact is
+                # still in its old mode, by bisection from the interpolated estimate.
+                lo = 0.0
+                hi = 1.0
+                alpha = min(max(fraction, EVENT_MARGIN), 1.0 - EVENT_MARGIN)
+                for _ in range(BISECTIONS):
+                    _step(p, fr, cmd_t, cmd_hz, cmd_theta, hints, t, alpha * remaining, s,
+                          modes, s_mid, modes_mid, scratch)
+                    same = True
+                    for j in range(m):
+                        same = same and modes_mid[j] == modes[j]
+                    if same:
+                        lo = alpha
+                        s_lo[:] = s_mid
+                    else:
+                        hi = alpha
+                    alpha = 0.5 * (lo + hi)
+                if lo < EVENT_MARGIN:
+                    break
+                s[:] = s_lo
+                t += lo * remaining
+                remaining -= lo * remaining
             s[:] = s_new
             modes[:] = modes_new
             steps_done += 1
