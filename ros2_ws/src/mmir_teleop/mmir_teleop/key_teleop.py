@@ -89,7 +89,7 @@ class KeyTeleopNode(Node):
         limits, notes = wanted.clamped_to(robot.slider_crank.max_crank_hz, robot.max_theta_rad)
         for note in notes:
             self.get_logger().warning(note)
-        self._notice = '; '.join(notes)
+        self._param_notes = '; '.join(notes)  # shown for the whole run
         self._held = HeldCommand(limits, deadman_s, clock())
 
         self._twist_map = None
@@ -203,7 +203,7 @@ class KeyTeleopNode(Node):
             publish_rate_hz=self._rate_hz, cmd_vel=self._cmd_vel_type,
             seconds_to_deadman=self._held.seconds_to_deadman(now),
             deadman_s=self._held.deadman_s, observed=self.observed, now_s=now,
-            notice=self._notice)))
+            notice='   '.join(text for text in (self._notice, self._param_notes) if text))))
 
     def publish_command(self) -> None:
         """Publish the current command (a stop after quitting or a dead-man trip)."""
