@@ -15,11 +15,17 @@ import sys
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.optimize import brentq
 
 from mmir_description.params import load_surface
 
-from .model import (CommandSchedule, ModelParameters, average_forward_velocity,
-                    peak_module_speed, simulate)
+from .model import (
+    CommandSchedule,
+    ModelParameters,
+    average_forward_velocity,
+    peak_module_speed,
+    simulate,
+)
 from .model import layout as L
 
 SURFACES = ('anodized_aluminum', 'floor_tiles', 'polished_wood', 'composite_wood',
@@ -154,10 +160,28 @@ def turning(theta_deg: float, surface: str = 'carpet', crank_hz: float = 6.0,
 
 
 def quasi_static_bounds(surface: str = 'carpet') -> tuple[float, float]:
-    """Section 5's per-stroke left-turn bounds (deg): expansion theta < atan(muT/muF),
-    contraction theta > atan(muT/muB)."""
+    """Section 5's per-stroke left-turn bounds (deg).
+
+    The expansion stroke turns left while theta < atan(mu_T/mu_F), the
+    contraction stroke while theta > atan(mu_T/mu_B) (equal masses).
+    """
     mu = load_surface(surface).static
     return math.degrees(math.atan(mu.T / mu.F)), math.degrees(math.atan(mu.T / mu.B))
+
+
+def model_bounds(surface: str = 'carpet') -> tuple[float, float]:
+    """The model's angles (deg) at which each stroke's yaw changes sign.
+
+    The same quantities as quasi_static_bounds, found by root finding on the
+    simulated yaw per stroke, bracketed around the quasi-static values.
+    """
+    expansion_qs, contraction_qs = quasi_static_bounds(surface)
+
+    def root(key, guess):
+        def yaw(theta):
+            return turning(theta, surface, duration_s=4.0)[key]
+        return brentq(yaw, 2.0, min(guess + 25.0, 89.0), xtol=0.05)
+    return root('yaw_expansion_deg', expansion_qs), root('yaw_contraction_deg', contraction_qs)
 
 
 def slip_figures(crank_hz: float, surface: str = 'carpet', duration_s: float = 6.0,
@@ -189,8 +213,8 @@ def _fmt(value: float, digits: int = 1) -> str:
 
 
 def _speed_table(rows: list[SpeedRow]) -> list[str]:
-    lines = ['| surface | model (mm/s) | paper sim (mm/s) | model vs paper sim | paper exp (mm/s) |',
-             '|---|---|---|---|---|']
+    lines = ['| surface | model (mm/s) | paper sim (mm/s) | model vs paper sim '
+             '| paper exp (mm/s) |', '|---|---|---|---|---|']
     for r in rows:
         err = r.error_percent
         lines.append(f'| {r.surface} | {r.model_mm_s:.1f} | {r.paper_sim_mm_s:.1f} | '
@@ -243,13 +267,14 @@ def build_report(duration_s: float = 10.0) -> str:
         turn = turning(theta)
         k = turn['curvature_per_m']
         radius = '-' if abs(k) < 1e-6 else f'{1.0 / k:.3f}'
-        out.append(f'| {theta:+.0f} | {k:+.3f} | {radius} | {turn["path_speed_m_s"] * 1000:.1f} |')
+        speed = turn['path_speed_m_s'] * 1000
+        out.append(f'| {theta:+.0f} | {k:+.3f} | {radius} | {speed:.1f} |')
     out += ['', f'Section 5 (quasi-static, equal masses): the expansion stroke turns left while '
             f'theta < atan(mu_T/mu_F) = {expansion_bound:.1f} deg, the contraction stroke while '
             f'theta > atan(mu_T/mu_B) = {contraction_bound:.1f} deg. The model\'s yaw per stroke '
             '(beyond 45 deg the servo could not go; the analysis lifts that limit):', '',
-            '| theta (deg) | yaw per expansion (deg) | Section 5 says | yaw per contraction (deg) '
-            '| Section 5 says |', '|---|---|---|---|---|']
+            '| theta (deg) | yaw per expansion (deg) | Section 5 says '
+            '| yaw per contraction (deg) | Section 5 says |', '|---|---|---|---|---|']
     for theta in (contraction_bound - 8.0, contraction_bound + 8.0, expansion_bound - 8.0,
                   expansion_bound + 8.0):
         turn = turning(theta)
@@ -257,9 +282,17 @@ def build_report(duration_s: float = 10.0) -> str:
         con_left = 'left' if theta > contraction_bound else 'right'
         out.append(f'| {theta:.1f} | {turn["yaw_expansion_deg"]:+.3f} | {exp_left} | '
                    f'{turn["yaw_contraction_deg"]:+.3f} | {con_left} |')
+    model_expansion, model_contraction = model_bounds('carpet')
+    out += ['', f'In the model the expansion stroke stops turning left at theta = '
+            f'{model_expansion:.1f} deg ({model_expansion - expansion_bound:+.1f} deg from '
+            f'Section 5) and the contraction stroke starts turning left at theta = '
+            f'{model_contraction:.1f} deg ({model_contraction - contraction_bound:+.1f} deg). '
+            'Section 5 balances limiting friction forces on a sliding and an anchored module; '
+            'the model resolves stick, slip and inertia through each stroke.']
     out += ['', '## Module speeds and slip on carpet (Figs. 7, 8)', '',
-            '| crank (Hz) | peak module speed (mm/s) | paper (mm/s) | electronics slip (% of peak) '
-            '| paper | motor slip | paper |', '|---|---|---|---|---|---|---|']
+            '| crank (Hz) | peak module speed (mm/s) | paper (mm/s) '
+            '| electronics slip (% of peak) | paper | motor slip | paper |',
+            '|---|---|---|---|---|---|---|']
     for hz in (2.0, 6.0):
         fig = slip_figures(hz)
         paper_e, paper_m = PAPER_SLIP_PERCENT[hz]
