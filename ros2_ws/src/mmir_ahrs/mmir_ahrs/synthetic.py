@@ -1,0 +1,63 @@
+"""A cheap 9-axis IMU's readings from a planar trajectory's ideal signals (offline tests, bench).
+
+Ideal specific force and angular rate (IMU frame) come from the dynamic model
+(mmir_sim.model.imu_signals or ModelStepper); this adds what a cheap MEMS IMU adds (white
+noise, a constant gyro bias) and synthesizes the magnetometer: the Earth field (ENU) seen
+from the module's heading, plus a hard-iron offset and noise.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+def earth_field_enu(strength_t: float = 48e-6, inclination_rad: float = np.radians(64.0),
+                    declination_rad: float = 0.0) -> np.ndarray:
+    """Earth's field in ENU, T.
+
+    It points to magnetic north (east of true north by the declination) and down by the
+    inclination (northern hemisphere).
+    """
+    horizontal = strength_t * np.cos(inclination_rad)
+    return np.array([horizontal * np.sin(declination_rad),
+                     horizontal * np.cos(declination_rad),
+                     -strength_t * np.sin(inclination_rad)])
+
+
+@dataclass(frozen=True)
+class CheapImu:
+    """Noise and errors of the sensor (SI units).
+
+    Per-sample white noise standard deviations, constant gyro bias, magnetometer hard-iron
+    offset and rate.
+    """
+
+    gyro_noise_rad_s: float = 0.003
+    gyro_bias_rad_s: tuple[float, float, float] = (0.0, 0.0, 0.01)
+    accel_noise_m_s2: float = 0.05
+    mag_noise_t: float = 1.0e-6
+    mag_hard_iron_t: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    mag_rate_hz: float = 50.0
+    field_enu_t: tuple[float, float, float] = tuple(earth_field_enu())
+
+    def readings(self, t: np.ndarray, yaw_enu_rad: np.ndarray, specific_force: np.ndarray,
+                 angular_rate: np.ndarray, seed: int = 0):
+        """(accel, gyro, mag_t, mag): IMU samples at t and magnetometer samples at mag_t.
+
+        yaw_enu_rad: the module's true heading in ENU at t (level module, planar model).
+        """
+        rng = np.random.default_rng(seed)
+        t = np.asarray(t, dtype=float)
+        accel = specific_force + rng.normal(0.0, self.accel_noise_m_s2, specific_force.shape)
+        gyro = (angular_rate + np.asarray(self.gyro_bias_rad_s)
+                + rng.normal(0.0, self.gyro_noise_rad_s, angular_rate.shape))
+        mag_t = np.arange(t[0], t[-1], 1.0 / self.mag_rate_hz)
+        yaw = np.interp(mag_t, t, np.unwrap(yaw_enu_rad))
+        field = np.asarray(self.field_enu_t)
+        cos, sin = np.cos(yaw), np.sin(yaw)
+        mag = np.column_stack([cos * field[0] + sin * field[1], -sin * field[0] + cos * field[1],
+                               np.full_like(yaw, field[2])])
+        mag += np.asarray(self.mag_hard_iron_t) + rng.normal(0.0, self.mag_noise_t, mag.shape)
+        return accel, gyro, mag_t, mag
