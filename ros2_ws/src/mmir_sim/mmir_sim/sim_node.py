@@ -53,7 +53,9 @@ class RateDivider:
         """True at the first sample at or after each period boundary."""
         if t_s + 1e-9 < self._next:
             return False
-        self._next = max(self._next + self.period_s, t_s)
+        self._next += self.period_s
+        if self._next <= t_s:  # fell behind: restart the grid from this sample
+            self._next = t_s + self.period_s
         return True
 
 
