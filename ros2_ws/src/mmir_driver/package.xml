@@ -16,6 +16,9 @@
   <exec_depend>mmir_description</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-serial</exec_depend>
+  <exec_depend>python3-pil</exec_depend>
+  <exec_depend>diagnostic_msgs</exec_depend>
+  <exec_depend>mmir_sim</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

@@ -15,7 +15,9 @@ only on loopback or a pseudo-terminal.
 from __future__ import annotations
 
 import argparse
+import concurrent.futures
 import contextlib
+import io
 import json
 import math
 import os
@@ -28,14 +30,18 @@ import time
 import tty
 from pathlib import Path
 
+import numpy as np
+
 from .faults import FaultChannel, FaultSettings
-from .firmware import DEFAULT_MAG_FIELD_T, EmulatedFirmware
+from .firmware import EmulatedFirmware, GrayCamera
 from .keys import TEST_KEY, TEST_KEY_WARNING, PskError, is_loopback_host, key_id, load_psk
-from .protocol import Reason, StreamParser
+from .protocol import ImageEncoding, Reason, StreamParser
 from .transport import RECEIVE_BUFFER_SIZE
 
 REPORT_PERIOD_S = 0.2
 DEFAULT_MCU_PORT = 47600
+DEFAULT_MAG_FIELD_T = (0.0, 2.2e-5, -4.2e-5)  # the sim's default mag_field
+JPEG_QUALITY = 80
 
 
 class UdpEndpoint:
@@ -128,7 +134,14 @@ def build_parser() -> argparse.ArgumentParser:
         nargs=3,
         default=DEFAULT_MAG_FIELD_T,
         metavar=('X', 'Y', 'Z'),
-        help='Earth magnetic field in the odom frame, T',
+        help="Earth's field in odom (ENU: x east, y north, z up), T; as the sim's mag_field",
+    )
+    robot.add_argument('--mag-noise-t', type=float, default=0.0, help='magnetometer noise, T')
+    robot.add_argument(
+        '--camera',
+        choices=('jpeg', 'gray', 'off'),
+        default='jpeg',
+        help='stills: JPEG of the floor seen from the robot (VGA), a small GRAY8 test image',
     )
     robot.add_argument('--battery-v', type=float, default=7.4, help='battery voltage, V')
     faults = parser.add_argument_group('fault injection (both directions)')
@@ -156,7 +169,7 @@ def strip_ros_args(argv: list[str]) -> list[str]:
 class Emulator:
     """The emulator's loop: endpoint <-> fault channels <-> emulated firmware."""
 
-    def __init__(self, args, psk: bytes, endpoint, stepper):
+    def __init__(self, args, psk: bytes, endpoint, stepper, camera, magnetometer):
         self.args = args
         self.endpoint = endpoint
         self.start_s = time.monotonic()
@@ -178,8 +191,9 @@ class Emulator:
             psk,
             stepper,
             now_s=self.start_s,
-            mag_field_t=tuple(args.mag_field_t),
+            magnetometer=magnetometer,
             battery_v=args.battery_v,
+            camera=camera,
         )
         self.reboots = sorted(args.reboot_at_s)
         self.running = True
@@ -277,13 +291,72 @@ def _load_key(args, loopback: bool) -> bytes:
     return TEST_KEY
 
 
-def _stepper(args):
+class JpegFloorCamera:
+    """VGA JPEG stills of the sim's checkered floor as seen from the robot's camera mount."""
+
+    def __init__(self, camera_spec):
+        from mmir_sim.camera_stub import FloorCamera
+
+        self.width_px, self.height_px = camera_spec.width_px, camera_spec.height_px
+        self._floor = FloorCamera(
+            camera_spec.width_px,
+            camera_spec.height_px,
+            math.radians(camera_spec.horizontal_fov_deg),
+            camera_spec.xyz_m,
+            camera_spec.rpy_rad,
+        )
+
+    def capture(self, sample) -> tuple[int, int, ImageEncoding, bytes]:
+        from PIL import Image
+
+        x, y, yaw = (float(v) for v in sample.poses[:3])
+        buffer = io.BytesIO()
+        Image.fromarray(self._floor.render(x, y, yaw)).save(
+            buffer, format='JPEG', quality=JPEG_QUALITY
+        )
+        return self.width_px, self.height_px, ImageEncoding.JPEG, buffer.getvalue()
+
+
+class BackgroundCamera:
+    """Runs a slow camera's captures in a worker thread, as the robot's camera works alone."""
+
+    def __init__(self, camera):
+        self._camera = camera
+        self._pool = concurrent.futures.ThreadPoolExecutor(1, thread_name_prefix='camera')
+        self._job = None
+
+    def capture(self, sample):
+        """The finished capture, or None after starting one (or while one runs)."""
+        if self._job is None:
+            self._job = self._pool.submit(self._camera.capture, sample)
+            return None
+        if not self._job.done():
+            return None
+        job, self._job = self._job, None
+        return job.result()
+
+
+def _robot(args):
+    """The model stepper, camera and magnetometer of the emulated robot."""
     from mmir_description.params import load_robot
     from mmir_sim.model import ModelParameters, ModelStepper
+    from mmir_sim.sensors import Magnetometer
 
     robot = load_robot(args.robot)
     params = ModelParameters.load(args.robot, args.surface)
-    return ModelStepper(params, imu_lever_arm_m=tuple(robot.imu.xyz_m[:2]))
+    stepper = ModelStepper(params, imu_lever_arm_m=tuple(robot.imu.xyz_m[:2]))
+    camera = {
+        'jpeg': lambda: BackgroundCamera(JpegFloorCamera(robot.camera)),
+        'gray': GrayCamera,
+        'off': lambda: None,
+    }[args.camera]()
+    magnetometer = Magnetometer(
+        args.mag_field_t,
+        noise_t=args.mag_noise_t,
+        mount_rpy_rad=robot.imu.rpy_rad,
+        rng=np.random.default_rng(args.seed),
+    )
+    return stepper, camera, magnetometer
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -292,9 +365,9 @@ def main(argv: list[str] | None = None) -> int:
     try:
         loopback = args.pty or is_loopback_host(args.udp_host)
         psk = _load_key(args, loopback)
-        stepper = _stepper(args)
+        stepper, camera, magnetometer = _robot(args)
         endpoint = PtyEndpoint() if args.pty else UdpEndpoint(args.udp_host, args.udp_port)
-        emulator = Emulator(args, psk, endpoint, stepper)
+        emulator = Emulator(args, psk, endpoint, stepper, camera, magnetometer)
     except (ValueError, OSError) as err:  # PskError, ParameterError, bad fault settings
         print(f'mcu_emulator: {err}', file=sys.stderr, flush=True)
         return 2

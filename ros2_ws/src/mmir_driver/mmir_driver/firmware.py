@@ -35,9 +35,9 @@ from .protocol.messages import MAX_CRANK_ANGLE_RAD
 
 IMU_RATE_HZ = 200
 IMU_PERIOD_S = 1.0 / IMU_RATE_HZ
+MAX_CATCH_UP_SLOTS = 20  # 100 ms
 BATTERY_LOW_V = 6.8
 BATTERY_CRITICAL_V = 6.4
-DEFAULT_MAG_FIELD_T = (2.1e-5, 0.0, -4.3e-5)  # odom frame: x to magnetic north, z up
 TWO_PI = 2.0 * math.pi
 
 
@@ -57,27 +57,36 @@ class FirmwareCounters:
     # time from the last accepted PC frame to each failsafe stop, s
 
 
-class SyntheticCamera:
-    """VGA GRAY8 stills: a gradient with a bar that moves with the image number."""
+class GrayCamera:
+    """A small GRAY8 test still (a gradient that shifts with each capture); any camera works.
 
-    def __init__(self, width_px: int = 640, height_px: int = 480):
+    A camera is any object with ``capture(sample) -> (width_px, height_px, ImageEncoding,
+    data)`` given the latest model sample, or None while a capture is still in progress
+    (the firmware asks again at the next sample).
+    """
+
+    def __init__(self, width_px: int = 64, height_px: int = 48):
         self.width_px = width_px
         self.height_px = height_px
-        self._base = np.add.outer(np.arange(height_px) // 2, np.arange(width_px) // 3) % 256
+        self._count = 0
 
-    def capture(self, image_id: int) -> bytes:
-        """The encoded still number ``image_id``."""
-        image = self._base.astype(np.uint8)
-        column = (image_id * 40) % self.width_px
-        image[:, column : column + 20] = 255
-        return image.tobytes()
+    def capture(self, sample) -> tuple[int, int, ImageEncoding, bytes]:
+        self._count += 1
+        image = np.add.outer(np.arange(self.height_px), np.arange(self.width_px)) + self._count
+        return (
+            self.width_px,
+            self.height_px,
+            ImageEncoding.GRAY8,
+            (image % 256).astype(np.uint8).tobytes(),
+        )
 
 
 class EmulatedFirmware:
     """One emulated MCU: its codec, failsafe, the model as the robot, telemetry and stills.
 
     ``stepper``: a ``mmir_sim.model.ModelStepper`` (advanced one IMU sample at a time).
-    ``mag_field_t``: Earth's field in the odom frame (x, y, z), T.
+    ``magnetometer``: ``measure(yaw_rad) -> (3,) T`` in the IMU frame (``mmir_sim.sensors``).
+    ``camera``: see :class:`GrayCamera`; None = no camera (CONFIG asks for stills in vain).
     ``chunks_per_slot``: camera chunks sent at most after each telemetry frame.
     """
 
@@ -87,16 +96,16 @@ class EmulatedFirmware:
         stepper,
         *,
         now_s: float,
-        mag_field_t: tuple[float, float, float] = DEFAULT_MAG_FIELD_T,
+        magnetometer,
         battery_v: float = 7.4,
-        camera: SyntheticCamera | None = None,
+        camera=None,
         chunks_per_slot: int = 4,
         rng: Callable[[int], bytes] = os.urandom,
     ):
         self.stepper = stepper
-        self.mag_field_t = tuple(float(v) for v in mag_field_t)
+        self.magnetometer = magnetometer
         self.battery_v = float(battery_v)
-        self.camera = camera or SyntheticCamera()
+        self.camera = camera
         self.chunks_per_slot = chunks_per_slot
         self.counters = FirmwareCounters()
         self.sample = None  # the latest ModelSample
@@ -187,28 +196,42 @@ class EmulatedFirmware:
         return self._next_slot_s
 
     def step(self, now_s: float) -> list[bytes]:
-        """Process every 200 Hz sample slot due by ``now_s``; return the frames to send."""
+        """Process every 200 Hz sample slot due by ``now_s``; return the frames to send.
+
+        A late call (the emulator's process was not scheduled) catches up slot by
+        slot, up to MAX_CATCH_UP_SLOTS; slots beyond that are integrated at once,
+        without telemetry, and flagged TELEMETRY_OVERRUN.
+        """
         self._now_s = now_s
         due = int((now_s - self._next_slot_s) // IMU_PERIOD_S) + 1
+        frames: list[bytes] = []
         if due <= 0:
-            return []
-        if due > 1:  # running late: integrate the missed slots at once, flag the overrun
-            self.counters.overruns += due - 1
+            return frames
+        if due > MAX_CATCH_UP_SLOTS:
+            skipped = due - MAX_CATCH_UP_SLOTS
+            self.counters.overruns += skipped
             self.faults |= FaultFlags.TELEMETRY_OVERRUN
-        slot_s = self._next_slot_s + (due - 1) * IMU_PERIOD_S
-        self._next_slot_s = slot_s + IMU_PERIOD_S
-        self._check_failsafe(slot_s - due * IMU_PERIOD_S, slot_s)
-        self.sample = self.stepper.advance(due * IMU_PERIOD_S, self.crank_hz, self.theta_rad)
-        if self.codec.session_version is None:
+            self._slot(self._next_slot_s + (skipped - 1) * IMU_PERIOD_S, skipped)
+            due = MAX_CATCH_UP_SLOTS
+        for _ in range(due):
+            frames.extend(self._slot(self._next_slot_s, 1, send=True))
+        return frames
+
+    def _slot(self, end_s: float, slots: int, send: bool = False) -> list[bytes]:
+        """Advance the model over ``slots`` sample periods ending at ``end_s``."""
+        self._next_slot_s = end_s + IMU_PERIOD_S
+        self._check_failsafe(end_s - slots * IMU_PERIOD_S, end_s)
+        self.sample = self.stepper.advance(slots * IMU_PERIOD_S, self.crank_hz, self.theta_rad)
+        if not send or self.codec.session_version is None:
             return []
         frames = []
-        if slot_s >= self._next_telemetry_s:
+        if end_s >= self._next_telemetry_s - 1e-9:
             self._next_telemetry_s += 1.0 / self.config.telemetry_hz
-            if self._next_telemetry_s < slot_s:
-                self._next_telemetry_s = slot_s + 1.0 / self.config.telemetry_hz
-            frames.append(self._telemetry(slot_s))
+            if self._next_telemetry_s < end_s:
+                self._next_telemetry_s = end_s + 1.0 / self.config.telemetry_hz
+            frames.append(self._telemetry(end_s))
             self.faults &= ~FaultFlags.TELEMETRY_OVERRUN
-        frames.extend(self._camera(slot_s))
+        frames.extend(self._camera(end_s))
         return frames
 
     def _check_failsafe(self, start_s: float, end_s: float):
@@ -228,16 +251,14 @@ class EmulatedFirmware:
 
     def _telemetry(self, slot_s: float) -> bytes:
         sample = self.sample
-        phi = float(sample.poses[2])
-        fx, fy, fz = self.mag_field_t
-        cos, sin = math.cos(phi), math.sin(phi)
+        mag = self.magnetometer.measure(float(sample.poses[2]))
         faults = self.faults
         if self.battery_v < BATTERY_LOW_V:
             faults |= FaultFlags.BATTERY_LOW
         telemetry = Telemetry(
             tuple(float(v) for v in sample.specific_force),
             tuple(float(v) for v in sample.angular_rate),
-            (cos * fx + sin * fy, -sin * fx + cos * fy, fz),
+            tuple(float(v) for v in mag),
             min(sample.crank_angle % TWO_PI, MAX_CRANK_ANGLE_RAD),
             max(-math.pi, min(math.pi, sample.theta)),
             self.battery_v,
@@ -249,20 +270,15 @@ class EmulatedFirmware:
         return self.codec.encode(telemetry, timestamp_us=timestamp_us)
 
     def _camera(self, slot_s: float) -> list[bytes]:
-        if not self._chunks and slot_s >= self._next_still_s:
+        if self.camera is not None and not self._chunks and slot_s >= self._next_still_s:
+            captured = self.camera.capture(self.sample)
+            if captured is None:
+                return []
             self._next_still_s += self.config.camera_period_ms * 1e-3
             if self._next_still_s < slot_s:
                 self._next_still_s = slot_s + self.config.camera_period_ms * 1e-3
-            data = self.camera.capture(self._image_id)
-            self._chunks.extend(
-                split_still(
-                    self._image_id,
-                    self.camera.width_px,
-                    self.camera.height_px,
-                    ImageEncoding.GRAY8,
-                    data,
-                )
-            )
+            width_px, height_px, encoding, data = captured
+            self._chunks.extend(split_still(self._image_id, width_px, height_px, encoding, data))
             self._chunk_timestamp_us = int((slot_s - self._boot_s) * 1e6)
             self._image_id = (self._image_id + 1) & 0xFFFF
             self.counters.stills_sent += 1
