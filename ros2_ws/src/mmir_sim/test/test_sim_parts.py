@@ -159,3 +159,15 @@ def test_effects_are_applied():
                                  effect_params=['mass_split.front_fraction=0.45']))
     assert [e.name for e in settings.effects] == ['mass_split']
     assert settings.effects[0].values['front_fraction'] == 0.45
+
+
+def test_joint_names_are_the_urdf_movable_joints():
+    import xml.etree.ElementTree as ET
+
+    from mmir_description.params import load_robot
+    from mmir_description.urdf import robot_urdf
+    from mmir_sim.robot_topics import JOINT_NAMES
+
+    root = ET.fromstring(robot_urdf(load_robot('mmir_v2')))
+    movable = {j.get('name') for j in root.iter('joint') if j.get('type') != 'fixed'}
+    assert set(JOINT_NAMES) == movable
