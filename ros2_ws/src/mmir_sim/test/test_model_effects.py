@@ -1,0 +1,116 @@
+"""The effect interface: catalogue effects, bounds, user effect files."""
+
+import math
+import textwrap
+
+import pytest
+
+from mmir_sim import paper_check
+from mmir_sim.model import (
+    CommandSchedule,
+    EffectError,
+    ModelParameters,
+    apply_effects,
+    create_effect,
+    effect_names,
+    simulate,
+)
+from mmir_sim.model import layout as L
+from mmir_sim.model.effects import load_effect_file, parse_assignments
+
+
+def test_mass_split_keeps_total_and_moves_load():
+    params = ModelParameters.load('mmir_v2', 'carpet')
+    split = apply_effects(params, [create_effect('mass_split', front_fraction=0.45)])
+    total = params.mass1_kg + params.mass2_kg
+    assert split.mass1_kg == pytest.approx(0.45 * total)
+    assert split.mass2_kg == pytest.approx(0.55 * total)
+    assert split.normal1_n / split.normal2_n == pytest.approx(0.45 / 0.55)
+    assert split.inertia1_kg_m2 / params.inertia1_kg_m2 == pytest.approx(0.9)
+    assert params.mass1_kg == pytest.approx(0.195)          # the original is untouched
+
+
+def test_mass_split_changes_the_gait_and_neutral_does_not():
+    params = ModelParameters.load('mmir_v2', 'carpet')
+    base = paper_check.forward_speed(params, 6.0, 4.0)
+    neutral = paper_check.forward_speed(params, 6.0, 4.0,
+                                        effects=[create_effect('mass_split')])
+    uneven = paper_check.forward_speed(params, 6.0, 4.0,
+                                       effects=[create_effect('mass_split', front_fraction=0.4)])
+    assert neutral == base
+    assert uneven < base - 0.005
+
+
+@pytest.mark.parametrize('name', effect_names())
+def test_every_effect_is_neutral_at_its_neutral_values(name):
+    params = ModelParameters.load('mmir_v2', 'concrete_brick')
+    schedule = CommandSchedule.constant(5.0, math.radians(10))
+    base = simulate(params, schedule, 2.0)
+    with_effect = simulate(params, schedule, 2.0, effects=[create_effect(name)])
+    assert (with_effect.poses == base.poses).all()
+
+
+def test_effect_parameters_have_units_and_bounds():
+    for name in effect_names():
+        effect = create_effect(name)
+        for p in effect.parameters:
+            assert p.unit and p.description
+            assert p.lower <= p.neutral <= p.upper
+
+
+@pytest.mark.parametrize('values, message', [
+    ({'front_fraction': 0.9}, 'outside'),
+    ({'front_fraction': float('nan')}, 'finite'),
+    ({'back_fraction': 0.5}, 'unknown parameter'),
+])
+def test_bad_effect_values_are_clear_errors(values, message):
+    with pytest.raises(EffectError, match=message):
+        create_effect('mass_split', **values)
+
+
+def test_unknown_effect_lists_the_known_ones():
+    with pytest.raises(EffectError, match=r'known: .*mass_split'):
+        create_effect('flux_capacitor')
+
+
+def test_stribeck_lowers_sliding_friction():
+    params = ModelParameters.load('mmir_v2', 'carpet')
+    model = apply_effects(params, [create_effect('stribeck', kinetic_ratio=0.8)])
+    assert model.friction[L.CONTACT_1L, L.MU_KINETIC_NEG] == pytest.approx(0.8 * 1.46)
+    assert model.friction[L.CONTACT_1L, L.MU_STATIC_NEG] == pytest.approx(1.46)
+
+
+def test_user_effect_file_plugs_in(tmp_path):
+    source = tmp_path / 'heavy_front.py'
+    source.write_text(textwrap.dedent('''
+        from mmir_sim.model.effects import Effect, EffectParameter
+
+        class HeavyFront(Effect):
+            name = 'heavy_front_test'
+            summary = 'extra payload on the electronics module'
+            parameters = (EffectParameter('payload_kg', 'kg', 0.0, 0.0, 0.2, 'payload'),)
+
+            def apply(self, model):
+                model.set_module_masses(model.mass1_kg + self.values['payload_kg'],
+                                        model.mass2_kg)
+    '''))
+    assert load_effect_file(source) == ['heavy_front_test']
+    params = ModelParameters.load('mmir_v2', 'carpet')
+    model = apply_effects(params, [create_effect('heavy_front_test', payload_kg=0.05)])
+    assert model.mass1_kg == pytest.approx(0.245)
+
+
+def test_broken_effect_file_is_one_line(tmp_path):
+    source = tmp_path / 'broken.py'
+    source.write_text('raise RuntimeError("boom")\n')
+    with pytest.raises(EffectError, match='failed to import: RuntimeError: boom'):
+        load_effect_file(source)
+
+
+def test_parameter_assignments():
+    values = parse_assignments(['front_fraction=0.45', 'stribeck.kinetic_ratio=0.9'],
+                               ['mass_split', 'stribeck'])
+    assert values == {'mass_split': {'front_fraction': 0.45},
+                      'stribeck': {'kinetic_ratio': 0.9}}
+    with pytest.raises(EffectError, match='not switched on'):
+        parse_assignments(['viscous_friction.mu_per_speed_s_per_m=1'], ['mass_split'])
