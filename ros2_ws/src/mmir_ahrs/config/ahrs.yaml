@@ -1,0 +1,56 @@
+# Parameters of ahrs_node (mmir_ahrs) at their defaults; README.md documents each.
+#   ros2 run mmir_ahrs ahrs_node --ros-args --params-file <this file>
+ahrs_node:
+  ros__parameters:
+    # correct yaw with imu/mag: world = ENU (yaw 0 = east); false: yaw from start
+    use_mag: true
+    # magnetic declination, east positive (true north = magnetic north + this) [rad]
+    declination_rad: 0.0
+    # hard-iron offset x, y, z subtracted from imu/mag (mag_calibration prints it) [T]
+    mag_bias_t: [0.0, 0.0, 0.0]
+    # magnetometer noise per axis, standard deviation of one sample [T]
+    mag_noise_t: 1.0e-06
+    # reject magnetometer yaw innovations beyond this many standard deviations
+    mag_gate_sigma: 5.0
+    # after this many rejections in a row, trust the magnetometer again
+    mag_gate_count: 50
+    # accelerometer tilt correction gain (Mahony proportional) [1/s]
+    tilt_gain: 0.2
+    # x/y gyro bias gain from the accelerometer (Mahony integral) [1/s^2]
+    tilt_bias_gain: 0.02
+    # time constant of the accelerometer low-pass before the tilt correction [s]
+    accel_lowpass_s: 0.5
+    # relative departure of low-passed |a| from g below which tilt gain is full
+    accel_gate_low: 0.1
+    # relative departure of low-passed |a| from g above which accel is ignored
+    accel_gate_high: 0.2
+    # gyro white noise (yaw process noise; larger = trust the magnetometer more) [rad/s/sqrt(Hz)]
+    gyro_noise_density: 0.01
+    # z gyro bias random walk (how fast the bias estimate may move) [rad/s/sqrt(s)]
+    gyro_bias_walk: 0.0002
+    # prior standard deviation of the z gyro bias [rad/s]
+    initial_bias_std: 0.03
+    # window over which the IMU is judged still (bias update at zero rate) [s]
+    still_window_s: 0.5
+    # per-axis gyro standard deviation under which the IMU may be still [rad/s]
+    still_gyro_std: 0.01
+    # standard deviation of |a| under which the IMU may be still [m/s^2]
+    still_accel_std: 0.1
+    # IMU gaps longer than this are not integrated (reported) [s]
+    max_dt_s: 0.1
+    # local gravity [m/s^2]
+    gravity_m_s2: 9.80665
+    # expected imu/data_raw rate (stillness window) [Hz]
+    imu_rate_hz: 200.0
+    # no accepted magnetometer sample for this long: magnetometer reported silent [s]
+    mag_timeout_s: 0.5
+    # no IMU sample for this long: reported in /diagnostics [s]
+    imu_timeout_s: 0.5
+    # period of the /diagnostics status [s]
+    diagnostics_period_s: 1.0
+    # frame_id of heading (the world: ENU with use_mag, else the start heading)
+    world_frame_id: 'odom'
+    # frame_id of imu/data ('' = the frame_id of imu/data_raw)
+    imu_frame_id: ''
+    # queue depth of the subscriptions and publishers
+    qos_depth: 200

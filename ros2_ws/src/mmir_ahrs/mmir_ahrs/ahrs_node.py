@@ -1,0 +1,229 @@
+"""The MMIR heading estimator node: :class:`mmir_ahrs.filter.AhrsFilter` on ROS topics.
+
+Subscribes imu/data_raw (sensor_msgs/Imu) and imu/mag (sensor_msgs/MagneticField); publishes
+imu/data (sensor_msgs/Imu with orientation and its covariance, as imu_filter_madgwick does),
+heading (mmir_msgs/Heading) and /diagnostics (diagnostic_msgs/DiagnosticArray). Time is the
+samples' header stamps. A sample that cannot be used (NaN/inf, out of order, before the
+first IMU sample) is dropped, counted in /diagnostics and named in a rate-limited log line;
+the node keeps running. Parameters: :mod:`mmir_ahrs.settings` and README.md.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+from collections import Counter
+
+import numpy as np
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.clock import Clock, ClockType
+from rclpy.exceptions import ParameterException
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from sensor_msgs.msg import Imu, MagneticField
+
+from mmir_msgs.msg import Heading
+
+from .filter import REFERENCE_ENU, AhrsFilter
+from .settings import PARAMETERS, validate
+
+LOG_PERIOD_S = 5.0
+
+
+def stamp_s(msg) -> float:
+    """A message's header stamp in seconds."""
+    return msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+
+
+class AhrsNode(Node):
+    """Feeds the filter from the IMU topics, publishes orientation, heading and diagnostics."""
+
+    def __init__(self):
+        super().__init__('ahrs_node')
+        settings = validate(self._declare_parameters())
+        v = settings.values
+        self.values = v
+        self.filter = AhrsFilter(settings.config, imu_rate_hz=v['imu_rate_hz'])
+        depth = v['qos_depth']
+        self.imu_pub = self.create_publisher(Imu, 'imu/data', depth)
+        self.heading_pub = self.create_publisher(Heading, 'heading', depth)
+        self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self.create_subscription(Imu, 'imu/data_raw', self._on_imu, depth)
+        self.create_subscription(MagneticField, 'imu/mag', self._on_mag, depth)
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(v['diagnostics_period_s'], self._publish_diagnostics, clock=steady)
+        self.ignored = Counter()
+        self.imu_count = 0
+        self.mag_count = 0
+        self.mag_accepted = 0
+        self.gaps = 0
+        self._imu_wall: float | None = None    # monotonic time of the last IMU sample
+        self._mag_wall: float | None = None    # ... of the last accepted magnetometer sample
+        self._mag_accepted_t: float | None = None   # stamp of the last accepted one
+        self._start_wall = time.monotonic()
+        self.get_logger().info(
+            f"ready: magnetometer {'on (world ENU)' if v['use_mag'] else 'off (yaw from start)'}"
+            f", declination {math.degrees(v['declination_rad']):.2f} deg, mag bias "
+            f"{[round(b * 1e6, 3) for b in v['mag_bias_t']]} uT")
+
+    def _declare_parameters(self) -> dict:
+        values = {}
+        for spec in PARAMETERS:
+            text = spec.description + (f' [{spec.unit}]' if spec.unit else '')
+            values[spec.name] = self.declare_parameter(
+                spec.name, spec.default, ParameterDescriptor(description=text)).value
+        return values
+
+    def _ignore(self, topic: str, reason: str) -> None:
+        key = f'ignored {topic}: ' + _reason_kind(reason)
+        self.ignored[key] += 1
+        self.get_logger().warning(f'ignoring {topic} sample: {reason} ({self.ignored[key]} so '
+                                  'far)', throttle_duration_sec=LOG_PERIOD_S)
+
+    def _on_imu(self, msg: Imu) -> None:
+        t = stamp_s(msg)
+        accel = np.array([msg.linear_acceleration.x, msg.linear_acceleration.y,
+                          msg.linear_acceleration.z])
+        gyro = np.array([msg.angular_velocity.x, msg.angular_velocity.y, msg.angular_velocity.z])
+        reason = self.filter.check_imu(t, accel, gyro)
+        if reason:
+            self._ignore('imu/data_raw', reason)
+            return
+        previous = self.filter.t
+        estimate = self.filter.update_imu(t, accel, gyro)
+        if previous is not None and t - previous > self.values['max_dt_s']:
+            self.gaps += 1
+            self.get_logger().warning(
+                f'imu/data_raw: {t - previous:.3f} s without samples, not integrated '
+                f'({self.gaps} gaps so far)', throttle_duration_sec=LOG_PERIOD_S)
+        self.imu_count += 1
+        self._imu_wall = time.monotonic()
+        self._publish(msg, estimate)
+
+    def _on_mag(self, msg: MagneticField) -> None:
+        t = stamp_s(msg)
+        field = np.array([msg.magnetic_field.x, msg.magnetic_field.y, msg.magnetic_field.z])
+        reason = self.filter.check_mag(t, field)
+        if reason:
+            self._ignore('imu/mag', reason)
+            return
+        self.mag_count += 1
+        if self.filter.update_mag(t, field):
+            self.mag_accepted += 1
+            self._mag_wall = time.monotonic()
+            self._mag_accepted_t = t
+        elif self.values['use_mag']:
+            self.get_logger().warning(
+                f'imu/mag: sample disagrees with the heading by more than '
+                f"{self.values['mag_gate_sigma']:g} sigma (magnetic disturbance?): ignored "
+                f'({self.filter.mag_rejected_total} so far)', throttle_duration_sec=LOG_PERIOD_S)
+
+    def _mag_fresh(self, t: float) -> bool:
+        return (self.values['use_mag'] and self._mag_accepted_t is not None
+                and t - self._mag_accepted_t <= self.values['mag_timeout_s'])
+
+    def _publish(self, raw: Imu, estimate) -> None:
+        out = Imu()
+        out.header.stamp = raw.header.stamp
+        out.header.frame_id = self.values['imu_frame_id'] or raw.header.frame_id
+        q = estimate.quaternion_xyzw
+        out.orientation.x, out.orientation.y, out.orientation.z, out.orientation.w = (
+            float(c) for c in q)
+        tilt = estimate.tilt_variance_rad2
+        out.orientation_covariance = [tilt, 0.0, 0.0, 0.0, tilt, 0.0,
+                                      0.0, 0.0, estimate.yaw_variance_rad2]
+        out.angular_velocity = raw.angular_velocity
+        out.angular_velocity_covariance = raw.angular_velocity_covariance
+        out.linear_acceleration = raw.linear_acceleration
+        out.linear_acceleration_covariance = raw.linear_acceleration_covariance
+        self.imu_pub.publish(out)
+        heading = Heading()
+        heading.header.stamp = raw.header.stamp
+        heading.header.frame_id = self.values['world_frame_id']
+        heading.yaw_rad = estimate.yaw_rad
+        heading.yaw_variance_rad2 = estimate.yaw_variance_rad2
+        heading.gyro_bias_rad_s = float(estimate.gyro_bias_rad_s[2])
+        heading.magnetometer_used = self._mag_fresh(estimate.t)
+        heading.reference = (Heading.REFERENCE_ENU if estimate.reference == REFERENCE_ENU
+                             else Heading.REFERENCE_START)
+        self.heading_pub.publish(heading)
+
+    def _publish_diagnostics(self) -> None:
+        now = time.monotonic()
+        level, problems = DiagnosticStatus.OK, []
+        imu_age = now - (self._imu_wall if self._imu_wall is not None else self._start_wall)
+        if imu_age > self.values['imu_timeout_s']:
+            level = DiagnosticStatus.ERROR
+            problems.append(f'no IMU sample for {imu_age:.1f} s')
+        if self.values['use_mag']:
+            mag_age = now - (self._mag_wall if self._mag_wall is not None else self._start_wall)
+            if mag_age > self.values['mag_timeout_s']:
+                level = max(level, DiagnosticStatus.WARN)
+                problems.append(f'magnetometer silent for {mag_age:.1f} s: yaw from the gyro')
+                self.get_logger().warning(
+                    f'no usable imu/mag sample for {mag_age:.1f} s: heading drifts with the '
+                    'gyro bias', throttle_duration_sec=LOG_PERIOD_S)
+        if self.ignored:
+            level = max(level, DiagnosticStatus.WARN)
+            problems.append(f'{sum(self.ignored.values())} samples ignored')
+        status = DiagnosticStatus(level=level, name='mmir_ahrs: heading',
+                                  hardware_id='imu',
+                                  message='; '.join(problems) if problems else 'ok')
+        values = {'imu samples': self.imu_count, 'mag samples': self.mag_count,
+                  'mag samples accepted': self.mag_accepted,
+                  'mag samples rejected (disturbance)': self.filter.mag_rejected_total,
+                  'imu gaps not integrated': self.gaps}
+        if self.filter.initialized:
+            est = self.filter.estimate()
+            values.update({
+                'yaw_deg': f'{math.degrees(est.yaw_rad):.2f}',
+                'yaw_std_deg': f'{math.degrees(math.sqrt(est.yaw_variance_rad2)):.3f}',
+                'reference': 'ENU' if est.reference == REFERENCE_ENU else 'start heading',
+                'gyro_bias_z_rad_s': f'{est.gyro_bias_rad_s[2]:.5f}',
+                # One standard deviation of the z bias estimate: how fast the heading drifts
+                # without magnetometer corrections.
+                'yaw_drift_rate_std_rad_s': f'{math.sqrt(est.bias_variance):.5f}',
+                'accel_tilt_weight': f'{est.accel_weight:.2f}',
+                'still': str(est.still),
+            })
+        values.update(self.ignored)
+        status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
+        array = DiagnosticArray(status=[status])
+        array.header.stamp = self.get_clock().now().to_msg()
+        self.diag_pub.publish(array)
+
+
+def _reason_kind(reason: str) -> str:
+    """A reason without its numbers, to count alike reasons together."""
+    if 'NaN' in reason:
+        return 'NaN or inf'
+    if 'not after' in reason:
+        return 'out-of-order stamp'
+    return reason
+
+
+def main(args=None) -> int:
+    """Run the heading estimator; a bad parameter exits 2 after one line on stderr."""
+    rclpy.init(args=args)
+    node = None
+    try:
+        try:
+            node = AhrsNode()
+        except (ValueError, ParameterException) as error:
+            print(f'ahrs_node: error: {error}', file=sys.stderr)
+            return 2
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,94 @@
+"""Hard-iron calibration: record imu/mag while the robot turns, print the offset to use.
+
+Drive the robot in a turn in place or a circle (at least half a turn, a full one is better)
+while this runs; after duration_s seconds of samples (by their stamps) or on Ctrl-C it fits
+the offset (:func:`mmir_ahrs.calibration.fit_hard_iron`), prints one line
+``mag_bias_t: [x, y, z]  # T, ...`` to stdout (the ahrs_node parameter) and exits 0; when
+the samples cannot give an offset it prints why on stderr and exits 1.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+
+import numpy as np
+import rclpy
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from sensor_msgs.msg import MagneticField
+
+from .calibration import CalibrationError, fit_hard_iron
+from .filter import AhrsConfig
+
+
+class MagCalibrationNode(Node):
+    """Collects finite imu/mag samples until duration_s of stamps has been covered."""
+
+    def __init__(self):
+        super().__init__('mag_calibration')
+        self.duration_s = self.declare_parameter(
+            'duration_s', 30.0,
+            ParameterDescriptor(description='seconds of samples to record (by stamp) [s]')).value
+        self.prior = self.declare_parameter(
+            'mag_bias_t', list(AhrsConfig().mag_bias_t),
+            ParameterDescriptor(description='prior offset, kept along the turn axis of a planar '
+                                'turn (unobservable there) [T]')).value
+        if not (math.isfinite(self.duration_s) and self.duration_s > 0.0):
+            raise ValueError(f'parameter duration_s: must be finite and > 0, got '
+                             f'{self.duration_s}')
+        if len(self.prior) != 3:
+            raise ValueError(f'parameter mag_bias_t: expected 3 numbers, got {self.prior}')
+        self.samples: list[tuple[float, float, float]] = []
+        self.t0: float | None = None
+        self.done = False
+        self.create_subscription(MagneticField, 'imu/mag', self._on_mag, 100)
+        self.get_logger().info(f'recording imu/mag for {self.duration_s:g} s: turn the robot')
+
+    def _on_mag(self, msg: MagneticField) -> None:
+        t = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+        field = (msg.magnetic_field.x, msg.magnetic_field.y, msg.magnetic_field.z)
+        if not all(math.isfinite(v) for v in field):
+            self.get_logger().warning('ignoring imu/mag sample: NaN or inf',
+                                      throttle_duration_sec=5.0)
+            return
+        self.t0 = t if self.t0 is None else self.t0
+        self.samples.append(field)
+        self.done = t - self.t0 >= self.duration_s
+
+    def fit_line(self) -> str:
+        """The fitted offset as the parameter line; CalibrationError if it cannot be had."""
+        return fit_hard_iron(np.array(self.samples), self.prior).describe()
+
+
+def main(args=None) -> int:
+    """Record, fit, print; exit 0 with the offset, 1 when no fit, 2 on a bad parameter."""
+    rclpy.init(args=args)
+    node = None
+    try:
+        try:
+            node = MagCalibrationNode()
+        except ValueError as error:
+            print(f'mag_calibration: error: {error}', file=sys.stderr)
+            return 2
+        while rclpy.ok() and not node.done:
+            rclpy.spin_once(node, timeout_sec=0.1)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    if node is None:
+        return 0
+    try:
+        print(node.fit_line(), flush=True)
+    except CalibrationError as error:
+        print(f'mag_calibration: error: {error}', file=sys.stderr)
+        return 1
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
