@@ -58,11 +58,13 @@ class TmuxTerminal:
                              env=self.env, capture_output=True, text=True, timeout=10)
         return out.stdout
 
-    def start(self, command: list[str]) -> None:
+    def start(self, command: list[str], stderr_to_file: bool = False) -> None:
+        """Run command in the terminal (stderr to the file ``stderr`` if asked)."""
         wrapper = self.dir / 'run.sh'
+        redirect = f' 2> {shlex.quote(str(self.dir / "stderr"))}' if stderr_to_file else ''
         wrapper.write_text(
             "trap 'true' HUP INT TERM\n"
-            f'{shlex.join(command)}\n'
+            f'{shlex.join(command)}{redirect}\n'
             f'echo $? > {shlex.quote(str(self.rc_path))}\n')
         exports = [f'{name}={self.env[name]}' for name in
                    ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE', 'PATH',
@@ -227,15 +229,22 @@ def test_no_terminal_is_one_line_and_nonzero(ros_run):
     assert proc.wait(30) == 1
     lines = proc.output.strip().splitlines()
     assert len(lines) == 1, proc.output
-    assert lines[0].startswith('key_teleop: stdin and stdout is not a terminal')
+    assert lines[0].startswith('key_teleop: stdin and stdout are not terminals')
     assert 'Traceback' not in proc.output
+
+
+def test_bad_parameter_is_one_line(terminal):
+    terminal.start(key_teleop('deadman_s:=-1.0'), stderr_to_file=True)
+    assert terminal.wait_exit() == 2
+    assert (terminal.dir / 'stderr').read_text() == (
+        'key_teleop: bad parameter: deadman_s must be a finite number > 0, got -1.0\n')
 
 
 @pytest.mark.skipif(not sim_node_installed(), reason='mmir_sim sim_node is not built yet')
 def test_drive_the_sim(terminal, ros_run, ros_node, commands):
     """Up moves the sim's true pose forward, Left turns it left, q stops it and exits 0."""
     sim = ros_run('mmir_sim', 'sim_node', params={'camera_rate_hz': 0.0})
-    sim.wait_for_output('ready', timeout=30.0)
+    sim.wait_for_output('ready', timeout=60.0)  # the model may be JIT-compiling
     poses: list[ModulePoses] = []
     ros_node.create_subscription(ModulePoses, 'ground_truth/module_poses', poses.append, 50)
     assert spin_until(ros_node, lambda: poses, 10.0), sim.tail()

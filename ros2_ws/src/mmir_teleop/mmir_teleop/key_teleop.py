@@ -20,6 +20,7 @@ from geometry_msgs.msg import Twist, TwistStamped
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.duration import Duration
+from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
@@ -268,12 +269,13 @@ def _silence_terminal_output() -> None:
 
 def main(args=None) -> int:
     """Run key_teleop in this terminal; return the exit status."""
-    from .terminal import CursesTerminal, TerminalLostError
+    from .terminal import CursesTerminal, TerminalError, TerminalLostError
 
     not_tty = [name for name, stream in (('stdin', sys.stdin), ('stdout', sys.stdout))
                if stream is None or not stream.isatty()]
     if not_tty:
-        print(f'key_teleop: {" and ".join(not_tty)} is not a terminal; run it in an '
+        what = 'is not a terminal' if len(not_tty) == 1 else 'are not terminals'
+        print(f'key_teleop: {" and ".join(not_tty)} {what}; run it in an '
               'interactive terminal (not under a launch file, a pipe or a redirect)',
               file=sys.stderr)
         return EXIT_NO_TERMINAL
@@ -283,15 +285,22 @@ def main(args=None) -> int:
         terminal = CursesTerminal()
         try:
             node = KeyTeleopNode(terminal, ui_lost_errors=(TerminalLostError,))
-        except (ParameterError, ValueError) as err:
+        except (ParameterError, ParameterException, ValueError) as err:
             print(f'key_teleop: bad parameter: {err}', file=sys.stderr)
             return EXIT_BAD_PARAMETER
         _install_quit_signals(node)
         executor = SingleThreadedExecutor()
         executor.add_node(node)
-        with terminal:
+        try:
+            terminal.__enter__()
+        except TerminalError as err:
+            print(f'key_teleop: {err}', file=sys.stderr)
+            return EXIT_NO_TERMINAL
+        try:
             while node.quit_reason is None:
                 executor.spin_once(timeout_sec=0.05)
+        finally:
+            terminal.close()
         if node.terminal_lost:
             _silence_terminal_output()
         node.send_stop()

@@ -20,7 +20,11 @@ from .keys import KeyDecoder
 _ESCAPE_WAIT_S = 0.05
 
 
-class TerminalLostError(Exception):
+class TerminalError(Exception):
+    """The terminal cannot be used (curses cannot start on it, or it is gone)."""
+
+
+class TerminalLostError(TerminalError):
     """The terminal is gone: end of input, or the terminal hung up."""
 
 
@@ -34,7 +38,12 @@ class CursesTerminal:
         self._size = None
 
     def __enter__(self) -> CursesTerminal:
-        self._screen = curses.initscr()
+        try:
+            self._screen = curses.initscr()
+        except curses.error as err:
+            term = os.environ.get('TERM', '')
+            raise TerminalError(f'cannot start curses on this terminal (TERM={term!r}): '
+                                f'{err}') from err
         curses.noecho()
         curses.cbreak()  # keys arrive one by one; Ctrl-C still raises SIGINT
         with contextlib.suppress(curses.error):
