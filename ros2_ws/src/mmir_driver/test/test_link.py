@@ -1,0 +1,253 @@
+"""DriverLink against the emulated firmware, in simulated time, through fault channels.
+
+No sockets and no ROS: a 1 ms time step carries frames both ways, so timing
+rules (failsafe, link timeout, repeats) are checked exactly and fast.
+"""
+
+import math
+import random
+
+import pytest
+
+from mmir_driver.faults import FaultChannel, FaultSettings
+from mmir_driver.firmware import EmulatedFirmware, GrayCamera
+from mmir_driver.keys import TEST_KEY
+from mmir_driver.link import DriverLink, LinkChange, LinkEvent, StillEvent, TelemetryEvent
+from mmir_driver.protocol import (
+    LAYOUTS,
+    Codec,
+    Config,
+    FaultFlags,
+    GaitCommand,
+    MsgType,
+    Reason,
+    Role,
+)
+from mmir_driver.protocol.auth import Signer
+from mmir_driver.protocol.frame import seal
+from mmir_sim.model import ModelParameters, ModelStepper
+from mmir_sim.sensors import Magnetometer
+
+STEP_S = 0.001
+T0 = 1000.0
+
+
+@pytest.fixture(scope='module')
+def params():
+    return ModelParameters.load('mmir_v2', 'carpet')
+
+
+class Bench:
+    """Driver link and emulated firmware joined by two fault channels, in simulated time."""
+
+    def __init__(self, params, faults=None, config=None, seed=3, layouts=None, **link_kwargs):
+        faults = faults or FaultSettings()
+        config = config or Config(200, 250, 0)
+        self.t = T0
+        rng = random.Random(seed)
+        self.to_pc = FaultChannel(faults, rng)
+        self.to_mcu = FaultChannel(faults, rng)
+        self.link = DriverLink(TEST_KEY, config, clock_us=lambda: int(self.t * 1e6),
+                               **link_kwargs)
+        self.mcu = EmulatedFirmware(
+            TEST_KEY, ModelStepper(params), now_s=self.t,
+            magnetometer=Magnetometer((0.0, 2.2e-5, -4.2e-5)), camera=GrayCamera())
+        if layouts is not None:
+            self.mcu.codec = Codec(TEST_KEY, Role.MCU, layouts=layouts)
+        self.events = []
+        self.cut = False  # both directions silent
+        self.sniffed = []  # every frame the driver sent, as an eavesdropper records them
+
+    def send_to_mcu(self, frames):
+        for frame in frames:
+            self.sniffed.append(frame)
+            if not self.cut:
+                self.to_mcu.push(frame, self.t - T0)
+
+    def run(self, duration_s):
+        end = self.t + duration_s
+        while self.t < end - 1e-12:
+            self.t += STEP_S
+            frames, events = self.link.poll(self.t)
+            self.events.extend(events)
+            self.send_to_mcu(frames)
+            for frame, _ in self.to_mcu.due(self.t - T0):
+                replies, _ = self.mcu.receive(frame, self.t)
+                for reply in replies:
+                    self.to_pc.push(reply, self.t - T0)
+            for frame in self.mcu.step(self.t):
+                if not self.cut:
+                    self.to_pc.push(frame, self.t - T0)
+            for frame, _ in self.to_pc.due(self.t - T0):
+                self.events.extend(self.link.receive(frame, self.t))
+
+    def command(self, crank_hz, theta_rad=0.0, enable=True):
+        self.send_to_mcu(self.link.send_command(crank_hz, theta_rad, enable, self.t))
+
+    def drive(self, duration_s, crank_hz, theta_rad=0.0):
+        """Command as a teleop does: every 100 ms."""
+        for _ in range(round(duration_s / 0.1)):
+            self.command(crank_hz, theta_rad)
+            self.run(0.1)
+
+    def link_events(self, change):
+        return [e for e in self.events if isinstance(e, LinkEvent) and e.change is change]
+
+    def telemetry(self):
+        return [e.telemetry for e in self.events if isinstance(e, TelemetryEvent)]
+
+
+def test_handshake_then_telemetry_at_200_hz(params):
+    bench = Bench(params)
+    bench.run(1.0)
+    assert bench.link.connected and bench.link_events(LinkChange.UP)
+    assert 195 <= len(bench.telemetry()) <= 200
+    sample = bench.telemetry()[-1]
+    assert sample.accel_mps2[2] == pytest.approx(9.80665, rel=1e-6)  # at rest: +g on z
+    assert math.hypot(*sample.mag_t[:2]) == pytest.approx(2.2e-5, rel=1e-4)
+
+
+def test_command_moves_the_robot_and_rtt_is_measured(params):
+    bench = Bench(params, FaultSettings(delay_ms=2.0))
+    bench.run(0.5)
+    x0 = bench.mcu.sample.poses[0]
+    bench.drive(2.0, 6.0, 0.0)
+    assert bench.mcu.sample.poses[0] - x0 > 0.05  # several cm in 2 s at 6 Hz
+    assert bench.mcu.running and bench.mcu.crank_hz == 6.0
+    # 2 ms each way, then up to one 5 ms telemetry period of waiting
+    assert 0.004 <= bench.link.rtt_s <= 0.0095
+    assert len(bench.link.rtt_samples) > 50
+
+
+def test_link_loss_stops_the_crank_within_250_ms_and_needs_a_fresh_command(params):
+    bench = Bench(params)
+    bench.run(0.5)
+    bench.drive(1.0, 4.0, 0.1)
+    assert bench.mcu.running
+    bench.cut = True
+    cut_at = bench.t
+    bench.run(0.4)
+    assert not bench.mcu.running
+    assert bench.mcu.counters.failsafe_stops == 1
+    assert bench.mcu.counters.failsafe_delays_s[0] <= 0.25
+    lost = bench.link_events(LinkChange.LOST)
+    assert len(lost) == 1 and not bench.link.connected
+    assert bench.link.active_command == GaitCommand(0.0, pytest.approx(0.1), False)
+    angle = bench.mcu.sample.crank_angle
+    bench.cut = False
+    bench.run(1.0)  # the link is back; the driver repeats only the stop
+    assert bench.link.connected and bench.link.commands_dropped == 0
+    assert not bench.mcu.running and bench.mcu.sample.crank_angle == pytest.approx(angle)
+    assert bench.telemetry()[-1].faults & FaultFlags.FAILSAFE_STOP  # a stop does not clear it
+    bench.drive(0.5, 4.0)  # a fresh command moves it again
+    assert bench.mcu.running and bench.mcu.sample.crank_angle > angle + 1.0
+    assert not bench.telemetry()[-1].faults & FaultFlags.FAILSAFE_STOP
+    assert cut_at < bench.t
+
+
+def test_command_while_link_down_is_dropped(params):
+    bench = Bench(params)
+    bench.run(0.5)
+    bench.cut = True
+    bench.run(0.5)
+    bench.command(3.0)
+    assert bench.link.commands_dropped == 1 and bench.link.active_command is None
+    bench.cut = False
+    bench.run(1.5)  # after 1 s of silence the driver opened a new session
+    assert bench.link.connected and not bench.mcu.running
+
+
+def test_command_timeout_stops_the_crank(params):
+    bench = Bench(params, command_timeout_s=0.5)
+    bench.run(0.5)
+    bench.command(5.0)
+    bench.run(0.4)
+    assert bench.mcu.running
+    bench.run(0.2)
+    assert not bench.mcu.running and bench.link_events(LinkChange.COMMAND_TIMEOUT)
+
+
+def test_mcu_failsafe_is_not_undone_by_the_repeated_command(params):
+    """Only PC->MCU silent for 300 ms: the MCU stops; the driver must not restart it."""
+    bench = Bench(params)
+    bench.run(0.5)
+    bench.command(5.0)
+    bench.run(0.05)
+    blocked = []
+    original = bench.send_to_mcu
+    bench.send_to_mcu = blocked.extend
+    for _ in range(3):  # the teleop keeps publishing, but nothing reaches the MCU
+        bench.link.send_command(5.0, 0.0, True, bench.t)
+        bench.run(0.1)
+    bench.send_to_mcu = original
+    bench.run(0.5)
+    assert bench.link_events(LinkChange.FAILSAFE)
+    assert not bench.mcu.running
+
+
+def test_counters_match_injected_loss_reordering_and_corruption(params):
+    faults = FaultSettings(loss_pct=10.0, reorder_pct=10.0, corrupt_pct=2.0, start_s=0.5,
+                           duration_s=3.0)
+    bench = Bench(params, faults, config=Config(200, 250, 100))  # stills too
+    bench.drive(4.0, 3.0)
+    bench.run(0.3)
+    injected = bench.to_pc.counts
+    assert injected.dropped > 50 and injected.reordered > 50 and injected.corrupted > 5
+    stats = bench.link.codec.stats
+    assert stats.lost == injected.dropped + injected.reordered + injected.corrupted
+    assert stats.rejected[Reason.REPLAY] == injected.reordered
+    assert stats.rejected[Reason.CRC] == injected.corrupted
+    assert bench.link.connected and bench.mcu.running  # 10 % loss does not break the link
+    mcu_side = bench.to_mcu.counts
+    mcu_stats = bench.mcu.codec.stats
+    assert mcu_stats.lost == mcu_side.dropped + mcu_side.reordered + mcu_side.corrupted
+    assert mcu_stats.rejected[Reason.REPLAY] == mcu_side.reordered
+    assert any(isinstance(e, StillEvent) for e in bench.events)
+
+
+def test_spoofed_and_replayed_commands_are_rejected_by_the_mcu(params):
+    bench = Bench(params)
+    bench.run(0.5)
+    bench.command(2.0)
+    bench.run(0.1)
+    bench.command(0.0, enable=False)
+    bench.run(0.1)
+    assert not bench.mcu.running
+    recorded = next(f for f in bench.sniffed if f[2] == MsgType.GAIT_COMMAND)
+    wrong_key = Signer(bytes(32))
+    spoofed = seal(1, MsgType.GAIT_COMMAND, bench.link.codec.tx_seq + 10, 0,
+                   GaitCommand(6.0, 0.0, True).pack(), wrong_key.tag)
+    accepted = bench.mcu.counters.commands_accepted
+    bench.mcu.receive(spoofed, bench.t)
+    bench.mcu.receive(recorded, bench.t)
+    bench.run(0.1)
+    rejected = bench.mcu.codec.stats.rejected
+    assert rejected[Reason.AUTH] == 1 and rejected[Reason.REPLAY] == 1
+    assert bench.mcu.counters.commands_accepted == accepted + 1  # only the driver's repeat
+    assert not bench.mcu.running
+
+
+def test_mcu_reboot_is_a_link_loss_then_a_new_session(params):
+    bench = Bench(params)
+    bench.run(0.5)
+    bench.drive(0.5, 4.0)
+    bench.mcu.reboot(bench.t)
+    bench.run(1.6)
+    assert len(bench.link_events(LinkChange.LOST)) == 1
+    assert bench.mcu.counters.sessions == 2  # before and after the reboot
+    assert bench.link.connected and bench.mcu.codec.session_version == 1
+    assert not bench.mcu.running and bench.link.active_command is None
+
+
+def test_version_refusal_is_reported_and_retried_slowly(params):
+    newer = {2: LAYOUTS[1]}  # firmware speaking only a version 2 the driver does not know
+    bench = Bench(params, layouts=newer)
+    bench.run(1.0)
+    refused = bench.link_events(LinkChange.REFUSED)
+    assert len(refused) == 1 and 'update the driver' in refused[0].detail
+    assert not bench.link.connected and bench.link.refusal
+    hellos = sum(1 for f in bench.sniffed if f[2] == MsgType.HELLO)
+    bench.run(3.5)
+    assert sum(1 for f in bench.sniffed if f[2] == MsgType.HELLO) == hellos  # no 0.5 s retry
+    bench.run(1.0)
+    assert sum(1 for f in bench.sniffed if f[2] == MsgType.HELLO) == hellos + 1  # 5 s retry
