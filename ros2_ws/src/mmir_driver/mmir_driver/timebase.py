@@ -62,5 +62,7 @@ class RateDivider:
         """True at the first sample at or after each period boundary."""
         if t_s + 1e-9 < self._next:
             return False
+        if self._next == -math.inf:  # the first sample starts the period grid
+            self._next = t_s
         self._next = max(self._next + self.period_s, t_s)
         return True
