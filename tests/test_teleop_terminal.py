@@ -224,6 +224,38 @@ def test_lost_terminal_stops(terminal, ros_node, commands):
     assert spin_until(ros_node, lambda: ros_node.count_publishers('gait_command') == 0, 10.0)
 
 
+def test_screen_shows_what_is_published(terminal, ros_node):
+    """Robot state from a stand-in hardware backend: gait_state, odom, heading, link_status."""
+    from nav_msgs.msg import Odometry
+
+    from mmir_msgs.msg import GaitState, Heading, LinkStatus
+
+    terminal.start(key_teleop())
+    screen = terminal.wait_for_screen('q / Ctrl-C')
+    assert 'no link_status published' in screen and 'heading  n/a' in screen
+    pubs = {t: ros_node.create_publisher(m, t, 10) for t, m in (
+        ('gait_state', GaitState), ('odom', Odometry), ('heading', Heading),
+        ('link_status', LinkStatus))}
+    gait = GaitState(crank_hz=2.5, servo_angle_rad=math.radians(-12.0))
+    odom = Odometry()
+    odom.twist.twist.linear.x = 0.061
+    heading = Heading(yaw_rad=math.radians(33.0), reference=Heading.REFERENCE_ENU)
+    link = LinkStatus(connected=True, transport='udp://127.0.0.1:47600', rtt_ms=4.5,
+                      packets_lost=3, last_packet_age_s=0.01)
+    expected = [r'ROBOT    crank  2\.50 Hz   relative angle  -12\.0 deg',
+                r'speed    \+0\.061 m/s', r'heading   \+33\.0 deg \(heading, ENU\)',
+                r'link     CONNECTED udp://127\.0\.0\.1:47600  rtt 4\.5 ms  lost 3']
+    deadline = time.monotonic() + 10.0
+    while not all(re.search(e, screen := terminal.screen()) for e in expected):
+        assert time.monotonic() < deadline, f'screen never showed {expected}:\n{screen}'
+        for topic, msg in (('gait_state', gait), ('odom', odom), ('heading', heading),
+                           ('link_status', link)):
+            pubs[topic].publish(msg)
+        time.sleep(0.1)
+    terminal.send('q')
+    assert terminal.wait_exit() == 0
+
+
 def test_no_terminal_is_one_line_and_nonzero(ros_run):
     proc = ros_run('mmir_teleop', 'key_teleop')  # stdin /dev/null, stdout a file
     assert proc.wait(30) == 1
