@@ -13,6 +13,9 @@
   <exec_depend>mmir_sim</exec_depend>
   <exec_depend>mmir_driver</exec_depend>
   <exec_depend>mmir_teleop</exec_depend>
+  <exec_depend>mmir_ahrs</exec_depend>
+  <exec_depend>ament_index_python</exec_depend>
+  <exec_depend>robot_state_publisher</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

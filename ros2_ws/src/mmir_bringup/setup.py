@@ -34,6 +34,7 @@ setup(
     tests_require=['pytest'],
     entry_points={
         'console_scripts': [
+            'bringup = mmir_bringup.bringup:main',
         ],
     },
 )

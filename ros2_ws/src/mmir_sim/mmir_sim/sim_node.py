@@ -27,6 +27,7 @@ from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
+from rclpy.impl.implementation_singleton import rclpy_implementation
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock as ClockMsg
@@ -40,6 +41,8 @@ from .model.slider_crank import extension
 from .robot_topics import CrankOdometry, ImuNoise, RobotFrames, RobotTopics, time_from_ns
 from .sensors import ImuNoiseSpec, InertialSensor, Magnetometer, rotation_from_rpy
 from .sim_settings import NO_DEFAULT_STRINGS, PARAMETERS, SettingsError, validate
+
+RCLError = rclpy_implementation.RCLError
 
 
 class RateDivider:
@@ -207,7 +210,7 @@ class SimNode(Node):
             self._sim_origin = self.stepper.t
             self._wall_origin = now - self.dt / self.rtf
             target = self.stepper.t + self.dt
-        while self.stepper.t + self.dt <= target + 1e-9:
+        while self.stepper.t + self.dt <= target + 1e-9 and self.context.ok():
             self._step()
 
     def _step(self) -> None:
@@ -259,6 +262,10 @@ def main(args=None) -> int:
         return 2
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except RCLError:
+        if rclpy.ok():
+            raise
+        # SIGTERM shut the context down while a callback was publishing: a normal stop.
     finally:
         if node is not None:
             node.destroy_node()
