@@ -33,6 +33,9 @@ setup(
     tests_require=['pytest'],
     entry_points={
         'console_scripts': [
+            'record = mmir_bag.record:main',
+            'bag_to_csv = mmir_bag.bag_to_csv:main',
+            'repair = mmir_bag.repair:main',
         ],
     },
 )

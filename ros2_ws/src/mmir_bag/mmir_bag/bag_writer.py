@@ -1,0 +1,139 @@
+"""Writing serialized messages into a rosbag2 bag (MCAP storage), crash-safe, with counts.
+
+Built on ``rosbags.rosbag2.Writer`` (rosbag2 format version 9, MCAP storage: the files that
+``ros2 bag info/play``, Foxglove and PlotJuggler open). Messages are written as received
+(CDR bytes), never deserialized.
+
+Crash safety: rosbags collects messages into an MCAP chunk in memory and writes the chunk
+when it passes 1 MiB. ``flush()`` closes the pending chunk and hands it to the OS; the
+recorder calls it every ``flush_period_s`` (0.5 s), so a SIGKILL loses at most the messages of
+the last flush period. Such a bag has no MCAP summary and no metadata.yaml;
+``mmir_bag.repair.repair_bag`` turns it into a complete bag (``ros2 bag reindex`` also works
+on a full ROS install).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import errno
+import os
+import shutil
+from dataclasses import dataclass
+from pathlib import Path
+
+from rosbags.interfaces import Connection, Qos
+from rosbags.rosbag2 import StoragePlugin, Writer, WriterError
+from rosbags.typesys.store import Typestore
+
+MIN_FREE_BYTES = 16 * 2**20  # refuse to start with less free space than this, bytes
+
+
+class RecordError(RuntimeError):
+    """Recording cannot start or continue; the message is one line naming the path."""
+
+
+@dataclass
+class TopicCounts:
+    """Messages of one topic: received from DDS and written into the bag."""
+
+    msgtype: str
+    received: int = 0
+    written: int = 0
+
+
+class BagWriter:
+    """A rosbag2 MCAP bag being written: topics, messages, periodic flushes, counts.
+
+    ``custom_data`` (str -> str) goes into metadata.yaml's custom_data (for example robot
+    and surface names, read back by ``mmir_bag.reader``).
+    """
+
+    def __init__(self, path: str | Path, typestore: Typestore, custom_data: dict | None = None):
+        self.path = Path(path)
+        self.typestore = typestore
+        self.counts: dict[str, TopicCounts] = {}
+        self._connections: dict[str, Connection] = {}
+        if self.path.exists():
+            raise RecordError(f'{self.path}: exists already, not overwriting')
+        self._writer = Writer(self.path, version=9, storage_plugin=StoragePlugin.MCAP)
+        for key, value in (custom_data or {}).items():
+            self._writer.set_custom_data(str(key), str(value))
+        self._open()
+
+    def _open(self) -> None:
+        parent = self.path.parent
+        try:
+            parent.mkdir(parents=True, exist_ok=True)
+            free = shutil.disk_usage(parent).free
+        except OSError as error:
+            raise RecordError(f'{parent}: cannot create the output folder: '
+                              f'{error.strerror}') from None
+        if free < MIN_FREE_BYTES:
+            raise RecordError(f'{parent}: only {free / 2**20:.1f} MiB free, need at least '
+                              f'{MIN_FREE_BYTES / 2**20:.0f} MiB')
+        try:
+            self._writer.open()
+        except (OSError, WriterError) as error:
+            detail = getattr(error, 'strerror', None) or str(error)
+            raise RecordError(f'{self.path}: cannot create the bag: {detail}') from None
+        if not os.access(self.path, os.W_OK):
+            raise RecordError(f'{self.path}: folder is not writable')
+
+    @property
+    def mcap_path(self) -> Path:
+        """The .mcap file inside the bag folder."""
+        return self._writer.storage.path
+
+    def add_topic(self, topic: str, msgtype: str, qos_profiles: list[Qos],
+                  type_hash: str | None = None) -> str | None:
+        """Add a topic; return a one-line warning if the publisher's type hash differs."""
+        msgdef, _ = self.typestore.generate_msgdef(msgtype, ros_version=2)
+        rihs01 = self.typestore.hash_rihs01(msgtype)
+        self._connections[topic] = self._writer.add_connection(
+            topic, msgtype, msgdef=msgdef, rihs01=rihs01, offered_qos_profiles=qos_profiles)
+        self.counts[topic] = TopicCounts(msgtype)
+        if type_hash and type_hash != rihs01:
+            return (f'{topic}: publisher type hash {type_hash} differs from the installed '
+                    f'definition of {msgtype} ({rihs01})')
+        return None
+
+    def received(self, topic: str) -> None:
+        """Count one message received on ``topic`` (before writing it)."""
+        self.counts[topic].received += 1
+
+    def write(self, topic: str, timestamp_ns: int, data: bytes) -> None:
+        """Write one serialized message (CDR) with its receive time, ns."""
+        try:
+            self._writer.write(self._connections[topic], timestamp_ns, data)
+        except OSError as error:
+            raise self._write_error(error) from None
+        self.counts[topic].written += 1
+
+    def flush(self) -> None:
+        """Close the pending MCAP chunk and hand everything written so far to the OS."""
+        storage = self._writer.storage
+        try:
+            if storage.chunk.bio.tell():
+                storage.close_chunk()
+            storage.bio.flush()
+        except OSError as error:
+            raise self._write_error(error) from None
+
+    def close(self) -> None:
+        """Write the MCAP summary and metadata.yaml: the bag is complete."""
+        try:
+            self._writer.close()
+        except OSError as error:
+            raise self._write_error(error) from None
+
+    def abort(self) -> None:
+        """Stop writing after an error; what was flushed stays in the file (see repair)."""
+        with contextlib.suppress(OSError):
+            self._writer.abort()
+
+    def _write_error(self, error: OSError) -> RecordError:
+        reason = error.strerror or str(error)
+        if error.errno in (errno.ENOSPC, errno.EDQUOT, errno.EFBIG):
+            reason += ' (disk full or file size limit)'
+        return RecordError(f'{self.path}: cannot write: {reason}; the messages flushed before '
+                           f'stay readable after `ros2 run mmir_bag repair {self.path}`')

@@ -1,0 +1,201 @@
+"""``ros2 run mmir_bag record``: record topics into a rosbag2 MCAP bag.
+
+Usage::
+
+    ros2 run mmir_bag record [-o DIR] [--topics T ...] [--regex RE] [--all]
+                             [--robot NAME] [--surface NAME] [--stats-period S]
+
+Subscribes with serialized (raw) messages and writes the bytes as received; topics that
+appear later are picked up (discovery every ``DISCOVERY_PERIOD_S``). Ends on Ctrl-C or
+SIGTERM with a complete bag and prints per-topic counts of messages received and written.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import importlib
+import re
+import sys
+
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+
+from mmir_bag.bag_writer import BagWriter, RecordError
+from mmir_bag.topics import TopicSelection, bag_qos, subscription_qos
+from mmir_bag.types import UnknownTypeError, ensure_type, make_typestore
+
+DISCOVERY_PERIOD_S = 0.5  # how often new topics are looked for, s
+FLUSH_PERIOD_S = 0.5  # how often the pending chunk goes to the file (SIGKILL loss bound), s
+
+
+def default_bag_name(now: datetime.datetime | None = None) -> str:
+    """``rosbag2_YYYY_MM_DD-HH_MM_SS`` (local time), as ``ros2 bag record`` names bags."""
+    return (now or datetime.datetime.now()).strftime('rosbag2_%Y_%m_%d-%H_%M_%S')
+
+
+def message_class(msgtype: str):
+    """The Python class of ``pkg/msg/Name``; raises UnknownTypeError if not installed."""
+    package, kind, name = msgtype.split('/')
+    try:
+        return getattr(importlib.import_module(f'{package}.{kind}'), name)
+    except (ImportError, AttributeError):
+        raise UnknownTypeError(f'{msgtype}: Python message package not installed') from None
+
+
+class RecorderNode(Node):
+    """Subscribes to the selected topics (raw) and writes every message into a BagWriter."""
+
+    def __init__(self, bag: BagWriter, topics: list[str], regex: str | None, take_all: bool,
+                 stats_period_s: float = 0.0):
+        super().__init__('mmir_bag_recorder')
+        self.bag = bag
+        self.selection = TopicSelection(topics, regex, take_all, self.get_namespace())
+        self.error: RecordError | None = None
+        self._recorded: dict[str, object] = {}
+        self._skipped: set[str] = set()
+        self.create_timer(DISCOVERY_PERIOD_S, self.discover)
+        self.create_timer(FLUSH_PERIOD_S, self.flush)
+        if stats_period_s > 0.0:
+            self.create_timer(stats_period_s, self.print_counts)
+        self.discover()
+
+    def discover(self) -> None:
+        """Subscribe to selected topics that have publishers and are not recorded yet."""
+        for topic, types in self.get_topic_names_and_types():
+            if topic in self._recorded or topic in self._skipped:
+                continue
+            if not self.selection(topic):
+                continue
+            publishers = self.get_publishers_info_by_topic(topic)
+            if not publishers:
+                continue
+            self._subscribe(topic, types[0], publishers)
+
+    def _subscribe(self, topic: str, msgtype: str, publishers) -> None:
+        try:
+            ensure_type(self.bag.typestore, msgtype)
+            cls = message_class(msgtype)
+        except UnknownTypeError as error:
+            self._skipped.add(topic)
+            self.get_logger().warning(f'not recording {topic}: {error}')
+            return
+        mismatch = self.bag.add_topic(topic, msgtype, [bag_qos(p.qos_profile) for p in publishers],
+                                      type_hash=str(publishers[0].topic_type_hash))
+        if mismatch:
+            self.get_logger().warning(mismatch)
+        qos = subscription_qos([p.qos_profile for p in publishers])
+        self._recorded[topic] = self.create_subscription(
+            cls, topic, lambda data, topic=topic: self.on_message(topic, data), qos, raw=True)
+        self.get_logger().info(f'recording {topic} ({msgtype}, '
+                               f'{qos.reliability.name.lower()})')
+
+    def on_message(self, topic: str, data: bytes) -> None:
+        """Write one serialized message, stamped with its receive time."""
+        self.bag.received(topic)
+        if self.error is not None:
+            return
+        try:
+            self.bag.write(topic, self.get_clock().now().nanoseconds, data)
+        except RecordError as error:
+            self._fail(error)
+
+    def flush(self) -> None:
+        """Hand the pending chunk to the OS (bounds what a SIGKILL loses)."""
+        if self.error is not None:
+            return
+        try:
+            self.bag.flush()
+        except RecordError as error:
+            self._fail(error)
+
+    def _fail(self, error: RecordError) -> None:
+        self.error = error
+        raise error
+
+    def print_counts(self) -> None:
+        """Print messages received and written per topic."""
+        print(format_counts(self.bag), flush=True)
+
+
+def format_counts(bag: BagWriter) -> str:
+    """One line per topic: received, written, dropped between the two; then the total."""
+    lines = [f'{"topic":<32} {"type":<32} {"received":>9} {"written":>9}']
+    for topic, c in sorted(bag.counts.items()):
+        lines.append(f'{topic:<32} {c.msgtype:<32} {c.received:>9} {c.written:>9}')
+    received = sum(c.received for c in bag.counts.values())
+    written = sum(c.written for c in bag.counts.values())
+    lines.append(f'{"total":<32} {"":<32} {received:>9} {written:>9}')
+    return '\n'.join(lines)
+
+
+def parse_args(argv: list[str]) -> argparse.Namespace:
+    """The command line options (without ROS arguments)."""
+    parser = argparse.ArgumentParser(
+        prog='ros2 run mmir_bag record',
+        description='Record topics into a rosbag2 bag (MCAP storage).')
+    parser.add_argument('-o', '--output', help='bag folder to create (default: '
+                        'rosbag2_YYYY_MM_DD-HH_MM_SS in the current folder)')
+    parser.add_argument('--topics', nargs='+', default=[], metavar='TOPIC',
+                        help='topics to record (relative names resolve in the node namespace)')
+    parser.add_argument('--regex', help='also record topics whose full name matches RE')
+    parser.add_argument('-a', '--all', action='store_true', help='record all topics '
+                        '(except /rosout, /parameter_events and hidden ones)')
+    parser.add_argument('--robot', help='robot name stored in the bag (custom_data robot)')
+    parser.add_argument('--surface', help='surface name stored in the bag (custom_data surface)')
+    parser.add_argument('--stats-period', type=float, default=0.0, metavar='S',
+                        help='print the counts every S seconds (default 0: only at the end)')
+    return parser.parse_args(argv)
+
+
+def main(args=None):
+    """Record until Ctrl-C or SIGTERM; exit status 1 with one error line if writing fails."""
+    argv = rclpy.utilities.remove_ros_args(args if args is not None else sys.argv)[1:]
+    options = parse_args(argv)
+    custom = {k: v for k, v in (('robot', options.robot), ('surface', options.surface)) if v}
+    custom['recorder'] = 'mmir_bag record'
+    if options.regex is not None:
+        try:
+            re.compile(options.regex)
+        except re.error as error:
+            print(f'record: error: --regex {options.regex!r}: {error}', file=sys.stderr)
+            return 1
+    try:
+        bag = BagWriter(options.output or default_bag_name(), make_typestore(), custom)
+    except RecordError as error:
+        print(f'record: error: {error}', file=sys.stderr)
+        return 1
+    rclpy.init(args=args)
+    node = None
+    status = 0
+    try:
+        node = RecorderNode(bag, options.topics, options.regex, options.all,
+                            options.stats_period)
+        print(f'recording to {bag.path}', flush=True)
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except RecordError as error:
+        print(f'record: error: {error}', file=sys.stderr)
+        status = 1
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    if status == 0:
+        try:
+            bag.close()
+        except RecordError as error:
+            print(f'record: error: {error}', file=sys.stderr)
+            status = 1
+    else:
+        bag.abort()
+    print(format_counts(bag), flush=True)
+    if status == 0:
+        print(f'bag complete: {bag.path}', flush=True)
+    return status
+
+
+if __name__ == '__main__':
+    sys.exit(main())

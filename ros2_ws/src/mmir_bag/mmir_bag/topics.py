@@ -1,0 +1,99 @@
+"""Which topics the recorder takes, and with which QoS (plain Python, no node needed)."""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Iterable
+
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rosbags.interfaces import (
+    Qos,
+    QosDurability,
+    QosHistory,
+    QosLiveliness,
+    QosReliability,
+    QosTime,
+)
+
+# The stack's topics (team topic table) except the camera images: recorded when no topic
+# selection is given. Relative names, resolved in the recorder's namespace.
+DEFAULT_TOPICS = (
+    'imu/data_raw', 'imu/mag', 'imu/data', 'heading', 'odom', 'joint_states',
+    'gait_command', 'gait_state', 'cmd_vel', 'ground_truth/module_poses', 'link_status',
+    'tracking/electronics/pose', 'tracking/motor/pose', '/diagnostics',
+)
+# Never taken by --all (infrastructure topics); a list or regex can still name them.
+INFRASTRUCTURE_TOPICS = ('/rosout', '/parameter_events')
+SUBSCRIPTION_DEPTH = 1000  # messages queued per topic before DDS drops, enough for stalls
+
+
+def resolve(name: str, namespace: str) -> str:
+    """Absolute topic name of ``name`` in ``namespace`` (``~`` is not supported)."""
+    if name.startswith('/'):
+        return name
+    return namespace.rstrip('/') + '/' + name
+
+
+class TopicSelection:
+    """Topics chosen by an explicit list, a regular expression, or all of them.
+
+    With none of the three, the stack's ``DEFAULT_TOPICS``. A list and a regex combine (a topic
+    is taken if either selects it).
+    """
+
+    def __init__(self, topics: Iterable[str] = (), regex: str | None = None,
+                 take_all: bool = False, namespace: str = '/'):
+        listed = [resolve(t, namespace) for t in topics]
+        if not listed and regex is None and not take_all:
+            listed = [resolve(t, namespace) for t in DEFAULT_TOPICS]
+        self.topics = frozenset(listed)
+        self.pattern = re.compile(regex) if regex is not None else None
+        self.take_all = take_all
+
+    def __call__(self, topic: str) -> bool:
+        """True if ``topic`` (absolute name) is to be recorded."""
+        if topic in self.topics:
+            return True
+        if self.pattern is not None and self.pattern.fullmatch(topic):
+            return True
+        hidden = any(part.startswith('_') for part in topic.split('/'))
+        return self.take_all and not hidden and topic not in INFRASTRUCTURE_TOPICS
+
+
+def subscription_qos(publisher_profiles: list[QoSProfile]) -> QoSProfile:
+    """A subscription QoS compatible with every publisher that loses as little as possible.
+
+    Reliable only if all publishers are reliable (a reliable reader does not match a
+    best-effort writer); transient-local only if all publishers are (to receive latched
+    messages); a deep keep-last queue either way.
+    """
+    reliable = bool(publisher_profiles) and all(
+        p.reliability == ReliabilityPolicy.RELIABLE for p in publisher_profiles)
+    latched = bool(publisher_profiles) and all(
+        p.durability == DurabilityPolicy.TRANSIENT_LOCAL for p in publisher_profiles)
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST,
+        depth=SUBSCRIPTION_DEPTH,
+        reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE,
+    )
+
+
+def _qos_time(duration) -> QosTime:
+    sec, nsec = divmod(int(duration.nanoseconds), 10**9)
+    return QosTime(sec, nsec)
+
+
+def bag_qos(profile: QoSProfile) -> Qos:
+    """A publisher's QoS as rosbags stores it in the bag (offered_qos_profiles)."""
+    return Qos(
+        history=QosHistory(int(profile.history)),
+        depth=int(profile.depth),
+        reliability=QosReliability(int(profile.reliability)),
+        durability=QosDurability(int(profile.durability)),
+        deadline=_qos_time(profile.deadline),
+        lifespan=_qos_time(profile.lifespan),
+        liveliness=QosLiveliness(int(profile.liveliness)),
+        liveliness_lease_duration=_qos_time(profile.liveliness_lease_duration),
+        avoid_ros_namespace_conventions=bool(profile.avoid_ros_namespace_conventions),
+    )
