@@ -15,7 +15,6 @@ import sys
 import time
 from collections import Counter
 
-import numpy as np
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import ParameterDescriptor
@@ -85,9 +84,8 @@ class AhrsNode(Node):
 
     def _on_imu(self, msg: Imu) -> None:
         t = stamp_s(msg)
-        accel = np.array([msg.linear_acceleration.x, msg.linear_acceleration.y,
-                          msg.linear_acceleration.z])
-        gyro = np.array([msg.angular_velocity.x, msg.angular_velocity.y, msg.angular_velocity.z])
+        a, w = msg.linear_acceleration, msg.angular_velocity
+        accel, gyro = (a.x, a.y, a.z), (w.x, w.y, w.z)
         reason = self.filter.check_imu(t, accel, gyro)
         if reason:
             self._ignore('imu/data_raw', reason)
@@ -105,7 +103,8 @@ class AhrsNode(Node):
 
     def _on_mag(self, msg: MagneticField) -> None:
         t = stamp_s(msg)
-        field = np.array([msg.magnetic_field.x, msg.magnetic_field.y, msg.magnetic_field.z])
+        m = msg.magnetic_field
+        field = (m.x, m.y, m.z)
         reason = self.filter.check_mag(t, field)
         if reason:
             self._ignore('imu/mag', reason)
@@ -169,7 +168,7 @@ class AhrsNode(Node):
         if self.ignored:
             level = max(level, DiagnosticStatus.WARN)
             problems.append(f'{sum(self.ignored.values())} samples ignored')
-        status = DiagnosticStatus(level=level, name='mmir_ahrs: heading',
+        status = DiagnosticStatus(level=level, name=f'{self.get_name()}: heading',
                                   hardware_id='imu',
                                   message='; '.join(problems) if problems else 'ok')
         values = {'imu samples': self.imu_count, 'mag samples': self.mag_count,

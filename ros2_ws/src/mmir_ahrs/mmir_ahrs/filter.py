@@ -21,15 +21,16 @@ from __future__ import annotations
 
 import math
 from collections import deque
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial.transform import Rotation
+
+from . import quaternion as quat
 
 STANDARD_GRAVITY = 9.80665
 REFERENCE_ENU = 0
 REFERENCE_START = 1
-_UP = np.array([0.0, 0.0, 1.0])
+_UP = (0.0, 0.0, 1.0)
 
 
 def wrap_angle(angle_rad):
@@ -47,7 +48,8 @@ class AhrsConfig:
         accel_lowpass_s: time constant of the accelerometer low-pass used for tilt, s.
         accel_gate_low, accel_gate_high: relative departure of the low-passed |a| from g below
             which the tilt gain is full and above which it is zero (linear in between).
-        gyro_noise_density: gyro white noise, rad/s/sqrt(Hz) (yaw process noise).
+        gyro_noise_density: gyro white noise, rad/s/sqrt(Hz) (yaw process noise; the
+            integration error of a rate change within a sample interval is added to it).
         gyro_bias_walk: z gyro bias random walk, rad/s/sqrt(s).
         initial_bias_std: prior standard deviation of the z gyro bias, rad/s.
         use_mag: correct yaw with the magnetometer (world = ENU), else yaw from start.
@@ -57,7 +59,8 @@ class AhrsConfig:
         mag_gate_sigma: magnetometer yaw innovations beyond this many standard deviations
             are rejected (magnetic disturbance), unless mag_gate_count follow in a row.
         mag_gate_count: consecutive rejections after which the filter trusts the magnetometer
-            again (its own yaw is then the suspect).
+            again (its own yaw is then the suspect: its variance is raised to the innovation's
+            square).
         still_window_s: window over which stillness is judged, s.
         still_gyro_std: per-axis gyro standard deviation under which the IMU may be still,
             rad/s.
@@ -122,41 +125,52 @@ class AhrsEstimate:
     """
 
     t: float
-    quaternion_xyzw: np.ndarray
+    quaternion_xyzw: tuple[float, float, float, float]
     yaw_rad: float
     yaw_variance_rad2: float
     tilt_variance_rad2: float
-    gyro_bias_rad_s: np.ndarray
+    gyro_bias_rad_s: tuple[float, float, float]
     bias_variance: float
     reference: int
     still: bool
     accel_weight: float
 
 
-@dataclass
 class _StillnessWindow:
-    """Recent gyro vectors and |a|, to judge whether the IMU is still."""
+    """Running mean and variance of the gyro axes and |a| over the last `size` samples."""
 
-    size: int
-    gyro: deque = field(default_factory=deque)
-    accel_norm: deque = field(default_factory=deque)
+    def __init__(self, size: int):
+        self.size = size
+        self._samples: deque = deque()
+        self._sum = [0.0] * 4
+        self._sum_sq = [0.0] * 4
 
-    def push(self, gyro: np.ndarray, accel_norm: float) -> None:
-        self.gyro.append(gyro)
-        self.accel_norm.append(accel_norm)
-        if len(self.gyro) > self.size:
-            self.gyro.popleft()
-            self.accel_norm.popleft()
+    def push(self, values: tuple[float, float, float, float]) -> None:
+        self._samples.append(values)
+        for i, v in enumerate(values):
+            self._sum[i] += v
+            self._sum_sq[i] += v * v
+        if len(self._samples) > self.size:
+            for i, v in enumerate(self._samples.popleft()):
+                self._sum[i] -= v
+                self._sum_sq[i] -= v * v
 
     def clear(self) -> None:
-        self.gyro.clear()
-        self.accel_norm.clear()
+        self._samples.clear()
+        self._sum = [0.0] * 4
+        self._sum_sq = [0.0] * 4
 
     def still(self, gyro_std: float, accel_std: float) -> bool:
-        if len(self.gyro) < self.size:
+        n = len(self._samples)
+        if n < self.size:
             return False
-        return bool(np.all(np.std(np.array(self.gyro), axis=0) < gyro_std)
-                    and np.std(np.array(self.accel_norm)) < accel_std)
+        limits = (gyro_std, gyro_std, gyro_std, accel_std)
+        return all(self._sum_sq[i] / n - (self._sum[i] / n) ** 2 < limits[i] ** 2
+                   for i in range(4))
+
+
+def _cross(a, b) -> tuple[float, float, float]:
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
 
 
 class AhrsFilter:
@@ -171,17 +185,18 @@ class AhrsFilter:
         self.config = config or AhrsConfig()
         self.t: float | None = None
         self.t_mag: float | None = None
-        self._rotation = Rotation.identity()
-        self._bias = np.zeros(3)
-        self._accel_lp: np.ndarray | None = None
+        self._q = quat.IDENTITY
+        self._bias = [0.0, 0.0, 0.0]
+        self._accel_lp = [0.0, 0.0, 0.0]
         self._accel_weight = 0.0
         self._tilt_var = 0.1 ** 2
         self._still = False
-        self._last_yaw_rate = 0.0
-        self._last_rate: np.ndarray | None = None
+        self._last_rate: tuple[float, float, float] | None = None
         self._window = _StillnessWindow(max(2, round(self.config.still_window_s * imu_rate_hz)))
-        yaw_var = math.pi ** 2 if self.config.use_mag else 0.0
-        self._P = np.diag([yaw_var, self.config.initial_bias_std ** 2])
+        # Yaw error Kalman filter: state (yaw error, z bias error), covariance [[a, b], [b, c]].
+        self._Pyy = math.pi ** 2 if self.config.use_mag else 0.0
+        self._Pyb = 0.0
+        self._Pbb = self.config.initial_bias_std ** 2
         self._mag_initialized = False
         self._mag_rejections = 0
         self.mag_rejected_total = 0
@@ -192,23 +207,23 @@ class AhrsFilter:
 
     # --- input checks -----------------------------------------------------------------
 
-    def check_imu(self, t: float, accel: np.ndarray, gyro: np.ndarray) -> str | None:
+    def check_imu(self, t: float, accel, gyro) -> str | None:
         """Why this IMU sample cannot be used (None if it can)."""
         if not math.isfinite(t):
             return 'IMU stamp is not finite'
-        if not (np.all(np.isfinite(accel)) and np.all(np.isfinite(gyro))):
+        if not all(math.isfinite(v) for v in (*accel, *gyro)):
             return 'IMU sample holds NaN or inf'
         if self.t is not None and t <= self.t:
             return f'IMU stamp {t:.6f} s not after the previous one ({self.t:.6f} s)'
-        if np.linalg.norm(accel) < 1e-3 * self.config.gravity_m_s2:
+        if math.hypot(*accel) < 1e-3 * self.config.gravity_m_s2:
             return 'IMU acceleration is zero (no gravity: sensor not reporting)'
         return None
 
-    def check_mag(self, t: float, mag: np.ndarray) -> str | None:
+    def check_mag(self, t: float, mag) -> str | None:
         """Why this magnetometer sample cannot be used (None if it can)."""
         if not math.isfinite(t):
             return 'magnetometer stamp is not finite'
-        if not np.all(np.isfinite(mag)):
+        if not all(math.isfinite(v) for v in mag):
             return 'magnetometer sample holds NaN or inf'
         if self.t_mag is not None and t <= self.t_mag:
             return f'magnetometer stamp {t:.6f} s not after the previous one ({self.t_mag:.6f} s)'
@@ -218,13 +233,13 @@ class AhrsFilter:
 
     # --- IMU --------------------------------------------------------------------------
 
-    def update_imu(self, t: float, accel: np.ndarray, gyro: np.ndarray) -> AhrsEstimate:
+    def update_imu(self, t: float, accel, gyro) -> AhrsEstimate:
         """Propagate with one IMU sample: accel (m/s^2, specific force), gyro (rad/s)."""
         reason = self.check_imu(t, accel, gyro)
         if reason:
             raise ValueError(reason)
-        accel = np.asarray(accel, dtype=float)
-        gyro = np.asarray(gyro, dtype=float)
+        accel = tuple(float(v) for v in accel)
+        gyro = tuple(float(v) for v in gyro)
         cfg = self.config
         if self.t is None:
             self._start(accel)
@@ -236,141 +251,165 @@ class AhrsFilter:
             # A gap: the motion in it is unknown. Restart the stillness window, keep the
             # state, and count the rotation at the last rate as yaw uncertainty.
             self._window.clear()
+            last_z = self._last_rate[2] if self._last_rate is not None else 0.0
+            self._predict_yaw(dt, 0.0)
+            self._Pyy += (last_z * dt) ** 2
             self._last_rate = None
-            self._predict_yaw(dt)
-            self._P[0, 0] += (self._last_yaw_rate * dt) ** 2
             return self.estimate()
-        self._window.push(gyro, float(np.linalg.norm(accel)))
+        self._window.push((*gyro, math.hypot(*accel)))
         correction = self._tilt_correction(accel, dt)
+        b = self._bias
+        rate = (gyro[0] - b[0], gyro[1] - b[1], gyro[2] - b[2])
         # Trapezoidal: the mean of this and the previous rate (point-sampled gyros).
-        rate = gyro - self._bias
-        mean_rate = 0.5 * (rate + self._last_rate) if self._last_rate is not None else rate
+        last = self._last_rate if self._last_rate is not None else rate
         self._last_rate = rate
-        self._last_yaw_rate = float(rate[2])
-        self._rotation = self._rotation * Rotation.from_rotvec((mean_rate + correction) * dt)
-        self._predict_yaw(dt)
+        step = [(0.5 * (rate[i] + last[i]) + correction[i]) * dt for i in range(3)]
+        self._q = quat.normalized(quat.multiply(self._q, quat.from_rotation_vector(*step)))
+        self._predict_yaw(dt, 0.5 * abs(rate[2] - last[2]) * dt)
         self._still = self._window.still(cfg.still_gyro_std, cfg.still_accel_std)
         if self._still:
             self._update_still(gyro, dt)
         return self.estimate()
 
-    def _start(self, accel: np.ndarray) -> None:
+    def _start(self, accel) -> None:
         """Initial tilt from the accelerometer, yaw 0 (or the first magnetometer's)."""
-        self._accel_lp = accel.copy()
-        up = accel / np.linalg.norm(accel)
+        self._accel_lp = list(accel)
+        n = math.hypot(*accel)
+        up = (accel[0] / n, accel[1] / n, accel[2] / n)
         # The rotation taking the measured up direction (body) onto world up: yaw-free.
-        axis = np.cross(up, _UP)
-        angle = math.atan2(np.linalg.norm(axis), float(up @ _UP))
-        norm = np.linalg.norm(axis)
-        self._rotation = (Rotation.from_rotvec(axis / norm * angle) if norm > 1e-12
-                          else Rotation.identity())
+        axis = _cross(up, _UP)
+        s = math.hypot(*axis)
+        if s > 1e-12:
+            angle = math.atan2(s, up[2])
+            self._q = quat.from_rotation_vector(*(a / s * angle for a in axis))
 
-    def _tilt_correction(self, accel: np.ndarray, dt: float) -> np.ndarray:
+    def _tilt_correction(self, accel, dt: float) -> tuple[float, float, float]:
         """Mahony accelerometer term (rad/s, body frame); updates the x/y bias."""
         cfg = self.config
         alpha = dt / (cfg.accel_lowpass_s + dt)
-        self._accel_lp += alpha * (accel - self._accel_lp)
-        norm = float(np.linalg.norm(self._accel_lp))
+        lp = self._accel_lp
+        for i in range(3):
+            lp[i] += alpha * (accel[i] - lp[i])
+        norm = math.hypot(*lp)
         departure = abs(norm - cfg.gravity_m_s2) / cfg.gravity_m_s2
-        weight = float(np.clip((cfg.accel_gate_high - departure)
-                               / (cfg.accel_gate_high - cfg.accel_gate_low), 0.0, 1.0))
+        weight = min(1.0, max(0.0, (cfg.accel_gate_high - departure)
+                              / (cfg.accel_gate_high - cfg.accel_gate_low)))
         self._accel_weight = weight
-        up_est = self._rotation.inv().apply(_UP)
-        error = np.cross(self._accel_lp / norm, up_est) if norm > 0.0 else np.zeros(3)
+        up_est = quat.rotate_inverse(self._q, _UP)
+        error = _cross((lp[0] / norm, lp[1] / norm, lp[2] / norm), up_est) if norm > 0.0 \
+            else (0.0, 0.0, 0.0)
         gain = weight * cfg.tilt_gain
         # Tilt variance: a first-order filter of gain k driven by gyro noise, corrected by
         # the accelerometer's residual direction error.
-        residual = float(error @ error)
+        residual = error[0] ** 2 + error[1] ** 2 + error[2] ** 2
         self._tilt_var += (cfg.gyro_noise_density ** 2 + gain ** 2 * residual
                            - 2.0 * gain * self._tilt_var) * dt
         self._tilt_var = max(self._tilt_var, 1e-12)
-        self._bias[:2] -= weight * cfg.tilt_bias_gain * error[:2] * dt
-        return gain * error
+        k = weight * cfg.tilt_bias_gain * dt
+        self._bias[0] -= k * error[0]
+        self._bias[1] -= k * error[1]
+        return (gain * error[0], gain * error[1], gain * error[2])
 
     # --- yaw Kalman filter ------------------------------------------------------------
 
     def _yaw_bias_coupling(self) -> float:
         """d(world yaw rate)/d(body z rate): the world-z component of body z."""
-        return float(self._rotation.apply(_UP)[2])
+        return quat.rotate(self._q, _UP)[2]
 
-    def _predict_yaw(self, dt: float) -> None:
+    def _predict_yaw(self, dt: float, integration_error_rad: float) -> None:
+        """P <- F P F' + Q with F = [[1, -c dt], [0, 1]]."""
         cfg = self.config
-        F = np.array([[1.0, -dt * self._yaw_bias_coupling()], [0.0, 1.0]])
-        Q = np.diag([cfg.gyro_noise_density ** 2 * dt, cfg.gyro_bias_walk ** 2 * dt])
-        self._P = F @ self._P @ F.T + Q
+        f = -dt * self._yaw_bias_coupling()
+        Pyy = self._Pyy + 2.0 * f * self._Pyb + f * f * self._Pbb
+        self._Pyy = Pyy + cfg.gyro_noise_density ** 2 * dt + integration_error_rad ** 2
+        self._Pyb += f * self._Pbb
+        self._Pbb += cfg.gyro_bias_walk ** 2 * dt
 
-    def _apply_yaw_correction(self, innovation: float, H: np.ndarray, r: float) -> None:
-        S = float(H @ self._P @ H) + r
-        K = self._P @ H / S
-        delta = K * innovation
-        self._rotation = Rotation.from_rotvec(_UP * delta[0]) * self._rotation
-        self._bias[2] += delta[1]
-        I_KH = np.eye(2) - np.outer(K, H)
-        self._P = I_KH @ self._P @ I_KH.T + np.outer(K, K) * r
-        self._P = 0.5 * (self._P + self._P.T)
+    def _correct(self, innovation: float, on_yaw: bool, r: float) -> None:
+        """Kalman update with a measurement of the yaw error (on_yaw) or the z bias error."""
+        Pyy, Pyb, Pbb = self._Pyy, self._Pyb, self._Pbb
+        if on_yaw:
+            S = Pyy + r
+            ky, kb = Pyy / S, Pyb / S
+        else:
+            S = Pbb + r
+            ky, kb = Pyb / S, Pbb / S
+        self._q = quat.normalized(quat.multiply(quat.about_z(ky * innovation), self._q))
+        self._bias[2] += kb * innovation
+        # Joseph form for H = e_yaw or e_bias: P' = (I - K H) P (I - K H)' + K K' r.
+        if on_yaw:
+            a, b = 1.0 - ky, -kb
+            self._Pyy = a * a * Pyy + ky * ky * r
+            self._Pyb = a * (b * Pyy + Pyb) + ky * kb * r
+            self._Pbb = b * b * Pyy + 2.0 * b * Pyb + Pbb + kb * kb * r
+        else:
+            a, b = -ky, 1.0 - kb
+            self._Pyy = Pyy + 2.0 * a * Pyb + a * a * Pbb + ky * ky * r
+            self._Pyb = b * (Pyb + a * Pbb) + ky * kb * r
+            self._Pbb = b * b * Pbb + kb * kb * r
 
-    def _update_still(self, gyro: np.ndarray, dt: float) -> None:
+    def _update_still(self, gyro, dt: float) -> None:
         """Zero angular rate: the rate measured is the bias (plus noise).
 
         z through the yaw Kalman filter; x and y by a low-pass over the stillness window.
         """
         alpha = dt / self.config.still_window_s
-        self._bias[:2] += alpha * (gyro[:2] - self._bias[:2])
+        self._bias[0] += alpha * (gyro[0] - self._bias[0])
+        self._bias[1] += alpha * (gyro[1] - self._bias[1])
         r = self.config.gyro_noise_density ** 2 / dt
-        innovation = float(gyro[2]) - self._bias[2]
-        self._apply_yaw_correction(innovation, np.array([0.0, 1.0]), r)
+        self._correct(gyro[2] - self._bias[2], on_yaw=False, r=r)
 
     # --- magnetometer -----------------------------------------------------------------
 
-    def update_mag(self, t: float, mag: np.ndarray) -> bool:
-        """Correct yaw with a magnetometer sample (T, IMU frame); False if rejected."""
+    def update_mag(self, t: float, mag) -> bool:
+        """Correct yaw with a magnetometer sample (T, IMU frame); False if not used."""
         reason = self.check_mag(t, mag)
         if reason:
             raise ValueError(reason)
         self.t_mag = t
         if not self.config.use_mag:
             return False
-        m = np.asarray(mag, dtype=float) - np.asarray(self.config.mag_bias_t)
-        world = self._rotation.apply(m)
+        hard = self.config.mag_bias_t
+        world = quat.rotate(self._q, (mag[0] - hard[0], mag[1] - hard[1], mag[2] - hard[2]))
         horizontal = math.hypot(world[0], world[1])
         if horizontal < 1e-9:
             self.mag_rejected_total += 1
             return False
         magnetic_north = math.pi / 2.0 - self.config.declination_rad
         # The state is at the last IMU stamp: carry it to the magnetometer's at the last rate.
-        ahead = (t - self.t) * self._last_yaw_rate * self._yaw_bias_coupling()
+        last_z = self._last_rate[2] if self._last_rate is not None else 0.0
+        ahead = (t - self.t) * last_z * self._yaw_bias_coupling()
         innovation = float(wrap_angle(magnetic_north - math.atan2(world[1], world[0]) - ahead))
         r = (self.config.mag_noise_t / horizontal) ** 2
         if not self._mag_initialized:
-            self._rotation = Rotation.from_rotvec(_UP * innovation) * self._rotation
-            self._P[0, 0] = r
-            self._P[0, 1] = self._P[1, 0] = 0.0
+            self._q = quat.normalized(quat.multiply(quat.about_z(innovation), self._q))
+            self._Pyy, self._Pyb = r, 0.0
             self._mag_initialized = True
             return True
-        H = np.array([1.0, 0.0])
-        S = self._P[0, 0] + r
-        if innovation ** 2 > self.config.mag_gate_sigma ** 2 * S:
+        if innovation ** 2 > self.config.mag_gate_sigma ** 2 * (self._Pyy + r):
             self._mag_rejections += 1
             self.mag_rejected_total += 1
             if self._mag_rejections < self.config.mag_gate_count:
                 return False
+            # The magnetometer has disagreed for long: the filter's own yaw is the suspect.
+            self._Pyy = max(self._Pyy, innovation ** 2)
         self._mag_rejections = 0
-        self._apply_yaw_correction(innovation, H, r)
+        self._correct(innovation, on_yaw=True, r=r)
         return True
 
     # --- output -----------------------------------------------------------------------
 
     def estimate(self) -> AhrsEstimate:
         """The current state."""
-        yaw = float(self._rotation.as_euler('ZYX')[0])
+        w, x, y, z = self._q
         return AhrsEstimate(
             t=self.t if self.t is not None else math.nan,
-            quaternion_xyzw=self._rotation.as_quat(),
-            yaw_rad=float(wrap_angle(yaw)),
-            yaw_variance_rad2=float(self._P[0, 0]),
-            tilt_variance_rad2=float(self._tilt_var),
-            gyro_bias_rad_s=self._bias.copy(),
-            bias_variance=float(self._P[1, 1]),
+            quaternion_xyzw=(x, y, z, w),
+            yaw_rad=float(wrap_angle(quat.yaw(self._q))),
+            yaw_variance_rad2=self._Pyy,
+            tilt_variance_rad2=self._tilt_var,
+            gyro_bias_rad_s=tuple(self._bias),
+            bias_variance=self._Pbb,
             reference=REFERENCE_ENU if self.config.use_mag else REFERENCE_START,
             still=self._still,
             accel_weight=self._accel_weight,

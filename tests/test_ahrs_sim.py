@@ -1,0 +1,115 @@
+"""mmir_ahrs against the simulator through real topics: heading error vs ground truth.
+
+One run (the simulator at twice real time, simulated-time stamps): 3 s at rest, then 60 s at
+6 Hz with theta alternating +30 / -30 deg every 5 s, a z gyro bias of 0.01 rad/s and a cheap
+magnetometer's noise (1.5 uT per axis). Two ahrs_node instances listen: one with the
+magnetometer (world ENU = the sim's odom), one without (yaw from the start heading).
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from mmir_ahrs.evaluation import heading_errors
+from mmir_testing import spin_until
+
+pytestmark = pytest.mark.ros
+
+REST_S = 3.0
+RUN_S = 60.0
+TURN_PERIOD_S = 5.0
+GYRO_BIAS_Z = 0.01
+INITIAL_YAW = 0.6
+SIM_PARAMS = {
+    'real_time_factor': 2.0,
+    'use_sim_time': True,
+    'gyro_bias': [0.0, 0.0, GYRO_BIAS_Z],
+    'mag_noise': '0.0000015',
+    'initial_yaw_rad': INITIAL_YAW,
+    'ground_truth_rate_hz': 50.0,
+    'camera_rate_hz': 0.0,
+    'imu_seed': 5,
+}
+
+
+def command_at(t_s):
+    """(crank_hz, theta_rad, enable) of the test schedule at simulated time t_s."""
+    if t_s < REST_S:
+        return 0.0, 0.0, False
+    phase = int((t_s - REST_S) // TURN_PERIOD_S)
+    return 6.0, math.radians(30.0 if phase % 2 == 0 else -30.0), True
+
+
+def test_heading_against_ground_truth(ros_run, ros_node):
+    from diagnostic_msgs.msg import DiagnosticArray
+
+    from mmir_msgs.msg import GaitCommand, Heading, ModulePoses
+
+    sim = ros_run('mmir_sim', 'sim_node', params=SIM_PARAMS)
+    ahrs = ros_run('mmir_ahrs', 'ahrs_node', params={'use_mag': True})
+    ahrs_nomag = ros_run('mmir_ahrs', 'ahrs_node', params={'use_mag': False},
+                         ros_args=['-r', '__node:=ahrs_nomag', '-r', 'heading:=heading_nomag',
+                                   '-r', 'imu/data:=imu/data_nomag'])
+    for process in (sim, ahrs, ahrs_nomag):
+        process.wait_for_output('ready', timeout=90.0)
+
+    truth, with_mag, without_mag, diagnostics = {}, {}, {}, {}
+    sim_time = [0.0]
+
+    def stamp_ns(msg):
+        return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+
+    def on_truth(msg):
+        truth[stamp_ns(msg)] = msg.phi1
+        sim_time[0] = stamp_ns(msg) * 1e-9
+
+    def on_diagnostics(msg):
+        for status in msg.status:
+            diagnostics[status.name] = {kv.key: kv.value for kv in status.values}
+
+    ros_node.create_subscription(ModulePoses, 'ground_truth/module_poses', on_truth, 500)
+    ros_node.create_subscription(
+        Heading, 'heading', lambda m: with_mag.__setitem__(stamp_ns(m), m), 1000)
+    ros_node.create_subscription(
+        Heading, 'heading_nomag', lambda m: without_mag.__setitem__(stamp_ns(m), m), 1000)
+    ros_node.create_subscription(DiagnosticArray, '/diagnostics', on_diagnostics, 10)
+    publisher = ros_node.create_publisher(GaitCommand, 'gait_command', 10)
+
+    def publish_command():
+        crank_hz, theta, enable = command_at(sim_time[0])
+        publisher.publish(GaitCommand(crank_hz=crank_hz, theta_rad=theta, enable=enable))
+
+    ros_node.create_timer(0.02, publish_command)
+    end = REST_S + RUN_S
+    assert spin_until(ros_node, lambda: sim_time[0] >= end, timeout=end / 2.0 + 60.0), \
+        sim.tail() + ahrs.tail()
+
+    def errors(headings, offset):
+        stamps = sorted(s for s in truth if s in headings and s * 1e-9 >= REST_S)
+        assert len(stamps) > 0.9 * RUN_S * 50.0, (len(stamps), ahrs.tail())
+        t = np.array(stamps) * 1e-9
+        return heading_errors(t, [headings[s].yaw_rad for s in stamps],
+                              [truth[s] for s in stamps], offset)
+
+    magnetic = errors(with_mag, 0.0)
+    gyro_only = errors(without_mag, -INITIAL_YAW)
+    print(f'with magnetometer: {magnetic.describe()}')
+    print(f'without magnetometer: {gyro_only.describe()}')
+    assert math.degrees(magnetic.rms_rad) < 3.0, magnetic.describe()
+    assert math.degrees(magnetic.worst_rad) < 8.0, magnetic.describe()
+    assert abs(gyro_only.drift_rad_s) < GYRO_BIAS_Z, gyro_only.describe()
+
+    last = with_mag[max(with_mag)]
+    assert last.magnetometer_used and last.reference == Heading.REFERENCE_ENU
+    assert abs(last.gyro_bias_rad_s - GYRO_BIAS_Z) < 0.003, last.gyro_bias_rad_s
+    last_nomag = without_mag[max(without_mag)]
+    assert not last_nomag.magnetometer_used
+    assert last_nomag.reference == Heading.REFERENCE_START
+    # The drift rate the estimator reports (1 sigma of its z bias) is below the bias removed.
+    assert spin_until(ros_node, lambda: 'ahrs_nomag: heading' in diagnostics, timeout=5.0)
+    reported = float(diagnostics['ahrs_nomag: heading']['yaw_drift_rate_std_rad_s'])
+    print(f'without magnetometer: reported drift rate (1 sigma) {reported:.5f} rad/s')
+    assert reported < GYRO_BIAS_Z
+    for process in (ahrs, ahrs_nomag, sim):
+        assert process.stop() == 0, process.tail()
