@@ -22,18 +22,22 @@ class FloorCamera:
     """Renders (height, width, 3) uint8 RGB frames of a checkered floor.
 
     mount_xyz_m / mount_rpy_rad: camera pose on base_link (base_link on the floor
-    plane); horizontal_fov_rad; tile_m: edge of a floor tile (m).
+    plane); horizontal_fov_rad; tile_m: edge of a floor tile (m). Rays are cast for
+    blocks of block_px x block_px pixels (the block's centre), so a VGA frame costs a
+    few milliseconds and does not stall the node's 200 Hz loop.
     """
 
     def __init__(self, width_px: int, height_px: int, horizontal_fov_rad: float,
                  mount_xyz_m=(0.0, 0.0, 0.01), mount_rpy_rad=(0.0, 0.0, 0.0),
-                 tile_m: float = 0.05):
+                 tile_m: float = 0.05, block_px: int = 4):
         self.width_px, self.height_px = int(width_px), int(height_px)
         self.tile_m = tile_m
+        self.block_px = int(block_px)
         self.mount_xyz = np.asarray(mount_xyz_m, dtype=float)
         focal = 0.5 * width_px / math.tan(0.5 * horizontal_fov_rad)
-        u = np.arange(self.width_px) - 0.5 * (self.width_px - 1)
-        v = np.arange(self.height_px) - 0.5 * (self.height_px - 1)
+        centre = 0.5 * (self.block_px - 1)
+        u = np.arange(0, self.width_px, self.block_px) + centre - 0.5 * (self.width_px - 1)
+        v = np.arange(0, self.height_px, self.block_px) + centre - 0.5 * (self.height_px - 1)
         uu, vv = np.meshgrid(u, v)
         # Rays in the camera's body axes (x forward, y left, z up), then in base_link.
         rays = np.stack([np.full_like(uu, focal), -uu, -vv], axis=-1)
@@ -50,6 +54,7 @@ class FloorCamera:
         fx = origin[0] + reach * rays[..., 0]
         fy = origin[1] + reach * rays[..., 1]
         parity = (np.floor(fx / self.tile_m) + np.floor(fy / self.tile_m)).astype(np.int64) & 1
-        image = FLOOR_COLOURS[parity]
-        image[~down] = SKY_COLOUR
-        return image
+        blocks = FLOOR_COLOURS[parity]
+        blocks[~down] = SKY_COLOUR
+        image = np.repeat(np.repeat(blocks, self.block_px, axis=0), self.block_px, axis=1)
+        return np.ascontiguousarray(image[:self.height_px, :self.width_px])

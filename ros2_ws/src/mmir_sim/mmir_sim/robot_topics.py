@@ -155,21 +155,27 @@ class CrankOdometry:
         distance = cycles * self.distance_per_cycle_m(crank_hz)
         yaw_mid = self.yaw + 0.5 * yaw_rate_rad_s * dt_s
         cos, sin = math.cos(yaw_mid), math.sin(yaw_mid)
-        jacobian = np.array([[1.0, 0.0, -distance * sin],
-                             [0.0, 1.0, distance * cos],
-                             [0.0, 0.0, 1.0]])
-        distance_var = (self.distance_stddev_fraction * distance) ** 2
-        yaw_var = self.gyro_variance * dt_s ** 2
-        along = np.array([cos, sin, 0.0])
-        self.covariance = (jacobian @ self.covariance @ jacobian.T
-                           + distance_var * np.outer(along, along))
-        self.covariance[2, 2] += yaw_var
+        self._propagate(-distance * sin, distance * cos, cos, sin,
+                        (self.distance_stddev_fraction * distance) ** 2,
+                        self.gyro_variance * dt_s ** 2)
         self.x += distance * cos
         self.y += distance * sin
         self.yaw = wrap_angle(self.yaw + yaw_rate_rad_s * dt_s)
         self.speed = distance / dt_s
         self.yaw_rate = yaw_rate_rad_s
         self._speed_variance = (self.distance_stddev_fraction * self.speed) ** 2
+
+    def _propagate(self, a: float, b: float, cos: float, sin: float, distance_var: float,
+                   yaw_var: float) -> None:
+        """P <- J P J^T + Q, J = [[1, 0, a], [0, 1, b], [0, 0, 1]] (plain floats: 200 Hz)."""
+        (pxx, pxy, pxt), (_, pyy, pyt), (_, _, ptt) = self.covariance.tolist()
+        xt = pxt + a * ptt
+        yt = pyt + b * ptt
+        xx = pxx + 2.0 * a * pxt + a * a * ptt + distance_var * cos * cos
+        xy = pxy + a * pyt + b * pxt + a * b * ptt + distance_var * cos * sin
+        yy = pyy + 2.0 * b * pyt + b * b * ptt + distance_var * sin * sin
+        tt = ptt + yaw_var
+        self.covariance = np.array([[xx, xy, xt], [xy, yy, yt], [xt, yt, tt]])
 
     def estimate(self) -> OdometryEstimate:
         """The current estimate."""
