@@ -171,3 +171,15 @@ def test_joint_names_are_the_urdf_movable_joints():
     root = ET.fromstring(robot_urdf(load_robot('mmir_v2')))
     movable = {j.get('name') for j in root.iter('joint') if j.get('type') != 'fixed'}
     assert set(JOINT_NAMES) == movable
+
+
+def test_every_parameter_is_documented_in_the_readme():
+    from pathlib import Path
+
+    readme = Path(__file__).resolve().parents[4] / 'README.md'
+    if not readme.is_file():
+        pytest.skip('README.md not beside the workspace (installed elsewhere)')
+    text = readme.read_text(encoding='utf-8')
+    section = text[text.index('### Simulator node'):text.index('### Robot description')]
+    for spec in PARAMETERS:
+        assert f'| `{spec.name}` |' in section, spec.name
