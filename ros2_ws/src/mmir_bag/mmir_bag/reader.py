@@ -1,0 +1,335 @@
+"""Reading a recorded run (rosbag2 bag or mmir-trajectory-v1 CSV) as a model Trajectory.
+
+``read_trajectory(path)`` is the one entry point for the model tools. A bag is a rosbag2
+folder (MCAP or sqlite3 storage, from ``ros2 run mmir_bag record`` or ``ros2 bag record``),
+or a .mcap/.db3 file inside one. From the bag:
+
+- poses of both modules: ``ground_truth/module_poses`` (mmir_msgs/ModulePoses) or the tracker
+  pair ``tracking/electronics/pose`` + ``tracking/motor/pose`` (geometry_msgs/PoseStamped, yaw
+  from the quaternion, the motor pose interpolated at the electronics pose times);
+- commands: ``gait_command`` (mmir_msgs/GaitCommand) as step functions sampled at the pose
+  times (``enable`` false = crank_hz 0, the servo angle held); without it, the commands
+  ModulePoses carries; before the first command the robot is at rest (0 Hz, 0 rad);
+- IMU: ``imu/data_raw`` (+ ``imu/mag`` interpolated at the IMU times) as ImuSeries;
+- metadata: robot, surface and the numeric overrides from the bag's custom_data
+  (``record --robot/--surface``, or ``ros2 bag record --custom-data robot=... surface=...``),
+  then ``metadata`` given by the caller, which wins.
+
+Times are the messages' header stamps when they are set and increasing, else the bag's
+receive times; t is relative to the first pose. A topic whose stamps come from another clock
+(median stamp-to-receive offset more than ``CLOCK_MATCH_S`` away from the poses') is shifted
+onto the poses' clock by the difference of the offsets.
+
+Every problem is a ``TrajectoryError`` (``BagError`` for bags) whose message is one line naming
+the file and the problem.
+"""
+
+from __future__ import annotations
+
+import math
+import sqlite3
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import yaml
+from rosbags.interfaces import Connection, MessageDefinitionFormat
+from rosbags.rosbag2 import Reader, ReaderError
+from rosbags.typesys import get_types_from_idl, get_types_from_msg
+from rosbags.typesys.store import Typestore
+
+from mmir_bag.types import make_typestore
+from mmir_sim.model import ImuSeries, Trajectory, TrajectoryError, read_trajectory_csv
+from mmir_sim.model.trajectory import NUMERIC_METADATA
+
+GROUND_TRUTH_TOPIC = 'ground_truth/module_poses'
+TRACKING_TOPICS = ('tracking/electronics/pose', 'tracking/motor/pose')
+COMMAND_TOPIC = 'gait_command'
+IMU_TOPIC = 'imu/data_raw'
+MAG_TOPIC = 'imu/mag'
+POSE_SOURCES = ('auto', 'ground_truth', 'tracking')
+METADATA_KEYS = ('robot', 'surface', *NUMERIC_METADATA)
+CLOCK_MATCH_S = 0.1  # stamps within this of the poses' clock count as the same clock, s
+
+
+class BagError(TrajectoryError):
+    """A bag cannot be read as a trajectory; the message names the bag and the problem."""
+
+
+@dataclass
+class TimedSeries:
+    """Messages of one topic: header stamps and receive times (ns) and per-message values."""
+
+    stamp_ns: np.ndarray
+    receive_ns: np.ndarray
+    values: np.ndarray
+
+    def times_ns(self) -> np.ndarray:
+        """The header stamps if all are set and increasing, else the receive times."""
+        stamps = self.stamp_ns
+        if stamps.size and np.all(stamps > 0) and np.all(np.diff(stamps) > 0):
+            return stamps
+        return self.receive_ns
+
+    def clock_offset_ns(self) -> float:
+        """Median of receive time minus time (ns): where this topic's clock sits."""
+        return float(np.median(self.receive_ns - self.times_ns()))
+
+
+def read_trajectory(path: str | Path, *, metadata: Mapping[str, str] | None = None,
+                    poses: str = 'auto') -> Trajectory:
+    """The run in ``path`` (bag folder, .mcap/.db3 file in one, or .csv) as a Trajectory.
+
+    ``metadata`` overrides or supplies keys (robot, surface, numeric overrides); ``poses``
+    chooses the pose source of a bag: 'ground_truth', 'tracking' or 'auto' (ground truth if
+    the bag has it). Raises TrajectoryError (one line naming the file) on any problem.
+    """
+    path = Path(path)
+    if path.suffix.lower() == '.csv':
+        trajectory = read_trajectory_csv(path)
+        trajectory.metadata.update({k: str(v) for k, v in (metadata or {}).items()})
+        return trajectory
+    if poses not in POSE_SOURCES:
+        raise ValueError(f'poses must be one of {POSE_SOURCES}, not {poses!r}')
+    return _BagTrajectoryReader(bag_folder(path)).read(dict(metadata or {}), poses)
+
+
+def bag_folder(path: Path) -> Path:
+    """The rosbag2 folder for ``path`` (the folder itself or a storage file in it)."""
+    if path.is_file() and path.suffix.lower() in ('.mcap', '.db3'):
+        path = path.parent
+    if not path.exists():
+        raise BagError(f'{path}: no such file or folder')
+    if not path.is_dir():
+        raise BagError(f'{path}: not a bag folder, .mcap/.db3 file or .csv file')
+    if not (path / 'metadata.yaml').is_file():
+        if any(path.glob('*.mcap')):
+            raise BagError(f'{path}: no metadata.yaml: the recording was cut off (killed or '
+                           f'disk full); recover it with `ros2 run mmir_bag repair {path}`')
+        raise BagError(f'{path}: not a rosbag2 bag (no metadata.yaml)')
+    return path
+
+
+def _topic_connection(connections: list[Connection], name: str) -> Connection | None:
+    """The connection of topic ``name`` (relative): '/name', else the one ending in '/name'."""
+    exact = [c for c in connections if c.topic == '/' + name.lstrip('/')]
+    if exact:
+        return exact[0]
+    suffixed = [c for c in connections if c.topic.endswith('/' + name)]
+    return suffixed[0] if len(suffixed) == 1 else None
+
+
+def _yaw(x: float, y: float, z: float, w: float) -> float:
+    """Heading (rotation about z), rad, of a unit quaternion."""
+    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+
+
+def _stamp_ns(header) -> int:
+    return int(header.stamp.sec) * 1_000_000_000 + int(header.stamp.nanosec)
+
+
+# Per pose/command/IMU type: the numbers taken from one message.
+_EXTRACTORS = {
+    'mmir_msgs/msg/ModulePoses': lambda m: (m.x1, m.y1, m.phi1, m.x2, m.y2, m.phi2,
+                                            m.crank_hz, m.theta_cmd_rad),
+    'geometry_msgs/msg/PoseStamped': lambda m: (
+        m.pose.position.x, m.pose.position.y,
+        _yaw(m.pose.orientation.x, m.pose.orientation.y, m.pose.orientation.z,
+             m.pose.orientation.w)),
+    'mmir_msgs/msg/GaitCommand': lambda m: (m.crank_hz, m.theta_rad, float(m.enable)),
+    'sensor_msgs/msg/Imu': lambda m: (
+        m.linear_acceleration.x, m.linear_acceleration.y, m.linear_acceleration.z,
+        m.angular_velocity.x, m.angular_velocity.y, m.angular_velocity.z),
+    'sensor_msgs/msg/MagneticField': lambda m: (m.magnetic_field.x, m.magnetic_field.y,
+                                                m.magnetic_field.z),
+}
+
+
+class _BagTrajectoryReader:
+    """One bag read into a Trajectory (see the module docstring)."""
+
+    def __init__(self, path: Path):
+        self.path = path
+
+    def read(self, overrides: dict, poses: str) -> Trajectory:
+        try:
+            with Reader(self.path) as reader:
+                return self._read(reader, overrides, poses)
+        except ReaderError as error:
+            raise BagError(f'{self.path}: cannot read the bag (truncated or damaged?): '
+                           f'{_one_line(error)}') from None
+        except (sqlite3.DatabaseError, OSError, EOFError, yaml.YAMLError) as error:
+            raise BagError(f'{self.path}: cannot read the bag (truncated or damaged?): '
+                           f'{_one_line(error)}') from None
+
+    def _read(self, reader: Reader, overrides: dict, poses: str) -> Trajectory:
+        connections = list(reader.connections)
+        wanted = self._pose_connections(connections, poses)
+        optional = {name: _topic_connection(connections, name)
+                    for name in (COMMAND_TOPIC, IMU_TOPIC, MAG_TOPIC)}
+        wanted.update({name: c for name, c in optional.items() if c is not None})
+        for name, connection in wanted.items():
+            if connection.msgtype not in _EXTRACTORS:
+                raise BagError(f'{self.path}: topic {connection.topic} has type '
+                               f'{connection.msgtype}, not one the reader knows for {name}')
+        series = self._series(reader, wanted)
+        metadata = {k: str(v) for k, v in self._custom_data().items() if k in METADATA_KEYS}
+        metadata.update({k: str(v) for k, v in overrides.items()})
+        for key in ('robot', 'surface'):
+            if not metadata.get(key):
+                raise BagError(f'{self.path}: no {key} name in the bag (custom_data {key}); '
+                               f'give it (e.g. --{key} NAME)')
+        if GROUND_TRUTH_TOPIC in series:
+            metadata['pose_topic'] = wanted[GROUND_TRUTH_TOPIC].topic
+            return self._from_module_poses(series, metadata)
+        metadata['pose_topic'] = ' '.join(wanted[t].topic for t in TRACKING_TOPICS)
+        return self._from_tracking(series, metadata)
+
+    def _custom_data(self) -> dict:
+        """metadata.yaml's custom_data (rosbag2 format version >= 6), or {}."""
+        with open(self.path / 'metadata.yaml', encoding='utf-8') as stream:
+            info = yaml.safe_load(stream).get('rosbag2_bagfile_information', {})
+        return info.get('custom_data') or {}
+
+    def _pose_connections(self, connections: list[Connection], poses: str) -> dict:
+        truth = _topic_connection(connections, GROUND_TRUTH_TOPIC)
+        tracking = [_topic_connection(connections, t) for t in TRACKING_TOPICS]
+        if poses in ('auto', 'ground_truth') and truth is not None and truth.msgcount:
+            return {GROUND_TRUTH_TOPIC: truth}
+        if poses in ('auto', 'tracking') and all(c is not None and c.msgcount
+                                                 for c in tracking):
+            return dict(zip(TRACKING_TOPICS, tracking, strict=True))
+        topics = ', '.join(sorted(f'{c.topic} ({c.msgcount})' for c in connections)) or 'none'
+        wanted = {'auto': f'{GROUND_TRUTH_TOPIC} or {" + ".join(TRACKING_TOPICS)}',
+                  'ground_truth': GROUND_TRUTH_TOPIC,
+                  'tracking': ' + '.join(TRACKING_TOPICS)}[poses]
+        raise BagError(f'{self.path}: no messages on the pose topic {wanted}; '
+                       f'topics in the bag: {topics}')
+
+    def _typestore(self, connections) -> Typestore:
+        store = make_typestore()
+        for connection in connections:
+            if connection.msgtype in store.fielddefs:
+                continue
+            msgdef = connection.msgdef
+            if msgdef.format == MessageDefinitionFormat.MSG:
+                store.register(get_types_from_msg(msgdef.data, connection.msgtype))
+            elif msgdef.format == MessageDefinitionFormat.IDL:
+                store.register(get_types_from_idl(msgdef.data))
+            else:
+                raise BagError(f'{self.path}: no definition of {connection.msgtype} in the '
+                               'bag or in the installed packages')
+        return store
+
+    def _series(self, reader: Reader, wanted: dict) -> dict[str, TimedSeries]:
+        store = self._typestore(wanted.values())
+        names = {c.id: name for name, c in wanted.items()}
+        rows: dict[str, list] = {name: [] for name in wanted}
+        for connection, receive_ns, raw in reader.messages(connections=list(wanted.values())):
+            name = names[connection.id]
+            message = store.deserialize_cdr(raw, connection.msgtype)
+            rows[name].append((_stamp_ns(message.header), receive_ns,
+                               _EXTRACTORS[connection.msgtype](message)))
+        series = {}
+        for name, entries in rows.items():
+            if not entries:
+                continue
+            entries.sort(key=lambda e: e[1])
+            series[name] = TimedSeries(np.array([e[0] for e in entries], dtype=np.int64),
+                                       np.array([e[1] for e in entries], dtype=np.int64),
+                                       np.array([e[2] for e in entries], dtype=float))
+        return series
+
+    def _from_module_poses(self, series: dict, metadata: dict) -> Trajectory:
+        poses = series[GROUND_TRUTH_TOPIC]
+        time_ns, keep = _increasing(poses.times_ns())
+        values = poses.values[keep]
+        columns = [values[:, k] for k in range(6)]
+        columns[2] = np.unwrap(columns[2])
+        columns[5] = np.unwrap(columns[5])
+        crank_hz, theta = values[:, 6], values[:, 7]
+        if COMMAND_TOPIC in series:
+            crank_hz, theta = _commands_at(series[COMMAND_TOPIC], poses, time_ns)
+        return self._trajectory(time_ns, columns, crank_hz, theta, series, poses, metadata)
+
+    def _from_tracking(self, series: dict, metadata: dict) -> Trajectory:
+        front = series[TRACKING_TOPICS[0]]
+        rear = series[TRACKING_TOPICS[1]]
+        front_ns, keep = _increasing(front.times_ns())
+        front_values = front.values[keep]
+        rear_ns, rear_keep = _increasing(_on_clock(rear, front))
+        rear_values = rear.values[rear_keep]
+        inside = (front_ns >= rear_ns[0]) & (front_ns <= rear_ns[-1])
+        if inside.sum() < 2:
+            raise BagError(f'{self.path}: the two tracking topics do not overlap in time')
+        time_ns = front_ns[inside]
+        rel_front = (time_ns - time_ns[0]) / 1e9
+        rel_rear = (rear_ns - time_ns[0]) / 1e9
+        columns = [front_values[inside, 0], front_values[inside, 1],
+                   np.unwrap(front_values[inside, 2])]
+        for k, angle in ((0, False), (1, False), (2, True)):
+            rear_column = np.unwrap(rear_values[:, k]) if angle else rear_values[:, k]
+            columns.append(np.interp(rel_front, rel_rear, rear_column))
+        if COMMAND_TOPIC not in series:
+            raise BagError(f'{self.path}: no messages on {COMMAND_TOPIC} (needed with tracking '
+                           'poses, which carry no commands)')
+        crank_hz, theta = _commands_at(series[COMMAND_TOPIC], front, time_ns)
+        return self._trajectory(time_ns, columns, crank_hz, theta, series, front, metadata)
+
+    def _trajectory(self, time_ns, columns, crank_hz, theta, series, poses, metadata):
+        t = (time_ns - time_ns[0]) / 1e9
+        trajectory = Trajectory(t, *columns, crank_hz, theta, metadata=metadata,
+                                source=str(self.path))
+        if IMU_TOPIC in series:
+            trajectory.imu = _imu_series(series[IMU_TOPIC], series.get(MAG_TOPIC), poses,
+                                         time_ns[0])
+        return trajectory
+
+
+def _increasing(time_ns: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Times with repeated or out-of-order samples dropped, and the mask kept."""
+    keep = np.ones(time_ns.size, dtype=bool)
+    keep[1:] = time_ns[1:] > np.maximum.accumulate(time_ns)[:-1]
+    return time_ns[keep], keep
+
+
+def _on_clock(topic: TimedSeries, reference: TimedSeries) -> np.ndarray:
+    """The topic's times (ns) on the reference topic's clock (see CLOCK_MATCH_S)."""
+    shift = topic.clock_offset_ns() - reference.clock_offset_ns()
+    times = topic.times_ns()
+    return times + round(shift) if abs(shift) > CLOCK_MATCH_S * 1e9 else times
+
+
+def _commands_at(commands: TimedSeries, poses: TimedSeries, time_ns: np.ndarray):
+    """crank_hz and theta (rad) in force at each time: the last command at or before it."""
+    command_ns, keep = _increasing(_on_clock(commands, poses))
+    crank_hz, theta, enable = commands.values[keep].T
+    held_theta = theta.copy()
+    for k in range(held_theta.size):  # disabled: the servo holds the last enabled angle
+        if not enable[k]:
+            held_theta[k] = held_theta[k - 1] if k else 0.0
+    crank_hz = np.where(enable > 0.5, crank_hz, 0.0)
+    index = np.searchsorted(command_ns, time_ns, side='right') - 1
+    before = index < 0
+    index = np.maximum(index, 0)
+    return (np.where(before, 0.0, crank_hz[index]), np.where(before, 0.0, held_theta[index]))
+
+
+def _imu_series(imu: TimedSeries, mag: TimedSeries | None, poses: TimedSeries,
+                start_ns: int) -> ImuSeries:
+    imu_ns, keep = _increasing(_on_clock(imu, poses))
+    values = imu.values[keep]
+    t = (imu_ns - start_ns) / 1e9
+    mag_values = None
+    if mag is not None:
+        mag_ns, mag_keep = _increasing(_on_clock(mag, poses))
+        mag_t = (mag_ns - start_ns) / 1e9
+        mag_values = np.column_stack([np.interp(t, mag_t, mag.values[mag_keep, k])
+                                      for k in range(3)])
+    return ImuSeries(t, values[:, :3], values[:, 3:], mag_values)
+
+
+def _one_line(error: BaseException) -> str:
+    text = ' '.join(str(error).split())
+    return text or type(error).__name__
