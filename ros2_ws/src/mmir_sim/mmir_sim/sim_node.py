@@ -22,6 +22,7 @@ import time
 
 import numpy as np
 import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Twist, TwistStamped
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.clock import Clock, ClockType
@@ -138,6 +139,10 @@ class SimNode(Node):
         self._wall_origin = None
         self._sim_origin = 0.0
         self.create_timer(self.dt / self.rtf, self._on_timer, clock=steady)
+        self.diagnostics = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self._command_source = 'none'
+        self._skipped_reported = 0.0
+        self.create_timer(1.0, self._publish_diagnostics, clock=steady)
         self.get_logger().info(
             f"ready: {robot.name} on {settings.model.surface}, effects "
             f"[{', '.join(map(repr, settings.effects))}], IMU {rate:g} Hz, real-time factor "
@@ -167,11 +172,33 @@ class SimNode(Node):
             self._timed_out = False
 
     def _on_gait_command(self, msg: GaitCommand) -> None:
+        self._command_source = 'gait_command'
         self._accept(self.mapper.gait(msg.crank_hz, msg.theta_rad, msg.enable, self.theta_cmd))
 
     def _on_cmd_vel(self, msg) -> None:
+        self._command_source = 'cmd_vel'
         twist = msg.twist if isinstance(msg, TwistStamped) else msg
         self._accept(self.mapper.velocity(twist.linear.x, twist.angular.z))
+
+    def _publish_diagnostics(self) -> None:
+        """/diagnostics, 1 Hz (wall): WARN while stalls were skipped in the last second."""
+        status = DiagnosticStatus(name='sim_node: simulation', hardware_id='simulator')
+        stalled = self._skipped_s > self._skipped_reported
+        self._skipped_reported = self._skipped_s
+        status.level = DiagnosticStatus.WARN if stalled else DiagnosticStatus.OK
+        status.message = ('fell behind real time: simulated time skipped' if stalled
+                          else 'running in real time')
+        values = {'simulated_time_s': f'{self.stepper.t:.3f}',
+                  'real_time_factor': f'{self.rtf:g}',
+                  'skipped_total_s': f'{self._skipped_s:.3f}',
+                  'last_command_topic': self._command_source,
+                  'command_timed_out': str(self._timed_out).lower(),
+                  'crank_hz': f'{self.crank_hz:.3f}', 'theta_cmd_rad': f'{self.theta_cmd:.4f}'}
+        status.values = [KeyValue(key=k, value=v) for k, v in values.items()]
+        msg = DiagnosticArray(status=[status])
+        msg.header.stamp = time_from_ns(self._stamp_ns(self.stepper.t)
+                                        if self._wall_origin is not None else 0)
+        self.diagnostics.publish(msg)
 
     def _check_timeout(self, now: float) -> None:
         if self._timed_out or self._last_command is None:

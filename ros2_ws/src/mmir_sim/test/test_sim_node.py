@@ -5,6 +5,7 @@ import time
 
 import numpy as np
 import pytest
+from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Twist, TwistStamped
 from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Clock
@@ -69,7 +70,7 @@ def drive(ros_node, publish, seconds):
 
 
 def test_topics_rates_frames_and_stamps(ros_run, ros_node):
-    sim, rec = start_sim(ros_run, ros_node)
+    sim, rec = start_sim(ros_run, ros_node, {**TOPICS, '/diagnostics': DiagnosticArray})
     rec.clear()
     spin_until(ros_node, lambda: False, 5.2)
     arrivals = np.array(rec.arrivals['imu/data_raw'])
@@ -114,6 +115,9 @@ def test_topics_rates_frames_and_stamps(ros_run, ros_node):
     assert (info.width, info.height) == (640, 480)
     assert info.k[0] == pytest.approx(320.0 / math.tan(math.radians(30.0)))
     assert stamp_s(info) in {stamp_s(m) for m in rec.messages['camera/image_raw']}
+    status = rec.messages['/diagnostics'][-1].status[0]
+    assert status.name == 'sim_node: simulation'
+    assert {kv.key for kv in status.values} >= {'simulated_time_s', 'skipped_total_s'}
     assert sim.stop() == 0
 
 
