@@ -183,3 +183,16 @@ def test_every_parameter_is_documented_in_the_readme():
     section = text[text.index('### Simulator node'):text.index('### Robot description')]
     for spec in PARAMETERS:
         assert f'| `{spec.name}` |' in section, spec.name
+
+
+def test_config_file_holds_every_default_and_the_launch_file_compiles():
+    from pathlib import Path
+
+    import yaml
+
+    package = Path(__file__).resolve().parents[1]
+    config = yaml.safe_load((package / 'config' / 'sim.yaml').read_text(encoding='utf-8'))
+    values = config['sim_node']['ros__parameters']
+    assert values == defaults()
+    launch = package / 'launch' / 'sim.launch.py'
+    compile(launch.read_text(encoding='utf-8'), str(launch), 'exec')
