@@ -146,10 +146,16 @@ def is_stop(msg: GaitCommand) -> bool:
     return not msg.enable and msg.crank_hz == 0.0
 
 
-def test_keys_raise_steer_and_q_stops(terminal, ros_node, commands):
-    terminal.start(key_teleop('deadman_s:=5.0'))
-    terminal.wait_for_screen('q / Ctrl-C')
+def start_teleop(terminal, ros_node, commands, *params: str) -> str:
+    """Start key_teleop; return its first screen once its (stop) commands reach the test."""
+    terminal.start(key_teleop(*params))
+    screen = terminal.wait_for_screen('q / Ctrl-C')
     wait_command(ros_node, commands, is_stop)  # zeros are published before any key
+    return screen
+
+
+def test_keys_raise_steer_and_q_stops(terminal, ros_node, commands):
+    start_teleop(terminal, ros_node, commands, 'deadman_s:=5.0')
     terminal.send('Up')
     wait_command(ros_node, commands, lambda m: m.enable and m.crank_hz == 0.5)
     terminal.send('Up', 'w')
@@ -167,8 +173,7 @@ def test_keys_raise_steer_and_q_stops(terminal, ros_node, commands):
 
 
 def test_space_stops_and_ctrl_c_quits(terminal, ros_node, commands):
-    terminal.start(key_teleop('deadman_s:=5.0'))
-    terminal.wait_for_screen('q / Ctrl-C')
+    start_teleop(terminal, ros_node, commands, 'deadman_s:=5.0')
     terminal.send('Up', 'Up')
     wait_command(ros_node, commands, lambda m: m.crank_hz == 1.0)
     since = len(commands)
@@ -185,14 +190,13 @@ def test_space_stops_and_ctrl_c_quits(terminal, ros_node, commands):
 
 
 def test_held_keys_keep_driving_and_deadman_stops(terminal, ros_node, commands):
-    terminal.start(key_teleop('deadman_s:=0.6'))
-    terminal.wait_for_screen('q / Ctrl-C')
+    start_teleop(terminal, ros_node, commands, 'deadman_s:=1.0')
     terminal.send('Up', 'Up', 'Up')
     wait_command(ros_node, commands, lambda m: m.enable and m.crank_hz == 1.5)
     # Holding Enter (key repeats every 0.15 s, for longer than deadman_s): the command is held,
     # never stuttering down or dropping to zero between the repeats.
     since = len(commands)
-    for _ in range(10):
+    for _ in range(15):  # > 2 s of repeats
         terminal.send('Enter')
         spin_until(ros_node, lambda: False, timeout=0.15)
     held = commands[since:]
@@ -202,7 +206,7 @@ def test_held_keys_keep_driving_and_deadman_stops(terminal, ros_node, commands):
     since = len(commands)
     wait_command(ros_node, commands, is_stop, since=since)
     assert all(m.crank_hz == 1.5 for m in commands[since:] if m.enable)
-    terminal.wait_for_screen('dead-man: no key for 0.6 s, robot stopped')
+    terminal.wait_for_screen('dead-man: no key for 1 s, robot stopped')
     # It idles, still publishing (stops), still running.
     since = len(commands)
     wait_command(ros_node, commands, is_stop, since=since)
@@ -212,8 +216,7 @@ def test_held_keys_keep_driving_and_deadman_stops(terminal, ros_node, commands):
 
 
 def test_lost_terminal_stops(terminal, ros_node, commands):
-    terminal.start(key_teleop('deadman_s:=5.0'))
-    terminal.wait_for_screen('q / Ctrl-C')
+    start_teleop(terminal, ros_node, commands, 'deadman_s:=5.0')
     terminal.send('Up')
     wait_command(ros_node, commands, lambda m: m.enable)
     since = len(commands)
@@ -282,8 +285,7 @@ def test_drive_the_sim(terminal, ros_run, ros_node, commands):
     assert spin_until(ros_node, lambda: poses, 10.0), sim.tail()
     start = poses[-1]
 
-    terminal.start(key_teleop('deadman_s:=3.0'))
-    terminal.wait_for_screen('q / Ctrl-C')
+    start_teleop(terminal, ros_node, commands, 'deadman_s:=3.0')
     terminal.send(*['Up'] * 8)  # 4 Hz
     wait_command(ros_node, commands, lambda m: m.crank_hz == 4.0)
     assert spin_until(ros_node, lambda: poses[-1].x1 > start.x1 + 0.01, 5.0), (

@@ -33,8 +33,10 @@ from mmir_msgs.msg import GaitCommand, GaitState, Heading, LinkStatus
 from .command import Action, Command, CommandLimits, HeldCommand
 from .screen import HeadingReading, LinkSummary, RobotObservations, TeleopView, screen_lines
 
-# Key polling and screen refresh rate, Hz (independent of the publish rate).
-UI_POLL_HZ = 50.0
+# Key polling rate, Hz (independent of the publish rate).
+UI_POLL_HZ = 25.0
+# The screen is redrawn after keys and otherwise at this period, s.
+REDRAW_S = 0.1
 # How often the publisher counts of the observed topics are refreshed, s.
 GRAPH_REFRESH_S = 0.5
 # How long the stop command may take to be acknowledged by reliable subscribers on exit, s.
@@ -108,6 +110,8 @@ class KeyTeleopNode(Node):
         self.create_subscription(LinkStatus, 'link_status', self._on_link, qos)
         self._imu_sub = None  # imu/data only while nobody publishes heading
         self._graph_checked_s = -math.inf
+        self._drawn_s = -math.inf
+        self._deadman_shown = False  # the current dead-man stop is on screen
 
         self.create_timer(1.0 / self._rate_hz, self.publish_command)
         self.create_timer(1.0 / UI_POLL_HZ, self.poll_ui)
@@ -182,7 +186,6 @@ class KeyTeleopNode(Node):
         except self._ui_lost_errors as err:
             self.lose_terminal(str(err))
             return
-        was_tripped = self._held.deadman_tripped
         for action in keys:
             if action is Action.QUIT:
                 self.request_quit('q pressed')
@@ -192,10 +195,15 @@ class KeyTeleopNode(Node):
                 self._notice = 'stopped (space)'
             elif action is not None:
                 self._notice = ''
-        command = self._held.current(now)
-        if self._held.deadman_tripped and not was_tripped:
+        command = self._held.current(now)  # the dead-man may trip here or in publish_command
+        tripped = self._held.deadman_tripped and not self._deadman_shown
+        self._deadman_shown = self._held.deadman_tripped
+        if tripped:
             self._notice = (f'dead-man: no key for {self._held.deadman_s:g} s, '
                             'robot stopped; press a key to drive again')
+        if not (keys or tripped) and now - self._drawn_s < REDRAW_S:
+            return
+        self._drawn_s = now
         if now - self._graph_checked_s >= GRAPH_REFRESH_S:
             self._graph_checked_s = now
             self._refresh_graph()

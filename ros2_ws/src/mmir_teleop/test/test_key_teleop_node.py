@@ -106,8 +106,8 @@ def test_deadman_stop(ros_node, make_teleop, commands):
     teleop.poll_ui()
     assert publish_and_receive(ros_node, teleop, commands).enable
     clock.t += 0.02
+    msg = publish_and_receive(ros_node, teleop, commands)  # the publish timer trips it first
     teleop.poll_ui()
-    msg = publish_and_receive(ros_node, teleop, commands)
     assert (msg.crank_hz, msg.enable) == (0.0, False)
     assert msg.theta_rad == pytest.approx(-math.radians(5.0))  # the servo holds
     assert 'dead-man: no key for 0.5 s' in ui.screen
