@@ -1,0 +1,295 @@
+"""read_trajectory on bags written here (MCAP and sqlite3), CSV round trips and bad files."""
+
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from rosbags.rosbag2 import StoragePlugin, Writer
+
+from mmir_bag import bag_to_csv
+from mmir_bag.bag_writer import BagWriter
+from mmir_bag.reader import BagError, read_trajectory
+from mmir_bag.repair import repair_bag
+from mmir_bag.types import make_typestore
+from mmir_sim.model import TrajectoryError, read_trajectory_csv, write_trajectory_csv
+
+STORE = make_typestore()
+T0_NS = 1_700_000_000_000_000_000  # header stamps start here (a wall-clock epoch), ns
+RATE_HZ = 200.0
+N = 400  # 2 s of poses
+
+
+def _header(t_ns, frame=''):
+    time = STORE.types['builtin_interfaces/msg/Time'](sec=t_ns // 10**9, nanosec=t_ns % 10**9)
+    return STORE.types['std_msgs/msg/Header'](stamp=time, frame_id=frame)
+
+
+def _vector(x, y, z):
+    return STORE.types['geometry_msgs/msg/Vector3'](x=x, y=y, z=z)
+
+
+def _module_poses(t_ns, k):
+    return STORE.types['mmir_msgs/msg/ModulePoses'](
+        header=_header(t_ns, 'odom'), x1=0.052 + 1e-4 * k, y1=0.0, phi1=0.001 * k,
+        x2=1e-4 * k, y2=0.0, phi2=0.0, crank_hz=9.0, theta_cmd_rad=0.0)
+
+
+def _pose_stamped(t_ns, x, yaw):
+    pose_type = STORE.types['geometry_msgs/msg/Pose']
+    point = STORE.types['geometry_msgs/msg/Point'](x=x, y=0.5, z=0.0)
+    quat = STORE.types['geometry_msgs/msg/Quaternion'](
+        x=0.0, y=0.0, z=math.sin(yaw / 2), w=math.cos(yaw / 2))
+    return STORE.types['geometry_msgs/msg/PoseStamped'](
+        header=_header(t_ns, 'tracker'), pose=pose_type(position=point, orientation=quat))
+
+
+def _gait_command(t_ns, crank_hz, theta, enable):
+    return STORE.types['mmir_msgs/msg/GaitCommand'](
+        header=_header(t_ns), crank_hz=crank_hz, theta_rad=theta, enable=enable)
+
+
+def _imu(t_ns, k):
+    cov = np.zeros(9)
+    quat = STORE.types['geometry_msgs/msg/Quaternion'](x=0.0, y=0.0, z=0.0, w=1.0)
+    return STORE.types['sensor_msgs/msg/Imu'](
+        header=_header(t_ns, 'imu_link'), orientation=quat,
+        orientation_covariance=np.array([-1.0, *cov[1:]]),
+        angular_velocity=_vector(0.0, 0.0, 1e-3 * k), angular_velocity_covariance=cov,
+        linear_acceleration=_vector(0.1, 0.0, 9.81), linear_acceleration_covariance=cov)
+
+
+def _mag(t_ns, k):
+    return STORE.types['sensor_msgs/msg/MagneticField'](
+        header=_header(t_ns, 'imu_link'), magnetic_field=_vector(2e-5 + 1e-9 * k, 0.0, -4e-5),
+        magnetic_field_covariance=np.zeros(9))
+
+
+# Commands (time from the first pose, s; crank_hz; theta rad; enable).
+COMMANDS = ((0.5, 6.0, 0.0, True), (1.0, 6.0, 0.2, True), (1.5, 6.0, 0.3, False))
+
+
+def write_bag(path, storage=StoragePlugin.MCAP, tracking=False, custom=None,
+              topics=('poses', 'commands', 'imu', 'mag')):
+    """A 2 s bag: poses at 200 Hz, IMU at 200 Hz, mag at 100 Hz, COMMANDS."""
+    period_ns = int(1e9 / RATE_HZ)
+    messages = []  # (receive ns, topic, type, message)
+    for k in range(N):
+        t_ns = T0_NS + k * period_ns
+        receive = t_ns + 700_000
+        if 'poses' in topics and not tracking:
+            messages.append((receive, '/ground_truth/module_poses', 'mmir_msgs/msg/ModulePoses',
+                             _module_poses(t_ns, k)))
+        if 'poses' in topics and tracking:
+            messages.append((receive, '/tracking/electronics/pose',
+                             'geometry_msgs/msg/PoseStamped',
+                             _pose_stamped(t_ns, 0.052 + 1e-4 * k, 3.1 + 0.001 * k)))
+            messages.append((receive + 1, '/tracking/motor/pose', 'geometry_msgs/msg/PoseStamped',
+                             _pose_stamped(t_ns + 2_500_000, 1e-4 * k + 0.5e-4, 0.0)))
+        if 'imu' in topics:
+            messages.append((receive, '/imu/data_raw', 'sensor_msgs/msg/Imu', _imu(t_ns, k)))
+        if 'mag' in topics and k % 2 == 0:
+            messages.append((receive, '/imu/mag', 'sensor_msgs/msg/MagneticField', _mag(t_ns, k)))
+    if 'commands' in topics:
+        for t_s, crank_hz, theta, enable in COMMANDS:
+            t_ns = T0_NS + round(t_s * 1e9)
+            messages.append((t_ns + 300_000, '/gait_command', 'mmir_msgs/msg/GaitCommand',
+                             _gait_command(t_ns, crank_hz, theta, enable)))
+    messages.sort(key=lambda m: m[0])
+    with Writer(path, version=9, storage_plugin=storage) as writer:
+        for key, value in (custom if custom is not None else
+                           {'robot': 'mmir_v2', 'surface': 'carpet'}).items():
+            writer.set_custom_data(key, value)
+        connections = {}
+        for receive, topic, msgtype, message in messages:
+            if topic not in connections:
+                connections[topic] = writer.add_connection(topic, msgtype, typestore=STORE)
+            writer.write(connections[topic], receive, STORE.serialize_cdr(message, msgtype))
+    return path
+
+
+@pytest.mark.parametrize('storage', [StoragePlugin.MCAP, StoragePlugin.SQLITE3])
+def test_ground_truth_bag(tmp_path, storage):
+    trajectory = read_trajectory(write_bag(tmp_path / 'bag', storage))
+    assert len(trajectory) == N
+    assert trajectory.t[0] == 0.0
+    assert trajectory.t[-1] == pytest.approx((N - 1) / RATE_HZ)
+    assert trajectory.x1[10] == pytest.approx(0.052 + 1e-3)
+    assert trajectory.phi1[10] == pytest.approx(0.01)
+    assert trajectory.metadata['robot'] == 'mmir_v2'
+    assert trajectory.metadata['surface'] == 'carpet'
+    # Step functions of gait_command: rest before the first, held theta when disabled.
+    at = {s: round(s * RATE_HZ) for s in (0.25, 0.75, 1.25, 1.75)}
+    assert trajectory.crank_hz[at[0.25]] == 0.0
+    assert trajectory.crank_hz[at[0.75]] == 6.0
+    assert trajectory.theta_cmd[at[0.75]] == 0.0
+    assert trajectory.theta_cmd[at[1.25]] == pytest.approx(0.2)
+    assert trajectory.crank_hz[at[1.75]] == 0.0
+    assert trajectory.theta_cmd[at[1.75]] == pytest.approx(0.2)
+    assert trajectory.crank_hz[99] == 0.0 and trajectory.crank_hz[100] == 6.0  # t = 0.5 s
+    imu = trajectory.imu
+    assert imu.t.size == N
+    assert imu.t[0] == 0.0
+    assert imu.gyro[37, 2] == pytest.approx(0.037)
+    assert imu.accel[5] == pytest.approx([0.1, 0.0, 9.81])
+    assert imu.mag[3, 0] == pytest.approx(2e-5 + 3e-9)  # interpolated between k = 2 and 4
+
+
+def test_commands_from_module_poses_without_gait_command(tmp_path):
+    bag = write_bag(tmp_path / 'bag', topics=('poses',))
+    trajectory = read_trajectory(bag)
+    assert np.all(trajectory.crank_hz == 9.0)
+    assert trajectory.imu is None
+
+
+def test_tracking_bag(tmp_path):
+    trajectory = read_trajectory(write_bag(tmp_path / 'bag', tracking=True))
+    # The motor poses are stamped 2.5 ms (half a sample) later: the trajectory starts at the
+    # second electronics pose (k = 1), the first one both topics cover.
+    assert trajectory.t.size == N - 1
+    # Yaw from the quaternion, unwrapped across +-pi.
+    assert trajectory.phi1[0] == pytest.approx(3.101)
+    assert trajectory.phi1[100] == pytest.approx(3.201)
+    assert np.all(np.diff(trajectory.phi1) > 0)
+    # The motor pose interpolated at the electronics pose times: x2 = 1e-4 k exactly.
+    assert trajectory.x2[50] == pytest.approx(1e-4 * 51)
+    assert trajectory.y1[0] == 0.5
+    assert trajectory.metadata['pose_topic'] == '/tracking/electronics/pose /tracking/motor/pose'
+
+
+def test_override_and_missing_metadata(tmp_path):
+    bag = write_bag(tmp_path / 'bag', custom={})
+    with pytest.raises(BagError, match='no robot name'):
+        read_trajectory(bag)
+    trajectory = read_trajectory(bag, metadata={'robot': 'mmir_v1', 'surface': 'paper'})
+    assert (trajectory.robot, trajectory.surface) == ('mmir_v1', 'paper')
+
+
+def test_bag_to_csv_round_trip(tmp_path, capsys):
+    bag = write_bag(tmp_path / 'bag')
+    csv_path = tmp_path / 'run.csv'
+    assert bag_to_csv.main([str(bag), str(csv_path)]) == 0
+    assert 'samples' in capsys.readouterr().out
+    from_bag = read_trajectory(bag)
+    from_csv = read_trajectory(csv_path)
+    assert read_trajectory_csv(csv_path).metadata['format'] == 'mmir-trajectory-v1'
+    for column in ('t', 'x1', 'y1', 'phi1', 'x2', 'y2', 'phi2', 'crank_hz', 'theta_cmd'):
+        np.testing.assert_allclose(getattr(from_csv, column), getattr(from_bag, column),
+                                   rtol=1e-8, atol=1e-12)
+    assert from_csv.robot == 'mmir_v2'
+
+
+def _error_line(exc_info):
+    text = str(exc_info.value)
+    assert '\n' not in text
+    return text
+
+
+def test_truncated_bag(tmp_path):
+    bag = write_bag(tmp_path / 'bag')
+    mcap = bag / 'bag.mcap'
+    mcap.write_bytes(mcap.read_bytes()[: mcap.stat().st_size // 2])
+    with pytest.raises(BagError) as info:
+        read_trajectory(bag)
+    line = _error_line(info)
+    assert str(bag) in line and 'truncated or damaged' in line
+
+
+def test_cut_off_recording_is_repaired(tmp_path):
+    # As the recorder writes: flushed chunks, then the process dies mid-chunk.
+    source = read_trajectory(write_bag(tmp_path / 'source'))
+    bag = tmp_path / 'bag'
+    writer = BagWriter(bag, STORE)
+    writer.add_topic('/ground_truth/module_poses', 'mmir_msgs/msg/ModulePoses', [])
+    for k in range(N):
+        t_ns = T0_NS + round(source.t[k] * 1e9)
+        data = STORE.serialize_cdr(_module_poses(t_ns, k), 'mmir_msgs/msg/ModulePoses')
+        writer.write('/ground_truth/module_poses', t_ns, data)
+        if k % 100 == 99:
+            writer.flush()
+    writer.mcap_path.write_bytes(writer.mcap_path.read_bytes()[:-10])  # the cut
+    with pytest.raises(BagError, match='repair') as info:
+        read_trajectory(bag)
+    assert str(bag) in _error_line(info)
+    counts = repair_bag(bag, {'robot': 'mmir_v2', 'surface': 'carpet'})
+    assert counts['/ground_truth/module_poses'] == N  # every flushed chunk recovered
+    trajectory = read_trajectory(bag)
+    np.testing.assert_allclose(trajectory.x1, source.x1)
+    assert (bag / 'bag.mcap.cut').exists()
+
+
+def test_missing_topic(tmp_path):
+    bag = write_bag(tmp_path / 'bag', topics=('imu', 'commands'))
+    with pytest.raises(BagError) as info:
+        read_trajectory(bag)
+    line = _error_line(info)
+    assert 'ground_truth/module_poses' in line and '/imu/data_raw (400)' in line
+
+
+def test_tracking_without_commands(tmp_path):
+    bag = write_bag(tmp_path / 'bag', tracking=True, topics=('poses',))
+    with pytest.raises(BagError, match='no messages on gait_command'):
+        read_trajectory(bag)
+
+
+def test_unknown_storage(tmp_path):
+    bag = write_bag(tmp_path / 'bag')
+    meta = bag / 'metadata.yaml'
+    meta.write_text(meta.read_text().replace('storage_identifier: mcap',
+                                             'storage_identifier: hdf5'))
+    with pytest.raises(BagError) as info:
+        read_trajectory(bag)
+    assert 'hdf5' in _error_line(info)
+
+
+def test_not_a_bag(tmp_path):
+    (tmp_path / 'notes.txt').write_text('hello')
+    with pytest.raises(BagError, match='not a bag folder'):
+        read_trajectory(tmp_path / 'notes.txt')
+    with pytest.raises(BagError, match='no such file'):
+        read_trajectory(tmp_path / 'absent')
+
+
+def _csv(tmp_path, trajectory_text):
+    path = tmp_path / 'run.csv'
+    path.write_text(trajectory_text)
+    return path
+
+
+def _good_csv(tmp_path):
+    bag = write_bag(tmp_path / 'bag')
+    path = tmp_path / 'good.csv'
+    write_trajectory_csv(read_trajectory(bag), path)
+    return path.read_text()
+
+
+def test_csv_missing_column(tmp_path):
+    text = _good_csv(tmp_path).replace(',theta_cmd\n', '\n', 1)
+    with pytest.raises(TrajectoryError) as info:
+        read_trajectory(_csv(tmp_path, text))
+    line = _error_line(info)
+    assert 'run.csv' in line and 'theta_cmd' in line
+
+
+def test_csv_non_numeric_cell(tmp_path):
+    lines = _good_csv(tmp_path).splitlines()
+    header = next(i for i, line in enumerate(lines) if line.startswith('t,'))
+    cells = lines[header + 3].split(',')
+    cells[4] = 'abc'
+    lines[header + 3] = ','.join(cells)
+    with pytest.raises(TrajectoryError) as info:
+        read_trajectory(_csv(tmp_path, '\n'.join(lines) + '\n'))
+    line = _error_line(info)
+    assert 'run.csv' in line and 'data row 3' in line and 'x2' in line
+
+
+def test_bag_to_csv_prints_one_line_without_traceback(tmp_path):
+    bag = write_bag(tmp_path / 'bag', topics=('imu',))
+    result = subprocess.run([sys.executable, '-m', 'mmir_bag.bag_to_csv', str(bag),
+                             str(tmp_path / 'out.csv')], capture_output=True, text=True,
+                            timeout=60)
+    assert result.returncode == 1
+    assert 'Traceback' not in result.stderr
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith('bag_to_csv: error: ') and str(bag) in lines[0]
