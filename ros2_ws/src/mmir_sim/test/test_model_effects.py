@@ -16,7 +16,7 @@ from mmir_sim.model import (
     simulate,
 )
 from mmir_sim.model import layout as L
-from mmir_sim.model.effects import load_effect_file, parse_assignments
+from mmir_sim.model.effects import effect_class, load_effect_file, parse_assignments
 
 
 def test_mass_split_keeps_total_and_moves_load():
@@ -41,7 +41,8 @@ def test_mass_split_changes_the_gait_and_neutral_does_not():
     assert uneven < base - 0.005
 
 
-@pytest.mark.parametrize('name', effect_names())
+@pytest.mark.parametrize('name', [n for n in effect_names()
+                                  if effect_class(n).neutral_is_identity])
 def test_every_effect_is_neutral_at_its_neutral_values(name):
     params = ModelParameters.load('mmir_v2', 'concrete_brick')
     schedule = CommandSchedule.constant(5.0, math.radians(10))
@@ -114,3 +115,36 @@ def test_parameter_assignments():
                       'stribeck': {'kinetic_ratio': 0.9}}
     with pytest.raises(EffectError, match='not switched on'):
         parse_assignments(['viscous_friction.mu_per_speed_s_per_m=1'], ['mass_split'])
+
+
+def test_motor_slows_the_crank_under_load():
+    params = ModelParameters.load('mmir_v2', 'composite_wood')
+    schedule = CommandSchedule.constant(6.0)
+    weak = simulate(params, schedule, 3.0,
+                    effects=[create_effect('motor_torque_speed', torque_scale=0.7)])
+    strong = simulate(params, schedule, 3.0,
+                      effects=[create_effect('motor_torque_speed', torque_scale=3.0)])
+    mean_hz = [run.crank_rate[run.t > 1.0].mean() / (2 * math.pi) for run in (weak, strong)]
+    assert mean_hz[0] < mean_hz[1] < 6.0
+    assert mean_hz[0] < 5.8
+
+
+def test_backlash_delays_the_stroke():
+    params = ModelParameters.load('mmir_v2', 'carpet')
+    schedule = CommandSchedule.constant(6.0)
+    base = simulate(params, schedule, 2.0)
+    loose = simulate(params, schedule, 2.0,
+                     effects=[create_effect('crank_backlash', gap_m=0.001)])
+    distance = lambda run: abs(run.poses[:, 0] - run.poses[:, 3])  # noqa: E731
+    # the play lets the modules sit up to the gap off the crank's own extension
+    assert 0.0003 < abs(distance(loose) - distance(base)).max() < 0.0011
+
+
+def test_bristle_compliance_lets_a_stuck_module_creep():
+    params = ModelParameters.load('mmir_v2', 'carpet')
+    schedule = CommandSchedule.constant(2.0)
+    run = simulate(params, schedule, 2.0, sample_hz=1000.0, steps_per_sample=1,
+                   effects=[create_effect('bristle_compliance', compliance_m=0.001)])
+    stuck = run.modes[:, L.CONTACT_2L] == L.STICK
+    creep = abs(run.velocities[stuck, 3]).max()
+    assert creep > 1e-4        # the rigid model keeps it at exactly zero

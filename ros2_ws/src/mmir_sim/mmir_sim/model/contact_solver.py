@@ -13,6 +13,11 @@ set-valued Coulomb friction: a contact sticks with w = 0 exactly while the
 force it needs lies in [-Fn, Fp], and slides otherwise. There is no
 regularisation, so a stuck module does not creep.
 
+A contact may instead be compliant (stiffness k_j > 0, the skin's bristles):
+while it sticks it behaves as a spring of deflection z_j, its force
+-k (z_j + h w_j) (implicit), and it slides once that force reaches its limit.
+This adds k h^2 (w_j + z_j / h)^2 / 2 to the function in place of w_j = 0.
+
 The minimiser is found by its active set: each contact is STICK, SLIDE_POS or
 SLIDE_NEG. For a given set the optimality conditions are linear; they are
 solved, and the set is accepted when every sliding contact slides the way it
@@ -100,7 +105,7 @@ def make_workspace(n, m):
 
 
 @njit(cache=True, inline="always")
-def try_active_set(modes, H, g, A, d, Fp, Fn, visc, h, n, m, u, eta, w, work):
+def try_active_set(modes, H, g, A, d, Fp, Fn, visc, stiff, defl, h, n, m, u, eta, w, work):
     """Solve the optimality conditions for one active set.
 
     Fills u, eta (stick impulses) and w (contact speeds). Returns the largest
@@ -114,6 +119,13 @@ def try_active_set(modes, H, g, A, d, Fp, Fn, visc, h, n, m, u, eta, w, work):
             Hp[i, k] = H[i, k]
     for j in range(m):
         if modes[j] == STICK:
+            if stiff[j] > 0.0:
+                # compliant stick: an implicit spring on the contact speed
+                weight = h * h * stiff[j]
+                for i in range(n):
+                    gp[i] += (h * stiff[j] * defl[j] + weight * d[j]) * A[j, i]
+                    for k in range(n):
+                        Hp[i, k] += weight * A[j, i] * A[j, k]
             continue
         level = Fp[j] if modes[j] == SLIDE_POS else -Fn[j]
         for i in range(n):
@@ -128,7 +140,7 @@ def try_active_set(modes, H, g, A, d, Fp, Fn, visc, h, n, m, u, eta, w, work):
     _cholesky_solve(chol, n, gp, y)
     n_stuck = 0
     for j in range(m):
-        if modes[j] == STICK:
+        if modes[j] == STICK and stiff[j] <= 0.0:
             stuck[n_stuck] = j
             n_stuck += 1
     for s in range(n_stuck):
@@ -168,6 +180,8 @@ def try_active_set(modes, H, g, A, d, Fp, Fn, visc, h, n, m, u, eta, w, work):
         for i in range(n):
             v += A[j, i] * u[i]
         w[j] = v
+        if modes[j] == STICK and stiff[j] > 0.0:
+            eta[j] = h * stiff[j] * (defl[j] + h * v)
         if modes[j] == STICK:
             upper = h * Fp[j]
             lower = -h * Fn[j]
@@ -176,7 +190,7 @@ def try_active_set(modes, H, g, A, d, Fp, Fn, visc, h, n, m, u, eta, w, work):
             if excess > FORCE_TOL:
                 proposal[j] = SLIDE_POS if eta[j] > upper else SLIDE_NEG
                 violation = max(violation, excess)
-            if abs(v) > SPEED_TOL:
+            if abs(v) > SPEED_TOL and stiff[j] <= 0.0:
                 violation = max(violation, abs(v) / SPEED_TOL * FORCE_TOL)
         elif modes[j] == SLIDE_POS and v < -SPEED_TOL:
             proposal[j] = STICK
@@ -188,7 +202,7 @@ def try_active_set(modes, H, g, A, d, Fp, Fn, visc, h, n, m, u, eta, w, work):
 
 
 @njit(cache=True)
-def solve(modes, H, g, A, d, Fp, Fn, visc, h, n, m, u, eta, w, work):
+def solve(modes, H, g, A, d, Fp, Fn, visc, stiff, defl, h, n, m, u, eta, w, work):
     """Find the stick-slip state and velocity of one step; see the module doc.
 
     modes (int8[m]) holds the previous step's modes on entry and the solution
@@ -198,8 +212,8 @@ def solve(modes, H, g, A, d, Fp, Fn, visc, h, n, m, u, eta, w, work):
     tries = 0
     for _ in range(MAX_CORRECTIONS):
         tries += 1
-        if try_active_set(modes, H, g, A, d, Fp, Fn, visc, h, n, m, u, eta, w,
-                           work) <= FORCE_TOL:
+        if try_active_set(modes, H, g, A, d, Fp, Fn, visc, stiff, defl, h, n, m, u, eta, w,
+                          work) <= FORCE_TOL:
             return tries
         for j in range(m):
             modes[j] = proposal[j]
@@ -212,8 +226,8 @@ def solve(modes, H, g, A, d, Fp, Fn, visc, h, n, m, u, eta, w, work):
             trial[j] = c % 3
             c //= 3
         tries += 1
-        violation = try_active_set(trial, H, g, A, d, Fp, Fn, visc, h, n, m, u, eta, w,
-                                    work)
+        violation = try_active_set(trial, H, g, A, d, Fp, Fn, visc, stiff, defl, h, n, m, u,
+                                   eta, w, work)
         if violation <= FORCE_TOL:
             for j in range(m):
                 modes[j] = trial[j]
@@ -224,5 +238,5 @@ def solve(modes, H, g, A, d, Fp, Fn, visc, h, n, m, u, eta, w, work):
     for j in range(m):
         modes[j] = best_code % 3
         best_code //= 3
-    try_active_set(modes, H, g, A, d, Fp, Fn, visc, h, n, m, u, eta, w, work)
+    try_active_set(modes, H, g, A, d, Fp, Fn, visc, stiff, defl, h, n, m, u, eta, w, work)
     return tries

@@ -40,17 +40,20 @@ from . import layout as L
 from .contact_solver import make_workspace, solve, try_active_set
 from .slider_crank import extension, extension_rate
 
-N_VELOCITIES = 3
-
 # Layout of the float state vector of one instant.
 POSE = 0          # 6 values: x1, y1, phi1, x2, y2, phi2 (m, rad)
 VEL = 6           # 6 values: body velocities (m/s, rad/s)
 PSI = 12          # crank angle (rad)
 RATE = 13         # crank rate (rad/s)
 THETA = 14        # servo angle (rad)
-SPEED = 15        # 4 values: contact sliding speeds at the end of the step (m/s)
-FORCE = 19        # 4 values: contact friction forces over the step (N)
-N_STATE = 23
+GAP = 15          # position of the slider in its play, from the middle (m)
+GAP_RATE = 16     # its rate (m/s)
+SPEED = 17        # 5 values: contact sliding speeds at the end of the step (m/s)
+FORCE = 22        # 5 values: contact forces over the step (N)
+DEFLECTION = 27   # 4 values: bristle deflection of the friction contacts (m)
+N_STATE = 31
+
+STOP_FORCE = 1e6  # N: force bound of the slider's end stops, far above any real force
 
 EVENT_MARGIN = 0.02   # events closer than this fraction to a step end are not split
 MAX_EVENTS = 3        # events located within one step
@@ -106,9 +109,9 @@ def _servo_target(p, command):
 def _scratch(n, m):
     """Scratch arrays of one simulation, in the order _step unpacks them."""
     return (np.zeros((6, n)), np.zeros(6), np.empty((n, n)), np.empty(n),
-            np.empty((m, n)), np.empty(m), np.empty(m), np.empty(m),
+            np.zeros((m, n)), np.empty(m), np.empty(m), np.empty(m),
             np.empty(m), np.empty(n), np.empty(m), np.empty(m), make_workspace(n, m),
-            np.empty(m), np.empty(m), np.empty(n))
+            np.empty(m), np.empty(m), np.empty(n), np.zeros(m), np.zeros(m))
 
 
 @njit(cache=True)
@@ -118,21 +121,28 @@ def _step(p, fr, cmd_t, cmd_hz, cmd_theta, hints, t, h, s, modes, s_new, modes_n
     Returns (active sets tried, estimated fraction of the step at which the
     first mode change happened, 1.0 when no contact changed mode).
     """
-    T, c, H, g, A, d, Fp, Fn, visc, u, eta, w, work, w_old, eta_old, u_old = scratch
-    m = L.N_CONTACTS
-    n = N_VELOCITIES
+    (T, c, H, g, A, d, Fp, Fn, visc, u, eta, w, work, w_old, eta_old, u_old, stiff,
+     defl) = scratch
+    n = T.shape[1]
+    m = d.shape[0]
+    motor = p[L.MOTOR_STALL_TORQUE] > 0.0
+    i_psi = 3 if motor else -1
+    i_gap = n - 1 if m > L.N_CONTACTS else -1
     t1 = t + h
     hz1, hints[0] = _interpolate(cmd_t, cmd_hz, t1, hints[0])
-    rate1 = 2.0 * math.pi * hz1
-    psi1 = s[PSI] + 0.5 * h * (s[RATE] + rate1)
+    rate_cmd = 2.0 * math.pi * hz1
+    # With a motor the crank angle is predicted here and corrected after the solve.
+    psi_now = s[PSI] + h * s[RATE] if motor else s[PSI] + 0.5 * h * (s[RATE] + rate_cmd)
+    gap_now = s[GAP] + h * s[GAP_RATE] if i_gap >= 0 else 0.0
     cmd, hints[1] = _interpolate(cmd_t, cmd_theta, t1, hints[1])
     limit = h * p[L.SERVO_RATE]
     servo_step = min(max(_servo_target(p, cmd) - s[THETA], -limit), limit)
     theta1 = s[THETA] + servo_step
 
     r = p[L.CRANK_RADIUS]
-    ext = extension(psi1, r, p[L.COUPLER_LENGTH])
-    ext_rate = extension_rate(psi1, r, p[L.COUPLER_LENGTH]) * rate1
+    l_c = p[L.COUPLER_LENGTH]
+    ext_rate = extension_rate(psi_now, r, l_c)
+    ext = extension(psi_now, r, l_c) + gap_now
     phi2 = s[POSE + 5] + h * s[VEL + 5]
     phi1 = phi2 + theta1
     s1 = math.sin(phi1)
@@ -140,8 +150,8 @@ def _step(p, fr, cmd_t, cmd_hz, cmd_theta, hints, t, h, s, modes, s_new, modes_n
     s2 = math.sin(phi2)
     c2 = math.cos(phi2)
 
-    # V = T u + c with u = body 2's velocity (vx2, vy2, omega2):
-    # V1 = u[:2] + K omega2 n(phi2) + dK/dt e(phi2), omega1 = omega2 + dtheta/dt.
+    # V = T u + c, u = (vx2, vy2, omega2[, crank rate][, slider play rate]):
+    # V1 = u[:2] + K omega2 n(phi2) + (dK/dt + d(play)/dt) e(phi2), omega1 = omega2 + dtheta/dt.
     T[0, 0] = 1.0
     T[0, 2] = -ext * s2
     T[1, 1] = 1.0
@@ -150,56 +160,74 @@ def _step(p, fr, cmd_t, cmd_hz, cmd_theta, hints, t, h, s, modes, s_new, modes_n
     T[3, 0] = 1.0
     T[4, 1] = 1.0
     T[5, 2] = 1.0
-    c[0] = ext_rate * c2
-    c[1] = ext_rate * s2
+    drive = 0.0 if motor else ext_rate * rate_cmd
+    if motor:
+        T[0, i_psi] = ext_rate * c2
+        T[1, i_psi] = ext_rate * s2
+    if i_gap >= 0:
+        T[0, i_gap] = c2
+        T[1, i_gap] = s2
+    c[0] = drive * c2
+    c[1] = drive * s2
     c[2] = servo_step / h
-    m1 = p[L.MASS_1]
-    m2 = p[L.MASS_2]
-    i1 = p[L.INERTIA_1]
-    # H = T' M T and g = T' M (c - V-), written out.
-    H[0, 0] = m1 + m2
-    H[0, 1] = 0.0
-    H[0, 2] = -m1 * ext * s2
-    H[1, 1] = m1 + m2
-    H[1, 2] = m1 * ext * c2
-    H[2, 2] = m1 * ext * ext + i1 + p[L.INERTIA_2]
-    H[1, 0] = 0.0
-    H[2, 0] = H[0, 2]
-    H[2, 1] = H[1, 2]
-    dv1x = c[0] - s[VEL]
-    dv1y = c[1] - s[VEL + 1]
-    g[0] = m1 * dv1x - m2 * s[VEL + 3]
-    g[1] = m1 * dv1y - m2 * s[VEL + 4]
-    g[2] = (m1 * ext * (c2 * dv1y - s2 * dv1x) + i1 * (c[2] - s[VEL + 2])
-            - p[L.INERTIA_2] * s[VEL + 5])
+    mass = (p[L.MASS_1], p[L.MASS_1], p[L.INERTIA_1], p[L.MASS_2], p[L.MASS_2], p[L.INERTIA_2])
+    for a in range(n):
+        acc = 0.0
+        for i in range(6):
+            acc += mass[i] * T[i, a] * (c[i] - s[VEL + i])
+        g[a] = acc
+        for b in range(a, n):
+            acc = 0.0
+            for i in range(6):
+                acc += mass[i] * T[i, a] * T[i, b]
+            H[a, b] = acc
+            H[b, a] = acc
+    if motor:
+        # DC motor line under PWM: torque = k (duty - rate / no-load speed), duty set
+        # by the commanded rate; implicit in the crank rate.
+        no_load = p[L.MOTOR_NO_LOAD_SPEED]
+        duty = min(max(rate_cmd / no_load, 0.0), 1.0)
+        slope = p[L.MOTOR_STALL_TORQUE] / no_load
+        H[i_psi, i_psi] += p[L.CRANK_INERTIA] + h * slope
+        g[i_psi] -= p[L.CRANK_INERTIA] * s[RATE] + h * p[L.MOTOR_STALL_TORQUE] * duty
 
-    # Contact speeds w = A u + d in each module's own frame (L along e, T along n).
+    # Friction contact speeds w = A u + d in each module's own frame.
     sin_rel = math.sin(theta1)
     cos_rel = math.cos(theta1)
-    A[L.CONTACT_1L, 0] = c1
-    A[L.CONTACT_1L, 1] = s1
-    A[L.CONTACT_1L, 2] = ext * sin_rel
-    d[L.CONTACT_1L] = ext_rate * cos_rel
-    A[L.CONTACT_1T, 0] = -s1
-    A[L.CONTACT_1T, 1] = c1
-    A[L.CONTACT_1T, 2] = ext * cos_rel
-    d[L.CONTACT_1T] = -ext_rate * sin_rel
-    A[L.CONTACT_2L, 0] = c2
-    A[L.CONTACT_2L, 1] = s2
-    A[L.CONTACT_2L, 2] = 0.0
+    for a in range(n):
+        A[L.CONTACT_1L, a] = c1 * T[0, a] + s1 * T[1, a]
+        A[L.CONTACT_1T, a] = -s1 * T[0, a] + c1 * T[1, a]
+        A[L.CONTACT_2L, a] = c2 * T[3, a] + s2 * T[4, a]
+        A[L.CONTACT_2T, a] = -s2 * T[3, a] + c2 * T[4, a]
+    d[L.CONTACT_1L] = drive * cos_rel
+    d[L.CONTACT_1T] = -drive * sin_rel
     d[L.CONTACT_2L] = 0.0
-    A[L.CONTACT_2T, 0] = -s2
-    A[L.CONTACT_2T, 1] = c2
-    A[L.CONTACT_2T, 2] = 0.0
     d[L.CONTACT_2T] = 0.0
-    for j in range(m):
+    for j in range(L.N_CONTACTS):
         normal = p[L.NORMAL_1] if j < 2 else p[L.NORMAL_2]
         _friction_levels(fr, j, t1, modes[j] == L.STICK, s[SPEED + j], normal, Fp, Fn)
         visc[j] = fr[j, L.VISCOUS]
+        stiff[j] = fr[j, L.STIFFNESS]
+        defl[j] = s[DEFLECTION + j] if stiff[j] > 0.0 else 0.0
+    if i_gap >= 0:
+        # The slider's play: free inside +-gap/2, an inelastic stop at either end.
+        j = L.CONTACT_BACKLASH
+        half = 0.5 * p[L.BACKLASH_GAP]
+        A[j, i_gap] = 1.0
+        Fp[j] = 0.0
+        Fn[j] = 0.0
+        d[j] = 0.0
+        reach = s[GAP] + h * s[GAP_RATE]
+        if reach >= half:
+            Fp[j] = STOP_FORCE
+            d[j] = -(half - s[GAP]) / h
+        elif reach <= -half:
+            Fn[j] = STOP_FORCE
+            d[j] = (half + s[GAP]) / h
 
     for j in range(m):
         modes_new[j] = modes[j]
-    tries = solve(modes_new, H, g, A, d, Fp, Fn, visc, h, n, m, u, eta, w, work)
+    tries = solve(modes_new, H, g, A, d, Fp, Fn, visc, stiff, defl, h, n, m, u, eta, w, work)
 
     # Where in the step did the first contact change mode?
     fraction = 1.0
@@ -207,7 +235,8 @@ def _step(p, fr, cmd_t, cmd_hz, cmd_theta, hints, t, h, s, modes, s_new, modes_n
     for j in range(m):
         changed = changed or modes_new[j] != modes[j]
     if changed:
-        try_active_set(modes, H, g, A, d, Fp, Fn, visc, h, n, m, u_old, eta_old, w_old, work)
+        try_active_set(modes, H, g, A, d, Fp, Fn, visc, stiff, defl, h, n, m, u_old, eta_old,
+                       w_old, work)
         for j in range(m):
             if modes_new[j] == modes[j]:
                 continue
@@ -234,7 +263,28 @@ def _step(p, fr, cmd_t, cmd_hz, cmd_theta, hints, t, h, s, modes, s_new, modes_n
         else:
             s_new[FORCE + j] = Fn[j] - visc[j] * w[j]
         s_new[SPEED + j] = w[j]
+        if j < L.N_CONTACTS:
+            if stiff[j] <= 0.0:
+                s_new[DEFLECTION + j] = 0.0
+            elif modes_new[j] == L.STICK:
+                s_new[DEFLECTION + j] = defl[j] + h * w[j]
+            else:
+                s_new[DEFLECTION + j] = -s_new[FORCE + j] / stiff[j]
 
+    if motor:
+        s_new[RATE] = u[i_psi]
+        s_new[PSI] = s[PSI] + 0.5 * h * (s[RATE] + u[i_psi])
+    else:
+        s_new[RATE] = rate_cmd
+        s_new[PSI] = psi_now
+    if i_gap >= 0:
+        half = 0.5 * p[L.BACKLASH_GAP]
+        s_new[GAP_RATE] = u[i_gap]
+        s_new[GAP] = min(max(s[GAP] + 0.5 * h * (s[GAP_RATE] + u[i_gap]), -half), half)
+    else:
+        s_new[GAP] = 0.0
+        s_new[GAP_RATE] = 0.0
+    ext = extension(s_new[PSI], r, l_c) + s_new[GAP]
     if modes_new[L.CONTACT_1L] == L.STICK and modes_new[L.CONTACT_1T] == L.STICK:
         for i in range(3):
             s_new[POSE + i] = s[POSE + i] + 0.5 * h * (s[VEL + i] + s_new[VEL + i])
@@ -247,8 +297,6 @@ def _step(p, fr, cmd_t, cmd_hz, cmd_theta, hints, t, h, s, modes, s_new, modes_n
         s_new[POSE + 2] = s_new[POSE + 5] + theta1
         s_new[POSE + 0] = s_new[POSE + 3] + ext * math.cos(s_new[POSE + 5])
         s_new[POSE + 1] = s_new[POSE + 4] + ext * math.sin(s_new[POSE + 5])
-    s_new[PSI] = psi1
-    s_new[RATE] = rate1
     s_new[THETA] = theta1
     return tries, fraction
 
@@ -274,22 +322,25 @@ def integrate(p, fr, cmd_t, cmd_hz, cmd_theta, h, n_out, n_sub, state0, modes0, 
     p: scalar parameters (layout), fr: friction table (layout), cmd_*: the
     piecewise-linear command schedule (s, Hz, rad), state0: the state vector
     (see the layout above; poses consistent with the constraints), modes0:
-    the contact modes (all STICK for a start from rest).
+    the contact modes (MAX_CONTACTS values, all STICK for a start from rest).
 
     Returns the sampled states (n_out x N_STATE, the first being state0), the
-    contact modes (n_out x 4) and the largest number of active sets a step needed.
+    contact modes (n_out x MAX_CONTACTS) and the largest number of active sets a
+    step needed.
     """
-    m = L.N_CONTACTS
+    backlash = p[L.BACKLASH_GAP] > 0.0
+    n = 3 + (p[L.MOTOR_STALL_TORQUE] > 0.0) + backlash
+    m = L.N_CONTACTS + backlash
     states = np.zeros((n_out, N_STATE))
-    modes_out = np.zeros((n_out, m), np.int8)
-    scratch = _scratch(N_VELOCITIES, m)
+    modes_out = np.zeros((n_out, L.MAX_CONTACTS), np.int8)
+    scratch = _scratch(n, m)
     s = state0.copy()
     s_mid = np.zeros(N_STATE)
     s_lo = np.zeros(N_STATE)
     s_new = np.zeros(N_STATE)
     modes = modes0.copy()
-    modes_mid = np.zeros(m, np.int8)
-    modes_new = np.zeros(m, np.int8)
+    modes_mid = np.zeros(L.MAX_CONTACTS, np.int8)
+    modes_new = np.zeros(L.MAX_CONTACTS, np.int8)
     hints = np.zeros(2, np.int64)
     steps_done = 0
     max_tries = 0

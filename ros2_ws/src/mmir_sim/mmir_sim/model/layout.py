@@ -17,7 +17,11 @@ SERVO_RATE = 8       # servo slew-rate limit (rad/s)
 THETA_OFFSET = 9     # servo zero offset added to the command (rad)
 THETA_GAIN_LEFT = 10   # scale of positive (left) commands
 THETA_GAIN_RIGHT = 11  # scale of negative (right) commands
-N_PARAMS = 12
+MOTOR_STALL_TORQUE = 12  # stall torque of the crank motor (N m); 0: ideal, prescribed crank
+MOTOR_NO_LOAD_SPEED = 13  # no-load speed of the crank motor at full duty (rad/s)
+CRANK_INERTIA = 14   # inertia of motor and crank about the crank axis (kg m^2)
+BACKLASH_GAP = 15    # total axial play of the slider (m); 0: none
+N_PARAMS = 16
 
 # ---- friction contacts: rows of the kernel array ``friction``
 # Each module has a longitudinal (L) and a transverse (T) friction component
@@ -29,6 +33,9 @@ CONTACT_2T = 3
 N_CONTACTS = 4
 CONTACT_NAMES = ('electronics_longitudinal', 'electronics_transverse',
                  'motor_longitudinal', 'motor_transverse')
+# The slider's play, when there is backlash, is a fifth (unilateral) contact.
+CONTACT_BACKLASH = 4
+MAX_CONTACTS = 5
 
 # ---- friction law: columns of ``friction``. "pos" is sliding in the
 # contact's positive direction (forward, or left), "neg" the other way.
@@ -40,7 +47,8 @@ STRIBECK_SPEED = 4   # speed over which sliding friction falls from static to ki
 STRIBECK_EXPONENT = 5  # shape of that fall: 2 Gaussian, large values a step
 VISCOUS = 6          # force per sliding speed (N s/m)
 DRIFT_PER_S = 7      # relative change of all coefficients per second of run (1/s)
-N_FRICTION = 8
+STIFFNESS = 8        # tangential stiffness of the bristles while stuck (N/m); 0: rigid
+N_FRICTION = 9
 
 # ---- contact modes reported per contact
 STICK = 0

@@ -50,6 +50,11 @@ class ModelParameters:
     theta_offset_rad: float = 0.0
     theta_gain_left: float = 1.0
     theta_gain_right: float = 1.0
+    motor_stall_torque_n_m: float = 0.0      # 0: ideal drive, the crank follows its command
+    motor_no_load_speed_rad_s: float = 0.0
+    crank_inertia_kg_m2: float = 0.0
+    backlash_gap_m: float = 0.0
+    motor_rating: tuple[float, float] | None = None   # rated stall torque (N m), no-load (rad/s)
     friction: np.ndarray = field(default_factory=lambda: np.zeros((L.N_CONTACTS,
                                                                      L.N_FRICTION)))
 
@@ -75,6 +80,8 @@ class ModelParameters:
             max_theta_rad=robot.max_theta_rad,
             max_crank_hz=robot.slider_crank.max_crank_hz,
             friction=coulomb_table(surface.static.F, surface.static.B, surface.static.T),
+            motor_rating=None if robot.dc_motor is None else (
+                robot.dc_motor.stall_torque_N_m, robot.dc_motor.no_load_speed_rad_s),
         )
 
     @classmethod
@@ -106,6 +113,16 @@ class ModelParameters:
                      'theta_gain_right'):
             if not math.isfinite(getattr(self, name)):
                 raise ParameterError(f'model parameters: {name} must be finite')
+        for name in ('motor_stall_torque_n_m', 'motor_no_load_speed_rad_s',
+                     'crank_inertia_kg_m2', 'backlash_gap_m'):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0.0):
+                raise ParameterError(f'model parameters: {name} must be finite and >= 0, '
+                                     f'got {value}')
+        if self.motor_stall_torque_n_m > 0.0 and not (self.motor_no_load_speed_rad_s > 0.0
+                                                      and self.crank_inertia_kg_m2 > 0.0):
+            raise ParameterError('model parameters: a crank motor needs a no-load speed and '
+                                 'a crank inertia > 0')
         if self.coupler_length_m <= self.crank_radius_m:
             raise ParameterError('model parameters: coupler_length_m must exceed '
                                  'crank_radius_m')
@@ -130,6 +147,10 @@ class ModelParameters:
         p[L.THETA_OFFSET] = self.theta_offset_rad
         p[L.THETA_GAIN_LEFT] = self.theta_gain_left
         p[L.THETA_GAIN_RIGHT] = self.theta_gain_right
+        p[L.MOTOR_STALL_TORQUE] = self.motor_stall_torque_n_m
+        p[L.MOTOR_NO_LOAD_SPEED] = self.motor_no_load_speed_rad_s
+        p[L.CRANK_INERTIA] = self.crank_inertia_kg_m2
+        p[L.BACKLASH_GAP] = self.backlash_gap_m
         return p, np.ascontiguousarray(self.friction, dtype=float)
 
 

@@ -111,7 +111,7 @@ def simulate(params: ModelParameters, commands: CommandSchedule, duration_s: flo
                                   2.0 * math.pi * float(cmd_hz[0]))
     states, modes, _ = kernel.integrate(p, fr, cmd_t, cmd_hz, cmd_theta, h, n_out,
                                         steps_per_sample, state0,
-                                        np.zeros(L.N_CONTACTS, np.int8), 0.0)
+                                        np.zeros(L.MAX_CONTACTS, np.int8), 0.0)
     return Simulation(
         t=np.arange(n_out) / sample_hz,
         poses=states[:, kernel.POSE:kernel.POSE + 6],
@@ -119,7 +119,7 @@ def simulate(params: ModelParameters, commands: CommandSchedule, duration_s: flo
         crank_angle=states[:, kernel.PSI],
         crank_rate=states[:, kernel.RATE],
         theta=states[:, kernel.THETA],
-        modes=modes,
+        modes=modes[:, :L.N_CONTACTS],
         friction_n=states[:, kernel.FORCE:kernel.FORCE + L.N_CONTACTS],
         commands=commands,
         params=model,

@@ -61,7 +61,7 @@ class ModelStepper:
         pose0 = np.array([x2 + ext * math.cos(phi2), y2 + ext * math.sin(phi2), phi2,
                           x2, y2, phi2])
         self._state = kernel.initial_state(pose0, 0.0, 0.0, 0.0)
-        self._modes = np.zeros(L.N_CONTACTS, np.int8)
+        self._modes = np.zeros(L.MAX_CONTACTS, np.int8)
         self.t = 0.0
 
     def clamp(self, crank_hz: float, theta_rad: float) -> tuple[float, float]:
@@ -104,7 +104,7 @@ class ModelStepper:
             theta=float(after[kernel.THETA]),
             slider_extension_m=float(extension(after[kernel.PSI], self.params.crank_radius_m,
                                                self.params.coupler_length_m)),
-            modes=modes[1].copy(),
+            modes=modes[1, :L.N_CONTACTS].copy(),
             friction_n=after[kernel.FORCE:kernel.FORCE + L.N_CONTACTS].copy(),
             specific_force=np.array([cos * ax + sin * ay, -sin * ax + cos * ay,
                                      STANDARD_GRAVITY]),

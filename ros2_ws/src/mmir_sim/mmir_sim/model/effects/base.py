@@ -10,7 +10,10 @@ through one method:
   so the compiled kernel stays fast.
 
 Each parameter's ``neutral`` value is the one at which the effect changes
-nothing, so a fit can start from the base model. To add an effect, subclass
+nothing (``neutral_is_identity``), so a fit can start from the base model.
+An effect with no such value (the crank motor, whose limit is an ideal
+drive) sets ``neutral_is_identity = False``; ``neutral`` then holds its
+nominal values. To add an effect, subclass
 :class:`Effect` in any Python file and pass that file to ``--effect-file``
 (see docs/effects.md).
 """
@@ -57,6 +60,7 @@ class Effect:
     name: ClassVar[str] = ''
     summary: ClassVar[str] = ''
     parameters: ClassVar[tuple[EffectParameter, ...]] = ()
+    neutral_is_identity: ClassVar[bool] = True
 
     def __init__(self, **values: float):
         known = {p.name: p for p in self.parameters}

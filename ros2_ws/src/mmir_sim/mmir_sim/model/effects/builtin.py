@@ -8,7 +8,7 @@ from __future__ import annotations
 import math
 
 from .. import layout as L
-from .base import Effect, EffectParameter
+from .base import Effect, EffectError, EffectParameter
 
 STATIC = (L.MU_STATIC_POS, L.MU_STATIC_NEG)
 KINETIC = (L.MU_KINETIC_POS, L.MU_KINETIC_NEG)
@@ -101,4 +101,66 @@ class ServoMisalignment(Effect):
         model.theta_gain_right *= 1.0 - self.values['asymmetry']
 
 
-CATALOGUE = (MassSplit, Stribeck, ViscousFriction, FrictionDrift, ServoMisalignment)
+class MotorTorqueSpeed(Effect):
+    """The DC motor's torque-speed line: the crank slows under load.
+
+    The crank becomes a dynamic degree of freedom driven by
+    tau = k tau_stall (duty - omega / omega_no_load), the PWM duty set so that
+    the unloaded crank runs at the commanded frequency; k scales the rated
+    stall torque (battery sag, gear losses). Rated: 176 N mm, 450 rpm.
+    """
+
+    name = 'motor_torque_speed'
+    summary = 'the crank slows under load along the DC motor torque-speed line'
+    neutral_is_identity = False
+    parameters = (
+        EffectParameter('torque_scale', '1', 1.0, 0.1, 3.0,
+                        'delivered over rated stall torque'),
+        EffectParameter('crank_inertia_kg_m2', 'kg m^2', 2e-5, 1e-6, 1e-3,
+                        'inertia of rotor, gears and crank about the crank axis'),
+    )
+
+    def apply(self, model) -> None:
+        if model.motor_rating is None:
+            raise EffectError(f'{self.name}: robot {model.robot} has no DC motor ratings')
+        stall, no_load = model.motor_rating
+        model.motor_stall_torque_n_m = self.values['torque_scale'] * stall
+        model.motor_no_load_speed_rad_s = no_load
+        model.crank_inertia_kg_m2 = self.values['crank_inertia_kg_m2']
+
+
+class CrankBacklash(Effect):
+    """Play in the slider-crank: the slider moves freely over a small gap."""
+
+    name = 'crank_backlash'
+    summary = 'axial play of the slider-crank, with inelastic stops at both ends'
+    parameters = (EffectParameter('gap_m', 'm', 0.0, 0.0, 0.003,
+                                  'total axial play between the crank drive and the slider'),)
+
+    def apply(self, model) -> None:
+        model.backlash_gap_m = self.values['gap_m']
+
+
+class BristleCompliance(Effect):
+    """Pre-sliding elastic creep of the skin: a stuck module rides on springy bristles.
+
+    While a module sticks, its skin deflects elastically with the force it
+    carries (stiffness per unit normal load, the same in every direction),
+    and it slides once that force reaches the friction limit.
+    """
+
+    name = 'bristle_compliance'
+    summary = 'stuck modules creep elastically on their bristles before sliding'
+    parameters = (EffectParameter('compliance_m', 'm', 0.0, 0.0, 0.003,
+                                  'bristle deflection under a tangential force equal to the '
+                                  'module weight'),)
+
+    def apply(self, model) -> None:
+        compliance = self.values['compliance_m']
+        normals = (model.normal1_n, model.normal1_n, model.normal2_n, model.normal2_n)
+        for contact, normal in enumerate(normals):
+            model.friction[contact, L.STIFFNESS] = normal / compliance if compliance else 0.0
+
+
+CATALOGUE = (MassSplit, MotorTorqueSpeed, ViscousFriction, BristleCompliance, CrankBacklash,
+             ServoMisalignment, FrictionDrift, Stribeck)
