@@ -93,6 +93,15 @@ def test_heading_against_ground_truth(ros_run, ros_node):
                               [truth[s] for s in stamps], offset)
 
     magnetic = errors(with_mag, 0.0)
+    import os
+    if os.environ.get('AHRS_DUMP'):
+        st = sorted(s for s in truth if s in with_mag and s in without_mag)
+        np.savez(os.environ['AHRS_DUMP'], t=np.array(st) * 1e-9,
+                 truth=[truth[s] for s in st], mag=[with_mag[s].yaw_rad for s in st],
+                 nomag=[without_mag[s].yaw_rad for s in st],
+                 var=[with_mag[s].yaw_variance_rad2 for s in st],
+                 bias=[with_mag[s].gyro_bias_rad_s for s in st])
+        print(ahrs.output[-3000:]); print(sim.output[-2000:])
     gyro_only = errors(without_mag, -INITIAL_YAW)
     print(f'with magnetometer: {magnetic.describe()}')
     print(f'without magnetometer: {gyro_only.describe()}')

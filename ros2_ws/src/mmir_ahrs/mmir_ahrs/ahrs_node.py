@@ -26,7 +26,7 @@ from sensor_msgs.msg import Imu, MagneticField
 
 from mmir_msgs.msg import Heading
 
-from .filter import REFERENCE_ENU, AhrsFilter
+from .filter import HISTORY_S, MAG_REJECTED, MAG_TOO_OLD, MAG_USED, REFERENCE_ENU, AhrsFilter
 from .settings import PARAMETERS, validate
 
 LOG_PERIOD_S = 5.0
@@ -110,11 +110,15 @@ class AhrsNode(Node):
             self._ignore('imu/mag', reason)
             return
         self.mag_count += 1
-        if self.filter.update_mag(t, field):
+        result = self.filter.update_mag(t, field)
+        if result == MAG_USED:
             self.mag_accepted += 1
             self._mag_wall = time.monotonic()
             self._mag_accepted_t = t
-        elif self.values['use_mag']:
+        elif result == MAG_TOO_OLD:
+            self._ignore('imu/mag', f'stamped more than {HISTORY_S:g} s before the last IMU '
+                         'sample')
+        elif result == MAG_REJECTED:
             self.get_logger().warning(
                 f'imu/mag: sample disagrees with the heading by more than '
                 f"{self.values['mag_gate_sigma']:g} sigma (magnetic disturbance?): ignored "
@@ -174,7 +178,8 @@ class AhrsNode(Node):
         values = {'imu samples': self.imu_count, 'mag samples': self.mag_count,
                   'mag samples accepted': self.mag_accepted,
                   'mag samples rejected (disturbance)': self.filter.mag_rejected_total,
-                  'imu gaps not integrated': self.gaps}
+                  'imu gaps not integrated': self.gaps,
+                  'imu time lost between samples (s)': f'{self.filter.missing_s:.3f}'}
         if self.filter.initialized:
             est = self.filter.estimate()
             values.update({

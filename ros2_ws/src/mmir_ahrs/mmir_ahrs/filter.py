@@ -31,6 +31,9 @@ STANDARD_GRAVITY = 9.80665
 REFERENCE_ENU = 0
 REFERENCE_START = 1
 _UP = (0.0, 0.0, 1.0)
+HISTORY_S = 0.5            # how late a magnetometer sample may arrive behind the IMU, s
+MAG_USED, MAG_REJECTED, MAG_TOO_OLD, MAG_OFF = 'used', 'rejected', 'too old', 'off'
+_PEAK_RATE_MEMORY_S = 1.0   # decay time of the recent peak z rate (lost-sample uncertainty)
 
 
 def wrap_angle(angle_rad):
@@ -74,7 +77,7 @@ class AhrsConfig:
     accel_lowpass_s: float = 0.5
     accel_gate_low: float = 0.1
     accel_gate_high: float = 0.2
-    gyro_noise_density: float = 0.01
+    gyro_noise_density: float = 0.003
     gyro_bias_walk: float = 2e-4
     initial_bias_std: float = 0.03
     use_mag: bool = True
@@ -82,7 +85,7 @@ class AhrsConfig:
     mag_bias_t: tuple[float, float, float] = (0.0, 0.0, 0.0)
     declination_rad: float = 0.0
     mag_gate_sigma: float = 5.0
-    mag_gate_count: int = 50
+    mag_gate_count: int = 20
     still_window_s: float = 0.5
     still_gyro_std: float = 0.01
     still_accel_std: float = 0.1
@@ -178,7 +181,9 @@ class AhrsFilter:
 
     Samples must be finite and in time order; :meth:`check_imu` / :meth:`check_mag` say why
     one is not (the node logs it and drops the sample). Before the first IMU sample the
-    orientation is undefined (:attr:`initialized` is False).
+    orientation is undefined (:attr:`initialized` is False). IMU samples further apart than
+    1.5 / imu_rate_hz count as lost samples (:attr:`missing_s` sums the time missed); the yaw
+    variance grows by the rotation the recent peak rate could have made meanwhile.
     """
 
     def __init__(self, config: AhrsConfig | None = None, imu_rate_hz: float = 200.0):
@@ -192,6 +197,13 @@ class AhrsFilter:
         self._tilt_var = 0.1 ** 2
         self._still = False
         self._last_rate: tuple[float, float, float] | None = None
+        self._nominal_dt = 1.0 / imu_rate_hz
+        # (stamp, yaw minus the corrections applied so far): the yaw at a past stamp is its
+        # entry plus every correction since (a yaw correction shifts the past alike).
+        self._history: deque = deque(maxlen=max(2, round(HISTORY_S * imu_rate_hz)))
+        self._yaw_corrections = 0.0
+        self._peak_rate = 0.0
+        self.missing_s = 0.0
         self._window = _StillnessWindow(max(2, round(self.config.still_window_s * imu_rate_hz)))
         # Yaw error Kalman filter: state (yaw error, z bias error), covariance [[a, b], [b, c]].
         self._Pyy = math.pi ** 2 if self.config.use_mag else 0.0
@@ -244,6 +256,7 @@ class AhrsFilter:
         if self.t is None:
             self._start(accel)
             self.t = t
+            self._history.append((t, quat.yaw(self._q)))
             return self.estimate()
         dt = t - self.t
         self.t = t
@@ -255,8 +268,17 @@ class AhrsFilter:
             self._predict_yaw(dt, 0.0)
             self._Pyy += (last_z * dt) ** 2
             self._last_rate = None
+            self._history.clear()
+            self._history.append((t, quat.yaw(self._q) - self._yaw_corrections))
             return self.estimate()
         self._window.push((*gyro, math.hypot(*accel)))
+        self._peak_rate = max(abs(gyro[2] - self._bias[2]),
+                              self._peak_rate * math.exp(-dt / _PEAK_RATE_MEMORY_S))
+        if dt > 1.5 * self._nominal_dt:
+            # Samples lost: the rotation in between is known only to within the recent peak
+            # rate times the missing time.
+            self.missing_s += dt - self._nominal_dt
+            self._Pyy += (self._peak_rate * (dt - self._nominal_dt)) ** 2
         correction = self._tilt_correction(accel, dt)
         b = self._bias
         rate = (gyro[0] - b[0], gyro[1] - b[1], gyro[2] - b[2])
@@ -269,6 +291,7 @@ class AhrsFilter:
         self._still = self._window.still(cfg.still_gyro_std, cfg.still_accel_std)
         if self._still:
             self._update_still(gyro, dt)
+        self._history.append((t, quat.yaw(self._q) - self._yaw_corrections))
         return self.estimate()
 
     def _start(self, accel) -> None:
@@ -334,7 +357,7 @@ class AhrsFilter:
         else:
             S = Pbb + r
             ky, kb = Pyb / S, Pbb / S
-        self._q = quat.normalized(quat.multiply(quat.about_z(ky * innovation), self._q))
+        self._turn(ky * innovation)
         self._bias[2] += kb * innovation
         # Joseph form for H = e_yaw or e_bias: P' = (I - K H) P (I - K H)' + K K' r.
         if on_yaw:
@@ -347,6 +370,26 @@ class AhrsFilter:
             self._Pyy = Pyy + 2.0 * a * Pyb + a * a * Pbb + ky * ky * r
             self._Pyb = b * (Pyb + a * Pbb) + ky * kb * r
             self._Pbb = b * b * Pbb + kb * kb * r
+
+    def _turn(self, yaw_rad: float) -> None:
+        """Correct the yaw by yaw_rad (a rotation about world z)."""
+        self._q = quat.normalized(quat.multiply(quat.about_z(yaw_rad), self._q))
+        self._yaw_corrections += yaw_rad
+
+    def _yaw_at(self, t: float) -> float | None:
+        """The estimated yaw at a recent stamp t (None if older than the history)."""
+        history = self._history
+        if not history or t < history[0][0]:
+            return None
+        if t >= history[-1][0]:
+            last_z = self._last_rate[2] if self._last_rate is not None else 0.0
+            return quat.yaw(self._q) + (t - history[-1][0]) * last_z
+        i = len(history) - 1
+        while history[i - 1][0] > t:
+            i -= 1
+        (t0, y0), (t1, y1) = history[i - 1], history[i]
+        y1 = y0 + float(wrap_angle(y1 - y0))
+        return y0 + (y1 - y0) * (t - t0) / (t1 - t0) + self._yaw_corrections
 
     def _update_still(self, gyro, dt: float) -> None:
         """Zero angular rate: the rate measured is the bias (plus noise).
@@ -361,41 +404,48 @@ class AhrsFilter:
 
     # --- magnetometer -----------------------------------------------------------------
 
-    def update_mag(self, t: float, mag) -> bool:
-        """Correct yaw with a magnetometer sample (T, IMU frame); False if not used."""
+    def update_mag(self, t: float, mag) -> str:
+        """Correct yaw with a magnetometer sample (T, IMU frame).
+
+        Returns MAG_USED, MAG_REJECTED (disagrees with the heading beyond the gate: magnetic
+        disturbance), MAG_TOO_OLD (stamped more than HISTORY_S before the last IMU sample)
+        or MAG_OFF (use_mag false). A late sample is compared with the yaw at its stamp.
+        """
         reason = self.check_mag(t, mag)
         if reason:
             raise ValueError(reason)
         self.t_mag = t
         if not self.config.use_mag:
-            return False
+            return MAG_OFF
+        yaw_then = self._yaw_at(t)
+        if yaw_then is None:
+            return MAG_TOO_OLD
         hard = self.config.mag_bias_t
         world = quat.rotate(self._q, (mag[0] - hard[0], mag[1] - hard[1], mag[2] - hard[2]))
         horizontal = math.hypot(world[0], world[1])
         if horizontal < 1e-9:
             self.mag_rejected_total += 1
-            return False
-        magnetic_north = math.pi / 2.0 - self.config.declination_rad
-        # The state is at the last IMU stamp: carry it to the magnetometer's at the last rate.
-        last_z = self._last_rate[2] if self._last_rate is not None else 0.0
-        ahead = (t - self.t) * last_z * self._yaw_bias_coupling()
-        innovation = float(wrap_angle(magnetic_north - math.atan2(world[1], world[0]) - ahead))
+            return MAG_REJECTED
+        # Field direction in the current level frame, then the heading it gives at stamp t.
+        field_in_body = math.atan2(world[1], world[0]) - quat.yaw(self._q)
+        measured = math.pi / 2.0 - self.config.declination_rad - field_in_body
+        innovation = float(wrap_angle(measured - yaw_then))
         r = (self.config.mag_noise_t / horizontal) ** 2
         if not self._mag_initialized:
-            self._q = quat.normalized(quat.multiply(quat.about_z(innovation), self._q))
+            self._turn(innovation)
             self._Pyy, self._Pyb = r, 0.0
             self._mag_initialized = True
-            return True
+            return MAG_USED
         if innovation ** 2 > self.config.mag_gate_sigma ** 2 * (self._Pyy + r):
             self._mag_rejections += 1
             self.mag_rejected_total += 1
             if self._mag_rejections < self.config.mag_gate_count:
-                return False
+                return MAG_REJECTED
             # The magnetometer has disagreed for long: the filter's own yaw is the suspect.
             self._Pyy = max(self._Pyy, innovation ** 2)
         self._mag_rejections = 0
         self._correct(innovation, on_yaw=True, r=r)
-        return True
+        return MAG_USED
 
     # --- output -----------------------------------------------------------------------
 
