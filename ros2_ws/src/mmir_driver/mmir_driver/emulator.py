@@ -8,6 +8,8 @@ injected and what its codec counted are written as JSON to ``--report``
     ros2 run mmir_driver mcu_emulator --udp-port 47600 --loss-pct 10 --report faults.json
     ros2 run mmir_driver mcu_emulator --pty          # prints the serial device to open
 
+SIGUSR1 cuts the link both ways for ``--blackout-s`` from that moment.
+
 Without ``--psk-file`` it uses the public test key (with a loud warning), and
 only on loopback or a pseudo-terminal.
 """
@@ -17,6 +19,7 @@ from __future__ import annotations
 import argparse
 import concurrent.futures
 import contextlib
+import dataclasses
 import io
 import json
 import math
@@ -144,7 +147,9 @@ def build_parser() -> argparse.ArgumentParser:
         help='stills: JPEG of the floor seen from the robot (VGA), a small GRAY8 test image',
     )
     robot.add_argument('--battery-v', type=float, default=7.4, help='battery voltage, V')
-    faults = parser.add_argument_group('fault injection (both directions)')
+    faults = parser.add_argument_group(
+        'fault injection (both directions; times in s from the first session)'
+    )
     faults.add_argument('--loss-pct', type=float, default=0.0, help='frames dropped, %%')
     faults.add_argument('--reorder-pct', type=float, default=0.0, help='frames swapped, %%')
     faults.add_argument('--corrupt-pct', type=float, default=0.0, help='frames damaged, %%')
@@ -152,7 +157,9 @@ def build_parser() -> argparse.ArgumentParser:
     faults.add_argument('--faults-start-s', type=float, default=0.0, help='faults from, s')
     faults.add_argument('--faults-duration-s', type=float, default=math.inf, help='faults for, s')
     faults.add_argument('--blackout-at-s', type=float, default=math.inf, help='link cut at, s')
-    faults.add_argument('--blackout-s', type=float, default=0.0, help='link cut for, s')
+    faults.add_argument(
+        '--blackout-s', type=float, default=0.0, help='link cut for, s (also on SIGUSR1)'
+    )
     faults.add_argument(
         '--reboot-at-s', type=float, action='append', default=[], help='MCU reboots at, s'
     )
@@ -198,14 +205,25 @@ class Emulator:
         self.reboots = sorted(args.reboot_at_s)
         self.running = True
         self._next_report_s = self.start_s
+        self.origin_s: float | None = None  # fault times count from the first session
+
+    def fault_time_s(self, now: float) -> float:
+        """Seconds since the first session opened (-1 before it)."""
+        return -1.0 if self.origin_s is None else now - self.origin_s
+
+    def blackout_now(self):
+        """Cut the link both ways for --blackout-s from now (SIGUSR1)."""
+        t = self.fault_time_s(time.monotonic())
+        self.settings = dataclasses.replace(self.settings, blackout_at_s=t)
+        self.tx.settings = self.rx.settings = self.settings
 
     def run(self):
         while self.running:
             now = time.monotonic()
             deadline = min(
                 self.firmware.next_deadline_s(),
-                self.start_s + self.tx.next_due_s(),
-                self.start_s + self.rx.next_due_s(),
+                (self.origin_s or self.start_s) + self.tx.next_due_s(),
+                (self.origin_s or self.start_s) + self.rx.next_due_s(),
                 self._next_report_s,
             )
             if deadline > now:
@@ -215,7 +233,7 @@ class Emulator:
             self.step(now)
 
     def step(self, now: float):
-        t = now - self.start_s
+        t = self.fault_time_s(now)
         if self.reboots and t >= self.reboots[0]:
             self.reboots.pop(0)
             self.firmware.reboot(now)
@@ -225,6 +243,8 @@ class Emulator:
             replies, new_session = self.firmware.receive(frame, now)
             if new_session:
                 self.endpoint.peer = source
+                if self.origin_s is None:
+                    self.origin_s = now
             for reply in replies:
                 self.tx.push(reply, t)
         for frame in self.firmware.step(now):
@@ -238,7 +258,7 @@ class Emulator:
     def report(self, now: float) -> dict:
         firmware = self.firmware
         sample = firmware.sample
-        t = now - self.start_s
+        t = self.fault_time_s(now)
         stats = firmware.codec.stats
         return {
             't_s': t,
@@ -381,6 +401,7 @@ def main(argv: list[str] | None = None) -> int:
 
     signal.signal(signal.SIGINT, stop)
     signal.signal(signal.SIGTERM, stop)
+    signal.signal(signal.SIGUSR1, lambda signum, frame: emulator.blackout_now())
     try:
         emulator.run()
     finally:

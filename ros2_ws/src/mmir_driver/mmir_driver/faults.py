@@ -4,7 +4,7 @@ One :class:`FaultChannel` per direction. Each decision is counted so a test
 can compare the receiver's counters with what was injected; the rules keep
 that comparison exact:
 
-- handshake frames (HELLO, HELLO_ACK) are never touched;
+- handshake frames (HELLO, HELLO_ACK) are never touched (except by a blackout);
 - a dropped frame is one sequence gap (one ``lost``) at the receiver;
 - a corrupted frame has one byte changed after the header (payload or tag),
   so the receiver rejects it for its CRC, and it is one ``lost``;
@@ -101,11 +101,11 @@ class FaultChannel:
         settings = self.settings
         self.counts.passed += 1
         self._release_stale(t_s)
-        if len(frame) > 2 and frame[2] in _HANDSHAKE:
-            self._enqueue(frame, item, t_s)
-            return
         if settings.blacked_out(t_s):
             self.counts.blackout_dropped += 1
+            return
+        if len(frame) > 2 and frame[2] in _HANDSHAKE:
+            self._enqueue(frame, item, t_s)
             return
         if settings.active(t_s):
             if self._chance(settings.loss_pct):

@@ -1,0 +1,312 @@
+"""driver_node against mcu_emulator on loopback (UDP and a pty), over real DDS.
+
+The emulator writes what it injected and what its own codec counted to a JSON
+report; the driver's counters come from link_status. UDP ports are chosen by
+the OS (the emulator binds port 0 and prints it; the driver binds local_port 0).
+"""
+
+import json
+import os
+import re
+import signal
+import socket
+import threading
+import time
+from pathlib import Path
+
+import pytest
+from diagnostic_msgs.msg import DiagnosticArray
+from nav_msgs.msg import Odometry
+from sensor_msgs.msg import CameraInfo, Image, Imu, JointState, MagneticField
+
+from mmir_driver.keys import TEST_KEY
+from mmir_driver.protocol import GaitCommand as WireGaitCommand
+from mmir_driver.protocol import MsgType
+from mmir_driver.protocol.auth import Signer
+from mmir_driver.protocol.frame import seal
+from mmir_msgs.msg import GaitCommand, GaitState, LinkStatus
+from mmir_testing import spin_until
+
+pytestmark = pytest.mark.ros
+
+TOPICS = {
+    'imu/data_raw': Imu,
+    'imu/mag': MagneticField,
+    'odom': Odometry,
+    'joint_states': JointState,
+    'gait_state': GaitState,
+    'camera/image_raw': Image,
+    'camera/camera_info': CameraInfo,
+}
+RATES_HZ = {'imu/data_raw': 200.0, 'imu/mag': 100.0, 'odom': 50.0, 'joint_states': 50.0,
+            'gait_state': 50.0}
+SIM_NODE = Path(__file__).resolve().parents[1] / 'ros2_ws/install/mmir_sim/lib/mmir_sim/sim_node'
+
+
+def stamp_s(msg) -> float:
+    return msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+
+
+class Recorder:
+    """Every message of some topics (names relative to ``prefix``)."""
+
+    def __init__(self, node, topics, prefix=''):
+        self.messages = {name: [] for name in topics}
+        for name, msg_type in topics.items():
+            node.create_subscription(msg_type, prefix + name, self.messages[name].append, 200)
+
+    def last(self, name):
+        return self.messages[name][-1] if self.messages[name] else None
+
+    def rate_hz(self, name, skip_s=0.5):
+        """Messages per second by their stamps, after skip_s of start-up."""
+        stamps = [stamp_s(m) for m in self.messages[name]]
+        stamps = [s for s in stamps if s >= stamps[0] + skip_s]
+        return (len(stamps) - 1) / (stamps[-1] - stamps[0])
+
+
+class Emulator:
+    """A running mcu_emulator and its report."""
+
+    def __init__(self, ros_run, tmp_path, *args):
+        self.report_path = tmp_path / f'emulator-{time.monotonic_ns()}.json'
+        self.proc = ros_run('mmir_driver', 'mcu_emulator', '--report', str(self.report_path),
+                            *args)
+
+    def wait_udp_port(self) -> int:
+        return int(self.proc.wait_for_output(r'listening on udp://127\.0\.0\.1:(\d+)', 20.0)[1])
+
+    def wait_pty(self) -> str:
+        return self.proc.wait_for_output(r'serial on (\S+)', 20.0)[1]
+
+    def report(self) -> dict:
+        return json.loads(self.report_path.read_text())
+
+
+def start_driver(ros_run, **params):
+    driver = ros_run('mmir_driver', 'driver_node', params={'local_port': 0, **params})
+    driver.wait_for_output('link up', timeout=60.0)
+    return driver
+
+
+def publish_for(node, publisher, msg, seconds, rate_hz=10.0):
+    """Publish msg at rate_hz for seconds (once the driver subscribes), spinning the node."""
+    assert spin_until(node, lambda: publisher.get_subscription_count() > 0, 10.0)
+    end = time.monotonic() + seconds
+    while time.monotonic() < end:
+        msg.header.stamp = node.get_clock().now().to_msg()
+        publisher.publish(msg)
+        spin_until(node, lambda: False, 1.0 / rate_hz)
+
+
+def gait(crank_hz, theta_rad=0.0, enable=True):
+    msg = GaitCommand()
+    msg.crank_hz, msg.theta_rad, msg.enable = crank_hz, theta_rad, enable
+    return msg
+
+
+def test_driver_publishes_the_sim_topics_and_a_command_moves_the_robot(ros_run, ros_node,
+                                                                        tmp_path):
+    emulator = Emulator(ros_run, tmp_path, '--udp-port', '0')
+    port = emulator.wait_udp_port()
+    sim = None
+    if SIM_NODE.exists():  # the simulator under /sim, at the same time, for comparison
+        sim = ros_run('mmir_sim', 'sim_node', ros_args=['-r', '__ns:=/sim'])
+    driver = start_driver(ros_run, robot_port=port)
+    recorder = Recorder(ros_node, TOPICS)
+    statuses = Recorder(ros_node, {'link_status': LinkStatus, '/diagnostics': DiagnosticArray})
+    sim_recorder = Recorder(ros_node, TOPICS, '/sim/') if sim else None
+    if sim:
+        sim.wait_for_output('ready', timeout=30.0)
+    assert spin_until(ros_node, lambda: len(recorder.messages['camera/image_raw']) >= 1, 10.0)
+    for messages in recorder.messages.values():
+        messages.clear()
+    if sim_recorder:
+        for messages in sim_recorder.messages.values():
+            messages.clear()
+    spin_until(ros_node, lambda: False, 4.0)
+
+    for name, rate in RATES_HZ.items():
+        assert recorder.rate_hz(name) == pytest.approx(rate, rel=0.05), name
+    assert 2 <= len(recorder.messages['camera/image_raw']) <= 6  # 1 Hz
+    image = recorder.last('camera/image_raw')
+    assert (image.width, image.height, image.encoding) == (640, 480, 'rgb8')
+    assert recorder.last('camera/camera_info').header.stamp == image.header.stamp
+    frames = {name: recorder.last(name).header.frame_id for name in TOPICS}
+    assert frames['imu/data_raw'] == frames['imu/mag'] == 'imu_link'
+    assert recorder.last('odom').child_frame_id == 'base_link' and frames['odom'] == 'odom'
+    assert recorder.last('joint_states').name == ['slider_joint', 'servo_joint', 'crank_joint']
+    imu = recorder.last('imu/data_raw')
+    assert imu.orientation_covariance[0] == -1.0 and imu.linear_acceleration.z == pytest.approx(
+        9.80665, rel=1e-3)
+    if sim_recorder:  # same frames, covariances and rates as the simulator
+        for name in TOPICS:
+            ours, theirs = recorder.last(name), sim_recorder.last(name)
+            assert type(ours) is type(theirs), name
+            assert ours.header.frame_id == theirs.header.frame_id, name
+        for field in ('angular_velocity_covariance', 'linear_acceleration_covariance'):
+            assert list(getattr(recorder.last('imu/data_raw'), field)) == pytest.approx(
+                list(getattr(sim_recorder.last('imu/data_raw'), field)), rel=1e-9)
+        for name in RATES_HZ:
+            assert recorder.rate_hz(name) == pytest.approx(sim_recorder.rate_hz(name),
+                                                           rel=0.05), name
+        theirs = sim_recorder.last('camera/image_raw')
+        assert (image.width, image.height, image.encoding) == (
+            theirs.width, theirs.height, theirs.encoding)
+
+    status = statuses.last('link_status')
+    assert status.connected and status.transport == f'udp://127.0.0.1:{port}'
+    assert status.packets_received > 800 and status.packets_lost == 0
+    assert 0.0 < status.rtt_ms < 100.0
+    assert any(s.name == 'mmir_driver: MCU link' and s.level == s.OK
+               for array in statuses.messages['/diagnostics'] for s in array.status)
+
+    # a teleop-style command (10 Hz) moves the emulated robot; odom follows
+    x0 = emulator.report()['model']['poses'][0]
+    publisher = ros_node.create_publisher(GaitCommand, 'gait_command', 10)
+    publish_for(ros_node, publisher, gait(6.0, 0.0), 2.0)
+    report = emulator.report()
+    assert report['firmware']['running'] and report['firmware']['crank_hz'] == 6.0
+    assert report['model']['poses'][0] - x0 > 0.03
+    assert recorder.last('odom').pose.pose.position.x > 0.03
+    assert recorder.last('gait_state').crank_hz == pytest.approx(6.0, rel=0.1)
+    # no command for command_timeout_s (0.5 s) stops the crank
+    spin_until(ros_node, lambda: False, 1.0)
+    assert not emulator.report()['firmware']['running']
+    assert 'no command for 0.5 s' in driver.output
+    assert driver.stop() == 0 and emulator.proc.stop() == 0
+
+
+def test_link_loss_stops_the_crank_and_motion_needs_a_fresh_command(ros_run, ros_node,
+                                                                     tmp_path):
+    emulator = Emulator(ros_run, tmp_path, '--udp-port', '0', '--blackout-s', '0.7',
+                        '--camera', 'off')
+    driver = start_driver(ros_run, robot_port=emulator.wait_udp_port(), command_timeout_s=30.0)
+    statuses = Recorder(ros_node, {'link_status': LinkStatus, 'gait_state': GaitState})
+    publisher = ros_node.create_publisher(GaitCommand, 'gait_command', 10)
+    publish_for(ros_node, publisher, gait(4.0, 0.2), 1.0)
+    assert emulator.report()['firmware']['running']
+    os.kill(emulator.proc.pid, signal.SIGUSR1)  # link cut both ways for 0.7 s
+    assert spin_until(ros_node, lambda: not statuses.last('link_status').connected, 2.0)
+    assert spin_until(ros_node, lambda: statuses.last('link_status').connected, 3.0)
+    spin_until(ros_node, lambda: False, 1.0)  # link back, no new command: stays stopped
+    report = emulator.report()
+    assert report['injected_tx']['blackout_dropped'] > 100
+    assert report['firmware']['failsafe_stops'] == 1
+    assert report['firmware']['failsafe_delays_s'][0] <= 0.25
+    assert not report['firmware']['running']
+    assert statuses.last('gait_state').crank_hz == pytest.approx(0.0, abs=0.05)
+    assert statuses.last('gait_state').servo_angle_rad == pytest.approx(0.2, abs=0.01)
+    assert 'link lost' in driver.output
+    publish_for(ros_node, publisher, gait(4.0, 0.2), 0.5)  # a fresh command moves it again
+    assert emulator.report()['firmware']['running']
+
+
+def test_counters_match_injected_loss_reordering_corruption(ros_run, ros_node, tmp_path):
+    emulator = Emulator(ros_run, tmp_path, '--udp-port', '0', '--loss-pct', '10',
+                        '--reorder-pct', '10', '--corrupt-pct', '2', '--faults-duration-s',
+                        '3', '--camera', 'gray')
+    driver = start_driver(ros_run, robot_port=emulator.wait_udp_port(), camera_rate_hz=5.0)
+    statuses = Recorder(ros_node, {'link_status': LinkStatus, 'imu/data_raw': Imu})
+    publisher = ros_node.create_publisher(GaitCommand, 'gait_command', 10)
+    publish_for(ros_node, publisher, gait(3.0), 2.0)
+    assert emulator.report()['firmware']['running']  # 10 % loss does not stop the robot
+    assert spin_until(ros_node, lambda: emulator.report()['faults_done'], 10.0)
+    spin_until(ros_node, lambda: False, 0.5)
+    report = emulator.report()
+    status = statuses.last('link_status')
+    injected = report['injected_tx']
+    assert injected['dropped'] > 20 and injected['reordered'] > 20 and injected['corrupted'] > 2
+    assert status.packets_lost == (injected['dropped'] + injected['reordered']
+                                   + injected['corrupted'])
+    assert status.rejected_replay == injected['reordered']
+    assert status.rejected_crc == injected['corrupted']
+    assert status.rejected_auth == status.rejected_length == status.rejected_version == 0
+    mcu = report['codec']
+    toward_mcu = report['injected_rx']
+    assert mcu['lost'] == toward_mcu['dropped'] + toward_mcu['reordered'] + toward_mcu[
+        'corrupted']
+    assert mcu['rejected']['replay'] == toward_mcu['reordered']
+    assert status.connected and driver.alive()
+    assert driver.stop() == 0
+
+
+class RecordingProxy:
+    """A man in the middle on loopback: forwards both ways and records the driver's frames."""
+
+    def __init__(self, robot_port):
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.sock.bind(('127.0.0.1', 0))
+        self.sock.settimeout(0.1)
+        self.port = self.sock.getsockname()[1]
+        self.robot = ('127.0.0.1', robot_port)
+        self.driver = None
+        self.recorded = []
+        self.running = True
+        self.thread = threading.Thread(target=self._run, daemon=True)
+        self.thread.start()
+
+    def _run(self):
+        while self.running:
+            try:
+                data, source = self.sock.recvfrom(4096)
+            except TimeoutError:
+                continue
+            if source == self.robot:
+                if self.driver:
+                    self.sock.sendto(data, self.driver)
+            else:
+                self.driver = source
+                self.recorded.append(data)
+                self.sock.sendto(data, self.robot)
+
+    def inject(self, frame):
+        self.sock.sendto(frame, self.robot)
+
+    def close(self):
+        self.running = False
+        self.thread.join()
+        self.sock.close()
+
+
+def test_spoofed_and_replayed_commands_are_rejected_and_counted(ros_run, ros_node, tmp_path):
+    emulator = Emulator(ros_run, tmp_path, '--udp-port', '0', '--camera', 'off')
+    proxy = RecordingProxy(emulator.wait_udp_port())
+    try:
+        start_driver(ros_run, robot_port=proxy.port)
+        publisher = ros_node.create_publisher(GaitCommand, 'gait_command', 10)
+        publish_for(ros_node, publisher, gait(5.0), 0.3)
+        publish_for(ros_node, publisher, gait(0.0, enable=False), 0.3)
+        assert not emulator.report()['firmware']['running']
+        replayed = next(f for f in proxy.recorded
+                        if f[2] == MsgType.GAIT_COMMAND and f[22] == 1)  # a recorded "run"
+        assert emulator.report()['codec']['rejected']['auth'] == 0
+        wrong_key = Signer(bytes(reversed(TEST_KEY)))
+        spoofed = seal(1, MsgType.GAIT_COMMAND, 10**6, 0, WireGaitCommand(6.0, 0.0, True).pack(),
+                       wrong_key.tag)
+        proxy.inject(replayed)
+        proxy.inject(spoofed)
+        spin_until(ros_node, lambda: False, 0.5)
+        report = emulator.report()
+        assert report['codec']['rejected']['replay'] == 1
+        assert report['codec']['rejected']['auth'] == 1
+        assert not report['firmware']['running'] and report['firmware']['crank_hz'] == 0.0
+    finally:
+        proxy.close()
+
+
+def test_serial_transport_through_a_pty(ros_run, ros_node, tmp_path):
+    emulator = Emulator(ros_run, tmp_path, '--pty', '--camera', 'off')
+    device = emulator.wait_pty()
+    assert re.match(r'/dev/pts/\d+$', device)
+    driver = start_driver(ros_run, transport='serial', serial_port=device)
+    recorder = Recorder(ros_node, {'imu/data_raw': Imu, 'link_status': LinkStatus})
+    assert spin_until(ros_node, lambda: len(recorder.messages['imu/data_raw']) > 400, 10.0)
+    assert recorder.rate_hz('imu/data_raw') == pytest.approx(200.0, rel=0.05)
+    status = recorder.last('link_status')
+    assert status.connected and status.transport == f'serial://{device}'
+    assert status.packets_lost == 0 and status.rejected_crc == 0
+    publisher = ros_node.create_publisher(GaitCommand, 'gait_command', 10)
+    publish_for(ros_node, publisher, gait(3.0), 0.5)
+    assert emulator.report()['firmware']['running']
+    assert driver.stop() == 0
