@@ -62,6 +62,8 @@ class BagWriter:
 
     def _open(self) -> None:
         parent = self.path.parent
+        if parent.exists() and not parent.is_dir():
+            raise RecordError(f'{parent}: not a folder, cannot create the bag in it')
         try:
             parent.mkdir(parents=True, exist_ok=True)
             free = shutil.disk_usage(parent).free

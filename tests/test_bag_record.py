@@ -1,0 +1,187 @@
+"""The recorder against live publishers: counts, message contents, signals, write errors.
+
+Bags are read back with an independent reader (the mcap library + mcap-ros2-support), and
+with mmir_bag.reader.
+"""
+
+import re
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+import yaml
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+
+from mmir_bag.reader import BagError, read_trajectory
+from mmir_bag.repair import repair_bag
+from mmir_testing import spin_until
+
+pytestmark = pytest.mark.ros
+
+PUBLISHER = Path(__file__).parents[1] / 'ros2_ws/src/mmir_bag/test/stream_publisher.py'
+TOPIC_TYPES = {'/imu/data_raw': 'imu', '/imu/mag': 'mag',
+               '/ground_truth/module_poses': 'poses', '/gait_command': 'commands'}
+
+
+def read_mcap(bag: Path) -> dict[str, list]:
+    """Topic -> list of (log time ns, decoded message), by the mcap library."""
+    (path,) = sorted(bag.glob('*.mcap'))
+    messages: dict[str, list] = {}
+    with open(path, 'rb') as stream:
+        reader = make_reader(stream, decoder_factories=[DecoderFactory()])
+        for _, channel, message, decoded in reader.iter_decoded_messages():
+            messages.setdefault(channel.topic, []).append((message.log_time, decoded))
+    return messages
+
+
+def printed_counts(output: str) -> dict[str, tuple[int, int]]:
+    """The recorder's final table: topic -> (received, written)."""
+    table = output[output.rindex('topic '):]
+    return {m[1]: (int(m[2]), int(m[3]))
+            for m in re.finditer(r'^(/\S+)\s+\S+\s+(\d+)\s+(\d+)$', table, re.MULTILINE)}
+
+
+def published_counts(output: str) -> dict[str, int]:
+    match = re.search(r'published (.*)$', output, re.MULTILINE)
+    return {k: int(v) for k, v in (item.split('=') for item in match[1].split())}
+
+
+def start_recording(ros_run, bag, *extra):
+    recorder = ros_run('mmir_bag', 'record', '-o', bag, '--robot', 'mmir_v2',
+                       '--surface', 'carpet', *extra)
+    recorder.wait_for_output('recording to', timeout=30)
+    return recorder
+
+
+def start_publisher(ros_popen, duration_s):
+    publisher = ros_popen([sys.executable, PUBLISHER, '--duration', duration_s,
+                           '--wait-subscriber'], name='stream_publisher')
+    publisher.wait_for_output('^publishing', timeout=60)
+    return publisher
+
+
+def test_record_counts_contents_and_type_hashes(ros_run, ros_popen, ros_node, tmp_path):
+    bag = tmp_path / 'run'
+    recorder = start_recording(ros_run, bag)
+    publisher = start_publisher(ros_popen, 3)
+    live_hashes = {}
+
+    def hashes_known():
+        for topic in TOPIC_TYPES:
+            infos = ros_node.get_publishers_info_by_topic(topic)
+            if infos:
+                live_hashes[topic] = str(infos[0].topic_type_hash)
+        return len(live_hashes) == len(TOPIC_TYPES)
+
+    assert spin_until(ros_node, hashes_known, timeout=10.0)
+    assert publisher.wait(60) == 0
+    published = published_counts(publisher.output)
+    time.sleep(1.0)  # the last messages in flight
+    assert recorder.stop() == 0, recorder.tail()
+
+    # Counts: published = received = written = in the file, for every topic.
+    counts = printed_counts(recorder.output)
+    in_file = read_mcap(bag)
+    for topic, key in TOPIC_TYPES.items():
+        assert counts[topic] == (published[key], published[key]), (topic, recorder.tail())
+        assert len(in_file[topic]) == published[key], topic
+    assert published['imu'] >= 500
+
+    # Contents: the k-th IMU sample as published.
+    imu = [m for _, m in in_file['/imu/data_raw']]
+    assert [round(m.angular_velocity.z * 1000) for m in imu] == list(range(len(imu)))
+    assert imu[7].linear_acceleration.z == pytest.approx(9.81)
+    assert imu[7].header.frame_id == 'imu_link'
+    assert imu[7].orientation_covariance[0] == -1.0
+
+    # The bag's type hashes are the ones the live publishers advertised; robot and surface kept.
+    info = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    for entry in info['topics_with_message_count']:
+        meta = entry['topic_metadata']
+        assert meta['type_description_hash'] == live_hashes[meta['name']]
+    assert info['storage_identifier'] == 'mcap'
+    assert info['custom_data']['robot'] == 'mmir_v2'
+
+    trajectory = read_trajectory(bag)
+    assert len(trajectory) == published['poses']
+    assert trajectory.surface == 'carpet'
+    assert trajectory.imu.t.size == published['imu']
+
+
+def test_sigterm_ends_with_a_complete_bag(ros_run, ros_popen, tmp_path):
+    bag = tmp_path / 'run'
+    recorder = start_recording(ros_run, bag)
+    publisher = start_publisher(ros_popen, 10)
+    time.sleep(1.5)
+    recorder.send_signal(signal.SIGTERM)
+    assert recorder.wait(20) == 0, recorder.tail()
+    assert 'Traceback' not in recorder.output
+    counts = printed_counts(recorder.output)
+    in_file = read_mcap(bag)
+    for topic in TOPIC_TYPES:
+        received, written = counts[topic]
+        assert received == written == len(in_file[topic]) > 0, topic
+    assert read_trajectory(bag).imu.t.size == counts['/imu/data_raw'][1]
+    publisher.stop()
+
+
+def test_sigkill_loses_at_most_the_last_second(ros_run, ros_popen, tmp_path):
+    bag = tmp_path / 'run'
+    recorder = start_recording(ros_run, bag)
+    publisher = start_publisher(ros_popen, 10)
+    time.sleep(2.5)
+    killed_ns = time.time_ns()
+    recorder.send_signal(signal.SIGKILL)
+    recorder.wait(10)
+    publisher.stop()
+    with pytest.raises(BagError, match='repair'):
+        read_trajectory(bag)
+    counts = repair_bag(bag, {'robot': 'mmir_v2', 'surface': 'carpet'})
+    in_file = read_mcap(bag)
+    imu = in_file['/imu/data_raw']
+    assert counts['/imu/data_raw'] == len(imu) > 0
+    # What is left: every sample from the first on, up to at most 1 s before the kill.
+    assert [round(m.angular_velocity.z * 1000) for _, m in imu] == list(range(len(imu)))
+    assert killed_ns - imu[-1][0] <= 1_000_000_000
+    assert len(read_trajectory(bag)) == counts['/ground_truth/module_poses']
+
+
+def test_write_error_is_one_line_and_the_bag_stays_readable(ros_popen, tmp_path):
+    from ros2_fallback import resolve_executable
+
+    bag = tmp_path / 'run'
+    record = resolve_executable('mmir_bag', 'record')
+    # A 128 KiB file size limit stands in for a full disk (EFBIG instead of ENOSPC).
+    recorder = ros_popen(['bash', '-c', 'ulimit -f 128; exec "$0" "$@"', record, '-o', bag],
+                         name='record')
+    recorder.wait_for_output('recording to', timeout=30)
+    publisher = start_publisher(ros_popen, 10)
+    assert recorder.wait(30) == 1
+    publisher.stop()
+    output = recorder.output
+    assert 'Traceback' not in output
+    errors = [line for line in output.splitlines() if line.startswith('record: error:')]
+    assert len(errors) == 1 and str(bag) in errors[0] and 'File too large' in errors[0]
+    counts = repair_bag(bag, {'robot': 'mmir_v2', 'surface': 'carpet'})
+    assert counts['/imu/data_raw'] > 0
+    assert len(read_trajectory(bag)) == counts['/ground_truth/module_poses']
+
+
+def test_unwritable_folder_is_one_line(tmp_path):
+    from ros2_fallback import resolve_executable
+
+    blocker = tmp_path / 'a_file'
+    blocker.write_text('')
+    result = subprocess.run([resolve_executable('mmir_bag', 'record'), '-o',
+                             str(blocker / 'bag')], capture_output=True, text=True, timeout=60)
+    assert result.returncode == 1
+    assert result.stderr.strip() == (f'record: error: {blocker}: not a folder, cannot create '
+                                     'the bag in it')
+    result = subprocess.run([resolve_executable('mmir_bag', 'record'), '-o', '/proc/bag'],
+                            capture_output=True, text=True, timeout=60)
+    assert result.returncode == 1
+    assert result.stderr.startswith('record: error: /proc') and result.stderr.count('\n') == 1
