@@ -185,3 +185,48 @@ def test_unwritable_folder_is_one_line(tmp_path):
                             capture_output=True, text=True, timeout=60)
     assert result.returncode == 1
     assert result.stderr.startswith('record: error: /proc') and result.stderr.count('\n') == 1
+
+
+def test_record_the_sim_for_10_s(ros_run, ros_node, tmp_path):
+    from mmir_msgs.msg import GaitCommand
+
+    sim = ros_run('mmir_sim', 'sim_node', params={'camera_rate_hz': 0.0})
+    sim.wait_for_output('ready', timeout=60)
+    bag = tmp_path / 'sim_run'
+    recorder = start_recording(ros_run, bag)
+    recorder.wait_for_output('recording /imu/data_raw', timeout=30)
+    recorder.wait_for_output('recording /ground_truth/module_poses', timeout=30)
+    command = ros_node.create_publisher(GaitCommand, 'gait_command', 10)
+
+    def send():
+        message = GaitCommand(crank_hz=6.0, theta_rad=0.0, enable=True)
+        message.header.stamp = ros_node.get_clock().now().to_msg()
+        command.publish(message)
+
+    ros_node.create_timer(0.1, send)
+    end = time.monotonic() + 10.0
+    spin_until(ros_node, lambda: time.monotonic() > end, timeout=15.0)
+    assert recorder.stop() == 0, recorder.tail()
+    sim.stop()
+
+    counts = printed_counts(recorder.output)
+    in_file = read_mcap(bag)
+    info = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    in_metadata = {e['topic_metadata']['name']: e['message_count']
+                   for e in info['topics_with_message_count']}
+    for topic in ('/imu/data_raw', '/imu/mag', '/ground_truth/module_poses', '/odom',
+                  '/joint_states', '/gait_state', '/gait_command'):
+        received, written = counts[topic]
+        assert received == written == len(in_file[topic]) == in_metadata[topic] > 0, topic
+    imu = [m for _, m in in_file['/imu/data_raw']]
+    assert len(imu) >= 1000  # 10 s at 200 Hz nominal
+    assert imu[100].header.frame_id == 'imu_link'
+    assert imu[100].orientation_covariance[0] == -1.0
+    mean_z = sum(m.linear_acceleration.z for m in imu) / len(imu)
+    assert mean_z == pytest.approx(9.81, abs=0.5)  # on the floor: +g on z
+
+    trajectory = read_trajectory(bag)
+    assert trajectory.robot == 'mmir_v2'
+    assert trajectory.crank_hz[-1] == 6.0
+    assert trajectory.x1[-1] > trajectory.x1[0] + 0.01  # crawled forward
+    assert trajectory.imu.t.size == len(imu)
