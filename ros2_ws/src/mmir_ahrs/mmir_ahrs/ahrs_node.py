@@ -26,7 +26,7 @@ from sensor_msgs.msg import Imu, MagneticField
 
 from mmir_msgs.msg import Heading
 
-from .filter import HISTORY_S, MAG_REJECTED, MAG_TOO_OLD, MAG_USED, REFERENCE_ENU, AhrsFilter
+from .filter import HISTORY_S, MAG_TOO_OLD, REFERENCE_ENU, AhrsFilter
 from .settings import PARAMETERS, validate
 
 LOG_PERIOD_S = 5.0
@@ -57,11 +57,10 @@ class AhrsNode(Node):
         self.ignored = Counter()
         self.imu_count = 0
         self.mag_count = 0
-        self.mag_accepted = 0
+        self._mag_used_seen = 0
         self.gaps = 0
         self._imu_wall: float | None = None    # monotonic time of the last IMU sample
         self._mag_wall: float | None = None    # ... of the last accepted magnetometer sample
-        self._mag_accepted_t: float | None = None   # stamp of the last accepted one
         self._start_wall = time.monotonic()
         self.get_logger().info(
             f"ready: magnetometer {'on (world ENU)' if v['use_mag'] else 'off (yaw from start)'}"
@@ -110,23 +109,20 @@ class AhrsNode(Node):
             self._ignore('imu/mag', reason)
             return
         self.mag_count += 1
-        result = self.filter.update_mag(t, field)
-        if result == MAG_USED:
-            self.mag_accepted += 1
-            self._mag_wall = time.monotonic()
-            self._mag_accepted_t = t
-        elif result == MAG_TOO_OLD:
+        rejected = self.filter.mag_rejected_total
+        if self.filter.update_mag(t, field) == MAG_TOO_OLD:
             self._ignore('imu/mag', f'stamped more than {HISTORY_S:g} s before the last IMU '
                          'sample')
-        elif result == MAG_REJECTED:
+        if self.filter.mag_rejected_total > rejected:
             self.get_logger().warning(
                 f'imu/mag: sample disagrees with the heading by more than '
                 f"{self.values['mag_gate_sigma']:g} sigma (magnetic disturbance?): ignored "
                 f'({self.filter.mag_rejected_total} so far)', throttle_duration_sec=LOG_PERIOD_S)
 
     def _mag_fresh(self, t: float) -> bool:
-        return (self.values['use_mag'] and self._mag_accepted_t is not None
-                and t - self._mag_accepted_t <= self.values['mag_timeout_s'])
+        used = self.filter.t_mag_used
+        return (self.values['use_mag'] and used is not None
+                and t - used <= self.values['mag_timeout_s'])
 
     def _publish(self, raw: Imu, estimate) -> None:
         out = Imu()
@@ -162,6 +158,9 @@ class AhrsNode(Node):
             level = DiagnosticStatus.ERROR
             problems.append(f'no IMU sample for {imu_age:.1f} s')
         if self.values['use_mag']:
+            if self.filter.mag_used_total > self._mag_used_seen:
+                self._mag_used_seen = self.filter.mag_used_total
+                self._mag_wall = now
             mag_age = now - (self._mag_wall if self._mag_wall is not None else self._start_wall)
             if mag_age > self.values['mag_timeout_s']:
                 level = max(level, DiagnosticStatus.WARN)
@@ -176,7 +175,7 @@ class AhrsNode(Node):
                                   hardware_id='imu',
                                   message='; '.join(problems) if problems else 'ok')
         values = {'imu samples': self.imu_count, 'mag samples': self.mag_count,
-                  'mag samples accepted': self.mag_accepted,
+                  'mag samples used': self.filter.mag_used_total,
                   'mag samples rejected (disturbance)': self.filter.mag_rejected_total,
                   'imu gaps not integrated': self.gaps,
                   'imu time lost between samples (s)': f'{self.filter.missing_s:.3f}'}

@@ -33,6 +33,7 @@ REFERENCE_START = 1
 _UP = (0.0, 0.0, 1.0)
 HISTORY_S = 0.5            # how late a magnetometer sample may arrive behind the IMU, s
 MAG_USED, MAG_REJECTED, MAG_TOO_OLD, MAG_OFF = 'used', 'rejected', 'too old', 'off'
+MAG_PENDING = 'pending'
 _PEAK_RATE_MEMORY_S = 1.0   # decay time of the recent peak z rate (lost-sample uncertainty)
 
 
@@ -212,6 +213,10 @@ class AhrsFilter:
         self._mag_initialized = False
         self._mag_rejections = 0
         self.mag_rejected_total = 0
+        self.mag_used_total = 0
+        self.t_mag_used: float | None = None
+        # Magnetometer samples stamped after the last IMU sample wait for the IMU to catch up.
+        self._pending_mag: deque = deque(maxlen=max(2, round(HISTORY_S * imu_rate_hz)))
 
     @property
     def initialized(self) -> bool:
@@ -292,6 +297,8 @@ class AhrsFilter:
         if self._still:
             self._update_still(gyro, dt)
         self._history.append((t, quat.yaw(self._q) - self._yaw_corrections))
+        while self._pending_mag and self._pending_mag[0][0] <= t:
+            self._fuse_mag(*self._pending_mag.popleft())
         return self.estimate()
 
     def _start(self, accel) -> None:
@@ -408,8 +415,10 @@ class AhrsFilter:
         """Correct yaw with a magnetometer sample (T, IMU frame).
 
         Returns MAG_USED, MAG_REJECTED (disagrees with the heading beyond the gate: magnetic
-        disturbance), MAG_TOO_OLD (stamped more than HISTORY_S before the last IMU sample)
-        or MAG_OFF (use_mag false). A late sample is compared with the yaw at its stamp.
+        disturbance), MAG_TOO_OLD (stamped more than HISTORY_S before the last IMU sample),
+        MAG_PENDING (stamped after the last IMU sample: fused when the IMU gets there) or
+        MAG_OFF (use_mag false). A late sample is compared with the yaw at its stamp.
+        mag_used_total, mag_rejected_total and t_mag_used count the outcomes.
         """
         reason = self.check_mag(t, mag)
         if reason:
@@ -417,6 +426,12 @@ class AhrsFilter:
         self.t_mag = t
         if not self.config.use_mag:
             return MAG_OFF
+        if t > self.t:
+            self._pending_mag.append((t, tuple(mag)))
+            return MAG_PENDING
+        return self._fuse_mag(t, mag)
+
+    def _fuse_mag(self, t: float, mag) -> str:
         yaw_then = self._yaw_at(t)
         if yaw_then is None:
             return MAG_TOO_OLD
@@ -435,7 +450,7 @@ class AhrsFilter:
             self._turn(innovation)
             self._Pyy, self._Pyb = r, 0.0
             self._mag_initialized = True
-            return MAG_USED
+            return self._used(t)
         if innovation ** 2 > self.config.mag_gate_sigma ** 2 * (self._Pyy + r):
             self._mag_rejections += 1
             self.mag_rejected_total += 1
@@ -445,6 +460,11 @@ class AhrsFilter:
             self._Pyy = max(self._Pyy, innovation ** 2)
         self._mag_rejections = 0
         self._correct(innovation, on_yaw=True, r=r)
+        return self._used(t)
+
+    def _used(self, t: float) -> str:
+        self.mag_used_total += 1
+        self.t_mag_used = t
         return MAG_USED
 
     # --- output -----------------------------------------------------------------------
