@@ -1,6 +1,7 @@
 """mmir_ahrs against the simulator through real topics: heading error vs ground truth.
 
-One run (the simulator at twice real time, simulated-time stamps): 3 s at rest, then 60 s at
+One run (the simulator in real time, simulated-time stamps): 3 s at rest (from when both
+estimators receive), then 60 s at
 6 Hz with theta alternating +30 / -30 deg every 5 s, a z gyro bias of 0.01 rad/s and a cheap
 magnetometer's noise (1.5 uT per axis). Two ahrs_node instances listen: one with the
 magnetometer (world ENU = the sim's odom), one without (yaw from the start heading).
@@ -22,7 +23,7 @@ TURN_PERIOD_S = 5.0
 GYRO_BIAS_Z = 0.01
 INITIAL_YAW = 0.6
 SIM_PARAMS = {
-    'real_time_factor': 2.0,
+    'real_time_factor': 1.0,
     'use_sim_time': True,
     'gyro_bias': [0.0, 0.0, GYRO_BIAS_Z],
     'mag_noise': '0.0000015',
@@ -34,7 +35,7 @@ SIM_PARAMS = {
 
 
 def command_at(t_s):
-    """(crank_hz, theta_rad, enable) of the test schedule at simulated time t_s."""
+    """(crank_hz, theta_rad, enable) of the test schedule at t_s s after the estimators start."""
     if t_s < REST_S:
         return 0.0, 0.0, False
     phase = int((t_s - REST_S) // TURN_PERIOD_S)
@@ -76,32 +77,28 @@ def test_heading_against_ground_truth(ros_run, ros_node):
     ros_node.create_subscription(DiagnosticArray, '/diagnostics', on_diagnostics, 10)
     publisher = ros_node.create_publisher(GaitCommand, 'gait_command', 10)
 
+    start = []
+
     def publish_command():
-        crank_hz, theta, enable = command_at(sim_time[0])
+        if not start and with_mag and without_mag:
+            start.append(max(min(with_mag), min(without_mag)) * 1e-9)
+        if not start:
+            return
+        crank_hz, theta, enable = command_at(sim_time[0] - start[0])
         publisher.publish(GaitCommand(crank_hz=crank_hz, theta_rad=theta, enable=enable))
 
     ros_node.create_timer(0.02, publish_command)
-    end = REST_S + RUN_S
-    assert spin_until(ros_node, lambda: sim_time[0] >= end, timeout=end / 2.0 + 60.0), \
-        sim.tail() + ahrs.tail()
+    assert spin_until(ros_node, lambda: bool(start) and sim_time[0] >= start[0] + REST_S + RUN_S,
+                      timeout=REST_S + RUN_S + 90.0), sim.tail() + ahrs.tail()
 
     def errors(headings, offset):
-        stamps = sorted(s for s in truth if s in headings and s * 1e-9 >= REST_S)
+        stamps = sorted(s for s in truth if s in headings and s * 1e-9 >= start[0] + REST_S)
         assert len(stamps) > 0.9 * RUN_S * 50.0, (len(stamps), ahrs.tail())
         t = np.array(stamps) * 1e-9
         return heading_errors(t, [headings[s].yaw_rad for s in stamps],
                               [truth[s] for s in stamps], offset)
 
     magnetic = errors(with_mag, 0.0)
-    import os
-    if os.environ.get('AHRS_DUMP'):
-        st = sorted(s for s in truth if s in with_mag and s in without_mag)
-        np.savez(os.environ['AHRS_DUMP'], t=np.array(st) * 1e-9,
-                 truth=[truth[s] for s in st], mag=[with_mag[s].yaw_rad for s in st],
-                 nomag=[without_mag[s].yaw_rad for s in st],
-                 var=[with_mag[s].yaw_variance_rad2 for s in st],
-                 bias=[with_mag[s].gyro_bias_rad_s for s in st])
-        print(ahrs.output[-3000:]); print(sim.output[-2000:])
     gyro_only = errors(without_mag, -INITIAL_YAW)
     print(f'with magnetometer: {magnetic.describe()}')
     print(f'without magnetometer: {gyro_only.describe()}')

@@ -1,0 +1,128 @@
+"""The AHRS filter offline, on the dynamic model's signals plus a cheap IMU's noise."""
+
+import math
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from mmir_ahrs import quaternion as quat
+from mmir_ahrs.calibration import CalibrationError, fit_hard_iron
+from mmir_ahrs.evaluation import heading_errors, naive_gyro_yaw, run_filter
+from mmir_ahrs.filter import MAG_REJECTED, AhrsConfig, AhrsFilter
+from mmir_ahrs.synthetic import CheapImu, earth_field_enu
+
+REST_S = 3.0
+YAW0 = math.radians(40.0)
+
+
+@pytest.fixture(scope='module')
+def run():
+    from mmir_sim.model import CommandSchedule, ModelParameters, imu_signals, simulate
+
+    params = ModelParameters.load('mmir_v2', 'carpet')
+    turns = REST_S + np.arange(0.0, 30.0, 5.0)
+    theta = np.radians(30.0) * np.where(np.arange(turns.size) % 2 == 0, 1.0, -1.0)
+    schedule = CommandSchedule(
+        np.concatenate([[0.0, REST_S - 1e-3], np.repeat(turns, 2)[1:]]),
+        np.concatenate([[0.0, 0.0], np.full(2 * turns.size - 1, 6.0)]),
+        np.concatenate([[0.0, 0.0], np.repeat(theta, 2)[:-1]]))
+    sim = simulate(params, schedule, REST_S + 30.0)
+    force, rate = imu_signals(sim.t, sim.poses[:, :3], sim.velocities[:, :3])
+    return sim.t, sim.poses[:, 2] + YAW0, force, rate
+
+
+def test_heading_with_magnetometer(run):
+    t, truth, force, rate = run
+    imu = CheapImu(mag_noise_t=1.5e-6, mag_hard_iron_t=(12e-6, -7e-6, 3e-6))
+    accel, gyro, mag_t, mag = imu.readings(t, truth, force, rate, seed=2)
+    config = AhrsConfig(mag_bias_t=imu.mag_hard_iron_t, mag_noise_t=1.5e-6)
+    out = run_filter(AhrsFilter(config), t, accel, gyro, mag_t, mag)
+    errors = heading_errors(t[t > 1.0], out.yaw_rad[t > 1.0], truth[t > 1.0])
+    assert math.degrees(errors.rms_rad) < 3.0, errors.describe()
+    assert math.degrees(errors.worst_rad) < 8.0, errors.describe()
+    assert abs(out.gyro_bias_z[-1] - 0.01) < 0.003
+    naive = heading_errors(t, naive_gyro_yaw(t, gyro[:, 2], YAW0), truth)
+    assert naive.rms_rad > 3.0 * errors.rms_rad
+
+
+def test_uncalibrated_hard_iron_hurts(run):
+    t, truth, force, rate = run
+    imu = CheapImu(mag_hard_iron_t=(15e-6, 0.0, 0.0))
+    accel, gyro, mag_t, mag = imu.readings(t, truth, force, rate, seed=2)
+    out = run_filter(AhrsFilter(AhrsConfig()), t, accel, gyro, mag_t, mag)
+    errors = heading_errors(t[t > 1.0], out.yaw_rad[t > 1.0], truth[t > 1.0])
+    assert math.degrees(errors.worst_rad) > 10.0
+
+
+def test_without_magnetometer_drift_below_bias(run):
+    t, truth, force, rate = run
+    accel, gyro, _, _ = CheapImu().readings(t, truth, force, rate, seed=3)
+    ahrs = AhrsFilter(AhrsConfig(use_mag=False))
+    out = run_filter(ahrs, t, accel, gyro)
+    errors = heading_errors(t, out.yaw_rad, truth, -YAW0)
+    assert abs(errors.drift_rad_s) < 0.2 * 0.01, errors.describe()
+    assert math.sqrt(ahrs.estimate().bias_variance) < 0.01
+    assert abs(out.gyro_bias_z[-1] - 0.01) < 0.002
+
+
+def test_shaking_accelerometer_keeps_tilt(run):
+    t, truth, force, rate = run
+    accel, gyro, mag_t, mag = CheapImu(gyro_bias_rad_s=(0.01, -0.01, 0.01)).readings(
+        t, truth, force, rate, seed=4)
+    ahrs = AhrsFilter()
+    run_filter(ahrs, t, accel, gyro, mag_t, mag)
+    x, y, z, w = ahrs.estimate().quaternion_xyzw
+    up = quat.rotate((w, x, y, z), (0.0, 0.0, 1.0))
+    tilt = math.degrees(math.acos(min(1.0, up[2])))
+    assert tilt < 2.0
+    assert np.allclose(ahrs.estimate().gyro_bias_rad_s[:2], (0.01, -0.01), atol=0.003)
+
+
+def test_bad_samples_are_refused():
+    ahrs = AhrsFilter()
+    assert 'NaN' in ahrs.check_imu(0.0, (math.nan, 0.0, 9.8), (0.0, 0.0, 0.0))
+    ahrs.update_imu(1.0, (0.0, 0.0, 9.8), (0.0, 0.0, 0.0))
+    assert 'not after' in ahrs.check_imu(0.5, (0.0, 0.0, 9.8), (0.0, 0.0, 0.0))
+    assert 'inf' in ahrs.check_mag(1.0, (math.inf, 0.0, 0.0))
+    with pytest.raises(ValueError):
+        ahrs.update_imu(0.9, (0.0, 0.0, 9.8), (0.0, 0.0, 0.0))
+
+
+def test_magnetic_disturbance_is_gated():
+    ahrs = AhrsFilter()
+    field = earth_field_enu()
+    for k in range(400):
+        ahrs.update_imu(k * 0.005, (0.0, 0.0, 9.8), (0.0, 0.0, 0.0))
+        if k % 2 == 0:
+            ahrs.update_mag(k * 0.005, field)
+    assert abs(ahrs.estimate().yaw_rad) < math.radians(2.0)
+    rotated = Rotation.from_euler('z', -90, degrees=True).apply(field)
+    ahrs.update_imu(2.0, (0.0, 0.0, 9.8), (0.0, 0.0, 0.0))
+    assert ahrs.update_mag(2.0, rotated) == MAG_REJECTED
+
+
+def test_quaternion_matches_scipy():
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        v, w = rng.normal(size=3), rng.normal(size=3)
+        q = quat.from_rotation_vector(*v)
+        ref = Rotation.from_rotvec(v)
+        assert np.allclose(quat.rotate(q, tuple(w)), ref.apply(w))
+        assert np.allclose(quat.rotate_inverse(q, tuple(w)), ref.inv().apply(w))
+        assert math.isclose(quat.yaw(q), ref.as_euler('ZYX')[0], abs_tol=1e-9)
+
+
+def test_hard_iron_fit_from_a_turn():
+    field = earth_field_enu()
+    yaw = np.linspace(0.0, 2.0 * np.pi, 300)
+    offset = np.array([20e-6, -8e-6, 5e-6])
+    readings = np.column_stack([np.cos(yaw) * field[0] + np.sin(yaw) * field[1],
+                                -np.sin(yaw) * field[0] + np.cos(yaw) * field[1],
+                                np.full_like(yaw, field[2])]) + offset
+    readings += np.random.default_rng(1).normal(0.0, 1e-6, readings.shape)
+    fit = fit_hard_iron(readings, prior_offset_t=(0.0, 0.0, 5e-6))
+    assert fit.planar
+    assert np.allclose(fit.offset_t, offset, atol=0.5e-6)
+    with pytest.raises(CalibrationError):
+        fit_hard_iron(readings[:8])
