@@ -13,7 +13,11 @@
   <exec_depend>nav_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>mmir_msgs</exec_depend>
+  <exec_depend>mmir_sim</exec_depend>
+  <exec_depend>ament_index_python</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+  <!-- rosbags, mcap, mcap-ros2-support: pip (no rosdep key), docker/requirements-pip.txt -->
 
   <test_depend>python3-pytest</test_depend>
 
