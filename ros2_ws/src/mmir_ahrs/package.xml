@@ -13,9 +13,9 @@
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>mmir_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
-  <exec_depend>python3-scipy</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
+  <test_depend>python3-scipy</test_depend>
   <test_depend>mmir_sim</test_depend>
 
   <export>
