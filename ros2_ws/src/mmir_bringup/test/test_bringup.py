@@ -66,7 +66,7 @@ def test_launch_file_compiles_and_names_declared_executables():
 @pytest.mark.ros
 def test_bringup_sim_runs_the_simulator_and_stops_on_sigterm(ros_run, ros_node):
     stack = ros_run('mmir_bringup', 'bringup', 'backend:=sim')
-    stack.wait_for_output(r'\[sim_node\]: ready', timeout=30.0)
+    stack.wait_for_output(r'\[sim_node\]: ready', timeout=90.0)
     got = []
     ros_node.create_subscription(Imu, 'imu/data_raw', got.append, 10)
     assert spin_until(ros_node, lambda: len(got) >= 20, 10.0), stack.tail()

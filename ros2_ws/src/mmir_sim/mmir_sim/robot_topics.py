@@ -324,9 +324,11 @@ class RobotTopics:
     Topics (relative names): imu/data_raw, imu/mag, odom, joint_states, gait_state,
     camera/image_raw, camera/camera_info; /tf (odom -> base_link) when tf2_msgs is
     installed and publish_tf is true. Stamps are integer nanoseconds of the node's time base.
+    qos_depth: history of the reliable publishers (deep enough for a slow reader to catch up
+    on 200 Hz topics; camera topics keep 2).
     """
 
-    def __init__(self, node, frames: RobotFrames, noise: ImuNoise, qos_depth: int = 10,
+    def __init__(self, node, frames: RobotFrames, noise: ImuNoise, qos_depth: int = 50,
                  publish_tf: bool = True):
         self.frames = frames
         self.noise = noise

@@ -118,7 +118,7 @@ class SimNode(Node):
                                   math.radians(robot.camera.horizontal_fov_deg),
                                   robot.camera.xyz_m, robot.camera.rpy_rad)
         self.camera_fov = math.radians(robot.camera.horizontal_fov_deg)
-        self.ground_truth = self.create_publisher(ModulePoses, 'ground_truth/module_poses', 10)
+        self.ground_truth = self.create_publisher(ModulePoses, 'ground_truth/module_poses', 50)
         self.clock_pub = self.create_publisher(ClockMsg, '/clock', 10) if self.use_sim_time \
             else None
         self._dividers = {name: RateDivider(v[f'{name}_rate_hz'])
