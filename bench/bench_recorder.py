@@ -17,6 +17,7 @@ from __future__ import annotations
 import argparse
 import os
 import re
+import shutil
 import signal
 import sys
 import tempfile
@@ -136,6 +137,7 @@ def main() -> int:
         dropped = (sent if sent is not None else received) - written
         print(f'{topic:<30} {sent if sent is not None else "-":>9} {received:>9} '
               f'{written:>9} {dropped:>8}')
+    shutil.rmtree(work, ignore_errors=True)
     return 0
 
 
