@@ -80,11 +80,7 @@ class BagWriter:
             raise RecordError(f'{self.path}: cannot create the bag: {detail}') from None
         if not os.access(self.path, os.W_OK):
             raise RecordError(f'{self.path}: folder is not writable')
-
-    @property
-    def mcap_path(self) -> Path:
-        """The .mcap file inside the bag folder."""
-        return self._writer.storage.path
+        self.mcap_path: Path = self._writer.storage.path  # the .mcap file in the bag folder
 
     def add_topic(self, topic: str, msgtype: str, qos_profiles: list[Qos],
                   type_hash: str | None = None) -> str | None:

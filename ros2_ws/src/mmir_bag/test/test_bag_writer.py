@@ -1,0 +1,54 @@
+"""BagWriter and the type store: definitions, hash checks, flushes, refusals (no ROS)."""
+
+import pytest
+
+from mmir_bag.bag_writer import BagWriter, RecordError
+from mmir_bag.record import message_class
+from mmir_bag.repair import read_complete_records
+from mmir_bag.types import UnknownTypeError, ensure_type, make_typestore
+
+STRING_CDR = b'\x00\x01\x00\x00\x02\x00\x00\x00a\x00'  # std_msgs/String 'a'
+
+
+def test_mmir_types_come_from_the_installed_definitions():
+    store = make_typestore()
+    from mmir_msgs.msg import ModulePoses
+
+    assert 'mmir_msgs/msg/ModulePoses' in store.fielddefs
+    assert message_class('mmir_msgs/msg/ModulePoses') is ModulePoses
+    with pytest.raises(UnknownTypeError, match='no_such_pkg/msg/Thing'):
+        ensure_type(store, 'no_such_pkg/msg/Thing')
+    with pytest.raises(UnknownTypeError):
+        message_class('no_such_pkg/msg/Thing')
+
+
+def test_publisher_hash_mismatch_is_reported(tmp_path):
+    bag = BagWriter(tmp_path / 'bag', make_typestore())
+    right = bag.typestore.hash_rihs01('std_msgs/msg/String')
+    assert bag.add_topic('/a', 'std_msgs/msg/String', [], type_hash=right) is None
+    warning = bag.add_topic('/b', 'std_msgs/msg/String', [], type_hash='RIHS01_' + '0' * 64)
+    assert warning.startswith('/b: publisher type hash RIHS01_000')
+    bag.close()
+
+
+def test_flush_puts_every_message_in_the_file(tmp_path):
+    bag = BagWriter(tmp_path / 'bag', make_typestore(), {'robot': 'mmir_v2'})
+    bag.add_topic('/a', 'std_msgs/msg/String', [])
+    for k in range(5):
+        bag.received('/a')
+        bag.write('/a', 1000 + k, STRING_CDR)
+    bag.flush()
+    _, channels, messages, stopped = read_complete_records(bag.mcap_path)
+    assert [m.log_time for m in messages] == [1000, 1001, 1002, 1003, 1004]
+    assert channels[1].topic == '/a'
+    assert stopped is not None  # no summary yet: the file ends after the flushed chunk
+    assert (bag.counts['/a'].received, bag.counts['/a'].written) == (5, 5)
+    bag.close()
+    assert (tmp_path / 'bag' / 'metadata.yaml').is_file()
+    assert read_complete_records(bag.mcap_path)[3] is None
+
+
+def test_existing_bag_is_not_overwritten(tmp_path):
+    (tmp_path / 'bag').mkdir()
+    with pytest.raises(RecordError, match='exists already'):
+        BagWriter(tmp_path / 'bag', make_typestore())
