@@ -109,8 +109,8 @@ def _servo_target(p, command):
 def _scratch(n, m):
     """Scratch arrays of one simulation, in the order _step unpacks them."""
     return (np.zeros((6, n)), np.zeros(6), np.empty((n, n)), np.empty(n),
-            np.zeros((m, n)), np.empty(m), np.empty(m), np.empty(m),
-            np.empty(m), np.empty(n), np.empty(m), np.empty(m), make_workspace(n, m),
+            np.zeros((m, n)), np.zeros(m), np.zeros(m), np.zeros(m),
+            np.zeros(m), np.zeros(n), np.zeros(m), np.zeros(m), make_workspace(n, m),
             np.empty(m), np.empty(m), np.empty(n), np.zeros(m), np.zeros(m))
 
 
@@ -184,12 +184,13 @@ def _step(p, fr, cmd_t, cmd_hz, cmd_theta, hints, t, h, s, modes, s_new, modes_n
             H[b, a] = acc
     if motor:
         # DC motor line under PWM: torque = k (duty - rate / no-load speed), duty set
-        # by the commanded rate; implicit in the crank rate.
+        # by the commanded rate; trapezoidal in the crank rate over the step.
         no_load = p[L.MOTOR_NO_LOAD_SPEED]
         duty = min(max(rate_cmd / no_load, 0.0), 1.0)
         slope = p[L.MOTOR_STALL_TORQUE] / no_load
-        H[i_psi, i_psi] += p[L.CRANK_INERTIA] + h * slope
-        g[i_psi] -= p[L.CRANK_INERTIA] * s[RATE] + h * p[L.MOTOR_STALL_TORQUE] * duty
+        H[i_psi, i_psi] += p[L.CRANK_INERTIA] + 0.5 * h * slope
+        g[i_psi] -= (p[L.CRANK_INERTIA] * s[RATE]
+                     + h * (p[L.MOTOR_STALL_TORQUE] * duty - 0.5 * slope * s[RATE]))
 
     # Friction contact speeds w = A u + d in each module's own frame.
     sin_rel = math.sin(theta1)
@@ -216,6 +217,7 @@ def _step(p, fr, cmd_t, cmd_hz, cmd_theta, hints, t, h, s, modes, s_new, modes_n
         A[j, i_gap] = 1.0
         Fp[j] = 0.0
         Fn[j] = 0.0
+        visc[j] = 0.0
         d[j] = 0.0
         reach = s[GAP] + h * s[GAP_RATE]
         if reach >= half:

@@ -93,8 +93,9 @@ class ModelStepper:
         cos, sin = math.cos(phi), math.sin(phi)
         lx, ly = self.lever_arm
         rx, ry = cos * lx - sin * ly, sin * lx + cos * ly
-        ax = accel[0] - alpha * ry - vel1[2] ** 2 * rx
-        ay = accel[1] + alpha * rx - vel1[2] ** 2 * ry
+        omega = (after[kernel.POSE + 2] - before[kernel.POSE + 2]) / duration_s
+        ax = accel[0] - alpha * ry - omega ** 2 * rx
+        ay = accel[1] + alpha * rx - omega ** 2 * ry
         return ModelSample(
             t=self.t,
             poses=after[kernel.POSE:kernel.POSE + 6].copy(),
@@ -108,5 +109,6 @@ class ModelStepper:
             friction_n=after[kernel.FORCE:kernel.FORCE + L.N_CONTACTS].copy(),
             specific_force=np.array([cos * ax + sin * ay, -sin * ax + cos * ay,
                                      STANDARD_GRAVITY]),
-            angular_rate=np.array([0.0, 0.0, vel1[2]]),
+            angular_rate=np.array([0.0, 0.0, (after[kernel.POSE + 2] - before[kernel.POSE + 2])
+                                   / duration_s]),
         )

@@ -1,0 +1,1 @@
+"""Model versus measurement: compare, localise the misfit, fit and rank effects."""

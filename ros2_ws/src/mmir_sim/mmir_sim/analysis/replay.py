@@ -1,0 +1,180 @@
+"""Replay a run through the model: restarted from the measured state at gait cycles.
+
+A long simulation accumulates small speed differences into large position
+errors, so the tools compare the model with a run over segments, each one
+restarted from the measured poses at the start of a gait cycle (the crank at
+full extension, where the robot is momentarily at rest). One segment over the
+whole run gives the plain comparison; short segments of a few cycles give a
+well-behaved objective for fitting.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..model import ModelParameters, apply_effects
+from ..model import kernel
+from ..model import layout as L
+from ..model.slider_crank import extension
+from .runs import Run
+
+SMOOTHING_HALF_WIDTH = 4   # samples either side of a restart used to estimate the pose
+
+
+@dataclass
+class Replay:
+    """The model along a run's samples; NaN where no segment covers a sample.
+
+    poses: (n, 6) x1, y1, phi1, x2, y2, phi2; modes: (n, 4) contact modes
+    (-1 outside segments); crank_angle: (n,) model crank angle since the
+    segment's restart (rad); segment: (n,) segment number (-1 outside).
+    """
+
+    poses: np.ndarray
+    modes: np.ndarray
+    crank_angle: np.ndarray
+    segment: np.ndarray
+
+    def position_residuals(self, run: Run) -> np.ndarray:
+        """(n, 4) measured minus model x1, y1, x2, y2 (m)."""
+        measured = run.trajectory.poses()[:, [0, 1, 3, 4]]
+        return measured - self.poses[:, [0, 1, 3, 4]]
+
+    def position_errors(self, run: Run) -> np.ndarray:
+        """(n, 2) planar distance between measured and model centre of each module (m)."""
+        r = self.position_residuals(run)
+        return np.column_stack([np.hypot(r[:, 0], r[:, 1]), np.hypot(r[:, 2], r[:, 3])])
+
+
+def _local_fit(t: np.ndarray, values: np.ndarray, at: float) -> float:
+    """Value at time at of a quadratic fitted to the samples around it."""
+    index = int(np.clip(np.searchsorted(t, at), 0, t.size - 1))
+    lo = max(0, index - SMOOTHING_HALF_WIDTH)
+    hi = min(t.size, index + SMOOTHING_HALF_WIDTH + 1)
+    if hi - lo < 4:
+        return float(np.interp(at, t, values))
+    coefficients = np.polyfit(t[lo:hi] - at, values[lo:hi], 2)
+    return float(coefficients[-1])
+
+
+def restart_state(run: Run, at: float, model: ModelParameters) -> np.ndarray:
+    """Kernel state at rest at time at (s), a cycle start: the crank at full extension.
+
+    The pose is the measured one, smoothed: the modules' midpoint and the
+    motor module's heading; the servo at its target for the command there;
+    the slider at the extended end of any play.
+    """
+    traj = run.trajectory
+    mid_x = _local_fit(traj.t, 0.5 * (traj.x1 + traj.x2), at)
+    mid_y = _local_fit(traj.t, 0.5 * (traj.y1 + traj.y2), at)
+    phi2 = _local_fit(traj.t, np.unwrap(traj.phi2), at)
+    command = float(np.interp(at, traj.t, traj.theta_cmd))
+    gain = model.theta_gain_left if command >= 0.0 else model.theta_gain_right
+    theta = gain * command + model.theta_offset_rad
+    gap = 0.5 * model.backlash_gap_m
+    ext = extension(0.0, model.crank_radius_m, model.coupler_length_m) + gap
+    x2 = mid_x - 0.5 * ext * math.cos(phi2)
+    y2 = mid_y - 0.5 * ext * math.sin(phi2)
+    pose = np.array([x2 + ext * math.cos(phi2), y2 + ext * math.sin(phi2), phi2 + theta,
+                     x2, y2, phi2])
+    rate = 2.0 * math.pi * float(np.interp(at, traj.t, traj.crank_hz))
+    state = kernel.initial_state(pose, 0.0, theta, rate)
+    state[kernel.GAP] = gap
+    return state
+
+
+class Replayer:
+    """Replays one run over fixed segments, for any model parameters.
+
+    segments: list of (start, stop) times (s); each segment restarts at start
+    (a cycle start) and covers the samples in [start, stop]. With
+    burn_in_cycles, residual_vector scores each segment only after its first
+    cycles, relative to the residual there: the restart's small errors (the
+    robot is not quite at rest, the measured pose is noisy) then cancel, and
+    what remains is how the model's motion departs from the run's.
+    """
+
+    def __init__(self, run: Run, segments: list[tuple[float, float]],
+                 steps_per_sample: int = 2, burn_in_cycles: int = 0):
+        self.run = run
+        self.segments = segments
+        self.steps_per_sample = steps_per_sample
+        traj = run.trajectory
+        self._dt = float(np.median(np.diff(traj.t)))
+        self._cmd = (np.ascontiguousarray(traj.t), np.ascontiguousarray(traj.crank_hz),
+                     np.ascontiguousarray(traj.theta_cmd))
+        self._ranges = [(int(np.searchsorted(traj.t, start)),
+                         int(np.searchsorted(traj.t, stop, side='right')))
+                        for start, stop in segments]
+        self._scored = []
+        for (start, stop), (_, hi) in zip(segments, self._ranges, strict=True):
+            later = run.cycle_starts[run.cycle_starts >= start]
+            first = later[min(burn_in_cycles, later.size - 1)] if later.size else start
+            self._scored.append((int(np.searchsorted(traj.t, min(first, stop))), hi))
+        self.covered = np.zeros(len(traj), dtype=bool)
+        for lo, hi in self._ranges:
+            self.covered[lo:hi] = True
+
+    def replay(self, params: ModelParameters, effects=()) -> Replay:
+        """The model with these parameters and effects over every segment."""
+        model = apply_effects(params, effects)
+        p, fr = model.kernel_arrays()
+        traj = self.run.trajectory
+        n = len(traj)
+        poses = np.full((n, 6), np.nan)
+        modes = np.full((n, L.N_CONTACTS), -1, dtype=np.int8)
+        crank = np.full(n, np.nan)
+        segment = np.full(n, -1, dtype=int)
+        h = self._dt / self.steps_per_sample
+        modes0 = np.zeros(L.MAX_CONTACTS, np.int8)
+        for number, ((start, stop), (lo, hi)) in enumerate(zip(self.segments, self._ranges,
+                                                              strict=True)):
+            n_out = math.ceil((stop - start) / self._dt) + 2
+            states, seg_modes, _ = kernel.integrate(
+                p, fr, *self._cmd, h, n_out, self.steps_per_sample,
+                restart_state(self.run, start, model), modes0, start)
+            grid = start + self._dt * np.arange(n_out)
+            times = traj.t[lo:hi]
+            for column in range(6):
+                poses[lo:hi, column] = np.interp(times, grid, states[:, kernel.POSE + column])
+            crank[lo:hi] = np.interp(times, grid, states[:, kernel.PSI])
+            nearest = np.clip(np.rint((times - start) / self._dt).astype(int), 0, n_out - 1)
+            modes[lo:hi] = seg_modes[nearest, :L.N_CONTACTS]
+            segment[lo:hi] = number
+        return Replay(poses, modes, crank, segment)
+
+    def residual_vector(self, params: ModelParameters, effects=()) -> np.ndarray:
+        """Measured minus model positions (m) over the scored samples, flattened.
+
+        Each segment's residuals are taken relative to their smoothed value
+        where its scoring starts.
+        """
+        residuals = self.replay(params, effects).position_residuals(self.run)
+        parts = []
+        for first, hi in self._scored:
+            part = residuals[first:hi]
+            reference = part[:2 * SMOOTHING_HALF_WIDTH + 1].mean(axis=0)
+            parts.append((part - reference).ravel())
+        return np.concatenate(parts)
+
+
+def cycle_segments(run: Run, cycles_per_segment: int, first: int = 0,
+                   last: int | None = None, overlap: int = 0) -> list[tuple[float, float]]:
+    """Segments of whole gait cycles between cycle numbers first and last.
+
+    Each spans cycles_per_segment cycles; consecutive segments share overlap
+    cycles (the next one's burn-in).
+    """
+    starts = run.cycle_starts
+    last = starts.size - 1 if last is None else min(last, starts.size - 1)
+    stride = max(1, cycles_per_segment - overlap)
+    return [(float(starts[k]), float(starts[min(k + cycles_per_segment, last)]))
+            for k in range(first, last - overlap, stride)]
+
+
+def whole_run_segment(run: Run, first_cycle: int = 0) -> list[tuple[float, float]]:
+    """One segment from a cycle start to the end of the run."""
+    return [(float(run.cycle_starts[first_cycle]), float(run.trajectory.t[-1]))]
