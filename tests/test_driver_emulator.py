@@ -43,6 +43,20 @@ RATES_HZ = {'imu/data_raw': 200.0, 'imu/mag': 100.0, 'odom': 50.0, 'joint_states
 SIM_NODE = Path(__file__).resolve().parents[1] / 'ros2_ws/install/mmir_sim/lib/mmir_sim/sim_node'
 
 
+@pytest.fixture(scope='module', autouse=True)
+def warm_model_cache():
+    """Compile (or load) the model's numba kernels once here, not in three processes at once.
+
+    After a change to the model the first import recompiles it; the emulator, the driver
+    (cmd_vel mapping) and the simulator starting together would each do it, slowly.
+    """
+    from mmir_sim.model import CommandSchedule, ModelParameters, ModelStepper, simulate
+
+    params = ModelParameters.load('mmir_v2', 'carpet')
+    simulate(params, CommandSchedule.constant(1.0), 0.05)
+    ModelStepper(params).advance(0.005, 1.0, 0.0)
+
+
 def stamp_s(msg) -> float:
     return msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
 
