@@ -195,9 +195,19 @@ def test_cmd_vel_twist_steers_and_clamps(ros_run, ros_node):
 
 
 def test_cmd_vel_twist_stamped_with_sim_time(ros_run, ros_node):
-    topics = {'gait_state': GaitState, 'imu/data_raw': Imu, '/clock': Clock}
+    topics = {'gait_state': GaitState, 'imu/data_raw': Imu, '/clock': Clock,
+              'ground_truth/module_poses': ModulePoses, 'odom': Odometry}
     sim, rec = start_sim(ros_run, ros_node, topics, cmd_vel_stamped=True, use_sim_time=True,
-                         real_time_factor=2.0)
+                         real_time_factor=2.0, initial_x_m=1.0, initial_y_m=-0.5,
+                         initial_yaw_rad=0.5)
+    # The initial pose is base_link's (electronics module), in odom, for truth and odometry.
+    assert spin_until(ros_node, lambda: rec.messages['ground_truth/module_poses'], 5.0)
+    first = rec.messages['ground_truth/module_poses'][0]  # at rest: no command yet
+    assert (first.x1, first.y1, first.phi1) == pytest.approx((1.0, -0.5, 0.5), abs=1e-3)
+    assert spin_until(ros_node, lambda: rec.messages['odom'], 5.0)
+    start = rec.messages['odom'][0].pose.pose
+    assert (start.position.x, start.position.y) == pytest.approx((1.0, -0.5), abs=1e-3)
+    assert start.orientation.z == pytest.approx(math.sin(0.25), abs=1e-3)
     pub = ros_node.create_publisher(TwistStamped, 'cmd_vel', 10)
     msg = TwistStamped()
     msg.twist.linear.x = 0.05
