@@ -255,7 +255,8 @@ class RecordingProxy:
         self.port = self.sock.getsockname()[1]
         self.robot = ('127.0.0.1', robot_port)
         self.driver = None
-        self.recorded = []
+        self.recorded = []  # driver -> robot
+        self.from_robot = []
         self.running = True
         self.thread = threading.Thread(target=self._run, daemon=True)
         self.thread.start()
@@ -267,6 +268,8 @@ class RecordingProxy:
             except TimeoutError:
                 continue
             if source == self.robot:
+                if len(self.from_robot) < 1000:
+                    self.from_robot.append(data)
                 if self.driver:
                     self.sock.sendto(data, self.driver)
             else:
@@ -283,11 +286,12 @@ class RecordingProxy:
         self.sock.close()
 
 
-def test_spoofed_and_replayed_commands_are_rejected_and_counted(ros_run, ros_node, tmp_path):
+def test_spoofed_replayed_and_malformed_frames_are_rejected_and_counted(ros_run, ros_node,
+                                                                        tmp_path):
     emulator = Emulator(ros_run, tmp_path, '--udp-port', '0', '--camera', 'off')
     proxy = RecordingProxy(emulator.wait_udp_port())
     try:
-        start_driver(ros_run, robot_port=proxy.port)
+        driver = start_driver(ros_run, robot_port=proxy.port)
         publisher = ros_node.create_publisher(GaitCommand, 'gait_command', 10)
         publish_for(ros_node, publisher, gait(5.0), 0.3)
         publish_for(ros_node, publisher, gait(0.0, enable=False), 0.3)
@@ -305,6 +309,21 @@ def test_spoofed_and_replayed_commands_are_rejected_and_counted(ros_run, ros_nod
         assert report['codec']['rejected']['replay'] == 1
         assert report['codec']['rejected']['auth'] == 1
         assert not report['firmware']['running'] and report['firmware']['crank_hz'] == 0.0
+
+        # and junk thrown at the driver is counted by reason, never stops it
+        statuses = Recorder(ros_node, {'link_status': LinkStatus})
+        assert spin_until(ros_node, lambda: statuses.last('link_status'), 2.0)
+        before = statuses.last('link_status')
+        telemetry = next(f for f in proxy.from_robot if f[2] == MsgType.TELEMETRY)
+        forged = seal(1, MsgType.TELEMETRY, 10**6, 0, telemetry[14:-10], wrong_key.tag)
+        for junk in (telemetry[:10], bytes(3000), bytes(range(100)), forged):
+            proxy.sock.sendto(junk, proxy.driver)
+        spin_until(ros_node, lambda: False, 0.5)
+        after = statuses.last('link_status')
+        assert after.rejected_length - before.rejected_length == 2  # truncated, oversized
+        assert after.rejected_crc - before.rejected_crc == 1  # garbage
+        assert after.rejected_auth - before.rejected_auth == 1  # forged telemetry
+        assert after.connected and driver.alive()
     finally:
         proxy.close()
 

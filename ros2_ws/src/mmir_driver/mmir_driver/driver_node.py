@@ -105,9 +105,11 @@ class DriverNode(Node):
         self.create_timer(1.0, self._publish_diagnostics)
         self._thread = threading.Thread(target=self._run_link, name='mcu_link', daemon=True)
         self._thread.start()
+        local = getattr(self.transport, 'local_address', None)
         self.get_logger().info(
-            f'ready: {self.transport.description}, robot {robot.name} on {model.surface}, '
-            f'telemetry {rate:g} Hz'
+            f'ready: {self.transport.description}'
+            + (f' from local port {local[1]}' if local else '')
+            + f', robot {robot.name} on {model.surface}, telemetry {rate:g} Hz'
         )
 
     # ------------------------------------------------------------------ set-up
