@@ -131,7 +131,10 @@ class DriverNode(Node):
     def _open_transport(self, v: dict):
         try:
             if v['transport'] == 'udp':
-                return UdpTransport(v['robot_host'], v['robot_port'], local_port=v['local_port'])
+                local_host = '127.0.0.1' if is_loopback_host(v['robot_host']) else '0.0.0.0'
+                return UdpTransport(
+                    v['robot_host'], v['robot_port'], local_host, local_port=v['local_port']
+                )
             return SerialTransport(v['serial_port'], v['serial_baud'])
         except (OSError, ValueError) as err:  # serial.SerialException is an OSError
             raise SettingsError(f'cannot open the {v["transport"]} link: {err}') from None
@@ -170,7 +173,11 @@ class DriverNode(Node):
         crank_hz, theta_rad = command
         with self._lock:
             now = time.monotonic()
-            frames = self.link.send_command(crank_hz, theta_rad, enable, now)
+            try:
+                frames = self.link.send_command(crank_hz, theta_rad, enable, now)
+            except ValueError as err:  # beyond the protocol's limits (a robot file beyond 6 Hz)
+                self.get_logger().warning(f'command not sent: {err}', throttle_duration_sec=2.0)
+                return
             dropped = not frames
             for frame in frames:
                 self.transport.send(frame)
