@@ -103,14 +103,13 @@ def main():
     try:
         if options.wait_subscriber:
             node.done = True
-            while node.count_subscribers('imu/data_raw') == 0:
+            # Matched (not just discovered) subscriptions on every publisher: the recorder
+            # subscribes to all four topics in one discovery pass.
+            publishers = (node.imu_pub, node.mag_pub, node.pose_pub, node.cmd_pub)
+            while min(p.get_subscription_count() for p in publishers) == 0:
                 rclpy.spin_once(node, timeout_sec=0.05)
-            # Every topic is matched by the recorder in the same discovery pass.
-            while min(node.count_subscribers(t) for t in
-                      ('imu/mag', 'ground_truth/module_poses', 'gait_command')) == 0:
-                rclpy.spin_once(node, timeout_sec=0.05)
-            # Graph discovery comes before the DDS endpoints match: give them time to.
-            deadline = node.get_clock().now().nanoseconds + 500_000_000
+            # The reader side matches at about the same time: a little margin for it.
+            deadline = node.get_clock().now().nanoseconds + 300_000_000
             while node.get_clock().now().nanoseconds < deadline:
                 rclpy.spin_once(node, timeout_sec=0.05)
             node.done = False
