@@ -4,7 +4,8 @@
 
 1. Round trip: a ``DriverLink`` over a ``UdpTransport`` in this process (the driver's
    own link code, without ROS) against ``mcu_emulator`` in its own process. It sends
-   a gait command every 1/--command-hz s for --seconds and times each one from its
+   a gait command every 1/--command-hz s on average (random spacing, so commands fall at
+   every phase of the 5 ms telemetry period) for --seconds and times each one from its
    sending to the first telemetry frame whose ack_seq covers it (the protocol's RTT:
    loopback both ways, the emulator's handling, and up to one 5 ms telemetry period
    of waiting). Prints median, p99 and max.
@@ -19,6 +20,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import random
 import select
 import sys
 import time
@@ -66,6 +68,7 @@ def round_trips(port: int, seconds: float, command_hz: float) -> np.ndarray:
     next_command = start + 1.0  # after the handshake
     end = next_command + seconds
     crank_hz = 2.0
+    rng = random.Random(1)
     while time.monotonic() < end:
         now = time.monotonic()
         if link.connected and now >= next_command:
@@ -73,7 +76,7 @@ def round_trips(port: int, seconds: float, command_hz: float) -> np.ndarray:
             for frame in link.send_command(crank_hz, 0.0, True, now):
                 transport.send(frame)
                 pending.append((link.codec.tx_seq, now))
-            next_command += 1.0 / command_hz
+            next_command += rng.uniform(0.5, 1.5) / command_hz  # no phase lock to telemetry
         wait = min(link.next_deadline_s(), next_command) - time.monotonic()
         ready, _, _ = select.select([transport], [], [], max(wait, 0.0))
         now = time.monotonic()
