@@ -140,14 +140,16 @@ def test_sigkill_loses_at_most_the_last_second(ros_run, ros_popen, tmp_path):
     publisher.stop()
     with pytest.raises(BagError, match='repair'):
         read_trajectory(bag)
-    counts = repair_bag(bag, {'robot': 'mmir_v2', 'surface': 'carpet'})
+    counts = repair_bag(bag)  # robot and surface from the recorder's recording.yaml
     in_file = read_mcap(bag)
     imu = in_file['/imu/data_raw']
     assert counts['/imu/data_raw'] == len(imu) > 0
     # What is left: every sample from the first on, up to at most 1 s before the kill.
     assert [round(m.angular_velocity.z * 1000) for _, m in imu] == list(range(len(imu)))
     assert killed_ns - imu[-1][0] <= 1_000_000_000
-    assert len(read_trajectory(bag)) == counts['/ground_truth/module_poses']
+    trajectory = read_trajectory(bag)
+    assert len(trajectory) == counts['/ground_truth/module_poses']
+    assert (trajectory.robot, trajectory.surface) == ('mmir_v2', 'carpet')
 
 
 def test_write_error_is_one_line_and_the_bag_stays_readable(ros_popen, tmp_path):

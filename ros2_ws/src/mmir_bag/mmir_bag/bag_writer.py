@@ -21,10 +21,12 @@ import shutil
 from dataclasses import dataclass
 from pathlib import Path
 
+import yaml
 from rosbags.interfaces import Connection, Qos
 from rosbags.rosbag2 import StoragePlugin, Writer, WriterError
 from rosbags.typesys.store import Typestore
 
+RECORDING_FILE = 'recording.yaml'  # custom_data while recording; removed when the bag closes
 MIN_FREE_BYTES = 16 * 2**20  # refuse to start with less free space than this, bytes
 
 
@@ -45,7 +47,8 @@ class BagWriter:
     """A rosbag2 MCAP bag being written: topics, messages, periodic flushes, counts.
 
     ``custom_data`` (str -> str) goes into metadata.yaml's custom_data (for example robot
-    and surface names, read back by ``mmir_bag.reader``).
+    and surface names, read back by ``mmir_bag.reader``); until the bag is closed it is also
+    in ``RECORDING_FILE`` of the bag folder, so that a repair after a crash can restore it.
     """
 
     def __init__(self, path: str | Path, typestore: Typestore, custom_data: dict | None = None):
@@ -81,6 +84,11 @@ class BagWriter:
         if not os.access(self.path, os.W_OK):
             raise RecordError(f'{self.path}: folder is not writable')
         self.mcap_path: Path = self._writer.storage.path  # the .mcap file in the bag folder
+        try:
+            (self.path / RECORDING_FILE).write_text(
+                yaml.safe_dump({'custom_data': self._writer.custom_data}), encoding='utf-8')
+        except OSError as error:
+            raise self._write_error(error) from None
 
     def add_topic(self, topic: str, msgtype: str, qos_profiles: list[Qos],
                   type_hash: str | None = None) -> str | None:
@@ -121,6 +129,7 @@ class BagWriter:
         """Write the MCAP summary and metadata.yaml: the bag is complete."""
         try:
             self._writer.close()
+            (self.path / RECORDING_FILE).unlink()
         except OSError as error:
             raise self._write_error(error) from None
 

@@ -4,8 +4,9 @@ A recorder killed with SIGKILL, or stopped by a full disk, leaves an MCAP file w
 summary and footer, and no metadata.yaml. ``repair_bag`` reads every complete record of the
 file with the mcap library's streaming reader (which stops at the first incomplete one),
 writes them into a new complete bag, keeps the cut file as ``<name>.mcap.cut`` and puts the
-new .mcap and metadata.yaml into the bag folder. ``ros2 bag reindex`` does the same job on a
-full ROS install.
+new .mcap and metadata.yaml into the bag folder, with the custom_data (robot, surface) the
+recorder left in ``recording.yaml``. ``ros2 bag reindex`` does the same job on a full ROS
+install (without the custom_data).
 """
 
 from __future__ import annotations
@@ -24,6 +25,7 @@ from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.rosbag2.metadata import parse_qos
 from rosbags.typesys import Stores, get_types_from_idl, get_types_from_msg, get_typestore
 
+from mmir_bag.bag_writer import RECORDING_FILE
 from mmir_bag.reader import BagError
 
 REPAIR_FOLDER = '.repair'
@@ -64,6 +66,8 @@ def _offered_qos(channel: Channel) -> list:
 def repair_bag(path: str | Path, custom_data: dict | None = None) -> dict[str, int]:
     """Turn a cut-off MCAP bag into a complete one, in place; return messages per topic.
 
+    custom_data: the recorder's (from its RECORDING_FILE), updated with ``custom_data``.
+
     Raises BagError (one line) if the folder is no cut-off MCAP bag.
     """
     path = Path(path)
@@ -92,8 +96,11 @@ def repair_bag(path: str | Path, custom_data: dict | None = None) -> dict[str, i
     if staging.parent.exists():
         raise BagError(f'{staging.parent}: left from an earlier repair; remove it first')
     counts: dict[str, int] = {}
+    recording = path / RECORDING_FILE
+    custom = _recorded_custom_data(recording)
+    custom.update(custom_data or {})
     with Writer(staging, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
-        for key, value in (custom_data or {}).items():
+        for key, value in custom.items():
             writer.set_custom_data(key, str(value))
         connections = {}
         for channel in channels.values():
@@ -112,7 +119,18 @@ def repair_bag(path: str | Path, custom_data: dict | None = None) -> dict[str, i
     os.replace(staging / 'metadata.yaml', path / 'metadata.yaml')
     staging.rmdir()
     staging.parent.rmdir()
+    recording.unlink(missing_ok=True)
     return counts
+
+
+def _recorded_custom_data(recording: Path) -> dict:
+    """The custom_data the recorder left in RECORDING_FILE, or {}."""
+    try:
+        content = yaml.safe_load(recording.read_text(encoding='utf-8')) or {}
+    except (OSError, yaml.YAMLError):
+        return {}
+    custom = content.get('custom_data') if isinstance(content, dict) else None
+    return {str(k): str(v) for k, v in custom.items()} if isinstance(custom, dict) else {}
 
 
 def main(args=None):

@@ -43,7 +43,9 @@ def test_flush_puts_every_message_in_the_file(tmp_path):
     assert channels[1].topic == '/a'
     assert stopped is not None  # no summary yet: the file ends after the flushed chunk
     assert (bag.counts['/a'].received, bag.counts['/a'].written) == (5, 5)
+    assert 'mmir_v2' in (tmp_path / 'bag' / 'recording.yaml').read_text()
     bag.close()
+    assert not (tmp_path / 'bag' / 'recording.yaml').exists()
     assert (tmp_path / 'bag' / 'metadata.yaml').is_file()
     assert read_complete_records(bag.mcap_path)[3] is None
 
