@@ -15,8 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..model import ModelParameters, apply_effects
-from ..model import kernel
+from ..model import ModelParameters, apply_effects, kernel
 from ..model import layout as L
 from ..model.slider_crank import extension
 from .runs import Run

@@ -1,0 +1,168 @@
+"""Fit an effect's parameters to part of a run and score it on the part it did not see.
+
+The run's gait cycles are split: the first fit_fraction of them are cut into
+windows of a few cycles, each replayed from the measured state (see replay);
+the sum of squared position residuals over those windows is the objective.
+The remaining cycles are held out and replayed continuously from their
+first cycle start: the position RMSE there is what the candidates are
+ranked by. The objective is not convex in the parameters (narrow basins,
+side dips), so every fit starts from a coarse grid over the parameter's
+bounds and refines the best grid point with bounded least squares.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import least_squares
+
+from ..model import Effect, ModelParameters
+from ..model.effects import effect_class
+from .replay import Replayer, cycle_segments
+from .runs import Run
+
+GRID_POINTS = {1: 9, 2: 5, 3: 3}     # grid points per parameter, by number of parameters
+
+
+@dataclass
+class Split:
+    """How a run is divided into fitted windows and a held-out stretch."""
+
+    fit: Replayer
+    heldout: Replayer
+    fit_cycles: int
+    heldout_cycles: int
+
+
+def split_run(run: Run, fit_fraction: float = 0.6, cycles_per_window: int = 5,
+              steps_per_sample: int = 2) -> Split:
+    """Windows over the first fit_fraction of the cycles, the rest held out."""
+    n_cycles = run.cycle_starts.size - 1
+    boundary = min(max(2, int(round(fit_fraction * n_cycles))), n_cycles - 1)
+    windows = cycle_segments(run, cycles_per_window + 1, first=0, last=boundary, overlap=1)
+    fit = Replayer(run, windows, steps_per_sample, burn_in_cycles=1)
+    heldout = Replayer(run, [(float(run.cycle_starts[boundary]), float(run.t[-1]))],
+                       steps_per_sample)
+    return Split(fit, heldout, boundary, n_cycles - boundary)
+
+
+@dataclass
+class Score:
+    """How well one model (base parameters + effects) explains a run."""
+
+    effects: list[Effect]
+    fit_rss_m2: float
+    n_residuals: int
+    heldout_rmse_m: float
+    evaluations: int = 0
+    extra_parameters: int = 0
+
+    @property
+    def fit_rmse_m(self) -> float:
+        """Position RMSE over the fitted windows (m, per module, planar)."""
+        return math.sqrt(2.0 * self.fit_rss_m2 / self.n_residuals)
+
+    @property
+    def bic(self) -> float:
+        """Bayesian information criterion of the fit (Gaussian residuals)."""
+        n = self.n_residuals
+        return n * math.log(self.fit_rss_m2 / n) + self.extra_parameters * math.log(n)
+
+
+def heldout_rmse(split: Split, params: ModelParameters, effects) -> float:
+    """Position RMSE (m, per module, planar) over the held-out stretch."""
+    replay = split.heldout.replay(params, effects)
+    errors = replay.position_errors(split.heldout.run)[split.heldout.covered]
+    return float(np.sqrt(np.mean(errors ** 2)))
+
+
+def score(split: Split, params: ModelParameters, effects: list[Effect],
+          extra_parameters: int = 0) -> Score:
+    """Score a model without fitting anything."""
+    residuals = split.fit.residual_vector(params, effects)
+    return Score(list(effects), float(residuals @ residuals), residuals.size,
+                 heldout_rmse(split, params, effects), 1, extra_parameters)
+
+
+class _Coordinates:
+    """Maps an effect's parameters to [0, 1] each: geometric where the bounds span decades."""
+
+    def __init__(self, specs):
+        self.lower = np.array([p.lower for p in specs])
+        self.upper = np.array([p.upper for p in specs])
+        self.geometric = (self.lower > 0.0) & (self.upper > 20.0 * self.lower)
+        self.ratio = np.where(self.geometric, self.upper / np.where(self.geometric, self.lower,
+                                                                    1.0), 1.0)
+
+    def to_values(self, z: np.ndarray) -> np.ndarray:
+        z = np.clip(z, 0.0, 1.0)
+        return np.where(self.geometric, self.lower * self.ratio ** z,
+                        self.lower + z * (self.upper - self.lower))
+
+    def to_z(self, values: np.ndarray) -> np.ndarray:
+        safe = np.where(self.geometric, np.maximum(values, self.lower), 1.0)
+        z = np.where(self.geometric, np.log(safe / np.where(self.geometric, self.lower, 1.0))
+                     / np.log(self.ratio),
+                     (values - self.lower) / (self.upper - self.lower))
+        return np.clip(z, 0.0, 1.0)
+
+
+def fit_effect(split: Split, params: ModelParameters, fixed: list[Effect], name: str,
+               progress=None) -> Score:
+    """Fit the parameters of effect `name` on top of the fixed effects.
+
+    Returns the Score of the fitted model (fixed effects + the fitted one last).
+    progress(message) is called now and then for long fits.
+    """
+    cls = effect_class(name)
+    specs = cls.parameters
+    coords = _Coordinates(specs)
+    names = [p.name for p in specs]
+    evaluations = 0
+
+    def residuals(z):
+        nonlocal evaluations
+        evaluations += 1
+        values = coords.to_values(np.asarray(z, dtype=float))
+        effect = cls(**dict(zip(names, values, strict=True)))
+        return split.fit.residual_vector(params, [*fixed, effect])
+
+    points = GRID_POINTS.get(len(specs), 3)
+    axes = [np.linspace(0.0, 1.0, points)] * len(specs)
+    neutral = coords.to_z(np.array([p.neutral for p in specs]))
+    candidates = [np.array(z) for z in itertools.product(*axes)] + [neutral]
+    costs = []
+    for z in candidates:
+        r = residuals(z)
+        costs.append(float(r @ r))
+    start = candidates[int(np.argmin(costs))]
+    if progress:
+        progress(f'{name}: grid of {len(candidates)} done, refining')
+    fit = least_squares(residuals, start, bounds=(0.0, 1.0), diff_step=0.02, x_scale=0.1,
+                        max_nfev=25 * len(specs), xtol=1e-4, ftol=1e-6)
+    best_z = fit.x if 2.0 * fit.cost <= min(costs) else start
+    values = coords.to_values(best_z)
+    effect = cls(**dict(zip(names, values, strict=True)))
+    result = score(split, params, [*fixed, effect], extra_parameters=len(specs))
+    result.evaluations = evaluations + 1
+    return result
+
+
+def fit_named(split: Split, params: ModelParameters, names: list[str], progress=None
+              ) -> tuple[list[Score], int]:
+    """Fit effects one after another, each on top of those before it.
+
+    Returns the score after each addition and the total number of model runs.
+    """
+    fixed: list[Effect] = []
+    scores = []
+    runs = 0
+    for name in names:
+        result = fit_effect(split, params, fixed, name, progress)
+        runs += result.evaluations
+        fixed = result.effects
+        scores.append(result)
+    return scores, runs
