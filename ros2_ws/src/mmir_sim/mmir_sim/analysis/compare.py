@@ -7,6 +7,7 @@ end; the errors are reported over time and summarised.
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass
 
@@ -90,8 +91,8 @@ def compare(run: Run, params, effects=(), steps_per_sample: int = 2) -> Comparis
     replay = Replayer(run, whole_run_segment(run), steps_per_sample).replay(params, effects)
     errors = replay.position_errors(run)
     traj = run.trajectory
-    heading = np.column_stack([np.unwrap(traj.phi1) - np.unwrap(np.nan_to_num(replay.poses[:, 2])),
-                               np.unwrap(traj.phi2) - np.unwrap(np.nan_to_num(replay.poses[:, 5]))])
+    model_heading = np.unwrap(np.nan_to_num(replay.poses[:, [2, 5]]), axis=0)
+    heading = np.column_stack([np.unwrap(traj.phi1), np.unwrap(traj.phi2)]) - model_heading
     heading[~np.isfinite(replay.poses[:, [2, 5]])] = np.nan
     covered = np.isfinite(replay.poses[:, 0])
     t = traj.t[covered]
@@ -100,7 +101,7 @@ def compare(run: Run, params, effects=(), steps_per_sample: int = 2) -> Comparis
     crank = traj.crank_hz[covered]
     starts = run.cycle_starts
     displacement = []
-    for a, b in zip(starts[:-1], starts[1:], strict=True):
+    for a, b in itertools.pairwise(starts):
         pair = []
         for poses in (measured, model):
             mid_x = 0.5 * (poses[:, 0] + poses[:, 3])

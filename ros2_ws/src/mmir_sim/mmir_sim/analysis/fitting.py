@@ -41,7 +41,7 @@ def split_run(run: Run, fit_fraction: float = 0.6, cycles_per_window: int = 5,
               steps_per_sample: int = 2) -> Split:
     """Windows over the first fit_fraction of the cycles, the rest held out."""
     n_cycles = run.cycle_starts.size - 1
-    boundary = min(max(2, int(round(fit_fraction * n_cycles))), n_cycles - 1)
+    boundary = min(max(2, round(fit_fraction * n_cycles)), n_cycles - 1)
     windows = cycle_segments(run, cycles_per_window + 1, first=0, last=boundary, overlap=1)
     fit = Replayer(run, windows, steps_per_sample, burn_in_cycles=1)
     heldout = Replayer(run, [(float(run.cycle_starts[boundary]), float(run.t[-1]))],
