@@ -52,7 +52,6 @@ class RecorderNode(Node):
         super().__init__('mmir_bag_recorder')
         self.bag = bag
         self.selection = TopicSelection(topics, regex, take_all, self.get_namespace())
-        self.error: RecordError | None = None
         self._recorded: dict[str, object] = {}
         self._skipped: set[str] = set()
         self.create_timer(DISCOVERY_PERIOD_S, self.discover)
@@ -92,27 +91,16 @@ class RecorderNode(Node):
                                f'{qos.reliability.name.lower()})')
 
     def on_message(self, topic: str, data: bytes) -> None:
-        """Write one serialized message, stamped with its receive time."""
+        """Write one serialized message, stamped with its receive time.
+
+        A write error (RecordError) leaves spin() and ends the recording.
+        """
         self.bag.received(topic)
-        if self.error is not None:
-            return
-        try:
-            self.bag.write(topic, self.get_clock().now().nanoseconds, data)
-        except RecordError as error:
-            self._fail(error)
+        self.bag.write(topic, self.get_clock().now().nanoseconds, data)
 
     def flush(self) -> None:
         """Hand the pending chunk to the OS (bounds what a SIGKILL loses)."""
-        if self.error is not None:
-            return
-        try:
-            self.bag.flush()
-        except RecordError as error:
-            self._fail(error)
-
-    def _fail(self, error: RecordError) -> None:
-        self.error = error
-        raise error
+        self.bag.flush()
 
     def print_counts(self) -> None:
         """Print messages received and written per topic."""
@@ -120,7 +108,7 @@ class RecorderNode(Node):
 
 
 def format_counts(bag: BagWriter) -> str:
-    """One line per topic: received, written, dropped between the two; then the total."""
+    """A table: per topic its type and messages received and written; then the totals."""
     lines = [f'{"topic":<32} {"type":<32} {"received":>9} {"written":>9}']
     for topic, c in sorted(bag.counts.items()):
         lines.append(f'{topic:<32} {c.msgtype:<32} {c.received:>9} {c.written:>9}')
