@@ -177,6 +177,14 @@ class CrankOdometry:
         tt = ptt + yaw_var
         self.covariance = np.array([[xx, xy, xt], [xy, yy, yt], [xt, yt, tt]])
 
+    def skip_gap(self) -> None:
+        """Forget the last crank angle after a gap in the samples (a lost link, a new session).
+
+        The next update only records the crank angle, as the first one does: the crank's
+        motion during the gap is unknown and not added (the covariance does not say so).
+        """
+        self._last_crank = None
+
     def estimate(self) -> OdometryEstimate:
         """The current estimate."""
         return OdometryEstimate(self.x, self.y, self.yaw, self.speed, self.yaw_rate,
