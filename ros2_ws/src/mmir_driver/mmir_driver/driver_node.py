@@ -92,7 +92,8 @@ class DriverNode(Node):
         self.clock_sync = McuClock()
         self._mag_divider = RateDivider(v['mag_rate_hz'])
         self._state_divider = RateDivider(v['state_rate_hz'])
-        self._last_mcu_s: float | None = None
+        self._last_mcu_s: float | None = None  # MCU time of the last telemetry, s
+        self._sample_period_s = 1.0 / rate
         self._state_crank: tuple[float, float] | None = None  # (mcu time s, crank angle)
         self._crank_rate = 0.0
         self._lock = threading.Lock()
@@ -241,8 +242,8 @@ class DriverNode(Node):
         if change is LinkChange.UP:
             if event.detail.startswith('session'):
                 self.clock_sync.reset()
-                self._last_mcu_s = None
-                self._state_crank = None
+            self._last_mcu_s = None  # a gap in the samples
+            self._state_crank = None
             log.info(f'link up: {event.detail}')
         elif change is LinkChange.LOST:
             log.warning(
@@ -265,11 +266,12 @@ class DriverNode(Node):
         topics = self.topics
         gyro = telemetry.gyro_radps
         topics.publish_imu(stamp, telemetry.accel_mps2, gyro)
-        if self._last_mcu_s is not None and mcu_s > self._last_mcu_s:
-            yaw_rate = float((self._imu_to_body @ np.asarray(gyro))[2])
-            self.odometry.update(mcu_s - self._last_mcu_s, telemetry.crank_angle_rad, yaw_rate)
-        elif self._last_mcu_s is None:
-            self.odometry.update(1.0, telemetry.crank_angle_rad, 0.0)  # records the angle only
+        gap = self._last_mcu_s is None or mcu_s <= self._last_mcu_s
+        if gap:  # first sample, or after a link loss / new session: crank counting restarts
+            self.odometry.skip_gap()
+        dt_s = self._sample_period_s if gap else mcu_s - self._last_mcu_s
+        yaw_rate = float((self._imu_to_body @ np.asarray(gyro))[2])
+        self.odometry.update(dt_s, telemetry.crank_angle_rad, yaw_rate)
         self._last_mcu_s = mcu_s
         if self._mag_divider.due(mcu_s):
             topics.publish_mag(stamp, telemetry.mag_t)
