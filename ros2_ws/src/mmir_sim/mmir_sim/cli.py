@@ -3,8 +3,9 @@ r"""mmir-model: the dynamic model from the command line.
     mmir-model simulate --robot mmir_v2 --surface carpet --crank-hz 6 \\
         --theta-deg 0 --duration 10 --out run.csv
 
-writes the model's trajectory as mmir-trajectory-v1. Every error is one line
-on stderr and exit status 2.
+writes the model's trajectory as mmir-trajectory-v1; compare, diagnose, fit
+and report set the model against a measured run. Every error is one line on
+stderr and exit status 2.
 """
 
 from __future__ import annotations
@@ -27,10 +28,12 @@ from .model import (
     simulate,
     write_trajectory_csv,
 )
+from .analysis import commands as analysis
+from .analysis.runs import RunError
 from .model.effects import create_effect, effect_names, load_effect_file, parse_assignments
 
-EXPECTED_ERRORS = (ParameterError, CommandError, EffectError, TrajectoryError, ValueError,
-                   OSError)
+EXPECTED_ERRORS = (ParameterError, CommandError, EffectError, TrajectoryError, RunError,
+                   ValueError, OSError)
 
 
 def _add_model_options(parser: argparse.ArgumentParser) -> None:
@@ -70,6 +73,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_model_options(sim)
 
     commands.add_parser('effects', help='list the effects and their parameters')
+    analysis.add_parsers(commands, _add_model_options)
     return parser
 
 
@@ -145,7 +149,9 @@ def main(argv: list[str] | None = None) -> int:
     try:
         if args.command == 'simulate':
             return run_simulate(args)
-        return run_effects()
+        if args.command == 'effects':
+            return run_effects()
+        return analysis.dispatch(args, effects_from_args)
     except EXPECTED_ERRORS as error:
         print(f'mmir-model: error: {error}', file=sys.stderr)
         return 2

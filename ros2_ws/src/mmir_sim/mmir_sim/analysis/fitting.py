@@ -103,10 +103,10 @@ class _Coordinates:
                         self.lower + z * (self.upper - self.lower))
 
     def to_z(self, values: np.ndarray) -> np.ndarray:
-        safe = np.where(self.geometric, np.maximum(values, self.lower), 1.0)
-        z = np.where(self.geometric, np.log(safe / np.where(self.geometric, self.lower, 1.0))
-                     / np.log(self.ratio),
-                     (values - self.lower) / (self.upper - self.lower))
+        linear = (values - self.lower) / (self.upper - self.lower)
+        z = linear.copy()
+        g = self.geometric
+        z[g] = np.log(np.maximum(values[g], self.lower[g]) / self.lower[g]) / np.log(self.ratio[g])
         return np.clip(z, 0.0, 1.0)
 
 
