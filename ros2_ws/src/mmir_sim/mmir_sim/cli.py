@@ -18,6 +18,8 @@ import numpy as np
 
 from mmir_description.params import ParameterError
 
+from .analysis import commands as analysis
+from .analysis.runs import RunError
 from .model import (
     CommandError,
     CommandSchedule,
@@ -28,8 +30,6 @@ from .model import (
     simulate,
     write_trajectory_csv,
 )
-from .analysis import commands as analysis
-from .analysis.runs import RunError
 from .model.effects import create_effect, effect_names, load_effect_file, parse_assignments
 
 EXPECTED_ERRORS = (ParameterError, CommandError, EffectError, TrajectoryError, RunError,
