@@ -16,6 +16,7 @@ from pathlib import Path
 
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import TwistStamped
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import CameraInfo, Image, Imu, JointState, MagneticField
 
@@ -328,18 +329,21 @@ def test_spoofed_replayed_and_malformed_frames_are_rejected_and_counted(ros_run,
         proxy.close()
 
 
-def test_serial_transport_through_a_pty(ros_run, ros_node, tmp_path):
+def test_serial_transport_through_a_pty_with_stamped_cmd_vel(ros_run, ros_node, tmp_path):
     emulator = Emulator(ros_run, tmp_path, '--pty', '--camera', 'off')
     device = emulator.wait_pty()
     assert re.match(r'/dev/pts/\d+$', device)
-    driver = start_driver(ros_run, transport='serial', serial_port=device)
+    driver = start_driver(ros_run, transport='serial', serial_port=device, cmd_vel_stamped=True)
     recorder = Recorder(ros_node, {'imu/data_raw': Imu, 'link_status': LinkStatus})
     assert spin_until(ros_node, lambda: len(recorder.messages['imu/data_raw']) > 400, 10.0)
     assert recorder.rate_hz('imu/data_raw') == pytest.approx(200.0, rel=0.05)
     status = recorder.last('link_status')
     assert status.connected and status.transport == f'serial://{device}'
     assert status.packets_lost == 0 and status.rejected_crc == 0
-    publisher = ros_node.create_publisher(GaitCommand, 'gait_command', 10)
-    publish_for(ros_node, publisher, gait(3.0), 0.5)
-    assert emulator.report()['firmware']['running']
+    publisher = ros_node.create_publisher(TwistStamped, 'cmd_vel', 10)  # cmd_vel_stamped
+    twist = TwistStamped()
+    twist.twist.linear.x = 0.05  # m/s
+    publish_for(ros_node, publisher, twist, 0.5)
+    firmware = emulator.report()['firmware']
+    assert firmware['running'] and 0.5 < firmware['crank_hz'] < 6.0
     assert driver.stop() == 0
