@@ -36,6 +36,7 @@ setup(
         'console_scripts': [
             'mmir-model = mmir_sim.cli:main',
             'paper_check = mmir_sim.paper_check:main',
+            'make_synthetic_run = mmir_sim.analysis.synthetic:main',
             'sim_node = mmir_sim.sim_node:main',
         ],
     },
