@@ -24,6 +24,7 @@ setup(
         ('share/' + PACKAGE, ['package.xml']),
         *share_files('config'),
         *share_files('launch'),
+        *share_files('data'),
     ],
     install_requires=['setuptools'],
     zip_safe=True,
