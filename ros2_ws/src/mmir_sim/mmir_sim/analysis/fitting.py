@@ -3,9 +3,9 @@
 The run's gait cycles are split: the first fit_fraction of them are cut into
 windows of a few cycles, each replayed from the measured state (see replay);
 the sum of squared position residuals over those windows is the objective.
-The remaining cycles are held out and replayed continuously from their
-first cycle start: the position RMSE there is what the candidates are
-ranked by. The objective is not convex in the parameters (narrow basins,
+The remaining cycles are held out: the model runs on from the start of the
+run through them, as a forecast from what it was fitted on, and its position
+RMSE over the held-out cycles is what the candidates are ranked by. The objective is not convex in the parameters (narrow basins,
 side dips), so every fit starts from a coarse grid over the parameter's
 bounds and refines the best grid point with bounded least squares.
 """
@@ -21,7 +21,7 @@ from scipy.optimize import least_squares
 
 from ..model import Effect, ModelParameters
 from ..model.effects import effect_class
-from .replay import Replayer, cycle_segments
+from .replay import Replayer, cycle_segments, whole_run_segment
 from .runs import Run
 
 GRID_POINTS = {1: 9, 2: 5, 3: 3}     # grid points per parameter, by number of parameters
@@ -29,10 +29,17 @@ GRID_POINTS = {1: 9, 2: 5, 3: 3}     # grid points per parameter, by number of p
 
 @dataclass
 class Split:
-    """How a run is divided into fitted windows and a held-out stretch."""
+    """How a run is divided into fitted windows and a held-out stretch.
+
+    fit: the windows of the fitted part; fit_whole: the fitted part replayed
+    in one piece, for the final polish of a fit; whole: the whole run in one
+    piece, scored from heldout_from_s (s) on.
+    """
 
     fit: Replayer
-    heldout: Replayer
+    fit_whole: Replayer
+    whole: Replayer
+    heldout_from_s: float
     fit_cycles: int
     heldout_cycles: int
 
@@ -44,9 +51,11 @@ def split_run(run: Run, fit_fraction: float = 0.6, cycles_per_window: int = 5,
     boundary = min(max(2, round(fit_fraction * n_cycles)), n_cycles - 1)
     windows = cycle_segments(run, cycles_per_window + 1, first=0, last=boundary, overlap=1)
     fit = Replayer(run, windows, steps_per_sample, burn_in_cycles=1)
-    heldout = Replayer(run, [(float(run.cycle_starts[boundary]), float(run.t[-1]))],
-                       steps_per_sample)
-    return Split(fit, heldout, boundary, n_cycles - boundary)
+    fit_whole = Replayer(run, [(float(run.cycle_starts[0]),
+                                float(run.cycle_starts[boundary]))], steps_per_sample)
+    whole = Replayer(run, whole_run_segment(run), steps_per_sample)
+    return Split(fit, fit_whole, whole, float(run.cycle_starts[boundary]), boundary,
+                 n_cycles - boundary)
 
 
 @dataclass
@@ -73,10 +82,10 @@ class Score:
 
 
 def heldout_rmse(split: Split, params: ModelParameters, effects) -> float:
-    """Position RMSE (m, per module, planar) over the held-out stretch."""
-    replay = split.heldout.replay(params, effects)
-    errors = replay.position_errors(split.heldout.run)[split.heldout.covered]
-    return float(np.sqrt(np.mean(errors ** 2)))
+    """Position RMSE (m, per module, planar) over the held-out cycles."""
+    run = split.whole.run
+    errors = split.whole.replay(params, effects).position_errors(run)
+    return float(np.sqrt(np.mean(errors[run.t >= split.heldout_from_s] ** 2)))
 
 
 def score(split: Split, params: ModelParameters, effects: list[Effect],
@@ -123,12 +132,19 @@ def fit_effect(split: Split, params: ModelParameters, fixed: list[Effect], name:
     names = [p.name for p in specs]
     evaluations = 0
 
+    def effect_at(z):
+        return cls(**dict(zip(names, coords.to_values(np.asarray(z, dtype=float)),
+                              strict=True)))
+
     def residuals(z):
         nonlocal evaluations
         evaluations += 1
-        values = coords.to_values(np.asarray(z, dtype=float))
-        effect = cls(**dict(zip(names, values, strict=True)))
-        return split.fit.residual_vector(params, [*fixed, effect])
+        return split.fit.residual_vector(params, [*fixed, effect_at(z)])
+
+    def whole_residuals(z):
+        nonlocal evaluations
+        evaluations += 1
+        return split.fit_whole.absolute_residual_vector(params, [*fixed, effect_at(z)])
 
     points = GRID_POINTS.get(len(specs), 3)
     axes = [np.linspace(0.0, 1.0, points)] * len(specs)
@@ -144,9 +160,14 @@ def fit_effect(split: Split, params: ModelParameters, fixed: list[Effect], name:
     fit = least_squares(residuals, start, bounds=(0.0, 1.0), diff_step=0.02, x_scale=0.1,
                         max_nfev=25 * len(specs), xtol=1e-4, ftol=1e-6)
     best_z = fit.x if 2.0 * fit.cost <= min(costs) else start
-    values = coords.to_values(best_z)
-    effect = cls(**dict(zip(names, values, strict=True)))
-    result = score(split, params, [*fixed, effect], extra_parameters=len(specs))
+    # Polish on the fitted part in one piece: it pins the parameters down more
+    # sharply than the windows, whose basin it now starts inside.
+    before = whole_residuals(best_z)
+    polish = least_squares(whole_residuals, best_z, bounds=(0.0, 1.0), diff_step=0.005,
+                           x_scale=0.02, max_nfev=12 * len(specs), xtol=1e-5, ftol=1e-8)
+    if 2.0 * polish.cost < before @ before:
+        best_z = polish.x
+    result = score(split, params, [*fixed, effect_at(best_z)], extra_parameters=len(specs))
     result.evaluations = evaluations + 1
     return result
 

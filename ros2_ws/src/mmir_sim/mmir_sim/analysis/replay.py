@@ -20,7 +20,8 @@ from ..model import layout as L
 from ..model.slider_crank import extension
 from .runs import Run
 
-SMOOTHING_HALF_WIDTH = 4   # samples either side of a restart used to estimate the pose
+POSITION_HALF_WIDTH = 4    # samples either side of a restart used for its pose
+REFERENCE_SAMPLES = 9      # samples averaged for a scored segment's reference residual
 
 
 @dataclass
@@ -48,35 +49,53 @@ class Replay:
         return np.column_stack([np.hypot(r[:, 0], r[:, 1]), np.hypot(r[:, 2], r[:, 3])])
 
 
-def _local_fit(t: np.ndarray, values: np.ndarray, at: float) -> float:
-    """Value at time at of a quadratic fitted to the samples around it."""
+def _local_fit(t: np.ndarray, values: np.ndarray, at: float, half_width: int,
+               degree: int) -> float:
+    """Value at time at of a polynomial fitted to the samples around it."""
     index = int(np.clip(np.searchsorted(t, at), 0, t.size - 1))
-    lo = max(0, index - SMOOTHING_HALF_WIDTH)
-    hi = min(t.size, index + SMOOTHING_HALF_WIDTH + 1)
-    if hi - lo < 4:
+    lo = max(0, index - half_width)
+    hi = min(t.size, index + half_width + 1)
+    if hi - lo < degree + 3:
         return float(np.interp(at, t, values))
-    coefficients = np.polyfit(t[lo:hi] - at, values[lo:hi], 2)
+    coefficients = np.polyfit(t[lo:hi] - at, values[lo:hi], degree)
     return float(coefficients[-1])
+
+
+def starts_at_origin(run: Run) -> bool:
+    """Whether the run starts where the trajectory format puts it.
+
+    mmir-trajectory-v1 defines its frame by the first instant: motor module at
+    the origin, both headings zero. Such a run is restarted there exactly.
+    """
+    traj = run.trajectory
+    tolerance = 3.0 * run.noise_m + 1e-4
+    return (abs(traj.x2[0]) < tolerance and abs(traj.y2[0]) < tolerance
+            and abs(traj.phi2[0]) < 30.0 * tolerance)
 
 
 def restart_state(run: Run, at: float, model: ModelParameters) -> np.ndarray:
     """Kernel state at rest at time at (s), a cycle start: the crank at full extension.
 
     The pose is the measured one, smoothed: the modules' midpoint and the
-    motor module's heading; the servo at its target for the command there;
-    the slider at the extended end of any play.
+    motor module's heading, each a quadratic over +-POSITION_HALF_WIDTH
+    samples; the servo at its target for the command there; the slider at the
+    extended end of any play. At the first sample of a run in the format's own
+    frame the pose is that frame's origin.
     """
     traj = run.trajectory
-    mid_x = _local_fit(traj.t, 0.5 * (traj.x1 + traj.x2), at)
-    mid_y = _local_fit(traj.t, 0.5 * (traj.y1 + traj.y2), at)
-    phi2 = _local_fit(traj.t, np.unwrap(traj.phi2), at)
     command = float(np.interp(at, traj.t, traj.theta_cmd))
     gain = model.theta_gain_left if command >= 0.0 else model.theta_gain_right
     theta = gain * command + model.theta_offset_rad
     gap = 0.5 * model.backlash_gap_m
     ext = extension(0.0, model.crank_radius_m, model.coupler_length_m) + gap
-    x2 = mid_x - 0.5 * ext * math.cos(phi2)
-    y2 = mid_y - 0.5 * ext * math.sin(phi2)
+    if at <= traj.t[0] and starts_at_origin(run):
+        x2 = y2 = phi2 = 0.0
+    else:
+        mid_x = _local_fit(traj.t, 0.5 * (traj.x1 + traj.x2), at, POSITION_HALF_WIDTH, 2)
+        mid_y = _local_fit(traj.t, 0.5 * (traj.y1 + traj.y2), at, POSITION_HALF_WIDTH, 2)
+        phi2 = _local_fit(traj.t, np.unwrap(traj.phi2), at, POSITION_HALF_WIDTH, 2)
+        x2 = mid_x - 0.5 * ext * math.cos(phi2)
+        y2 = mid_y - 0.5 * ext * math.sin(phi2)
     pose = np.array([x2 + ext * math.cos(phi2), y2 + ext * math.sin(phi2), phi2 + theta,
                      x2, y2, phi2])
     rate = 2.0 * math.pi * float(np.interp(at, traj.t, traj.crank_hz))
@@ -145,6 +164,11 @@ class Replayer:
             segment[lo:hi] = number
         return Replay(poses, modes, crank, segment)
 
+    def absolute_residual_vector(self, params: ModelParameters, effects=()) -> np.ndarray:
+        """Measured minus model positions (m) over every covered sample, flattened."""
+        residuals = self.replay(params, effects).position_residuals(self.run)
+        return residuals[self.covered].ravel()
+
     def residual_vector(self, params: ModelParameters, effects=()) -> np.ndarray:
         """Measured minus model positions (m) over the scored samples, flattened.
 
@@ -155,7 +179,7 @@ class Replayer:
         parts = []
         for first, hi in self._scored:
             part = residuals[first:hi]
-            reference = part[:2 * SMOOTHING_HALF_WIDTH + 1].mean(axis=0)
+            reference = part[:REFERENCE_SAMPLES].mean(axis=0)
             parts.append((part - reference).ravel())
         return np.concatenate(parts)
 

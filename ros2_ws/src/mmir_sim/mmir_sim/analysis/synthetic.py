@@ -1,4 +1,4 @@
-"""Synthetic measured runs: the model with a hidden effect, sampled like a tracker.
+r"""Synthetic measured runs: the model with a hidden effect, sampled like a tracker.
 
     ros2 run mmir_sim make_synthetic_run --surface carpet --effect mass_split \\
         --param front_fraction=0.45 --out run.csv
@@ -17,8 +17,14 @@ import sys
 
 import numpy as np
 
-from ..model import (CommandSchedule, ModelParameters, Trajectory, create_effect, simulate,
-                     write_trajectory_csv)
+from ..model import (
+    CommandSchedule,
+    ModelParameters,
+    Trajectory,
+    create_effect,
+    simulate,
+    write_trajectory_csv,
+)
 from ..model.effects import parse_assignments
 
 THETA_RAMP_S = 0.15
