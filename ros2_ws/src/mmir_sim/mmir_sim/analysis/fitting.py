@@ -5,9 +5,12 @@ windows of a few cycles, each replayed from the measured state (see replay);
 the sum of squared position residuals over those windows is the objective.
 The remaining cycles are held out: the model runs on from the start of the
 run through them, as a forecast from what it was fitted on, and its position
-RMSE over the held-out cycles is what the candidates are ranked by. The objective is not convex in the parameters (narrow basins,
-side dips), so every fit starts from a coarse grid over the parameter's
-bounds and refines the best grid point with bounded least squares.
+RMSE over the held-out cycles is what the candidates are ranked by.
+
+The objective is not convex in the parameters (narrow basins, side dips), so
+every fit starts from a coarse grid over the parameter's bounds, refines the
+best grid point with bounded least squares on the windows, and polishes the
+result on the fitted part replayed in one piece.
 """
 
 from __future__ import annotations
