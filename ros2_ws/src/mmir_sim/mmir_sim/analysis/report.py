@@ -43,6 +43,7 @@ DPI = 110
 MODULE_COLOURS = ('tab:blue', 'tab:orange')
 MODEL_STYLES = {'measured': '-', 'base': '--', 'final': ':'}
 CONTRACTION_SHADE = '#e8e8f4'
+LOG_SCALE_RATIO = 10.0      # bar charts switch to a log axis when values span this much
 
 
 @dataclass
@@ -249,6 +250,8 @@ def _plot_ladder(path: Path, diagnosis) -> None:
     ax.bar_label(bars, fmt='%.2f', fontsize=8)
     ax.axhline(1000 * diagnosis.noise_floor_m, color='k', ls='--', lw=1,
                label=f'tracking-noise floor {1000 * diagnosis.noise_floor_m:.2f} mm')
+    if max(heldout + fitted) > LOG_SCALE_RATIO * min(heldout + fitted):
+        ax.set_yscale('log')
     ax.set_xticks(x, labels)
     ax.set_ylabel('position RMSE (mm)')
     ax.set_title('Error ladder')
@@ -269,9 +272,11 @@ def _plot_ranking(path: Path, diagnosis) -> None:
                label='base model')
     ax.axvline(1000 * diagnosis.noise_floor_m, color='k', ls='--', lw=1,
                label='tracking-noise floor')
+    if max(values) > LOG_SCALE_RATIO * min(values):
+        ax.set_xscale('log')
     ax.set_xlabel('held-out position RMSE (mm); green: accepted')
     ax.set_title('Candidates, each fitted alone on top of the base model')
-    ax.legend(fontsize=8, loc='lower right')
+    fig.legend(fontsize=8, loc='outside lower center', ncol=2)
     ax.grid(alpha=0.3, axis='x')
     _save(fig, path)
 
