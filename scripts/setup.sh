@@ -227,6 +227,11 @@ missing = [p for p in wanted if p not in found]
 if missing:
     sys.exit("error: not found in the ament index: " + ", ".join(missing))
 print("rclpy and mmir_msgs import; ament index has", ", ".join(wanted))
+# Compile the model kernel once (numba caches it beside its source), so that no
+# node or test started later spends its time limit compiling.
+from mmir_sim.model import CommandSchedule, ModelParameters, simulate
+simulate(ModelParameters.load("mmir_v2", "carpet"), CommandSchedule.constant(6.0), 0.05)
+print("model kernel compiled and cached")
 PY
     command -v ros2
   ' bash "$ENV_FILE" "$WS/src"
