@@ -9,15 +9,11 @@ sample). Targets (issue 3): 1000x real time single, 20,000 simulated s per
 wall s for the batch.
 """
 
-import os
 import time
 
-os.environ.setdefault('NUMBA_NUM_THREADS', '1')
+import numpy as np
 
-import numpy as np  # noqa: E402
-
-from mmir_sim.model import (CommandSchedule, ModelParameters, create_effect,  # noqa: E402
-                            simulate)
+from mmir_sim.model import CommandSchedule, ModelParameters, create_effect, simulate
 
 DURATION_S = 10.0
 
@@ -33,6 +29,7 @@ def best_time(function, repeats=5):
 
 
 def main():
+    """Time the single run and the batch at both steps."""
     params = ModelParameters.load('mmir_v2', 'carpet')
     schedule = CommandSchedule.constant(6.0)
     simulate(params, schedule, 1.0)   # compile / load the cached kernel
@@ -44,10 +41,10 @@ def main():
             variants.append((variant, [create_effect('mass_split', front_fraction=front)]))
     print(f'model speed, one core, {DURATION_S:.0f} s runs of mmir_v2 on carpet at 6 Hz')
     for steps, label in ((4, 'default step 1.25 ms'), (1, 'fitting step 5 ms')):
-        single = best_time(lambda: simulate(params, schedule, DURATION_S,
-                                            steps_per_sample=steps))
-        batch = best_time(lambda: [simulate(v, schedule, DURATION_S, effects=e,
-                                            steps_per_sample=steps) for v, e in variants],
+        single = best_time(lambda n=steps: simulate(params, schedule, DURATION_S,
+                                                    steps_per_sample=n))
+        batch = best_time(lambda n=steps: [simulate(v, schedule, DURATION_S, effects=e,
+                                                    steps_per_sample=n) for v, e in variants],
                           repeats=2)
         print(f'  {label}: single run {DURATION_S / single:8.0f} x real time '
               f'({single * 1000:.1f} ms); batch of {len(variants)} '
