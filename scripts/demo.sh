@@ -3,7 +3,8 @@
 #  1. start the sim stack (ros2 run mmir_bringup bringup backend:=sim) and the recorder
 #     (ros2 run mmir_bag record --robot mmir_v2 --surface carpet);
 #  2. drive a scripted run on gait_command: 6 Hz straight, then a left turn, then stop;
-#  3. stop the recorder (SIGINT), summarize the bag and compare the model with it;
+#  3. stop the recorder (SIGINT), convert the bag to CSV (bag_to_csv) and summarize it
+#     (scripts/summarize_run.py), compare the model with the bag;
 #  4. compare, diagnose and report on the bundled measured run with a hidden effect
 #     (ros2_ws/src/mmir_sim/data/measured_carpet_mass_split.csv), printing the ladder and
 #     where the report is.
@@ -11,7 +12,9 @@
 # its own, leased like the tests' (a lock in $TMPDIR/mmir-ros-domains). Environment:
 #   MMIR_DEMO_OUT      output folder (default: a new temp dir)
 #   MMIR_DEMO_DRIVE_S  length of the scripted run (s, default 10)
+#   MMIR_DEMO_CANDIDATES  comma-separated effects diagnose and report try (default: all)
 #   MMIR_DEMO_SKIP_SIM=1  skip steps 1-3 (the offline part only)
+# The process group IDs of the children go to $MMIR_DEMO_OUT/children.pids.
 set -euo pipefail
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 # shellcheck source=/dev/null
@@ -22,6 +25,8 @@ out=${MMIR_DEMO_OUT:-$(mktemp -d "${TMPDIR:-/tmp}/mmir-demo.XXXXXX")}
 mkdir -p "$out"
 drive_s=${MMIR_DEMO_DRIVE_S:-10}
 data="$ROOT/ros2_ws/src/mmir_sim/data/measured_carpet_mass_split.csv"
+candidates=()
+[ -z "${MMIR_DEMO_CANDIDATES:-}" ] || candidates=(--candidates "$MMIR_DEMO_CANDIDATES")
 started=$SECONDS
 
 say() { echo "demo: $*"; }
@@ -89,17 +94,20 @@ if [ "${MMIR_DEMO_SKIP_SIM:-0}" != 1 ]; then
   ros2 run mmir_bringup bringup backend:=sim robot:=mmir_v2 surface:=carpet \
     >"$out/bringup.log" 2>&1 &
   children+=($!)
+  echo $! >>"$out/children.pids"
   bringup_pid=$!
   wait_for_line "$out/bringup.log" '\[sim_node\]: ready:' 120 "$bringup_pid"
   say "sim stack up: $(grep -o 'sim_node\]: ready:.*' "$out/bringup.log" | head -n 1)"
   ros2 run mmir_bag record --robot mmir_v2 --surface carpet -o "$bag" \
     >"$out/record.log" 2>&1 &
   children+=($!)
+  echo $! >>"$out/children.pids"
   record_pid=$!
   wait_for_line "$out/record.log" 'recording to' 30 "$record_pid"
   wait_for_line "$out/record.log" 'ground_truth/module_poses' 30 "$record_pid"
   say "recording to $bag; driving for $drive_s s (6 Hz straight, then a 15 deg left turn)"
-  python - "$drive_s" >"$out/drive.log" 2>&1 <<'PY' || fail "drive failed: $(tail -n 1 "$out/drive.log")"
+  # In the background, so that a signal reaches the trap at once (wait returns on it).
+  python - "$drive_s" >"$out/drive.log" 2>&1 <<'PY' &
 """Publish a scripted gait on gait_command at 20 Hz, then stop the crank."""
 import math
 import sys
@@ -135,6 +143,9 @@ print(f'published {drive_s:g} s of gait commands, then stop')
 node.destroy_node()
 rclpy.try_shutdown()
 PY
+  drive_pid=$!
+  children+=("$drive_pid")
+  wait "$drive_pid" || fail "drive failed: $(tail -n 1 "$out/drive.log")"
   sleep 0.5
   stop_group "$record_pid" 15
   grep -q 'bag complete' "$out/record.log" || fail "the recorder did not close its bag: \
@@ -142,7 +153,8 @@ $(tail -n 2 "$out/record.log")"
   stop_group "$bringup_pid" 15
   children=()
   say "recorded $(grep -o 'bag complete:.*' "$out/record.log")"
-  run_step summarize python "$ROOT/scripts/summarize_run.py" "$bag"
+  run_step bag_to_csv ros2 run mmir_bag bag_to_csv "$bag" "$out/sim_run.csv"
+  run_step summarize python "$ROOT/scripts/summarize_run.py" "$out/sim_run.csv"
   cat "$out/summarize.log"
   run_step compare_bag mmir-model compare "$bag" --json "$out/compare_bag.json"
   echo "model vs the simulator's own ground truth (the model with the recorded commands):"
@@ -152,9 +164,10 @@ fi
 say "the bundled measured run: $data (hidden: an uneven mass split)"
 run_step compare mmir-model compare "$data" --json "$out/compare.json"
 cat "$out/compare.log"
-run_step diagnose mmir-model diagnose "$data" --json "$out/diagnosis.json" --quiet
+run_step diagnose mmir-model diagnose "$data" --json "$out/diagnosis.json" --quiet \
+  "${candidates[@]}"
 cat "$out/diagnose.log"
-run_step report mmir-model report "$data" --out "$out/report" --quiet
+run_step report mmir-model report "$data" --out "$out/report" --quiet "${candidates[@]}"
 python - "$out/diagnosis.json" <<'PY'
 """Print the error ladder of a diagnosis JSON."""
 import json
