@@ -226,14 +226,14 @@ class Fit:
         self.values = self.candidate.values(self.unit_x)
 
 
-def fit(model: SpeedModel, candidate: Candidate, surfaces=SURFACES) -> Fit:
-    """Best grid point on these surfaces, refined by bounded least squares."""
+def fit(model: SpeedModel, candidate: Candidate, surfaces=SURFACES, starts=()) -> Fit:
+    """Best grid point (or given start) on these surfaces, refined by bounded least squares."""
     surfaces = tuple(surfaces)
 
     def residuals(u):
         return relative_errors(model.speeds(candidate, u, surfaces), surfaces)
 
-    points = grid(candidate)
+    points = np.vstack([grid(candidate), *[np.atleast_2d(u) for u in starts]])
     costs = [0.5 * float(np.sum(residuals(u) ** 2)) for u in points]
     start = points[int(np.argmin(costs))]
     best = Fit(candidate, surfaces, start, min(costs))
@@ -275,13 +275,29 @@ def _accuracies(speeds: dict[str, float]) -> dict[str, float]:
             if TABLE_II_MM_S[s][EXP_V2] > 0.0}
 
 
-def evaluate(model: SpeedModel, candidate: Candidate) -> CandidateReport:
-    """Fit on all six surfaces, then once per surface left out."""
-    full = fit(model, candidate)
+def evaluate(model: SpeedModel, candidate: Candidate, members=()) -> CandidateReport:
+    """Fit on all six surfaces, then once per surface left out.
+
+    members: reports of the candidate's single effects, in order; their fits
+    on the same surfaces, joined, are extra starting points (so a pair does
+    no worse than either of its effects alone).
+    """
+    def joined(pick):
+        """All members at their own fits, and each alone with the others neutral."""
+        if not members:
+            return []
+        fitted = [pick(m) for m in members]
+        neutral = [m.candidate.neutral_unit() for m in members]
+        alone = [np.concatenate([fitted[j] if j == i else neutral[j]
+                                 for j in range(len(members))]) for i in range(len(members))]
+        return [np.concatenate(fitted), *alone]
+
+    full = fit(model, candidate, starts=joined(lambda m: m.full.unit_x))
     loso, predicted = {}, {}
     for held_out in SURFACES:
         others = tuple(s for s in SURFACES if s != held_out)
-        loso[held_out] = fit(model, candidate, others)
+        loso[held_out] = fit(model, candidate, others,
+                             starts=joined(lambda m, h=held_out: m.loso[h].unit_x))
         predicted[held_out] = model.speed(candidate, loso[held_out].unit_x, held_out)
     return CandidateReport(candidate, full, model.speeds(candidate, full.unit_x), loso,
                            predicted)
@@ -295,7 +311,9 @@ def worst(accuracies: dict[str, float]) -> float:
 def evaluate_catalogue(model: SpeedModel, progress=None) -> tuple[list, list]:
     """Every catalogue effect, then pairs of the best few; each list best first.
 
-    Ranked by the worst leave-one-surface-out accuracy over the moving surfaces.
+    Ranked by the worst leave-one-surface-out accuracy over the moving
+    surfaces; pairs are formed among the PAIR_COUNT single effects with the
+    lowest in-sample cost, started from their single fits.
     """
     def rank(reports):
         return sorted(reports, key=lambda r: -worst(r.loso_accuracy()))
@@ -306,12 +324,14 @@ def evaluate_catalogue(model: SpeedModel, progress=None) -> tuple[list, list]:
             progress(name)
         singles.append(evaluate(model, Candidate((name,))))
     singles = rank(singles)
-    leaders = [r.candidate.effects[0] for r in singles[:PAIR_COUNT]]
+    # Pairs among the effects that lower the in-sample cost most.
+    leaders = sorted(singles, key=lambda r: r.full.cost)[:PAIR_COUNT]
     pairs = []
     for first, second in itertools.combinations(leaders, 2):
+        candidate = Candidate(first.candidate.effects + second.candidate.effects)
         if progress:
-            progress(f'{first} + {second}')
-        pairs.append(evaluate(model, Candidate((first, second))))
+            progress(candidate.label)
+        pairs.append(evaluate(model, candidate, (first, second)))
     return singles, rank(pairs)
 
 
@@ -481,11 +501,11 @@ def _detail(r: CandidateReport) -> list[str]:
     return [*lines, '']
 
 
-def _speed_rows(title: str, speeds) -> list[str]:
-    acc = _accuracies(dict(zip(SURFACES, speeds, strict=True)))
+def _speed_rows(title: str, speeds, scored: bool = True) -> list[str]:
+    acc = _accuracies(dict(zip(SURFACES, speeds, strict=True))) if scored else {}
     return [f'| {title} | ' + ' | '.join(
         f'{v:.1f}' + (f' ({acc[s]:.1f} %)' if s in acc else '')
-        for s, v in zip(SURFACES, speeds, strict=True)) + f' | {_range(acc)} |']
+        for s, v in zip(SURFACES, speeds, strict=True)) + f' | {_range(acc) if acc else "-"} |']
 
 
 def _duration_check(reports: list[CandidateReport]) -> list[str]:
@@ -667,15 +687,15 @@ def build_report(progress=None) -> str:
             '## Base model and the fitted candidates (V2, 6 Hz, mm/s, accuracy in brackets)',
             '', '| model | ' + ' | '.join(SURFACES) + ' | accuracy (%) |',
             '|---|' + '---|' * (len(SURFACES) + 1)]
-    out += _speed_rows('experiment (Table II)', experimental_mm_s())
+    out += _speed_rows('experiment (Table II)', experimental_mm_s(), scored=False)
     out += _speed_rows('paper\'s simulation', [TABLE_II_MM_S[s][SIM_V2] for s in SURFACES])
     out += _speed_rows('base model', base)
     for r in singles + pairs:
         out += _speed_rows(f'{r.candidate.label}, fitted', r.model_mm_s)
     out += ['', '## Ranking (best worst-case leave-one-out accuracy first)', '',
             '### Single effects', '', *_summary_table(singles), '',
-            f'### Pairs of the {PAIR_COUNT} best single effects', '', *_summary_table(pairs),
-            '']
+            f'### Pairs of the {PAIR_COUNT} single effects with the lowest in-sample cost', '',
+            *_summary_table(pairs), '']
     out += _verdict(base, singles, pairs, paper_v2)
     out += ['', '## Per candidate: fitted speeds and leave-one-surface-out predictions', '']
     for r in singles + pairs:
@@ -701,6 +721,9 @@ def _verdict(base, singles, pairs, paper_v2) -> list[str]:
     base_cost = 0.5 * float(np.sum(relative_errors(base) ** 2))
     helpful = [r for r in singles if r.full.cost < 0.9 * base_cost]
     beats = [r for r in everything if worst(r.loso_accuracy()) > worst(paper_v2)]
+    base_mean = float(np.mean(list(base_acc.values())))
+    above_base = [r for r in everything
+                  if np.mean(list(r.loso_accuracy().values())) > base_mean]
     mean_beats = [r for r in everything
                   if np.mean(list(r.loso_accuracy().values())) > np.mean(list(paper_v2.values()))]
     lines = ['## Verdict', '',
@@ -722,6 +745,10 @@ def _verdict(base, singles, pairs, paper_v2) -> list[str]:
              f'({np.mean(list(paper_v2.values())):.1f} %): ' + (', '.join(
                  f'{r.candidate.label} ({np.mean(list(r.loso_accuracy().values())):.1f} %)'
                  for r in mean_beats) or 'none') + '.',
+             '- Candidates whose mean LOSO accuracy beats the base model with no effect '
+             f'({base_mean:.1f} %, nothing fitted): ' + (', '.join(
+                 f'{r.candidate.label} ({np.mean(list(r.loso_accuracy().values())):.1f} %)'
+                 for r in above_base) or 'none') + '.',
              '- Caveats: six numbers, each the mean of 10 trials whose spread the paper does '
              'not give, with friction coefficients whose own standard deviations (Table I) '
              'move the model by more than some of these gaps; a one-parameter effect fitted '

@@ -1,0 +1,122 @@
+"""paper_effects: accuracy as the paper scores it, LOSO fits that exclude the held-out surface,
+a fitted effect lowering the error, and the generated page matching the current code."""
+
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from mmir_sim import paper_effects as pe
+from mmir_sim.paper_check import SURFACES, TABLE_II_MM_S
+
+IDEAL = dict(zip(SURFACES, (0.2, 0.3, 0.4, 0.5, 0.6, 0.9), strict=True))
+DOC = Path(__file__).resolve().parents[4] / 'docs' / 'effects_vs_paper.md'
+
+
+class LinearSpeeds(pe.SpeedModel):
+    """A stand-in model: each surface's speed matches the experiment at its own parameter.
+
+    speed = experiment + scale * (u - ideal[surface]) for mass_split's one
+    coordinate u, so each relative error is u - ideal: least squares over some
+    surfaces lands on the mean of their ideals, and a held-out surface's ideal
+    must not pull its fit.
+    """
+
+    def __init__(self):
+        self.cache, self.runs = {}, 0
+
+    def speed(self, candidate, unit_x, surface):
+        measured = TABLE_II_MM_S[surface][pe.EXP_V2]
+        scale = measured or pe.zero_speed_scale_mm_s()
+        return measured + scale * (float(unit_x[0]) - IDEAL[surface])
+
+
+def test_paper_accuracy_is_computed_from_table_ii_and_matches_its_quoted_range():
+    v2 = pe.paper_accuracy(pe.SIM_V2, pe.EXP_V2)
+    v1 = pe.paper_accuracy(pe.SIM_V1, pe.EXP_V1)
+    assert 'anodized_aluminum' not in v2                     # 0 measured: no accuracy
+    assert v2['polished_wood'] == pytest.approx(100 - 100 * (86.9 - 69.5) / 86.9)
+    both = list(v1.values()) + list(v2.values())
+    assert round(min(both)) == 73                            # the paper's "73-98.5 %"
+    assert max(both) == pytest.approx(98.5, abs=0.1)
+
+
+def test_relative_errors_scale_aluminium_by_the_slowest_moving_surface():
+    speeds = pe.experimental_mm_s() + np.array([4.12, 0, 0, 0, 0, 13.79])
+    errors = pe.relative_errors(speeds)
+    assert pe.zero_speed_scale_mm_s() == pytest.approx(41.2)
+    assert errors[0] == pytest.approx(0.1) and errors[-1] == pytest.approx(0.1)
+    assert errors[1:5] == pytest.approx(0.0)
+
+
+def test_leave_one_out_fits_exclude_the_held_out_surface():
+    model = LinearSpeeds()
+    report = pe.evaluate(model, pe.Candidate(('mass_split',)))
+    ideal = IDEAL
+    assert report.full.unit_x[0] == pytest.approx(np.mean(list(ideal.values())), abs=1e-4)
+    for held_out, loso_fit in report.loso.items():
+        assert held_out not in loso_fit.fitted_on and len(loso_fit.fitted_on) == 5
+        others = [ideal[s] for s in SURFACES if s != held_out]
+        assert loso_fit.unit_x[0] == pytest.approx(np.mean(others), abs=1e-4)
+        assert report.loso_mm_s[held_out] == pytest.approx(
+            model.speed(report.candidate, loso_fit.unit_x, held_out))
+    # Carpet's own ideal (0.9) is far from the others': out of sample it is predicted worse.
+    assert report.loso_accuracy()['carpet'] < report.in_sample_accuracy()['carpet']
+
+
+def test_a_pair_starts_from_its_members_and_does_no_worse_than_either():
+    model = LinearSpeeds()
+    single = pe.evaluate(model, pe.Candidate(('mass_split',)))
+    pair = pe.fit(model, pe.Candidate(('mass_split', 'crank_backlash')),
+                  starts=[np.array([single.full.unit_x[0], 0.0])])
+    assert pair.cost <= single.full.cost + 1e-12
+
+
+def test_parameter_coordinates_round_trip_and_stay_in_bounds():
+    for name in pe.effect_names():
+        for _, p in pe.Candidate((name,)).parameters:
+            for u in (0.0, 0.37, 1.0):
+                value = pe.to_physical(p, u)
+                assert p.lower <= value <= p.upper
+                assert pe.to_unit(p, value) == pytest.approx(u, abs=1e-9)
+
+
+def test_fitted_mass_split_lowers_the_in_sample_error_of_the_real_model():
+    model = pe.SpeedModel(duration_s=3.0)
+    base_cost = 0.5 * float(np.sum(pe.relative_errors(model.base()) ** 2))
+    fitted = pe.fit(model, pe.Candidate(('mass_split',)))
+    assert fitted.cost < base_cost
+    assert fitted.values['mass_split']['front_fraction'] != pytest.approx(0.5, abs=1e-3)
+
+
+def test_path_speed_is_the_forward_speed_on_a_straight_run():
+    from mmir_sim.paper_check import forward_speed
+    model = pe.SpeedModel(duration_s=3.0)
+    for surface in ('floor_tiles', 'carpet'):
+        along_x = forward_speed(model.params[surface], pe.CRANK_HZ, 3.0)
+        assert model.run_speed(surface, []) == pytest.approx(along_x, rel=2e-3)
+
+
+def test_the_page_is_the_generators_output_for_the_current_code():
+    text = DOC.read_text(encoding='utf-8')
+    assert 'paper_effects --out docs/effects_vs_paper.md' in text
+    # The paper's accuracy table and the base model's speeds, recomputed now.
+    v2 = pe.paper_accuracy(pe.SIM_V2, pe.EXP_V2)
+    for surface, accuracy in v2.items():
+        assert re.search(rf'\| {surface} \| [\d.]+ \| [\d.]+ \| {accuracy:.1f} \|', text)
+    model = pe.SpeedModel()
+    assert _row_speeds(text, 'base model') == pytest.approx(model.base(), abs=0.051)
+    # The fitted mass split's speeds in the page come from the parameter it lists.
+    summary = re.search(r'\| mass_split \| mass_split\.front_fraction = ([\d.]+) \|', text)
+    assert summary, 'mass_split missing from the ranking'
+    fraction = float(summary.group(1))
+    candidate = pe.Candidate(('mass_split',))
+    unit = pe.to_unit(candidate.parameters[0][1], fraction)
+    speeds = model.speeds(candidate, [unit])
+    assert _row_speeds(text, 'mass_split, fitted') == pytest.approx(speeds, abs=0.15)
+
+
+def _row_speeds(text, title):
+    row = next(line for line in text.splitlines() if line.startswith(f'| {title} |'))
+    return [float(cell.split()[0]) for cell in row.split('|')[2:2 + len(SURFACES)]]
