@@ -37,6 +37,7 @@ setup(
         'console_scripts': [
             'mmir-model = mmir_sim.cli:main',
             'paper_check = mmir_sim.paper_check:main',
+            'paper_effects = mmir_sim.paper_effects:main',
             'make_synthetic_run = mmir_sim.analysis.synthetic:main',
             'sim_node = mmir_sim.sim_node:main',
         ],
