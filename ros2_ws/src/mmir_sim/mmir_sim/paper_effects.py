@@ -242,11 +242,12 @@ def fit(model: SpeedModel, candidate: Candidate, surfaces=SURFACES, starts=()) -
                            max_nfev=REFINE_EVALUATIONS, method='trf')
     if result.cost < best.cost:
         best = Fit(candidate, surfaces, result.x, float(result.cost))
-    # A parameter left a hair inside its bound is set on it, unless that costs more.
+    # A parameter left a hair inside its bound is set on it, unless that costs more
+    # than a millionth.
     snapped = np.where(best.unit_x < SNAP, 0.0, np.where(best.unit_x > 1.0 - SNAP, 1.0,
                                                             best.unit_x))
     snapped_cost = 0.5 * float(np.sum(residuals(snapped) ** 2))
-    if snapped_cost <= best.cost + 1e-12:
+    if snapped_cost <= best.cost * (1.0 + 1e-6) + 1e-12:
         best = Fit(candidate, surfaces, snapped, snapped_cost)
     return best
 

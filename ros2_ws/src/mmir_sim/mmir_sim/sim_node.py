@@ -6,10 +6,12 @@ TwistStamped with cmd_vel_stamped); publishes the standard backend topics throug
 plus ground_truth/module_poses and, with use_sim_time, /clock. Parameters:
 :mod:`mmir_sim.sim_settings` and README.md.
 
-Timing: simulated time follows the wall clock (times real_time_factor), not the
-timer's callbacks. Each callback runs every IMU sample that has come due since the
-last, so a late callback is caught up in bounded steps; a lag beyond max_catch_up_s
-(a stall of the machine) is skipped, simulated time pausing, and reported. Without
+Timing: the model runs in a thread of its own (the executor only serves commands and
+diagnostics: a 200 Hz rclpy timer costs far more CPU and jitter than a sleep), and
+simulated time follows the wall clock (times real_time_factor), not the wake-ups.
+Each wake-up runs every IMU sample that has come due since the last, so a late one
+is caught up in bounded steps; a lag beyond max_catch_up_s (a stall of the machine)
+is skipped, simulated time pausing, and reported. Without
 use_sim_time each sample is stamped with the wall time it was due; with use_sim_time
 with its simulated time, which /clock also carries.
 """
@@ -18,6 +20,7 @@ from __future__ import annotations
 
 import math
 import sys
+import threading
 import time
 
 import numpy as np
@@ -138,11 +141,13 @@ class SimNode(Node):
         self._system0_ns = time.time_ns()
         self._wall_origin = None
         self._sim_origin = 0.0
-        self.create_timer(self.dt / self.rtf, self._on_timer, clock=steady)
         self.diagnostics = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self._command_source = 'none'
         self._skipped_reported = 0.0
         self.create_timer(1.0, self._publish_diagnostics, clock=steady)
+        self._stop = threading.Event()
+        self._loop = threading.Thread(target=self._run_loop, name='sim_loop', daemon=True)
+        self._loop.start()
         self.get_logger().info(
             f"ready: {robot.name} on {settings.model.surface}, effects "
             f"[{', '.join(map(repr, settings.effects))}], IMU {rate:g} Hz, real-time factor "
@@ -220,7 +225,25 @@ class SimNode(Node):
         wall = (self._wall_origin - self._mono0) + (t_s - self._sim_origin) / self.rtf
         return self._system0_ns + round(wall * 1e9)
 
-    def _on_timer(self) -> None:
+    def destroy_node(self):
+        self._stop.set()
+        if self._loop.is_alive() and self._loop is not threading.current_thread():
+            self._loop.join(2.0)
+        return super().destroy_node()
+
+    def _run_loop(self) -> None:
+        """The model thread: catch up, then sleep until the next sample is due."""
+        try:
+            while not self._stop.is_set() and self.context.ok():
+                self._catch_up()
+                due = self._wall_origin + (self.stepper.t + self.dt - self._sim_origin) / self.rtf
+                self._stop.wait(max(0.0, due - time.monotonic()))
+        except RCLError:
+            if self.context.ok():
+                raise
+            # Shut down (SIGINT/SIGTERM) while publishing: a normal stop.
+
+    def _catch_up(self) -> None:
         now = time.monotonic()
         if self._wall_origin is None:  # simulated time starts with the first callback
             self._wall_origin = now - self.dt / self.rtf

@@ -27,6 +27,7 @@ MIN_HELDOUT_GAIN = 0.15     # relative drop of the held-out RMSE an effect must 
 BIC_MARGIN = 10.0           # ... and of the BIC ("very strong" evidence, Kass & Raftery)
 SECOND_ROUND_CANDIDATES = 3
 UNEXPLAINED_WARNING = 0.25  # share of the model error left that is worth a warning
+NEAR_NOISE = 2.0            # a base model within this many noise floors has nothing to explain
 
 
 def _effect_params(effect: Effect) -> dict:
@@ -99,9 +100,9 @@ class Diagnosis:
                      f'{top.score.heldout_rmse_m * 1000:.2f} mm, delta BIC {top.delta_bic:+.0f}'
                      f'{"" if top.accepted else " (not accepted)"}')
         if not self.selected:
-            if self.model_error_m(self.baseline.heldout_rmse_m) < self.noise_floor_m:
-                lines.append('selected: none; the base model explains this run to within '
-                             'the tracking noise')
+            if self.baseline.heldout_rmse_m < NEAR_NOISE * self.noise_floor_m:
+                lines.append(f'selected: none; the base model is within {NEAR_NOISE:g} times '
+                             'the tracking noise on the held-out cycles: nothing to explain')
             else:
                 lines.append('selected: none; no candidate explains the residual: the missing '
                              'effect is not in the catalogue (see where the model fails above)')

@@ -27,7 +27,7 @@ from ..model.effects import effect_class
 from .replay import Replayer, cycle_segments, whole_run_segment
 from .runs import Run
 
-GRID_POINTS = {1: 9, 2: 5, 3: 3}     # grid points per parameter, by number of parameters
+GRID_POINTS = {1: 25, 2: 9, 3: 5}    # grid points per parameter, by number of parameters
 
 
 @dataclass
@@ -100,25 +100,38 @@ def score(split: Split, params: ModelParameters, effects: list[Effect],
 
 
 class _Coordinates:
-    """Maps an effect's parameters to [0, 1] each: geometric where the bounds span decades."""
+    """Maps each parameter of an effect to z in [0, 1] for the grid and the optimiser.
+
+    Bounds spanning decades map geometrically; bounds from zero map as
+    upper (R^z - 1) / (R - 1), linear near zero and geometric above, so a grid
+    resolves small plays and compliances as finely as large ones; others linearly.
+    """
+
+    SPAN = 100.0
 
     def __init__(self, specs):
         self.lower = np.array([p.lower for p in specs])
         self.upper = np.array([p.upper for p in specs])
         self.geometric = (self.lower > 0.0) & (self.upper > 20.0 * self.lower)
+        self.from_zero = (self.lower == 0.0) & (self.upper > 0.0)
         self.ratio = np.where(self.geometric, self.upper / np.where(self.geometric, self.lower,
                                                                     1.0), 1.0)
 
     def to_values(self, z: np.ndarray) -> np.ndarray:
         z = np.clip(z, 0.0, 1.0)
-        return np.where(self.geometric, self.lower * self.ratio ** z,
-                        self.lower + z * (self.upper - self.lower))
+        values = self.lower + z * (self.upper - self.lower)
+        values = np.where(self.geometric, self.lower * self.ratio ** z, values)
+        values = np.where(self.from_zero, self.upper * np.expm1(z * np.log(self.SPAN))
+                          / (self.SPAN - 1.0), values)
+        return np.clip(values, self.lower, self.upper)
 
     def to_z(self, values: np.ndarray) -> np.ndarray:
-        linear = (values - self.lower) / (self.upper - self.lower)
-        z = linear.copy()
+        z = (values - self.lower) / (self.upper - self.lower)
         g = self.geometric
         z[g] = np.log(np.maximum(values[g], self.lower[g]) / self.lower[g]) / np.log(self.ratio[g])
+        f = self.from_zero
+        z[f] = np.log1p(np.maximum(values[f], 0.0) / self.upper[f] * (self.SPAN - 1.0)) \
+            / np.log(self.SPAN)
         return np.clip(z, 0.0, 1.0)
 
 

@@ -80,15 +80,18 @@ def restart_state(run: Run, at: float, model: ModelParameters) -> np.ndarray:
     motor module's heading, each a quadratic over +-POSITION_HALF_WIDTH
     samples; the servo at its target for the command there; the slider at the
     extended end of any play. At the first sample of a run in the format's own
-    frame the pose is that frame's origin.
+    frame the pose is that frame's origin, the play centred.
     """
     traj = run.trajectory
     command = float(np.interp(at, traj.t, traj.theta_cmd))
     gain = model.theta_gain_left if command >= 0.0 else model.theta_gain_right
     theta = gain * command + model.theta_offset_rad
-    gap = 0.5 * model.backlash_gap_m
+    at_origin = at <= traj.t[0] and starts_at_origin(run)
+    # Mid-run, the expansion stroke has just pushed the slider to the far end of any
+    # play; the format's first instant has the modules l + r apart, the play centred.
+    gap = 0.0 if at_origin else 0.5 * model.backlash_gap_m
     ext = extension(0.0, model.crank_radius_m, model.coupler_length_m) + gap
-    if at <= traj.t[0] and starts_at_origin(run):
+    if at_origin:
         x2 = y2 = phi2 = 0.0
     else:
         mid_x = _local_fit(traj.t, 0.5 * (traj.x1 + traj.x2), at, POSITION_HALF_WIDTH, 2)

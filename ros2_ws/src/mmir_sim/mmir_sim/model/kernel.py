@@ -230,6 +230,17 @@ def _step(p, fr, cmd_t, cmd_hz, cmd_theta, hints, t, h, s, modes, s_new, modes_n
     for j in range(m):
         modes_new[j] = modes[j]
     tries = solve(modes_new, H, g, A, d, Fp, Fn, visc, stiff, defl, h, n, m, u, eta, w, work)
+    # Speed-dependent sliding friction: re-solve once with the levels at the step's
+    # mean sliding speed, which makes the law second order in the step.
+    resolve = False
+    for j in range(L.N_CONTACTS):
+        if fr[j, L.STRIBECK_SPEED] > 0.0 and modes[j] != L.STICK and modes_new[j] != L.STICK:
+            normal = p[L.NORMAL_1] if j < 2 else p[L.NORMAL_2]
+            _friction_levels(fr, j, t1, False, 0.5 * (s[SPEED + j] + w[j]), normal, Fp, Fn)
+            resolve = True
+    if resolve:
+        tries += solve(modes_new, H, g, A, d, Fp, Fn, visc, stiff, defl, h, n, m, u, eta, w,
+                       work)
 
     # Where in the step did the first contact change mode?
     fraction = 1.0
