@@ -145,6 +145,7 @@ class SimNode(Node):
         self._command_source = 'none'
         self._skipped_reported = 0.0
         self.create_timer(1.0, self._publish_diagnostics, clock=steady)
+        self.failed = False
         self._stop = threading.Event()
         self._loop = threading.Thread(target=self._run_loop, name='sim_loop', daemon=True)
         self._loop.start()
@@ -238,10 +239,18 @@ class SimNode(Node):
                 self._catch_up()
                 due = self._wall_origin + (self.stepper.t + self.dt - self._sim_origin) / self.rtf
                 self._stop.wait(max(0.0, due - time.monotonic()))
-        except RCLError:
+        except RCLError as error:
             if self.context.ok():
-                raise
-            # Shut down (SIGINT/SIGTERM) while publishing: a normal stop.
+                self._fail(error)
+            # else: shut down (SIGINT/SIGTERM) while publishing, a normal stop.
+        except Exception as error:  # noqa: BLE001 - any bug here must stop the node, in one line
+            self._fail(error)
+
+    def _fail(self, error: Exception) -> None:
+        """The model thread died: say why in one line and shut the node down (exit 1)."""
+        self.failed = True
+        self.get_logger().fatal(f'simulation stopped: {type(error).__name__}: {error}')
+        self.context.try_shutdown()
 
     def _catch_up(self) -> None:
         now = time.monotonic()
@@ -320,7 +329,7 @@ def main(args=None) -> int:
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
-    return 0
+    return 1 if node is not None and node.failed else 0
 
 
 if __name__ == '__main__':
