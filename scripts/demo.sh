@@ -97,7 +97,8 @@ if [ "${MMIR_DEMO_SKIP_SIM:-0}" != 1 ]; then
   echo $! >>"$out/children.pids"
   bringup_pid=$!
   wait_for_line "$out/bringup.log" '\[sim_node\]: ready:' 120 "$bringup_pid"
-  say "sim stack up: $(grep -o 'sim_node\]: ready:.*' "$out/bringup.log" | head -n 1)"
+  say "sim stack up: sim_node $(grep '\[sim_node\]: ready:' "$out/bringup.log" | head -n 1 \
+    | grep -o 'ready:.*')"
   ros2 run mmir_bag record --robot mmir_v2 --surface carpet -o "$bag" \
     >"$out/record.log" 2>&1 &
   children+=($!)
