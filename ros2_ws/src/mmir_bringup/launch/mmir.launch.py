@@ -14,15 +14,16 @@ import os
 from ament_index_python.packages import get_package_share_directory
 from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument, IncludeLaunchDescription
-from launch.conditions import LaunchConfigurationEquals
+from launch.conditions import IfCondition
 from launch.launch_description_sources import PythonLaunchDescriptionSource
-from launch.substitutions import LaunchConfiguration
+from launch.substitutions import EqualsSubstitution, LaunchConfiguration
 from launch_ros.actions import Node
 from launch_ros.parameter_descriptions import ParameterValue
 
 
 def generate_launch_description():
     """Arguments backend, robot, surface, use_sim_time; the backend, ahrs_node, URDF frames."""
+    backend = LaunchConfiguration('backend')
     robot = LaunchConfiguration('robot')
     use_sim_time = ParameterValue(LaunchConfiguration('use_sim_time'), value_type=bool)
     description = os.path.join(get_package_share_directory('mmir_description'), 'launch',
@@ -38,10 +39,10 @@ def generate_launch_description():
         Node(package='mmir_sim', executable='sim_node', output='screen',
              parameters=[{'robot': robot, 'surface': LaunchConfiguration('surface'),
                           'use_sim_time': use_sim_time}],
-             condition=LaunchConfigurationEquals('backend', 'sim')),
+             condition=IfCondition(EqualsSubstitution(backend, 'sim'))),
         Node(package='mmir_driver', executable='driver_node', output='screen',
              parameters=[{'robot': robot}],
-             condition=LaunchConfigurationEquals('backend', 'hardware')),
+             condition=IfCondition(EqualsSubstitution(backend, 'hardware'))),
         Node(package='mmir_ahrs', executable='ahrs_node', output='screen',
              parameters=[{'use_sim_time': use_sim_time}]),
         IncludeLaunchDescription(PythonLaunchDescriptionSource(description),
