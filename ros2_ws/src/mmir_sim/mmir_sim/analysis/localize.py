@@ -1,8 +1,8 @@
 """Where the model fails: the residual by gait phase, stroke, module, direction, stick/slip.
 
-Every gait cycle is replayed on its own from the measured state at its
-start, so each cycle's residual is what the model gets wrong in that cycle
-alone. Residuals are resolved in each module's own frame: longitudinal
+Every gait cycle is replayed from the measured state one cycle before it
+(the extra cycle lets the restart settle), so each cycle's residual is what
+the model gets wrong in that cycle alone. Residuals are resolved in each module's own frame: longitudinal
 (forward positive), transverse (left positive) and yaw (left positive). A
 cycle's contraction stroke is its first half (crank angle 0 to pi, the
 modules drawing together), the expansion stroke its second half.
@@ -104,11 +104,33 @@ def _describe(s: StrokeResidual) -> str:
 
 def localize(run: Run, params, effects=(), steps_per_sample: int = 2) -> Localization:
     """Break down the residual of the model (params + effects) on a run."""
-    replayer = Replayer(run, cycle_segments(run, 1), steps_per_sample)
-    replay = replayer.replay(params, effects)
-    residuals = _frame_residuals(run, replay)
+    # Two-cycle segments, restarted at rest at the first cycle's start, scored over the
+    # second: the first lets the restart's transient die out. Each cycle is analysed in
+    # the segment whose second cycle it is.
+    segments = cycle_segments(run, 2, overlap=1)
     t = run.t
     n_cycles = run.cycle_starts.size - 1
+    residuals = {module: np.full((t.size, 3), np.nan) for module in MODULES}
+    replay = Replay(np.full((t.size, 6), np.nan), np.full((t.size, L.N_CONTACTS), -1, np.int8),
+                    np.full(t.size, np.nan), np.full(t.size, -1))
+    for number, start in enumerate((0, 1)):
+        chosen = segments[start::2]
+        if not chosen:
+            continue
+        part = Replayer(run, chosen, steps_per_sample).replay(params, effects)
+        frame = _frame_residuals(run, part)
+        for first, _ in chosen:
+            k = int(np.searchsorted(run.cycle_starts, first + 1e-9))
+            if k + 1 > n_cycles:
+                continue
+            lo = int(np.searchsorted(t, run.cycle_starts[k]))
+            hi = int(np.searchsorted(t, run.cycle_starts[k + 1], side='right'))
+            for module in MODULES:
+                residuals[module][lo:hi] = frame[module][lo:hi]
+            replay.poses[lo:hi] = part.poses[lo:hi]
+            replay.modes[lo:hi] = part.modes[lo:hi]
+            replay.crank_angle[lo:hi] = np.mod(part.crank_angle[lo:hi], 2 * np.pi)
+            replay.segment[lo:hi] = number
     per_cycle = {(stroke, module, d): [] for stroke in STROKES for module in MODULES
                  for d in range(3)}
     bins = np.linspace(0.0, 2.0 * np.pi, PHASE_BINS + 1)
@@ -120,6 +142,8 @@ def localize(run: Run, params, effects=(), steps_per_sample: int = 2) -> Localiz
         psi = replay.crank_angle[lo:hi]
         if hi - lo < 4 * ENDPOINT_SAMPLES or np.isnan(psi).any():
             continue
+        psi = np.unwrap(psi)
+        psi = psi - psi[0]
         mid = lo + int(np.argmin(np.abs(psi - np.pi)))
         for module in MODULES:
             r = residuals[module]
