@@ -3,9 +3,10 @@
 Every gait cycle is replayed from the measured state one cycle before it
 (the extra cycle lets the restart settle), so each cycle's residual is what
 the model gets wrong in that cycle alone. Residuals are resolved in each
-module's own frame: longitudinal (forward positive), transverse (left positive) and yaw (left positive). A
-cycle's contraction stroke is its first half (crank angle 0 to pi, the
-modules drawing together), the expansion stroke its second half.
+module's own frame: longitudinal (forward positive), transverse (left
+positive) and yaw (left positive). A cycle's contraction stroke is its first
+half (crank angle 0 to pi, the modules drawing together), the expansion
+stroke its second half.
 """
 
 from __future__ import annotations
