@@ -28,6 +28,7 @@ from .replay import Replayer, cycle_segments, whole_run_segment
 from .runs import Run
 
 GRID_POINTS = {1: 25, 2: 9, 3: 5}    # grid points per parameter, by number of parameters
+STARTS = 1                          # best grid points refined
 
 
 @dataclass
@@ -170,19 +171,21 @@ def fit_effect(split: Split, params: ModelParameters, fixed: list[Effect], name:
     for z in candidates:
         r = residuals(z)
         costs.append(float(r @ r))
-    start = candidates[int(np.argmin(costs))]
     if progress:
         progress(f'{name}: grid of {len(candidates)} done, refining')
-    fit = least_squares(residuals, start, bounds=(0.0, 1.0), diff_step=0.02, x_scale=0.1,
-                        max_nfev=25 * len(specs), xtol=1e-4, ftol=1e-6)
-    best_z = fit.x if 2.0 * fit.cost <= min(costs) else start
-    # Polish on the fitted part in one piece: it pins the parameters down more
-    # sharply than the windows, whose basin it now starts inside.
-    before = whole_residuals(best_z)
-    polish = least_squares(whole_residuals, best_z, bounds=(0.0, 1.0), diff_step=0.005,
-                           x_scale=0.02, max_nfev=12 * len(specs), xtol=1e-5, ftol=1e-8)
-    if 2.0 * polish.cost < before @ before:
-        best_z = polish.x
+    # Refine the best few grid points on the windows, then polish each on the
+    # fitted part in one piece, which pins the parameters down more sharply;
+    # keep whichever ends lowest there.
+    best_z, best_cost = None, np.inf
+    for index in np.argsort(costs)[:STARTS]:
+        start = candidates[index]
+        fit = least_squares(residuals, start, bounds=(0.0, 1.0), diff_step=0.02, x_scale=0.1,
+                            max_nfev=25 * len(specs), xtol=1e-4, ftol=1e-6)
+        z = fit.x if 2.0 * fit.cost <= costs[index] else start
+        polish = least_squares(whole_residuals, z, bounds=(0.0, 1.0), diff_step=0.005,
+                               x_scale=0.02, max_nfev=12 * len(specs), xtol=1e-5, ftol=1e-8)
+        if 2.0 * polish.cost < best_cost:
+            best_z, best_cost = polish.x, 2.0 * polish.cost
     result = score(split, params, [*fixed, effect_at(best_z)], extra_parameters=len(specs))
     result.evaluations = evaluations + 1
     return result

@@ -84,7 +84,8 @@ def _friction_levels(fr, j, t, was_stuck, speed_prev, normal, out_pos, out_neg):
     A contact that was stuck starts sliding against its static limit; one that
     was already sliding feels the sliding law at its last speed.
     """
-    drift = 1.0 + fr[j, L.DRIFT_PER_S] * t
+    drift_pos = 1.0 + fr[j, L.DRIFT_POS_PER_S] * t
+    drift_neg = 1.0 + fr[j, L.DRIFT_NEG_PER_S] * t
     mu_pos = fr[j, L.MU_STATIC_POS]
     mu_neg = fr[j, L.MU_STATIC_NEG]
     if not was_stuck:
@@ -94,8 +95,8 @@ def _friction_levels(fr, j, t, was_stuck, speed_prev, normal, out_pos, out_neg):
             share = math.exp(-(abs(speed_prev) / v_s) ** fr[j, L.STRIBECK_EXPONENT])
         mu_pos = fr[j, L.MU_KINETIC_POS] + share * (mu_pos - fr[j, L.MU_KINETIC_POS])
         mu_neg = fr[j, L.MU_KINETIC_NEG] + share * (mu_neg - fr[j, L.MU_KINETIC_NEG])
-    out_pos[j] = max(mu_pos * drift, 0.0) * normal
-    out_neg[j] = max(mu_neg * drift, 0.0) * normal
+    out_pos[j] = max(mu_pos * drift_pos, 0.0) * normal
+    out_neg[j] = max(mu_neg * drift_neg, 0.0) * normal
 
 
 @njit(cache=True, inline="always")

@@ -46,9 +46,10 @@ MU_KINETIC_NEG = 3   # sliding coefficient at high speed, negative direction
 STRIBECK_SPEED = 4   # speed over which sliding friction falls from static to kinetic (m/s)
 STRIBECK_EXPONENT = 5  # shape of that fall: 2 Gaussian, large values a step
 VISCOUS = 6          # force per sliding speed (N s/m)
-DRIFT_PER_S = 7      # relative change of all coefficients per second of run (1/s)
+DRIFT_POS_PER_S = 7  # relative change per second of the positive-direction coefficients (1/s)
 STIFFNESS = 8        # tangential stiffness of the bristles while stuck (N/m); 0: rigid
-N_FRICTION = 9
+DRIFT_NEG_PER_S = 9  # relative change per second of the negative-direction coefficients (1/s)
+N_FRICTION = 10
 
 # ---- contact modes reported per contact
 STICK = 0

@@ -72,15 +72,38 @@ class ViscousFriction(Effect):
 
 
 class FrictionDrift(Effect):
-    """Friction coefficients changing steadily over the run (debris, wear)."""
+    """Friction changing steadily over the run, as when debris collects in the skin.
+
+    Two ways, each a rate per second of run: every coefficient scaled alike
+    (``scale_rate_per_s``), and the skin's anisotropy lost, mu_B and mu_T
+    moving towards mu_F (``anisotropy_loss_per_s``, the share of mu_B - mu_F
+    and mu_T - mu_F lost per second).
+    """
 
     name = 'friction_drift'
-    summary = 'all friction coefficients change linearly over the run'
-    parameters = (EffectParameter('rate_per_s', '1/s', 0.0, -0.05, 0.05,
-                                  'relative change of every coefficient per second'),)
+    summary = 'friction coefficients and their anisotropy change linearly over the run'
+    parameters = (
+        EffectParameter('scale_rate_per_s', '1/s', 0.0, -0.05, 0.05,
+                        'relative change of every coefficient per second'),
+        EffectParameter('anisotropy_loss_per_s', '1/s', 0.0, -0.05, 0.05,
+                        'share of the backward and transverse excess over forward friction '
+                        'lost per second'),
+    )
 
     def apply(self, model) -> None:
-        model.friction[:, L.DRIFT_PER_S] = self.values['rate_per_s']
+        scale = self.values['scale_rate_per_s']
+        loss = self.values['anisotropy_loss_per_s']
+        table = model.friction
+        for longitudinal, transverse in ((L.CONTACT_1L, L.CONTACT_1T),
+                                         (L.CONTACT_2L, L.CONTACT_2T)):
+            forward = table[longitudinal, L.MU_STATIC_POS]
+            backward = table[longitudinal, L.MU_STATIC_NEG]
+            sideways = table[transverse, L.MU_STATIC_POS]
+            table[longitudinal, L.DRIFT_POS_PER_S] = scale
+            table[longitudinal, L.DRIFT_NEG_PER_S] = scale - loss * (backward - forward) / backward
+            side = scale - loss * (sideways - forward) / sideways
+            table[transverse, L.DRIFT_POS_PER_S] = side
+            table[transverse, L.DRIFT_NEG_PER_S] = side
 
 
 class ServoMisalignment(Effect):
