@@ -21,6 +21,7 @@ from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
+from rclpy.impl.implementation_singleton import rclpy_implementation
 from rclpy.node import Node
 from sensor_msgs.msg import Imu, MagneticField
 
@@ -28,6 +29,8 @@ from mmir_msgs.msg import Heading
 
 from .filter import HISTORY_S, MAG_TOO_OLD, REFERENCE_ENU, AhrsFilter
 from .settings import PARAMETERS, validate
+
+RCLError = rclpy_implementation.RCLError
 
 LOG_PERIOD_S = 5.0
 
@@ -221,6 +224,10 @@ def main(args=None) -> int:
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except RCLError:
+        if rclpy.ok():
+            raise
+        # SIGTERM shut the context down while a callback was publishing: a normal stop.
     finally:
         if node is not None:
             node.destroy_node()
