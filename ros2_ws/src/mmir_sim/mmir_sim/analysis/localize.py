@@ -27,6 +27,7 @@ PHASE_BINS = 24
 ENDPOINT_SAMPLES = 2      # samples averaged at each end of a stroke
 YAW_LEVER_M = 0.05        # a yaw residual of 1 rad weighs like 50 mm (about a module's reach)
 MIN_SIGNIFICANCE = 5.0    # standard errors for a stroke residual to count
+TIE = 0.25                # relative weight within which two modules' residuals tie
 
 
 @dataclass
@@ -39,6 +40,7 @@ class StrokeResidual:
     mean: float           # m per cycle (rad per cycle for yaw)
     standard_error: float
     cycles: int
+    anchor_share: float   # share of the stroke the model has this module stuck lengthwise
 
     @property
     def significance(self) -> float:
@@ -64,11 +66,22 @@ class Localization:
     summary: str
 
     def largest(self) -> StrokeResidual:
-        """The stroke residual that stands out most (size times significance)."""
+        """The stroke residual that stands out most (size times significance).
+
+        The slider ties the modules' lengthwise motion within a stroke, so both
+        show nearly the same lengthwise residual; of two within TIE of each
+        other it names the module that should have been anchoring.
+        """
         def weight(s):
             scale = YAW_LEVER_M if s.direction == 'yaw' else 1.0
             return abs(s.mean) * scale * min(s.significance, 10.0)
-        return max(self.strokes, key=weight)
+        top = max(self.strokes, key=weight)
+        twins = [s for s in self.strokes if s.stroke == top.stroke
+                 and s.direction == top.direction and s.module != top.module
+                 and weight(s) >= (1.0 - TIE) * weight(top)]
+        if twins and twins[0].anchor_share > top.anchor_share:
+            return twins[0]
+        return top
 
 
 def _frame_residuals(run: Run, replay: Replay) -> dict:
@@ -134,6 +147,7 @@ def localize(run: Run, params, effects=(), steps_per_sample: int = 2) -> Localiz
             replay.segment[lo:hi] = number
     per_cycle = {(stroke, module, d): [] for stroke in STROKES for module in MODULES
                  for d in range(3)}
+    anchored = {(stroke, module): [] for stroke in STROKES for module in MODULES}
     bins = np.linspace(0.0, 2.0 * np.pi, PHASE_BINS + 1)
     folded = {module: np.zeros((PHASE_BINS, 3)) for module in MODULES}
     counts = np.zeros(PHASE_BINS)
@@ -146,7 +160,10 @@ def localize(run: Run, params, effects=(), steps_per_sample: int = 2) -> Localiz
         psi = np.unwrap(psi)
         psi = psi - psi[0]
         mid = lo + int(np.argmin(np.abs(psi - np.pi)))
-        for module in MODULES:
+        for k_module, module in enumerate(MODULES):
+            stuck = replay.modes[lo:hi, 2 * k_module] == L.STICK
+            anchored[('contraction', module)].append(stuck[:mid - lo].mean())
+            anchored[('expansion', module)].append(stuck[mid - lo:].mean())
             r = residuals[module]
             start = r[lo:lo + ENDPOINT_SAMPLES].mean(axis=0)
             middle = r[mid - ENDPOINT_SAMPLES // 2:mid + ENDPOINT_SAMPLES // 2 + 1].mean(axis=0)
@@ -165,7 +182,8 @@ def localize(run: Run, params, effects=(), steps_per_sample: int = 2) -> Localiz
             continue
         strokes.append(StrokeResidual(stroke, module, DIRECTIONS[d], float(values.mean()),
                                       float(values.std(ddof=1) / math.sqrt(values.size)),
-                                      values.size))
+                                      values.size,
+                                      float(np.mean(anchored[(stroke, module)]))))
     phase = {module: {DIRECTIONS[d]: folded[module][:, d] / np.maximum(counts, 1)
                       for d in range(3)} for module in MODULES}
     slip_rates = {}

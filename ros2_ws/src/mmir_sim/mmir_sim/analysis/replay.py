@@ -80,13 +80,14 @@ def restart_state(run: Run, at: float, model: ModelParameters) -> np.ndarray:
     motor module's heading, each a quadratic over +-POSITION_HALF_WIDTH
     samples; the servo at its target for the command there; the slider at the
     extended end of any play. At the first sample of a run in the format's own
-    frame the pose is that frame's origin, the play centred.
+    frame the pose is that frame's origin, the servo straight and the play centred.
     """
     traj = run.trajectory
+    at_origin = at <= traj.t[0] and starts_at_origin(run)
     command = float(np.interp(at, traj.t, traj.theta_cmd))
     gain = model.theta_gain_left if command >= 0.0 else model.theta_gain_right
-    theta = gain * command + model.theta_offset_rad
-    at_origin = at <= traj.t[0] and starts_at_origin(run)
+    # Both headings are zero at the format's first instant: the servo starts straight.
+    theta = 0.0 if at_origin else gain * command + model.theta_offset_rad
     # Mid-run, the expansion stroke has just pushed the slider to the far end of any
     # play; the format's first instant has the modules l + r apart, the play centred.
     gap = 0.0 if at_origin else 0.5 * model.backlash_gap_m
