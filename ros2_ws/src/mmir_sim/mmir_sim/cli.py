@@ -31,6 +31,7 @@ from .model import (
     write_trajectory_csv,
 )
 from .model.effects import create_effect, effect_names, load_effect_file, parse_assignments
+from .model.trajectory import add_tracking_noise
 
 EXPECTED_ERRORS = (ParameterError, CommandError, EffectError, TrajectoryError, RunError,
                    ValueError, OSError)
@@ -108,13 +109,7 @@ def run_simulate(args: argparse.Namespace) -> int:
     if noise_m > 0.0 or args.noise_rad:
         noise_rad = noise_m / 0.1 if args.noise_rad is None else _finite('--noise-rad',
                                                                          args.noise_rad)
-        rng = np.random.default_rng(args.seed)
-        for name in ('x1', 'y1', 'x2', 'y2'):
-            column = getattr(trajectory, name)
-            column += rng.normal(0.0, noise_m, column.shape)
-        for name in ('phi1', 'phi2'):
-            column = getattr(trajectory, name)
-            column += rng.normal(0.0, noise_rad, column.shape)
+        add_tracking_noise(trajectory, noise_m, noise_rad, args.seed)
     write_trajectory_csv(trajectory, args.out)
     speed = average_forward_velocity(run.t, run.poses[:, 0], run.poses[:, 3],
                                      schedule.at(run.t)[0])

@@ -26,6 +26,7 @@ from ..model import (
     write_trajectory_csv,
 )
 from ..model.effects import parse_assignments
+from ..model.trajectory import add_tracking_noise
 
 THETA_RAMP_S = 0.15
 
@@ -45,13 +46,7 @@ def synthetic_run(robot: str, surface: str, crank_hz: float, theta_rad: float,
     nominal = ModelParameters.load(robot, surface)
     trajectory = run.to_trajectory(metadata={
         'mass1_kg': f'{nominal.mass1_kg:.6g}', 'mass2_kg': f'{nominal.mass2_kg:.6g}'})
-    rng = np.random.default_rng(seed)
-    for name in ('x1', 'y1', 'x2', 'y2'):
-        column = getattr(trajectory, name)
-        column += rng.normal(0.0, noise_m, column.size)
-    for name in ('phi1', 'phi2'):
-        column = getattr(trajectory, name)
-        column += rng.normal(0.0, noise_rad, column.size)
+    add_tracking_noise(trajectory, noise_m, noise_rad, seed)
     return trajectory
 
 

@@ -123,6 +123,18 @@ class Trajectory:
         return {k: float(self.metadata[k]) for k in NUMERIC_METADATA if k in self.metadata}
 
 
+def add_tracking_noise(trajectory: Trajectory, noise_m: float, noise_rad: float,
+                       seed: int) -> None:
+    """Add Gaussian tracker noise in place: noise_m (m) on x, y; noise_rad (rad) on phi."""
+    rng = np.random.default_rng(seed)
+    for name in ('x1', 'y1', 'x2', 'y2'):
+        column = getattr(trajectory, name)
+        column += rng.normal(0.0, noise_m, column.size)
+    for name in ('phi1', 'phi2'):
+        column = getattr(trajectory, name)
+        column += rng.normal(0.0, noise_rad, column.size)
+
+
 def read_csv_columns(path: str | Path, names: tuple[str, ...]
                      ) -> tuple[dict[str, str], dict[str, np.ndarray]]:
     """Read '# key: value' metadata and the named numeric columns of a CSV.
