@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 from ..model import Effect, effect_names
 from .compare import compare
 from .fitting import Score, fit_effect, score, split_run
+from .localize import REPLAYS as LOCALIZE_REPLAYS
 from .localize import Localization, localize
 from .runs import Run
 
@@ -205,6 +206,6 @@ def diagnose(run: Run, candidates: list[str] | None = None, max_effects: int = 3
         ranking=ranking, ladder=ladder,
         localization_before=localize(run, params),
         localization_after=localize(run, params, ladder[-1].effects),
-        model_runs=runs + 2, seconds=0.0)
+        model_runs=runs + 1 + 2 * LOCALIZE_REPLAYS, seconds=0.0)
     diagnosis.seconds = time.perf_counter() - started
     return diagnosis

@@ -28,6 +28,7 @@ ENDPOINT_SAMPLES = 2      # samples averaged at each end of a stroke
 YAW_LEVER_M = 0.05        # a yaw residual of 1 rad weighs like 50 mm (about a module's reach)
 MIN_SIGNIFICANCE = 5.0    # standard errors for a stroke residual to count
 TIE = 0.25                # relative weight within which two modules' residuals tie
+REPLAYS = 2               # replays of the run one localisation takes (two offset sets)
 
 
 @dataclass
@@ -127,8 +128,8 @@ def localize(run: Run, params, effects=(), steps_per_sample: int = 2) -> Localiz
     residuals = {module: np.full((t.size, 3), np.nan) for module in MODULES}
     replay = Replay(np.full((t.size, 6), np.nan), np.full((t.size, L.N_CONTACTS), -1, np.int8),
                     np.full(t.size, np.nan), np.full(t.size, -1))
-    for number, start in enumerate((0, 1)):
-        chosen = segments[start::2]
+    for number, start in enumerate(range(REPLAYS)):
+        chosen = segments[start::REPLAYS]
         if not chosen:
             continue
         part = Replayer(run, chosen, steps_per_sample).replay(params, effects)
