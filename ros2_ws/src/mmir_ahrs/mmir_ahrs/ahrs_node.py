@@ -224,10 +224,11 @@ def main(args=None) -> int:
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except RCLError:
+    except (RCLError, RuntimeError):
         if rclpy.ok():
             raise
-        # SIGTERM shut the context down while a callback was publishing: a normal stop.
+        # A signal shut the context down while a callback was publishing or a message
+        # was being taken: a normal stop.
     finally:
         if node is not None:
             node.destroy_node()
