@@ -167,6 +167,10 @@ def main(args=None):
     except RecordError as error:
         print(f'record: error: {error}', file=sys.stderr)
         status = 1
+    except RuntimeError:
+        if rclpy.ok():
+            raise
+        # A signal shut the context down while a message was being taken: a normal stop.
     finally:
         if node is not None:
             node.destroy_node()

@@ -394,6 +394,10 @@ def main(args=None) -> int:
         return 2
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except RuntimeError:
+        if rclpy.ok():
+            raise
+        # A signal shut the context down while a message was being taken: a normal stop.
     finally:
         if node is not None:
             node.shutdown()
