@@ -18,6 +18,7 @@ from scipy.optimize import least_squares
 from scipy.signal import find_peaks, savgol_filter
 
 from ..model import CommandSchedule, ModelParameters, Trajectory, read_trajectory_csv
+from ..model.slider_crank import extension_array
 
 
 class RunError(ValueError):
@@ -126,7 +127,7 @@ def _fit_extension_peak(t, distance, t_guess, omega_guess, r, l_c) -> float:
     def residual(x):
         t0, omega, offset = x
         psi = omega * (t - t0)
-        return r * np.cos(psi) + np.sqrt(l_c ** 2 - (r * np.sin(psi)) ** 2) + offset - distance
+        return extension_array(psi, r, l_c) + offset - distance
     fit = least_squares(residual, [t_guess, omega_guess, 0.0], x_scale=[0.01, 1.0, 0.001])
     return float(fit.x[0])
 

@@ -19,17 +19,26 @@ def imu_signals(t: np.ndarray, pose1: np.ndarray, velocity1: np.ndarray,
     central differences of the sampled velocities: the average over two sample
     intervals, like a sensor's anti-alias filter.
     """
-    phi = pose1[:, 2]
     omega = velocity1[:, 2]
     accel = np.gradient(velocity1[:, :2], t, axis=0)
-    alpha = np.gradient(omega, t)
+    specific_force = specific_force_at(pose1[:, 2], accel, np.gradient(omega, t), omega,
+                                       lever_arm_m)
+    angular_rate = np.column_stack([np.zeros_like(omega), np.zeros_like(omega), omega])
+    return specific_force, angular_rate
+
+
+def specific_force_at(phi, accel_xy, alpha, omega, lever_arm_m):
+    """Specific force (m/s^2) in the module frame at a point lever_arm_m from its centre.
+
+    phi: heading (rad), accel_xy: the centre's world acceleration (m/s^2, last
+    axis x, y), alpha/omega: yaw acceleration and rate (rad/s^2, rad/s). Works
+    on scalars or arrays; the result's last axis is x, y, z (z = +g).
+    """
     cos, sin = np.cos(phi), np.sin(phi)
     lx, ly = lever_arm_m
     rx = cos * lx - sin * ly
     ry = sin * lx + cos * ly
-    ax = accel[:, 0] - alpha * ry - omega ** 2 * rx
-    ay = accel[:, 1] + alpha * rx - omega ** 2 * ry
-    specific_force = np.column_stack([cos * ax + sin * ay, -sin * ax + cos * ay,
-                                      np.full_like(phi, STANDARD_GRAVITY)])
-    angular_rate = np.column_stack([np.zeros_like(omega), np.zeros_like(omega), omega])
-    return specific_force, angular_rate
+    ax = accel_xy[..., 0] - alpha * ry - omega ** 2 * rx
+    ay = accel_xy[..., 1] + alpha * rx - omega ** 2 * ry
+    return np.stack([cos * ax + sin * ay, -sin * ax + cos * ay,
+                     np.full_like(ax, STANDARD_GRAVITY)], axis=-1)

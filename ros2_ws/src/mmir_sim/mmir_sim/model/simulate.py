@@ -12,7 +12,7 @@ from . import layout as L
 from .commands import CommandSchedule
 from .effects import Effect
 from .parameters import ModelParameters
-from .slider_crank import extension
+from .slider_crank import extension, extension_array
 from .trajectory import Trajectory
 
 DEFAULT_SAMPLE_HZ = 200.0
@@ -45,7 +45,8 @@ class Simulation:
     @property
     def slider_extension_m(self) -> np.ndarray:
         """Distance between the module centres K(psi) (m)."""
-        return extension_array(self.crank_angle, self.params)
+        return extension_array(self.crank_angle, self.params.crank_radius_m,
+                               self.params.coupler_length_m)
 
     def to_trajectory(self, metadata: dict | None = None) -> Trajectory:
         """The run as an mmir-trajectory-v1 trajectory."""
@@ -57,12 +58,6 @@ class Simulation:
                 'mass2_kg': f'{self.params.mass2_kg:.6g}'}
         meta.update(metadata or {})
         return Trajectory(self.t, *self.poses.T, crank_hz, theta_cmd, metadata=meta)
-
-
-def extension_array(psi: np.ndarray, params: ModelParameters) -> np.ndarray:
-    """K(psi) for an array of crank angles (m)."""
-    r, l_c = params.crank_radius_m, params.coupler_length_m
-    return r * np.cos(psi) + np.sqrt(l_c ** 2 - (r * np.sin(psi)) ** 2)
 
 
 def apply_effects(params: ModelParameters, effects: tuple[Effect, ...] | list[Effect]

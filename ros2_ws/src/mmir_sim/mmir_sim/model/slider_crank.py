@@ -7,6 +7,7 @@ length l (m). psi = 0 is full extension, K = l + r.
 
 import math
 
+import numpy as np
 from numba import njit
 
 
@@ -23,3 +24,9 @@ def extension_rate(psi, r, l):
     s = math.sin(psi)
     c = math.cos(psi)
     return -r * s - r * r * s * c / math.sqrt(l * l - r * r * s * s)
+
+
+def extension_array(psi, r, l):
+    """K(psi) for an array of crank angles (m); the same law as extension."""
+    psi = np.asarray(psi, dtype=float)
+    return r * np.cos(psi) + np.sqrt(l * l - (r * np.sin(psi)) ** 2)

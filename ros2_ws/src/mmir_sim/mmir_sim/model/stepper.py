@@ -16,7 +16,8 @@ import numpy as np
 from . import kernel
 from . import layout as L
 from .effects import Effect
-from .parameters import STANDARD_GRAVITY, ModelParameters
+from .imu import specific_force_at
+from .parameters import ModelParameters
 from .simulate import apply_effects
 from .slider_crank import extension
 
@@ -87,15 +88,9 @@ class ModelStepper:
         self.t += duration_s
         vel0 = before[kernel.VEL:kernel.VEL + 3]
         vel1 = after[kernel.VEL:kernel.VEL + 3]
-        phi = after[kernel.POSE + 2]
-        accel = (vel1[:2] - vel0[:2]) / duration_s
-        alpha = (vel1[2] - vel0[2]) / duration_s
-        cos, sin = math.cos(phi), math.sin(phi)
-        lx, ly = self.lever_arm
-        rx, ry = cos * lx - sin * ly, sin * lx + cos * ly
         omega = (after[kernel.POSE + 2] - before[kernel.POSE + 2]) / duration_s
-        ax = accel[0] - alpha * ry - omega ** 2 * rx
-        ay = accel[1] + alpha * rx - omega ** 2 * ry
+        force = specific_force_at(after[kernel.POSE + 2], (vel1[:2] - vel0[:2]) / duration_s,
+                                  (vel1[2] - vel0[2]) / duration_s, omega, self.lever_arm)
         return ModelSample(
             t=self.t,
             poses=after[kernel.POSE:kernel.POSE + 6].copy(),
@@ -107,8 +102,6 @@ class ModelStepper:
                                                self.params.coupler_length_m)),
             modes=modes[1, :L.N_CONTACTS].copy(),
             friction_n=after[kernel.FORCE:kernel.FORCE + L.N_CONTACTS].copy(),
-            specific_force=np.array([cos * ax + sin * ay, -sin * ax + cos * ay,
-                                     STANDARD_GRAVITY]),
-            angular_rate=np.array([0.0, 0.0, (after[kernel.POSE + 2] - before[kernel.POSE + 2])
-                                   / duration_s]),
+            specific_force=force,
+            angular_rate=np.array([0.0, 0.0, omega]),
         )
