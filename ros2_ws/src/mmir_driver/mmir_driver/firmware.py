@@ -35,7 +35,7 @@ from .protocol.messages import MAX_CRANK_ANGLE_RAD
 
 IMU_RATE_HZ = 200
 IMU_PERIOD_S = 1.0 / IMU_RATE_HZ
-MAX_CATCH_UP_SLOTS = 20  # 100 ms
+MAX_CATCH_UP_SLOTS = 200  # 1 s, as the simulator node's max_catch_up_s
 BATTERY_LOW_V = 6.8
 BATTERY_CRITICAL_V = 6.4
 TWO_PI = 2.0 * math.pi

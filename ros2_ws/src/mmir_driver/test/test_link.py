@@ -10,7 +10,7 @@ import random
 import pytest
 
 from mmir_driver.faults import FaultChannel, FaultSettings
-from mmir_driver.firmware import EmulatedFirmware, GrayCamera
+from mmir_driver.firmware import MAX_CATCH_UP_SLOTS, EmulatedFirmware, GrayCamera
 from mmir_driver.keys import TEST_KEY
 from mmir_driver.link import DriverLink, LinkChange, LinkEvent, StillEvent, TelemetryEvent
 from mmir_driver.protocol import (
@@ -105,6 +105,29 @@ def test_handshake_then_telemetry_at_200_hz(params):
     sample = bench.telemetry()[-1]
     assert sample.accel_mps2[2] == pytest.approx(9.80665, rel=1e-6)  # at rest: +g on z
     assert math.hypot(*sample.mag_t[:2]) == pytest.approx(2.2e-5, rel=1e-4)
+
+
+def test_a_late_emulator_catches_up_then_flags_the_slots_it_skips(params):
+    bench = Bench(params)
+    bench.run(0.5)
+
+    def late_step(stall_s):
+        """The emulator's process not scheduled for stall_s: one late step; its telemetry."""
+        before = len(bench.telemetry())
+        bench.t += stall_s
+        for frame in bench.mcu.step(bench.t):
+            bench.events.extend(bench.link.receive(frame, bench.t))
+        return bench.telemetry()[before:]
+
+    caught_up = late_step(0.5)
+    assert abs(len(caught_up) - 100) <= 1 and bench.mcu.counters.overruns == 0
+    assert not any(t.faults & FaultFlags.TELEMETRY_OVERRUN for t in caught_up)
+
+    late = late_step(1.5)
+    assert len(late) == MAX_CATCH_UP_SLOTS
+    assert abs(bench.mcu.counters.overruns - (300 - MAX_CATCH_UP_SLOTS)) <= 1
+    assert late[0].faults & FaultFlags.TELEMETRY_OVERRUN  # the first frame after the gap
+    assert not late[1].faults & FaultFlags.TELEMETRY_OVERRUN
 
 
 def test_command_moves_the_robot_and_rtt_is_measured(params):

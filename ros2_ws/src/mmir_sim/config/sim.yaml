@@ -14,7 +14,7 @@ sim_node:
     # simulated seconds per wall-clock second
     real_time_factor: 1.0
     # largest lag behind the wall clock made up at once; a longer stall is skipped (simulated time pauses) and reported [s]
-    max_catch_up_s: 0.1
+    max_catch_up_s: 1.0
     # IMU sample rate = model sample rate [Hz]
     imu_rate_hz: 200.0
     # magnetometer rate (<= imu_rate_hz) [Hz]

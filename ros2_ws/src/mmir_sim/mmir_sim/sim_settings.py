@@ -41,7 +41,7 @@ PARAMETERS = (
                   "effect parameter values, 'EFFECT.NAME=VALUE' (or 'NAME=VALUE')"),
     ParameterSpec('real_time_factor', 1.0, '',
                   'simulated seconds per wall-clock second'),
-    ParameterSpec('max_catch_up_s', 0.1, 's',
+    ParameterSpec('max_catch_up_s', 1.0, 's',
                   'largest lag behind the wall clock made up at once; a longer stall is '
                   'skipped (simulated time pauses) and reported'),
     ParameterSpec('imu_rate_hz', 200.0, 'Hz', 'IMU sample rate = model sample rate'),

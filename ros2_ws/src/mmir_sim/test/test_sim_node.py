@@ -1,6 +1,7 @@
 """The simulator node in its own process, over real DDS."""
 
 import math
+import signal
 import time
 
 import numpy as np
@@ -124,6 +125,30 @@ def test_topics_rates_frames_and_stamps(ros_run, ros_node):
     status = rec.messages['/diagnostics'][-1].status[0]
     assert status.name == 'sim_node: simulation'
     assert {kv.key for kv in status.values} >= {'simulated_time_s', 'skipped_total_s'}
+    assert sim.stop() == 0
+
+
+def test_a_short_stall_is_caught_up_and_a_long_one_skipped(ros_run, ros_node):
+    sim, rec = start_sim(ros_run, ros_node, {'imu/data_raw': Imu}, max_catch_up_s=0.5)
+
+    def freeze(seconds):
+        """Stop the node's process (a stalled machine) for seconds, then spin a while."""
+        sim.send_signal(signal.SIGSTOP)
+        time.sleep(seconds)
+        sim.send_signal(signal.SIGCONT)
+        spin_until(ros_node, lambda: False, 1.0)
+
+    rec.clear()
+    freeze(0.2)
+    steps = np.diff([stamp_s(m) for m in rec.messages['imu/data_raw']])
+    assert steps.size > 150 and np.all(np.abs(steps - 0.005) < 1e-6)  # every sample made up
+    assert 'skipped' not in sim.output
+
+    freeze(1.0)
+    steps = np.diff([stamp_s(m) for m in rec.messages['imu/data_raw']])
+    assert 0.5 < steps.max() < 1.5  # simulated time paused over the stall ...
+    assert np.sum(steps > 0.005 + 1e-6) == 1  # ... once, and the grid goes on after it
+    sim.wait_for_output(r'fell \d\.\d+ s behind real time .*skipped', timeout=5.0)
     assert sim.stop() == 0
 
 
