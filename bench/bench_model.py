@@ -18,7 +18,7 @@ from mmir_sim.model import CommandSchedule, ModelParameters, create_effect, simu
 DURATION_S = 10.0
 
 
-def best_time(function, repeats=5):
+def best_time(function, repeats=10):
     """Smallest wall time of several calls (s)."""
     times = []
     for _ in range(repeats):

@@ -18,6 +18,14 @@ while it sticks it behaves as a spring of deflection z_j, its force
 -k (z_j + h w_j) (implicit), and it slides once that force reaches its limit.
 This adds k h^2 (w_j + z_j / h)^2 / 2 to the function in place of w_j = 0.
 
+Contact form. With the friction impulses eta_j (the optimality condition is
+H u + g + sum_j a_j eta_j = 0), u = u0 - H^-1 A' eta and the contact speeds are
+w = w0 - W eta, with u0 = -H^-1 g, w0 = A u0 + d and the Delassus matrix
+W = A H^-1 A'. :func:`prepare` computes these once per step; each active
+set is then an m x m linear system (m <= 5) for eta: w_j = 0 for a rigid
+stuck contact, eta_j = h (level_j + c_j w_j) for a sliding one, and
+eta_j = h k_j (z_j + h w_j) for a compliant stuck one.
+
 The minimiser is found by its active set: each contact is STICK, SLIDE_POS or
 SLIDE_NEG. For a given set the optimality conditions are linear; they are
 solved, and the set is accepted when every sliding contact slides the way it
@@ -32,48 +40,89 @@ import math
 import numpy as np
 from numba import njit
 
+from .compiled import compiled
 from .layout import SLIDE_NEG, SLIDE_POS, STICK
 
 MAX_CORRECTIONS = 8
 SPEED_TOL = 1e-10      # m/s: a stuck contact's residual speed, a slide's sign margin
 FORCE_TOL = 1e-9       # relative to the force limit
+RIDGE = 1e-12          # relative ridge on rigid stick rows (redundant constraints)
+
+# Slots of the prepared step in the workspace's vectors and matrices.
+_U0 = 0        # vectors[_U0, :n]: u0
+_W0 = 1        # vectors[_W0, :m]: w0
+_RHS = 2       # vectors[_RHS, :max(n, m)]: right-hand side of a solve
 
 
-@njit(cache=True, inline="always")
-def _cholesky(a, n, out):
-    """Lower Cholesky factor of the leading n x n block of a; False if not SPD."""
-    for i in range(n):
-        for j in range(i + 1):
-            s = a[i, j]
-            for k in range(j):
-                s -= out[i, k] * out[j, k]
-            if i == j:
-                if s <= 0.0:
-                    return False
-                out[i, i] = math.sqrt(s)
-            else:
-                out[i, j] = s / out[j, j]
-    return True
+@njit(cache=True)
+def make_workspace(n, m):
+    """Scratch arrays for :func:`prepare` and :func:`solve` (n velocities, m contacts).
+
+    Returns (chol: n x n Cholesky factor L of H with 1 / L_ii on its diagonal,
+    Z: m x n rows H^-1 a_j, W: m x m Delassus matrix, S: m x m system of an
+    active set, vectors: 3 x max(n, m) (the slots above), proposal: int8[m],
+    trial: int8[m]).
+    """
+    k = max(n, m)
+    return (np.zeros((n, n)), np.zeros((m, n)), np.zeros((m, m)), np.zeros((m, m)),
+            np.zeros((3, k)), np.zeros(m, np.int8), np.zeros(m, np.int8))
 
 
 @njit(cache=True, inline="always")
 def _cholesky_solve(chol, n, b, x):
-    """Solve (L L') x = b for the leading n values."""
+    """Solve (L L') x = b for the leading n values; chol holds L with 1 / L_ii on its diagonal."""
     for i in range(n):
         s = b[i]
         for k in range(i):
             s -= chol[i, k] * x[k]
-        x[i] = s / chol[i, i]
+        x[i] = s * chol[i, i]
     for i in range(n - 1, -1, -1):
         s = x[i]
         for k in range(i + 1, n):
             s -= chol[k, i] * x[k]
-        x[i] = s / chol[i, i]
+        x[i] = s * chol[i, i]
+
+
+@compiled
+def prepare(H, g, A, d, n, m, work):
+    """Factor H and form u0, w0 and the Delassus matrix W for this step.
+
+    H is the step's mass matrix, positive definite for positive masses.
+    """
+    chol, Z, W, _, vectors, _, _ = work
+    for i in range(n):
+        for j in range(i + 1):
+            s = H[i, j]
+            for k in range(j):
+                s -= chol[i, k] * chol[j, k]
+            if i == j:
+                if s <= 0.0:
+                    raise ValueError('contact_solver: the mass matrix is not positive definite')
+                chol[i, i] = 1.0 / math.sqrt(s)
+            else:
+                chol[i, j] = s * chol[j, j]
+    u0 = vectors[_U0]
+    for i in range(n):
+        vectors[_RHS, i] = -g[i]
+    _cholesky_solve(chol, n, vectors[_RHS], u0)
+    for j in range(m):
+        _cholesky_solve(chol, n, A[j], Z[j])
+        w = d[j]
+        for i in range(n):
+            w += A[j, i] * u0[i]
+        vectors[_W0, j] = w
+    for j in range(m):
+        for k in range(j + 1):
+            v = 0.0
+            for i in range(n):
+                v += A[j, i] * Z[k, i]
+            W[j, k] = v
+            W[k, j] = v
 
 
 @njit(cache=True, inline="always")
 def _gauss_solve(a, b, k, x):
-    """Solve the k x k system a x = b in place by elimination with pivoting."""
+    """Solve the k x k system a x = b by elimination with pivoting (a and b are overwritten)."""
     for col in range(k):
         pivot = col
         for row in range(col + 1, k):
@@ -83,105 +132,67 @@ def _gauss_solve(a, b, k, x):
             for c in range(k):
                 a[col, c], a[pivot, c] = a[pivot, c], a[col, c]
             b[col], b[pivot] = b[pivot], b[col]
-        diag = a[col, col]
+        inverse = 1.0 / a[col, col]
+        a[col, col] = inverse
         for row in range(col + 1, k):
-            f = a[row, col] / diag
-            for c in range(col, k):
+            f = a[row, col] * inverse
+            for c in range(col + 1, k):
                 a[row, c] -= f * a[col, c]
             b[row] -= f * b[col]
     for row in range(k - 1, -1, -1):
         s = b[row]
         for c in range(row + 1, k):
             s -= a[row, c] * x[c]
-        x[row] = s / a[row, row]
+        x[row] = s * a[row, row]
 
 
-@njit(cache=True)
-def make_workspace(n, m):
-    """Scratch arrays for :func:`solve` with n velocities and m contacts."""
-    return (np.empty((n, n)), np.empty((n, n)), np.empty(n), np.empty(n),
-            np.empty((m, n)), np.empty((m, m)), np.empty(m), np.empty(m),
-            np.empty(m, np.int64), np.empty(m, np.int8))
+@compiled
+def try_active_set(modes, Fp, Fn, visc, stiff, defl, h, n, m, u, eta, w, work):
+    """Solve the optimality conditions of one active set on a prepared step.
 
-
-@njit(cache=True, inline="always")
-def try_active_set(modes, H, g, A, d, Fp, Fn, visc, stiff, defl, h, n, m, u, eta, w, work):
-    """Solve the optimality conditions for one active set.
-
-    Fills u, eta (stick impulses) and w (contact speeds). Returns the largest
-    violation of the set's assumptions (0 when the set is the right one) and
-    leaves in work[9] the mode each violated contact should change to.
+    Fills u, eta (friction impulses, N s) and w (contact speeds). Returns the
+    largest violation of the set's assumptions (0 when the set is the right
+    one) and leaves in work[5] the mode each violated contact should change to.
     """
-    Hp, chol, gp, y, Z, S, rhs, sol, stuck, proposal = work
-    for i in range(n):
-        gp[i] = g[i]
-        for k in range(n):
-            Hp[i, k] = H[i, k]
+    _, Z, W, S, vectors, proposal, _ = work
+    w0 = vectors[_W0]
+    rhs = vectors[_RHS]
+    largest = 0.0
     for j in range(m):
-        if modes[j] == STICK:
-            if stiff[j] > 0.0:
-                # compliant stick: an implicit spring on the contact speed
-                weight = h * h * stiff[j]
-                for i in range(n):
-                    gp[i] += (h * stiff[j] * defl[j] + weight * d[j]) * A[j, i]
-                    for k in range(n):
-                        Hp[i, k] += weight * A[j, i] * A[j, k]
-            continue
-        level = Fp[j] if modes[j] == SLIDE_POS else -Fn[j]
-        for i in range(n):
-            gp[i] += h * (level + visc[j] * d[j]) * A[j, i]
-            if visc[j] > 0.0:
-                for k in range(n):
-                    Hp[i, k] += h * visc[j] * A[j, i] * A[j, k]
-    if not _cholesky(Hp, n, chol):
-        return math.inf
-    for i in range(n):
-        gp[i] = -gp[i]
-    _cholesky_solve(chol, n, gp, y)
-    n_stuck = 0
+        largest = max(largest, W[j, j])
     for j in range(m):
         if modes[j] == STICK and stiff[j] <= 0.0:
-            stuck[n_stuck] = j
-            n_stuck += 1
-    for s in range(n_stuck):
-        _cholesky_solve(chol, n, A[stuck[s]], Z[s])
-    if n_stuck > 0:
-        largest = 0.0
-        for s in range(n_stuck):
-            js = stuck[s]
-            r = d[js]
-            for i in range(n):
-                r += A[js, i] * y[i]
-            rhs[s] = r
-            for t in range(n_stuck):
-                v = 0.0
-                for i in range(n):
-                    v += A[js, i] * Z[t, i]
-                S[s, t] = v
-            largest = max(largest, S[s, s])
-        # A tiny ridge keeps redundant stick constraints (both modules stuck
-        # while the crank rests) solvable; inconsistent ones show up below as
-        # a residual speed.
-        for s in range(n_stuck):
-            S[s, s] += 1e-12 * largest + 1e-300
-        _gauss_solve(S, rhs, n_stuck, sol)
+            # w_j = w0_j - W_j eta = 0
+            for k in range(m):
+                S[j, k] = W[j, k]
+            S[j, j] += RIDGE * largest + 1e-300
+            rhs[j] = w0[j]
+            continue
+        if modes[j] == STICK:
+            # eta_j = h k (z + h w_j)
+            gain = h * h * stiff[j]
+            base = h * stiff[j] * defl[j]
+        else:
+            # eta_j = h (level + c w_j)
+            gain = h * visc[j]
+            base = h * (Fp[j] if modes[j] == SLIDE_POS else -Fn[j])
+        for k in range(m):
+            S[j, k] = gain * W[j, k]
+        S[j, j] += 1.0
+        rhs[j] = base + gain * w0[j]
+    _gauss_solve(S, rhs, m, eta)
     for i in range(n):
-        u[i] = y[i]
-        for s in range(n_stuck):
-            u[i] -= Z[s, i] * sol[s]
-    for j in range(m):
-        eta[j] = 0.0
-        proposal[j] = modes[j]
-    for s in range(n_stuck):
-        eta[stuck[s]] = sol[s]
+        v = vectors[_U0, i]
+        for j in range(m):
+            v -= Z[j, i] * eta[j]
+        u[i] = v
     violation = 0.0
     for j in range(m):
-        v = d[j]
-        for i in range(n):
-            v += A[j, i] * u[i]
+        v = w0[j]
+        for k in range(m):
+            v -= W[j, k] * eta[k]
         w[j] = v
-        if modes[j] == STICK and stiff[j] > 0.0:
-            eta[j] = h * stiff[j] * (defl[j] + h * v)
+        proposal[j] = modes[j]
         if modes[j] == STICK:
             upper = h * Fp[j]
             lower = -h * Fn[j]
@@ -201,33 +212,32 @@ def try_active_set(modes, H, g, A, d, Fp, Fn, visc, stiff, defl, h, n, m, u, eta
     return violation
 
 
-@njit(cache=True)
-def solve(modes, H, g, A, d, Fp, Fn, visc, stiff, defl, h, n, m, u, eta, w, work):
-    """Find the stick-slip state and velocity of one step; see the module doc.
+@compiled
+def solve(modes, Fp, Fn, visc, stiff, defl, h, n, m, u, eta, w, work):
+    """Find the stick-slip state and velocity of a prepared step; see the module doc.
 
     modes (int8[m]) holds the previous step's modes on entry and the solution
     on exit. Returns the number of active sets tried.
     """
-    proposal = work[9]
+    proposal = work[5]
     tries = 0
     for _ in range(MAX_CORRECTIONS):
         tries += 1
-        if try_active_set(modes, H, g, A, d, Fp, Fn, visc, stiff, defl, h, n, m, u, eta, w,
+        if try_active_set(modes, Fp, Fn, visc, stiff, defl, h, n, m, u, eta, w,
                           work) <= FORCE_TOL:
             return tries
         for j in range(m):
             modes[j] = proposal[j]
     best = math.inf
     best_code = 0
-    trial = np.empty(m, np.int8)
+    trial = work[6]
     for code in range(3 ** m):
         c = code
         for j in range(m):
             trial[j] = c % 3
             c //= 3
         tries += 1
-        violation = try_active_set(trial, H, g, A, d, Fp, Fn, visc, stiff, defl, h, n, m, u,
-                                   eta, w, work)
+        violation = try_active_set(trial, Fp, Fn, visc, stiff, defl, h, n, m, u, eta, w, work)
         if violation <= FORCE_TOL:
             for j in range(m):
                 modes[j] = trial[j]
@@ -238,5 +248,5 @@ def solve(modes, H, g, A, d, Fp, Fn, visc, stiff, defl, h, n, m, u, eta, w, work
     for j in range(m):
         modes[j] = best_code % 3
         best_code //= 3
-    try_active_set(modes, H, g, A, d, Fp, Fn, visc, stiff, defl, h, n, m, u, eta, w, work)
+    try_active_set(modes, Fp, Fn, visc, stiff, defl, h, n, m, u, eta, w, work)
     return tries

@@ -23,10 +23,12 @@ constraint; otherwise body 1 is), so a stuck module does not move at all.
 
 Events. A step in which a contact changes mode (sticks, breaks free, or
 reverses) is redone as two steps split at the switching time: the longest
-sub-step after which no contact has changed mode, found by bisection started
-from a linear interpolation of the switching quantity (sliding speed, or stick
-force against its limit). The rest of the step is searched the same way for
-a further event, up to MAX_EVENTS per step. Without this, each event costs an O(h) velocity
+sub-step after which no contact has changed mode. It is bracketed by sub-steps
+probed just either side of a linear interpolation of the switching quantity
+(sliding speed, or stick force against its limit), each probe that changes a
+mode giving a sharper estimate, until the bracket is 1 % of the step wide
+(usually two or three probes). The rest of the step is searched the same way
+for a further event, up to MAX_EVENTS per step. Without this, each event costs an O(h) velocity
 error that lasts the whole next sliding phase; with it the average velocity
 converges about quadratically in h.
 """
@@ -37,7 +39,8 @@ import numpy as np
 from numba import njit
 
 from . import layout as L
-from .contact_solver import make_workspace, solve, try_active_set
+from .compiled import compiled
+from .contact_solver import make_workspace, prepare, solve, try_active_set
 from .slider_crank import extension, extension_rate
 
 # Layout of the float state vector of one instant.
@@ -57,7 +60,8 @@ STOP_FORCE = 1e6  # N: force bound of the slider's end stops, far above any real
 
 EVENT_MARGIN = 0.02   # events closer than this fraction to a step end are not split
 MAX_EVENTS = 3        # events located within one step
-BISECTIONS = 5        # sub-steps tried to locate each event
+EVENT_TOLERANCE = 0.005  # an event is located to within this fraction of the step, each way
+EVENT_PROBES = 6      # sub-steps tried at most to locate one event
 
 
 @njit(cache=True, inline="always")
@@ -115,7 +119,7 @@ def _scratch(n, m):
             np.empty(m), np.empty(m), np.empty(n), np.zeros(m), np.zeros(m))
 
 
-@njit(cache=True)
+@compiled
 def _step(p, fr, cmd_t, cmd_hz, cmd_theta, hints, t, h, s, modes, s_new, modes_new, scratch):
     """Advance state s (modes) over [t, t + h] into s_new (modes_new).
 
@@ -230,7 +234,8 @@ def _step(p, fr, cmd_t, cmd_hz, cmd_theta, hints, t, h, s, modes, s_new, modes_n
 
     for j in range(m):
         modes_new[j] = modes[j]
-    tries = solve(modes_new, H, g, A, d, Fp, Fn, visc, stiff, defl, h, n, m, u, eta, w, work)
+    prepare(H, g, A, d, n, m, work)
+    tries = solve(modes_new, Fp, Fn, visc, stiff, defl, h, n, m, u, eta, w, work)
     # Speed-dependent sliding friction: re-solve once with the levels at the step's
     # mean sliding speed, which makes the law second order in the step.
     resolve = False
@@ -240,8 +245,7 @@ def _step(p, fr, cmd_t, cmd_hz, cmd_theta, hints, t, h, s, modes, s_new, modes_n
             _friction_levels(fr, j, t1, False, 0.5 * (s[SPEED + j] + w[j]), normal, Fp, Fn)
             resolve = True
     if resolve:
-        tries += solve(modes_new, H, g, A, d, Fp, Fn, visc, stiff, defl, h, n, m, u, eta, w,
-                       work)
+        tries += solve(modes_new, Fp, Fn, visc, stiff, defl, h, n, m, u, eta, w, work)
 
     # Where in the step did the first contact change mode?
     fraction = 1.0
@@ -249,8 +253,7 @@ def _step(p, fr, cmd_t, cmd_hz, cmd_theta, hints, t, h, s, modes, s_new, modes_n
     for j in range(m):
         changed = changed or modes_new[j] != modes[j]
     if changed:
-        try_active_set(modes, H, g, A, d, Fp, Fn, visc, stiff, defl, h, n, m, u_old, eta_old,
-                       w_old, work)
+        try_active_set(modes, Fp, Fn, visc, stiff, defl, h, n, m, u_old, eta_old, w_old, work)
         for j in range(m):
             if modes_new[j] == modes[j]:
                 continue
@@ -347,20 +350,41 @@ def integrate(p, fr, cmd_t, cmd_hz, cmd_theta, h, n_out, n_sub, state0, modes0, 
     m = L.N_CONTACTS + backlash
     states = np.zeros((n_out, N_STATE))
     modes_out = np.zeros((n_out, L.MAX_CONTACTS), np.int8)
-    scratch = _scratch(n, m)
-    s = state0.copy()
-    s_mid = np.zeros(N_STATE)
-    s_lo = np.zeros(N_STATE)
-    s_new = np.zeros(N_STATE)
-    modes = modes0.copy()
-    modes_mid = np.zeros(L.MAX_CONTACTS, np.int8)
-    modes_new = np.zeros(L.MAX_CONTACTS, np.int8)
-    hints = np.zeros(2, np.int64)
+    states[0] = state0
+    modes_out[0] = modes0
+    max_tries = _march(p, fr, cmd_t, cmd_hz, cmd_theta, h, n_sub, t0, m, states, modes_out,
+                       _scratch(n, m), np.zeros((4, N_STATE)),
+                       np.zeros((3, L.MAX_CONTACTS), np.int8), np.zeros(2, np.int64))
+    return states, modes_out, max_tries
+
+
+@njit(cache=True, inline="always")
+def _copy(source, target):
+    """target[:] = source, element by element (no temporary, so no allocation)."""
+    for i in range(source.shape[0]):
+        target[i] = source[i]
+
+
+@compiled
+def _march(p, fr, cmd_t, cmd_hz, cmd_theta, h, n_sub, t0, m, states, modes_out, scratch,
+           state_buffers, mode_buffers, hints):
+    """Fill states[1:] and modes_out[1:] from their first rows (see integrate).
+
+    state_buffers (4 x N_STATE) and mode_buffers (3 x MAX_CONTACTS) are
+    scratch rows; returns the largest number of active sets a step needed.
+    """
+    s = state_buffers[0]
+    _copy(states[0], s)
+    s_mid = state_buffers[1]
+    s_lo = state_buffers[2]
+    s_new = state_buffers[3]
+    modes = mode_buffers[0]
+    _copy(modes_out[0], modes)
+    modes_mid = mode_buffers[1]
+    modes_new = mode_buffers[2]
     steps_done = 0
     max_tries = 0
-    states[0] = s
-    modes_out[0] = modes
-    for k in range(1, n_out):
+    for k in range(1, states.shape[0]):
         for _ in range(n_sub):
             t = t0 + steps_done * h
             remaining = h
@@ -370,31 +394,36 @@ def integrate(p, fr, cmd_t, cmd_hz, cmd_theta, h, n_out, n_sub, state0, modes0, 
                 max_tries = max(max_tries, tries)
                 if fraction >= 1.0 - EVENT_MARGIN:
                     break
-                # Locate the event: the longest sub-step after which every contact is
-                # still in its old mode, by bisection from the interpolated estimate.
+                # Locate the event: bracket it between the longest sub-step known to
+                # leave every contact in its old mode (lo) and the shortest known to
+                # change one (hi), probing just either side of the interpolated estimate.
                 lo = 0.0
                 hi = 1.0
-                alpha = min(max(fraction, EVENT_MARGIN), 1.0 - EVENT_MARGIN)
-                for _ in range(BISECTIONS):
-                    _step(p, fr, cmd_t, cmd_hz, cmd_theta, hints, t, alpha * remaining, s,
-                          modes, s_mid, modes_mid, scratch)
+                target = fraction - EVENT_TOLERANCE
+                for _ in range(EVENT_PROBES):
+                    alpha = min(max(target, lo + 0.1 * (hi - lo)), hi - 0.1 * (hi - lo))
+                    _, estimate = _step(p, fr, cmd_t, cmd_hz, cmd_theta, hints, t,
+                                        alpha * remaining, s, modes, s_mid, modes_mid, scratch)
                     same = True
                     for j in range(m):
                         same = same and modes_mid[j] == modes[j]
                     if same:
                         lo = alpha
-                        s_lo[:] = s_mid
+                        _copy(s_mid, s_lo)
+                        target = alpha + 2.0 * EVENT_TOLERANCE
                     else:
                         hi = alpha
-                    alpha = 0.5 * (lo + hi)
+                        target = alpha * estimate - EVENT_TOLERANCE
+                    if hi - lo <= 2.5 * EVENT_TOLERANCE:
+                        break
                 if lo < EVENT_MARGIN:
                     break
-                s[:] = s_lo
+                _copy(s_lo, s)
                 t += lo * remaining
                 remaining -= lo * remaining
-            s[:] = s_new
-            modes[:] = modes_new
+            _copy(s_new, s)
+            _copy(modes_new, modes)
             steps_done += 1
-        states[k] = s
-        modes_out[k] = modes
-    return states, modes_out, max_tries
+        _copy(s, states[k])
+        _copy(modes, modes_out[k])
+    return max_tries
