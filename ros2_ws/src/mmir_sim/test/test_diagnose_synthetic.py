@@ -20,12 +20,6 @@ from mmir_sim.model import layout as L
 
 DURATION_S = 10.0
 
-# Known limit (docs/model.md): the fit of the two Stribeck parameters slides along a
-# valley of near-equal cost, and a crank backlash of a few tens of micrometres mimics
-# the faster gait that kinetic friction gives, so stribeck is not ranked first yet.
-STRIBECK_MIMICKED = pytest.mark.xfail(reason='stribeck is mimicked by a tiny crank backlash',
-                                      strict=False)
-
 # effect, its parameters, surface, crank Hz, theta deg: two gaits or surfaces each.
 HIDDEN = [
     ('mass_split', {'front_fraction': 0.45}, 'carpet', 6.0, 10.0),
@@ -46,10 +40,9 @@ HIDDEN = [
     ('friction_drift', {'anisotropy_loss_per_s': 0.02}, 'carpet', 6.0, 0.0),
     ('friction_drift', {'anisotropy_loss_per_s': 0.01, 'scale_rate_per_s': -0.01},
      'concrete_brick', 5.0, 10.0),
-    pytest.param('stribeck', {'kinetic_ratio': 0.8, 'stribeck_speed_m_s': 0.02}, 'carpet',
-                 6.0, 0.0, marks=STRIBECK_MIMICKED),
-    pytest.param('stribeck', {'kinetic_ratio': 0.85, 'stribeck_speed_m_s': 0.05},
-                 'concrete_brick', 6.0, -10.0, marks=STRIBECK_MIMICKED),
+    ('stribeck', {'kinetic_ratio': 0.8, 'stribeck_speed_m_s': 0.02}, 'carpet', 6.0, 0.0),
+    ('stribeck', {'kinetic_ratio': 0.85, 'stribeck_speed_m_s': 0.05}, 'concrete_brick', 6.0,
+     -10.0),
 ]
 
 
@@ -60,9 +53,7 @@ def _diagnose(effects, surface, crank_hz, theta_deg, seed=1):
 
 
 @pytest.mark.parametrize('name, values, surface, crank_hz, theta_deg', HIDDEN,
-                         ids=[f'{h.values[0] if hasattr(h, "values") else h[0]}-'
-                              f'{h.values[2] if hasattr(h, "values") else h[2]}'
-                              for h in HIDDEN])
+                         ids=[f'{h[0]}-{h[2]}' for h in HIDDEN])
 def test_hidden_effect_is_found(name, values, surface, crank_hz, theta_deg):
     result = _diagnose([create_effect(name, **values)], surface, crank_hz, theta_deg)
     assert result.ranking[0].effect == name, [c.effect for c in result.ranking]

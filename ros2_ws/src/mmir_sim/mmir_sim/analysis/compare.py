@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..model import average_forward_velocity
-from .replay import Replay, Replayer, whole_run_segment
+from .replay import STEPS_PER_SAMPLE, Replay, Replayer, whole_run_segment
 from .runs import Run
 
 
@@ -86,7 +86,7 @@ def _path_speed(t, x1, y1, x2, y2, crank_hz) -> float:
     return average_forward_velocity(t, travelled, travelled, crank_hz)
 
 
-def compare(run: Run, params, effects=(), steps_per_sample: int = 2) -> Comparison:
+def compare(run: Run, params, effects=(), steps_per_sample: int = STEPS_PER_SAMPLE) -> Comparison:
     """Replay the whole run through the model and measure the error."""
     replay = Replayer(run, whole_run_segment(run), steps_per_sample).replay(params, effects)
     errors = replay.position_errors(run)

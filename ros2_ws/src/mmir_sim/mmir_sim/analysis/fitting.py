@@ -1,16 +1,22 @@
 """Fit an effect's parameters to part of a run and score it on the part it did not see.
 
-The run's gait cycles are split: the first fit_fraction of them are cut into
-windows of a few cycles, each replayed from the measured state (see replay);
-the sum of squared position residuals over those windows is the objective.
-The remaining cycles are held out: the model runs on from the start of the
-run through them, as a forecast from what it was fitted on, and its position
-RMSE over the held-out cycles is what the candidates are ranked by.
+The run's gait cycles are split: the first fit_fraction of them are replayed
+in one piece from the start of the run, and scored over windows of a few
+cycles, each relative to its value at the window's start (see replay): the
+sum of squared residuals is the objective. Windows restarted from the
+measured state at each window were tried first; their restarts from rest
+bias the objective where the robot is not quite at rest at a cycle start
+(kinetic friction below static made it prefer a wrong Stribeck law over the
+true one), which one continuous replay avoids. The remaining cycles are held
+out: the model runs on from the start of the run through them, as a forecast
+from what it was fitted on, and its position RMSE over the held-out cycles is
+what the candidates are ranked by.
 
 The objective is not convex in the parameters (narrow basins, side dips), so
 every fit starts from a coarse grid over the parameter's bounds, refines the
-best grid point with bounded least squares on the windows, and polishes the
-result on the fitted part replayed in one piece.
+best few grid points with bounded least squares on the windows, and polishes
+each result on the fitted part scored as a whole, which pins the parameters
+down more sharply; the lowest polished point is the fit.
 """
 
 from __future__ import annotations
@@ -24,20 +30,20 @@ from scipy.optimize import least_squares
 
 from ..model import Effect, ModelParameters
 from ..model.effects import effect_class
-from .replay import Replayer, cycle_segments, whole_run_segment
+from .replay import STEPS_PER_SAMPLE, Replayer, cycle_segments, whole_run_segment
 from .runs import Run
 
 GRID_POINTS = {1: 25, 2: 9, 3: 5}    # grid points per parameter, by number of parameters
-STARTS = 1                          # best grid points refined
+STARTS = 3                          # best grid points refined
 
 
 @dataclass
 class Split:
     """How a run is divided into fitted windows and a held-out stretch.
 
-    fit: the windows of the fitted part; fit_whole: the fitted part replayed
-    in one piece, for the final polish of a fit; whole: the whole run in one
-    piece, scored from heldout_from_s (s) on.
+    fit: the fitted part scored over windows; fit_whole: the fitted part
+    scored as a whole, for the final polish of a fit; whole: the whole run in
+    one piece, scored from heldout_from_s (s) on.
     """
 
     fit: Replayer
@@ -49,14 +55,14 @@ class Split:
 
 
 def split_run(run: Run, fit_fraction: float = 0.6, cycles_per_window: int = 5,
-              steps_per_sample: int = 2) -> Split:
+              steps_per_sample: int = STEPS_PER_SAMPLE) -> Split:
     """Windows over the first fit_fraction of the cycles, the rest held out."""
     n_cycles = run.cycle_starts.size - 1
     boundary = min(max(2, round(fit_fraction * n_cycles)), n_cycles - 1)
-    windows = cycle_segments(run, cycles_per_window + 1, first=0, last=boundary, overlap=1)
-    fit = Replayer(run, windows, steps_per_sample, burn_in_cycles=1)
-    fit_whole = Replayer(run, [(float(run.cycle_starts[0]),
-                                float(run.cycle_starts[boundary]))], steps_per_sample)
+    fitted = [(float(run.cycle_starts[0]), float(run.cycle_starts[boundary]))]
+    windows = cycle_segments(run, cycles_per_window, first=0, last=boundary)
+    fit = Replayer(run, fitted, steps_per_sample, scored_windows=windows)
+    fit_whole = Replayer(run, fitted, steps_per_sample)
     whole = Replayer(run, whole_run_segment(run), steps_per_sample)
     return Split(fit, fit_whole, whole, float(run.cycle_starts[boundary]), boundary,
                  n_cycles - boundary)
@@ -174,8 +180,7 @@ def fit_effect(split: Split, params: ModelParameters, fixed: list[Effect], name:
     if progress:
         progress(f'{name}: grid of {len(candidates)} done, refining')
     # Refine the best few grid points on the windows, then polish each on the
-    # fitted part in one piece, which pins the parameters down more sharply;
-    # keep whichever ends lowest there.
+    # fitted part as a whole; keep whichever ends lowest there.
     best_z, best_cost = None, np.inf
     for index in np.argsort(costs)[:STARTS]:
         start = candidates[index]

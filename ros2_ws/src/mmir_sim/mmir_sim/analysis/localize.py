@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..model import layout as L
-from .replay import Replay, Replayer, cycle_segments
+from .replay import STEPS_PER_SAMPLE, Replay, Replayer, cycle_segments
 from .runs import Run
 
 MODULES = ('electronics', 'motor')
@@ -117,7 +117,8 @@ def _describe(s: StrokeResidual) -> str:
     return f'during {s.stroke} the {s.module} module {what} than the model predicts'
 
 
-def localize(run: Run, params, effects=(), steps_per_sample: int = 2) -> Localization:
+def localize(run: Run, params, effects=(),
+             steps_per_sample: int = STEPS_PER_SAMPLE) -> Localization:
     """Break down the residual of the model (params + effects) on a run."""
     # Two-cycle segments, restarted at rest at the first cycle's start, scored over the
     # second: the first lets the restart's transient die out. Each cycle is analysed in

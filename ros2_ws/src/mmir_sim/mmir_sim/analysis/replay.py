@@ -1,11 +1,12 @@
-"""Replay a run through the model: restarted from the measured state at gait cycles.
+"""Replay a run through the model over segments restarted from the measured state.
 
-A long simulation accumulates small speed differences into large position
-errors, so the tools compare the model with a run over segments, each one
-restarted from the measured poses at the start of a gait cycle (the crank at
-full extension, where the robot is momentarily at rest). One segment over the
-whole run gives the plain comparison; short segments of a few cycles give a
-well-behaved objective for fitting.
+A segment starts at a gait cycle start (the crank at full extension, where
+the robot is momentarily at rest) from the measured poses there. One segment
+over the whole run gives the plain comparison; segments of one or two cycles
+show where, in the gait, the model departs from the run. For fitting, a
+long segment is scored over windows of a few cycles, each relative to its
+value at the window's start, so that a window measures the motion within it
+and not the drift accumulated before it.
 """
 
 from __future__ import annotations
@@ -21,7 +22,8 @@ from ..model.slider_crank import extension
 from .runs import Run
 
 POSITION_HALF_WIDTH = 4    # samples either side of a restart used for its pose
-REFERENCE_SAMPLES = 9      # samples averaged for a scored segment's reference residual
+REFERENCE_SAMPLES = 9      # samples averaged for a scored window's reference residual
+STEPS_PER_SAMPLE = 4       # model steps per sample of a replay (1.25 ms at 200 Hz)
 
 
 @dataclass
@@ -112,15 +114,15 @@ class Replayer:
     """Replays one run over fixed segments, for any model parameters.
 
     segments: list of (start, stop) times (s); each segment restarts at start
-    (a cycle start) and covers the samples in [start, stop]. With
-    burn_in_cycles, residual_vector scores each segment only after its first
-    cycles, relative to the residual there: the restart's small errors (the
-    robot is not quite at rest, the measured pose is noisy) then cancel, and
-    what remains is how the model's motion departs from the run's.
+    (a cycle start) and covers the samples in [start, stop]. scored_windows:
+    the (start, stop) times (s) that residual_vector scores, each relative to
+    its residual where it starts (so that the restart's small errors, and the
+    drift before a window, cancel); by default the segments themselves.
     """
 
     def __init__(self, run: Run, segments: list[tuple[float, float]],
-                 steps_per_sample: int = 2, burn_in_cycles: int = 0):
+                 steps_per_sample: int = STEPS_PER_SAMPLE,
+                 scored_windows: list[tuple[float, float]] | None = None):
         self.run = run
         self.segments = segments
         self.steps_per_sample = steps_per_sample
@@ -128,17 +130,17 @@ class Replayer:
         self._dt = float(np.median(np.diff(traj.t)))
         self._cmd = (np.ascontiguousarray(traj.t), np.ascontiguousarray(traj.crank_hz),
                      np.ascontiguousarray(traj.theta_cmd))
-        self._ranges = [(int(np.searchsorted(traj.t, start)),
-                         int(np.searchsorted(traj.t, stop, side='right')))
-                        for start, stop in segments]
-        self._scored = []
-        for (start, stop), (_, hi) in zip(segments, self._ranges, strict=True):
-            later = run.cycle_starts[run.cycle_starts >= start]
-            first = later[min(burn_in_cycles, later.size - 1)] if later.size else start
-            self._scored.append((int(np.searchsorted(traj.t, min(first, stop))), hi))
+        self._ranges = [self._samples(start, stop) for start, stop in segments]
+        self._scored = [self._samples(start, stop)
+                        for start, stop in (scored_windows or segments)]
         self.covered = np.zeros(len(traj), dtype=bool)
         for lo, hi in self._ranges:
             self.covered[lo:hi] = True
+
+    def _samples(self, start: float, stop: float) -> tuple[int, int]:
+        """Index range of the samples in [start, stop]."""
+        t = self.run.trajectory.t
+        return int(np.searchsorted(t, start)), int(np.searchsorted(t, stop, side='right'))
 
     def replay(self, params: ModelParameters, effects=()) -> Replay:
         """The model with these parameters and effects over every segment."""
@@ -174,10 +176,10 @@ class Replayer:
         return residuals[self.covered].ravel()
 
     def residual_vector(self, params: ModelParameters, effects=()) -> np.ndarray:
-        """Measured minus model positions (m) over the scored samples, flattened.
+        """Measured minus model positions (m) over the scored windows, flattened.
 
-        Each segment's residuals are taken relative to their smoothed value
-        where its scoring starts.
+        Each window's residuals are taken relative to their mean over its
+        first REFERENCE_SAMPLES samples.
         """
         residuals = self.replay(params, effects).position_residuals(self.run)
         parts = []
