@@ -4,9 +4,9 @@
 
 Prints the figure for a single 10 s MMIR V2 run at 6 Hz on carpet and for a
 batch of 64 parameter variants (mass split and friction scale), each at the
-default step (1.25 ms) and at the fitting step (5 ms, one step per 200 Hz
-sample). Targets (issue 3): 1000x real time single, 20,000 simulated s per
-wall s for the batch.
+default step (1.25 ms, which the analysis tools use too) and at 5 ms (one
+step per 200 Hz sample). Targets (issue 3): 1000x real time single, 20,000
+simulated s per wall s for the batch.
 """
 
 import time
@@ -40,7 +40,7 @@ def main():
             variant.friction[:, :4] *= scale
             variants.append((variant, [create_effect('mass_split', front_fraction=front)]))
     print(f'model speed, one core, {DURATION_S:.0f} s runs of mmir_v2 on carpet at 6 Hz')
-    for steps, label in ((4, 'default step 1.25 ms'), (1, 'fitting step 5 ms')):
+    for steps, label in ((4, 'default step 1.25 ms'), (1, 'step 5 ms')):
         single = best_time(lambda n=steps: simulate(params, schedule, DURATION_S,
                                                     steps_per_sample=n))
         batch = best_time(lambda n=steps: [simulate(v, schedule, DURATION_S, effects=e,
