@@ -26,8 +26,8 @@ reverses) is redone as two steps split at the switching time: the longest
 sub-step after which no contact has changed mode. It is bracketed by sub-steps
 probed just either side of a linear interpolation of the switching quantity
 (sliding speed, or stick force against its limit), each probe that changes a
-mode giving a sharper estimate, until the bracket is 1 % of the step wide
-(usually two or three probes). The rest of the step is searched the same way
+mode giving a sharper estimate, until the bracket is about 1 % of the step
+wide (about three probes per event). The rest of the step is searched the same way
 for a further event, up to MAX_EVENTS per step. Without this, each event costs an O(h) velocity
 error that lasts the whole next sliding phase; with it the average velocity
 converges about quadratically in h.
