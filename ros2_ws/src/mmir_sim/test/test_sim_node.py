@@ -239,12 +239,17 @@ def test_cmd_vel_twist_stamped_with_sim_time(ros_run, ros_node):
     drive(ros_node, lambda: pub.publish(msg), 1.5)
     expected_hz = SpeedFrequencyMap(ModelParameters.load('mmir_v2', 'carpet')).frequency_for(0.05)
     assert rec.messages['gait_state'][-1].crank_hz == pytest.approx(expected_hz, rel=1e-3)
-    # Stamps are simulated time, from 0, the same as /clock.
-    clock = {m.clock.sec * 10**9 + m.clock.nanosec for m in rec.messages['/clock']}
+    # Stamps are simulated time, from 0, the same as /clock. The two topics arrive
+    # separately: wait for /clock to reach the last IMU stamp before comparing.
     imu = [m.header.stamp.sec * 10**9 + m.header.stamp.nanosec
-           for m in rec.messages['imu/data_raw']]
+           for m in rec.messages['imu/data_raw']][-50:]
+
+    def clock_stamps():
+        return {m.clock.sec * 10**9 + m.clock.nanosec for m in rec.messages['/clock']}
+
+    assert spin_until(ros_node, lambda: max(clock_stamps()) >= imu[-1], 5.0)
     assert imu[-1] < 60 * 10**9
-    assert set(imu[-50:]) <= clock
+    assert set(imu) <= clock_stamps()
     assert sim.stop() == 0
 
 
