@@ -228,10 +228,16 @@ if missing:
     sys.exit("error: not found in the ament index: " + ", ".join(missing))
 print("rclpy and mmir_msgs import; ament index has", ", ".join(wanted))
 # Compile the model kernel once (numba caches it beside its source), so that no
-# node or test started later spends its time limit compiling.
-from mmir_sim.model import CommandSchedule, ModelParameters, simulate
-simulate(ModelParameters.load("mmir_v2", "carpet"), CommandSchedule.constant(6.0), 0.05)
-print("model kernel compiled and cached")
+# node or test started later spends its time limit compiling: one build per size
+# (plain, with the crank motor, with slider play, with both).
+from mmir_sim.model import CommandSchedule, ModelParameters, create_effect, simulate
+for effects in ([], ["motor_torque_speed"], ["crank_backlash"],
+                ["motor_torque_speed", "crank_backlash"]):
+    built = [create_effect(name, **({"gap_m": 0.0005} if name == "crank_backlash" else {}))
+             for name in effects]
+    simulate(ModelParameters.load("mmir_v2", "carpet"), CommandSchedule.constant(6.0), 0.05,
+             effects=built)
+print("model kernel compiled and cached (4 sizes)")
 PY
     command -v ros2
   ' bash "$ENV_FILE" "$WS/src"
