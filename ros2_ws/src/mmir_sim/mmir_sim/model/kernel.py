@@ -22,15 +22,24 @@ the body that is stuck (if body 1 sticks, body 2 is placed from the
 constraint; otherwise body 1 is), so a stuck module does not move at all.
 
 Events. A step in which a contact changes mode (sticks, breaks free, or
-reverses) is redone as two steps split at the switching time: the longest
-sub-step after which no contact has changed mode. It is bracketed by sub-steps
-probed just either side of a linear interpolation of the switching quantity
-(sliding speed, or stick force against its limit), each probe that changes a
-mode giving a sharper estimate, until the bracket is about 1 % of the step
-wide (about three probes per event). The rest of the step is searched the same way
-for a further event, up to MAX_EVENTS per step. Without this, each event costs an O(h) velocity
-error that lasts the whole next sliding phase; with it the average velocity
-converges about quadratically in h.
+reverses) is redone as sub-steps split at the switching times. Each
+switching time is first estimated by linear interpolation of the switching
+quantity (sliding speed, or stick force against its limit) between the
+step's start and the end the step would reach with that contact in its old
+mode, then bracketed by sub-steps probed just either side of the estimate,
+each probe that changes a mode giving a sharper estimate, until the bracket
+is about 1 % of the step wide (with the re-stepped rest, about four extra
+sub-steps per event). The rest of the step is searched the same way for the
+next event, up to
+MAX_SUBSTEPS sub-steps per step. A change within EVENT_MARGIN of a
+sub-step's start (the event it was just split at) is settled: it is not
+located again, and the other contacts' switching times are estimated with it
+in its new mode, since it alters their motion from the start (on anodized
+aluminium both modules reverse within one step; without this the second
+reversal was missed and the speed at the default step was 13 % off).
+Without event location each event costs an O(h) velocity error that lasts the
+whole next sliding phase; with it the average velocity converges about
+quadratically in h.
 """
 
 import math
@@ -58,8 +67,8 @@ N_STATE = 31
 
 STOP_FORCE = 1e6  # N: force bound of the slider's end stops, far above any real force
 
-EVENT_MARGIN = 0.02   # events closer than this fraction to a step end are not split
-MAX_EVENTS = 3        # events located within one step
+EVENT_MARGIN = 0.02   # events nearer a sub-step's end than this fraction of h are not split
+MAX_SUBSTEPS = 4      # a step is split into at most this many sub-steps
 EVENT_TOLERANCE = 0.005  # an event is located to within this fraction of the step, each way
 EVENT_PROBES = 6      # sub-steps tried at most to locate one event
 
@@ -112,25 +121,31 @@ def _servo_target(p, command):
 
 @njit(cache=True)
 def _scratch(n, m):
-    """Scratch arrays of one simulation, in the order _step unpacks them."""
+    """Scratch arrays of one simulation, in the order _step unpacks them.
+
+    The last two are the per-contact switching estimates and reference modes
+    (_step), the first of which _march reads.
+    """
     return (np.zeros((6, n)), np.zeros(6), np.empty((n, n)), np.empty(n),
             np.zeros((m, n)), np.zeros(m), np.zeros(m), np.zeros(m),
             np.zeros(m), np.zeros(n), np.zeros(m), np.zeros(m), make_workspace(n, m),
-            np.empty(m), np.empty(m), np.empty(n), np.zeros(m), np.zeros(m))
+            np.empty(m), np.empty(m), np.empty(n), np.zeros(m), np.zeros(m), np.ones(m),
+            np.zeros(m, np.int8))
 
 
 @compiled
 def _step(p, fr, cmd_t, cmd_hz, cmd_theta, hints, t, h, s, modes, s_new, modes_new, scratch,
-          n, m):
+          n, m, settle_s):
     """Advance state s (modes) over [t, t + h] into s_new (modes_new).
 
     n velocities, m contacts (the sizes of the scratch arrays).
 
-    Returns (active sets tried, estimated fraction of the step at which the
-    first mode change happened, 1.0 when no contact changed mode).
+    Returns the number of active sets tried, and leaves in the scratch array
+    ``switch`` the estimated fraction of the step at which each contact
+    changed mode (1.0 for those that did not).
     """
     (T, c, H, g, A, d, Fp, Fn, visc, u, eta, w, work, w_old, eta_old, u_old, stiff,
-     defl) = scratch
+     defl, switch, reference) = scratch
     motor = p[L.MOTOR_STALL_TORQUE] > 0.0
     i_psi = 3 if motor else -1
     i_gap = n - 1 if m > L.N_CONTACTS else -1
@@ -248,15 +263,24 @@ def _step(p, fr, cmd_t, cmd_hz, cmd_theta, hints, t, h, s, modes, s_new, modes_n
     if resolve:
         tries += solve(modes_new, Fp, Fn, visc, stiff, defl, h, n, m, u, eta, w, work)
 
-    # Where in the step did the first contact change mode?
-    fraction = 1.0
-    changed = False
+    # Where in the step did each contact change mode? Interpolated between the start
+    # and the end the step would reach with the contact in its old mode. Contacts that
+    # changed within settle_s of the start change the others' motion from the start, so
+    # the others are estimated once more with those in their new modes.
+    again = False
     for j in range(m):
-        changed = changed or modes_new[j] != modes[j]
-    if changed:
-        try_active_set(modes, Fp, Fn, visc, stiff, defl, h, n, m, u_old, eta_old, w_old, work)
+        switch[j] = 1.0
+        reference[j] = modes[j]
+        again = again or modes_new[j] != modes[j]
+    for attempt in range(2):
+        if not again:
+            break
+        try_active_set(reference, Fp, Fn, visc, stiff, defl, h, n, m, u_old, eta_old, w_old,
+                       work)
+        settled = False
+        open_ = False
         for j in range(m):
-            if modes_new[j] == modes[j]:
+            if modes_new[j] == modes[j] or reference[j] != modes[j]:
                 continue
             if modes[j] == L.STICK:
                 start = -s[FORCE + j] * h
@@ -266,7 +290,13 @@ def _step(p, fr, cmd_t, cmd_hz, cmd_theta, hints, t, h, s, modes, s_new, modes_n
             else:
                 span = s[SPEED + j] - w_old[j]
                 f = s[SPEED + j] / span if span != 0.0 else 1.0
-            fraction = min(fraction, max(f, 0.0))
+            switch[j] = min(max(f, 0.0), 1.0)
+            if switch[j] * h <= settle_s:
+                reference[j] = modes_new[j]
+                settled = True
+            else:
+                open_ = True
+        again = settled and open_ and attempt == 0
 
     for i in range(6):
         acc = c[i]
@@ -316,7 +346,7 @@ def _step(p, fr, cmd_t, cmd_hz, cmd_theta, hints, t, h, s, modes, s_new, modes_n
         s_new[POSE + 0] = s_new[POSE + 3] + ext * math.cos(s_new[POSE + 5])
         s_new[POSE + 1] = s_new[POSE + 4] + ext * math.sin(s_new[POSE + 5])
     s_new[THETA] = theta1
-    return tries, fraction
+    return tries
 
 
 def initial_state(pose0, psi0, theta0, crank_rate0):
@@ -367,7 +397,7 @@ def _sized_integrator(n, m):
         modes_out[0] = modes0
         max_tries = _march(p, fr, cmd_t, cmd_hz, cmd_theta, h, n_sub, t0, n, m, states,
                            modes_out, _scratch(n, m), np.zeros((4, N_STATE)),
-                           np.zeros((3, L.MAX_CONTACTS), np.int8), np.zeros(2, np.int64))
+                           np.zeros((4, L.MAX_CONTACTS), np.int8), np.zeros(2, np.int64))
         return states, modes_out, max_tries
     return integrate_sized
 
@@ -376,6 +406,16 @@ def _sized_integrator(n, m):
 # backlash; contacts: the four friction components, plus the play's end stops.
 _SIZED_INTEGRATORS = {(n, m): _sized_integrator(n, m)
                       for n, m in ((3, 4), (4, 4), (4, 5), (5, 5))}
+
+
+@njit(cache=True, inline="always")
+def _next_change(modes, modes_new, switch, settled, m):
+    """Earliest estimated mode change (fraction of the step) of the contacts not settled."""
+    fraction = 1.0
+    for j in range(m):
+        if modes_new[j] != modes[j] and not settled[j]:
+            fraction = min(fraction, switch[j])
+    return fraction
 
 
 @njit(cache=True, inline="always")
@@ -392,7 +432,7 @@ def _march(p, fr, cmd_t, cmd_hz, cmd_theta, h, n_sub, t0, n, m, states, modes_ou
 
     n velocities and m contacts, compiled as constants (see _sized_integrator).
 
-    state_buffers (4 x N_STATE) and mode_buffers (3 x MAX_CONTACTS) are
+    state_buffers (4 x N_STATE) and mode_buffers (4 x MAX_CONTACTS) are
     scratch rows; returns the largest number of active sets a step needed.
     """
     n = literally(n)
@@ -406,39 +446,47 @@ def _march(p, fr, cmd_t, cmd_hz, cmd_theta, h, n_sub, t0, n, m, states, modes_ou
     _copy(modes_out[0], modes)
     modes_mid = mode_buffers[1]
     modes_new = mode_buffers[2]
+    settled = mode_buffers[3]
+    switch = scratch[-2]    # the step's switching estimates (see _scratch)
     steps_done = 0
     max_tries = 0
     for k in range(1, states.shape[0]):
         for _ in range(n_sub):
             t = t0 + steps_done * h
             remaining = h
-            for _event in range(MAX_EVENTS):
-                tries, fraction = _step(p, fr, cmd_t, cmd_hz, cmd_theta, hints, t, remaining,
-                                        s, modes, s_new, modes_new, scratch, n, m)
+            for substep in range(MAX_SUBSTEPS):
+                tries = _step(p, fr, cmd_t, cmd_hz, cmd_theta, hints, t, remaining,
+                              s, modes, s_new, modes_new, scratch, n, m, EVENT_MARGIN * h)
                 max_tries = max(max_tries, tries)
-                if fraction >= 1.0 - EVENT_MARGIN:
+                # A change too near the start to split off (the event this step was
+                # just split at, or one at a step's start) is settled: look past it.
+                for j in range(m):
+                    settled[j] = (modes_new[j] != modes[j]
+                                  and switch[j] * remaining <= EVENT_MARGIN * h)
+                fraction = _next_change(modes, modes_new, switch, settled, m)
+                if fraction >= 1.0 - EVENT_MARGIN or substep == MAX_SUBSTEPS - 1:
                     break
                 # Locate the event: bracket it between the longest sub-step known to
-                # leave every contact in its old mode (lo) and the shortest known to
-                # change one (hi), probing just either side of the interpolated estimate.
+                # leave every other contact in its old mode (lo) and the shortest known
+                # to change one (hi), probing just either side of the estimate.
                 lo = 0.0
                 hi = 1.0
                 target = fraction - EVENT_TOLERANCE
                 for _ in range(EVENT_PROBES):
                     alpha = min(max(target, lo + 0.1 * (hi - lo)), hi - 0.1 * (hi - lo))
-                    _, estimate = _step(p, fr, cmd_t, cmd_hz, cmd_theta, hints, t,
-                                        alpha * remaining, s, modes, s_mid, modes_mid, scratch,
-                                        n, m)
+                    _step(p, fr, cmd_t, cmd_hz, cmd_theta, hints, t, alpha * remaining,
+                          s, modes, s_mid, modes_mid, scratch, n, m, EVENT_MARGIN * h)
                     same = True
                     for j in range(m):
-                        same = same and modes_mid[j] == modes[j]
+                        same = same and (settled[j] or modes_mid[j] == modes[j])
                     if same:
                         lo = alpha
                         _copy(s_mid, s_lo)
                         target = alpha + 2.0 * EVENT_TOLERANCE
                     else:
                         hi = alpha
-                        target = alpha * estimate - EVENT_TOLERANCE
+                        target = alpha * _next_change(modes, modes_mid, switch, settled,
+                                                      m) - EVENT_TOLERANCE
                     if hi - lo <= 2.5 * EVENT_TOLERANCE:
                         break
                 if lo < EVENT_MARGIN:
