@@ -5,6 +5,7 @@ import math
 import numpy as np
 import pytest
 
+from mmir_description.params import surface_names
 from mmir_sim import paper_check
 from mmir_sim.model import (
     CommandSchedule,
@@ -100,8 +101,9 @@ def test_peak_speeds_and_slip_on_carpet():
     assert slow['peak_speed_m_s'] == pytest.approx(crank_peak, rel=0.02)
 
 
-@pytest.mark.parametrize('surface', ['carpet', 'floor_tiles', 'concrete_brick'])
+@pytest.mark.parametrize('surface', surface_names())
 def test_halving_the_step_changes_speed_under_half_a_percent(surface):
+    # Anodized aluminium is the hard case: both modules reverse within one step.
     params = ModelParameters.load('mmir_v2', surface)
     default = paper_check.forward_speed(params, 6.0, 6.0, steps_per_sample=4)
     halved = paper_check.forward_speed(params, 6.0, 6.0, steps_per_sample=8)
