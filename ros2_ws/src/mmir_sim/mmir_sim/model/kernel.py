@@ -28,15 +28,15 @@ quantity (sliding speed, or stick force against its limit) between the
 step's start and the end the step would reach with that contact in its old
 mode, then bracketed by sub-steps probed just either side of the estimate,
 each probe that changes a mode giving a sharper estimate, until the bracket
-is about 1 % of the step wide (with the re-stepped rest, about four extra
-sub-steps per event). The rest of the step is searched the same way for the
-next event, up to
-MAX_SUBSTEPS sub-steps per step. A change within EVENT_MARGIN of a
-sub-step's start (the event it was just split at) is settled: it is not
-located again, and the other contacts' switching times are estimated with it
-in its new mode, since it alters their motion from the start (on anodized
-aluminium both modules reverse within one step; without this the second
-reversal was missed and the speed at the default step was 13 % off).
+is about 1 % of the step wide. The step goes on from the bracket's start,
+and the rest is searched the same way for a further event, up to
+MAX_SUBSTEPS sub-steps. The contacts the located event changes are settled
+in that rest if they change within EVENT_MARGIN of its start, as they should:
+they are not located again, and the other contacts' switching times are
+estimated with them in their new modes, since they alter the others' motion
+from the start. (On anodized aluminium both modules reverse within one step
+of each other; estimated with the first still in its old mode, the second
+reversal was missed and the speed at the default step was 13 % off.)
 Without event location each event costs an O(h) velocity error that lasts the
 whole next sliding phase; with it the average velocity converges about
 quadratically in h.
@@ -135,14 +135,16 @@ def _scratch(n, m):
 
 @compiled
 def _step(p, fr, cmd_t, cmd_hz, cmd_theta, hints, t, h, s, modes, s_new, modes_new, scratch,
-          n, m, settle_s):
+          n, m, settled, confirm_s):
     """Advance state s (modes) over [t, t + h] into s_new (modes_new).
 
-    n velocities, m contacts (the sizes of the scratch arrays).
+    n velocities, m contacts (the sizes of the scratch arrays); settled flags
+    the contacts whose mode change at the start of this step is already
+    located (see below for confirm_s, in s).
 
     Returns the number of active sets tried, and leaves in the scratch array
-    ``switch`` the estimated fraction of the step at which each contact
-    changed mode (1.0 for those that did not).
+    ``switch`` the estimated fraction of the step at which each contact not
+    settled changed mode (1.0 for the others).
     """
     (T, c, H, g, A, d, Fp, Fn, visc, u, eta, w, work, w_old, eta_old, u_old, stiff,
      defl, switch, reference) = scratch
@@ -264,21 +266,21 @@ def _step(p, fr, cmd_t, cmd_hz, cmd_theta, hints, t, h, s, modes, s_new, modes_n
         tries += solve(modes_new, Fp, Fn, visc, stiff, defl, h, n, m, u, eta, w, work)
 
     # Where in the step did each contact change mode? Interpolated between the start
-    # and the end the step would reach with the contact in its old mode. Contacts that
-    # changed within settle_s of the start change the others' motion from the start, so
-    # the others are estimated once more with those in their new modes.
-    again = False
+    # and the end the step would reach with the contact in its old mode. With confirm_s
+    # > 0, a settled contact (a candidate from _march) stays settled only if it changed
+    # within confirm_s of the start; the others are then estimated once more with the
+    # settled ones in their new modes, since those alter their motion from the start.
     for j in range(m):
-        switch[j] = 1.0
         reference[j] = modes[j]
-        again = again or modes_new[j] != modes[j]
     for attempt in range(2):
-        if not again:
+        changed = False
+        for j in range(m):
+            switch[j] = 1.0
+            changed = changed or (modes_new[j] != modes[j] and reference[j] == modes[j])
+        if not changed:
             break
         try_active_set(reference, Fp, Fn, visc, stiff, defl, h, n, m, u_old, eta_old, w_old,
                        work)
-        settled = False
-        open_ = False
         for j in range(m):
             if modes_new[j] == modes[j] or reference[j] != modes[j]:
                 continue
@@ -291,12 +293,17 @@ def _step(p, fr, cmd_t, cmd_hz, cmd_theta, hints, t, h, s, modes, s_new, modes_n
                 span = s[SPEED + j] - w_old[j]
                 f = s[SPEED + j] / span if span != 0.0 else 1.0
             switch[j] = min(max(f, 0.0), 1.0)
-            if switch[j] * h <= settle_s:
+        if attempt == 1:
+            break
+        again = False
+        for j in range(m):
+            if settled[j] and confirm_s > 0.0:
+                settled[j] = modes_new[j] != modes[j] and switch[j] * h <= confirm_s
+            if settled[j] and modes_new[j] != modes[j]:
                 reference[j] = modes_new[j]
-                settled = True
-            else:
-                open_ = True
-        again = settled and open_ and attempt == 0
+                again = True
+        if not again:
+            break
 
     for i in range(6):
         acc = c[i]
@@ -397,7 +404,7 @@ def _sized_integrator(n, m):
         modes_out[0] = modes0
         max_tries = _march(p, fr, cmd_t, cmd_hz, cmd_theta, h, n_sub, t0, n, m, states,
                            modes_out, _scratch(n, m), np.zeros((4, N_STATE)),
-                           np.zeros((4, L.MAX_CONTACTS), np.int8), np.zeros(2, np.int64))
+                           np.zeros((6, L.MAX_CONTACTS), np.int8), np.zeros(2, np.int64))
         return states, modes_out, max_tries
     return integrate_sized
 
@@ -432,7 +439,7 @@ def _march(p, fr, cmd_t, cmd_hz, cmd_theta, h, n_sub, t0, n, m, states, modes_ou
 
     n velocities and m contacts, compiled as constants (see _sized_integrator).
 
-    state_buffers (4 x N_STATE) and mode_buffers (4 x MAX_CONTACTS) are
+    state_buffers (4 x N_STATE) and mode_buffers (6 x MAX_CONTACTS) are
     scratch rows; returns the largest number of active sets a step needed.
     """
     n = literally(n)
@@ -446,7 +453,9 @@ def _march(p, fr, cmd_t, cmd_hz, cmd_theta, h, n_sub, t0, n, m, states, modes_ou
     _copy(modes_out[0], modes)
     modes_mid = mode_buffers[1]
     modes_new = mode_buffers[2]
-    settled = mode_buffers[3]
+    modes_lo = mode_buffers[3]
+    modes_hi = mode_buffers[4]
+    settled = mode_buffers[5]
     switch = scratch[-2]    # the step's switching estimates (see _scratch)
     steps_done = 0
     max_tries = 0
@@ -454,44 +463,51 @@ def _march(p, fr, cmd_t, cmd_hz, cmd_theta, h, n_sub, t0, n, m, states, modes_ou
         for _ in range(n_sub):
             t = t0 + steps_done * h
             remaining = h
+            for j in range(m):
+                settled[j] = False
             for substep in range(MAX_SUBSTEPS):
                 tries = _step(p, fr, cmd_t, cmd_hz, cmd_theta, hints, t, remaining,
-                              s, modes, s_new, modes_new, scratch, n, m, EVENT_MARGIN * h)
+                              s, modes, s_new, modes_new, scratch, n, m, settled,
+                              EVENT_MARGIN * h)
                 max_tries = max(max_tries, tries)
-                # A change too near the start to split off (the event this step was
-                # just split at, or one at a step's start) is settled: look past it.
-                for j in range(m):
-                    settled[j] = (modes_new[j] != modes[j]
-                                  and switch[j] * remaining <= EVENT_MARGIN * h)
                 fraction = _next_change(modes, modes_new, switch, settled, m)
                 if fraction >= 1.0 - EVENT_MARGIN or substep == MAX_SUBSTEPS - 1:
                     break
                 # Locate the event: bracket it between the longest sub-step known to
-                # leave every other contact in its old mode (lo) and the shortest known
-                # to change one (hi), probing just either side of the estimate.
+                # leave every contact not settled in its old mode (lo) and the shortest
+                # known to change one (hi), probing just either side of the estimate.
                 lo = 0.0
                 hi = 1.0
+                _copy(modes_new, modes_hi)
                 target = fraction - EVENT_TOLERANCE
                 for _ in range(EVENT_PROBES):
                     alpha = min(max(target, lo + 0.1 * (hi - lo)), hi - 0.1 * (hi - lo))
                     _step(p, fr, cmd_t, cmd_hz, cmd_theta, hints, t, alpha * remaining,
-                          s, modes, s_mid, modes_mid, scratch, n, m, EVENT_MARGIN * h)
+                          s, modes, s_mid, modes_mid, scratch, n, m, settled, 0.0)
                     same = True
                     for j in range(m):
                         same = same and (settled[j] or modes_mid[j] == modes[j])
                     if same:
                         lo = alpha
                         _copy(s_mid, s_lo)
+                        _copy(modes_mid, modes_lo)
                         target = alpha + 2.0 * EVENT_TOLERANCE
                     else:
                         hi = alpha
+                        _copy(modes_mid, modes_hi)
                         target = alpha * _next_change(modes, modes_mid, switch, settled,
                                                       m) - EVENT_TOLERANCE
                     if hi - lo <= 2.5 * EVENT_TOLERANCE:
                         break
                 if lo < EVENT_MARGIN:
                     break
+                # Go on from just before the event and search the rest for a further one;
+                # the contacts the event changes are candidates to be settled (_step
+                # keeps them settled if they change at the rest's start).
+                for j in range(m):
+                    settled[j] = settled[j] or modes_hi[j] != modes[j]
                 _copy(s_lo, s)
+                _copy(modes_lo, modes)
                 t += lo * remaining
                 remaining -= lo * remaining
             _copy(s_new, s)
