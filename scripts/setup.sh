@@ -231,12 +231,11 @@ print("rclpy and mmir_msgs import; ament index has", ", ".join(wanted))
 # node or test started later spends its time limit compiling: one build per size
 # (plain, with the crank motor, with slider play, with both).
 from mmir_sim.model import CommandSchedule, ModelParameters, create_effect, simulate
-for effects in ([], ["motor_torque_speed"], ["crank_backlash"],
-                ["motor_torque_speed", "crank_backlash"]):
-    built = [create_effect(name, **({"gap_m": 0.0005} if name == "crank_backlash" else {}))
-             for name in effects]
+motor = create_effect("motor_torque_speed")
+play = create_effect("crank_backlash", gap_m=0.0005)
+for effects in ([], [motor], [play], [motor, play]):
     simulate(ModelParameters.load("mmir_v2", "carpet"), CommandSchedule.constant(6.0), 0.05,
-             effects=built)
+             effects=effects)
 print("model kernel compiled and cached (4 sizes)")
 PY
     command -v ros2

@@ -119,6 +119,37 @@ def _servo_target(p, command):
     return gain * command + p[L.THETA_OFFSET]
 
 
+@njit(cache=True, inline="always")
+def _estimate_switches(s, modes, modes_new, reference, Fp, Fn, visc, stiff, defl, h, n, m,
+                       u_old, eta_old, w_old, work, switch):
+    """Fill switch with the fraction of the step at which each contact changed mode.
+
+    Estimated for the contacts that changed and are in their old mode in
+    reference (the modes the others are held in); 1.0 for the rest. Returns
+    whether any contact was estimated.
+    """
+    changed = False
+    for j in range(m):
+        switch[j] = 1.0
+        changed = changed or (modes_new[j] != modes[j] and reference[j] == modes[j])
+    if not changed:
+        return False
+    try_active_set(reference, Fp, Fn, visc, stiff, defl, h, n, m, u_old, eta_old, w_old, work)
+    for j in range(m):
+        if modes_new[j] == modes[j] or reference[j] != modes[j]:
+            continue
+        if modes[j] == L.STICK:
+            start = -s[FORCE + j] * h
+            bound = h * Fp[j] if eta_old[j] > h * Fp[j] else -h * Fn[j]
+            span = eta_old[j] - start
+            f = (bound - start) / span if span != 0.0 else 1.0
+        else:
+            span = s[SPEED + j] - w_old[j]
+            f = s[SPEED + j] / span if span != 0.0 else 1.0
+        switch[j] = min(max(f, 0.0), 1.0)
+    return True
+
+
 @njit(cache=True)
 def _scratch(n, m):
     """Scratch arrays of one simulation, in the order _step unpacks them.
@@ -272,29 +303,8 @@ def _step(p, fr, cmd_t, cmd_hz, cmd_theta, hints, t, h, s, modes, s_new, modes_n
     # settled ones in their new modes, since those alter their motion from the start.
     for j in range(m):
         reference[j] = modes[j]
-    for attempt in range(2):
-        changed = False
-        for j in range(m):
-            switch[j] = 1.0
-            changed = changed or (modes_new[j] != modes[j] and reference[j] == modes[j])
-        if not changed:
-            break
-        try_active_set(reference, Fp, Fn, visc, stiff, defl, h, n, m, u_old, eta_old, w_old,
-                       work)
-        for j in range(m):
-            if modes_new[j] == modes[j] or reference[j] != modes[j]:
-                continue
-            if modes[j] == L.STICK:
-                start = -s[FORCE + j] * h
-                bound = h * Fp[j] if eta_old[j] > h * Fp[j] else -h * Fn[j]
-                span = eta_old[j] - start
-                f = (bound - start) / span if span != 0.0 else 1.0
-            else:
-                span = s[SPEED + j] - w_old[j]
-                f = s[SPEED + j] / span if span != 0.0 else 1.0
-            switch[j] = min(max(f, 0.0), 1.0)
-        if attempt == 1:
-            break
+    if _estimate_switches(s, modes, modes_new, reference, Fp, Fn, visc, stiff, defl, h, n, m,
+                          u_old, eta_old, w_old, work, switch):
         again = False
         for j in range(m):
             if settled[j] and confirm_s > 0.0:
@@ -302,8 +312,9 @@ def _step(p, fr, cmd_t, cmd_hz, cmd_theta, hints, t, h, s, modes, s_new, modes_n
             if settled[j] and modes_new[j] != modes[j]:
                 reference[j] = modes_new[j]
                 again = True
-        if not again:
-            break
+        if again:
+            _estimate_switches(s, modes, modes_new, reference, Fp, Fn, visc, stiff, defl, h,
+                               n, m, u_old, eta_old, w_old, work, switch)
 
     for i in range(6):
         acc = c[i]
