@@ -110,6 +110,21 @@ def test_halving_the_step_changes_speed_under_half_a_percent(surface):
     assert abs(halved - default) < 0.005 * abs(halved)
 
 
+def test_work_counts_steps_events_and_probes():
+    params = ModelParameters.load('mmir_v2', 'carpet')
+    resting = simulate(params, CommandSchedule.constant(0.0), 1.0).work
+    assert (resting.steps, resting.event_substeps, resting.probes) == (800, 0, 0)
+    assert resting.active_sets == 800 and resting.most_active_sets == 1
+    crawling = simulate(params, CommandSchedule.constant(6.0), 2.0).work
+    assert crawling.steps == 1600
+    # Every stick-slip change the gait makes is located: some steps are split, each
+    # split only after probing, and every (sub-)step solves at least one active set.
+    assert crawling.event_substeps > 12
+    assert crawling.probes >= crawling.event_substeps
+    assert crawling.step_calls == 1600 + crawling.event_substeps + crawling.probes
+    assert crawling.active_sets >= crawling.step_calls
+
+
 def test_stuck_module_does_not_creep():
     params = ModelParameters.load('mmir_v2', 'carpet')
     run = simulate(params, CommandSchedule.constant(2.0), 3.0, sample_hz=1000.0,

@@ -13,7 +13,7 @@ from .gait_map import SpeedFrequencyMap
 from .imu import imu_signals
 from .metrics import average_forward_velocity, peak_module_speed
 from .parameters import STANDARD_GRAVITY, ModelParameters
-from .simulate import Simulation, apply_effects, simulate
+from .simulate import Simulation, StepWork, apply_effects, simulate
 from .stepper import ModelSample, ModelStepper
 from .trajectory import (
                          ImuSeries,
@@ -36,6 +36,7 @@ __all__ = [
                          'ModelStepper',
                          'Simulation',
                          'SpeedFrequencyMap',
+                         'StepWork',
                          'Trajectory',
                          'TrajectoryError',
                          'apply_effects',

@@ -72,6 +72,14 @@ MAX_SUBSTEPS = 4      # a step is split into at most this many sub-steps
 EVENT_TOLERANCE = 0.005  # an event is located to within this fraction of the step, each way
 EVENT_PROBES = 6      # sub-steps tried at most to locate one event
 
+# Layout of the work counts of a run (integrate's third result).
+WORK_STEPS = 0           # steps of h taken
+WORK_EVENT_SUBSTEPS = 1  # extra sub-steps of steps split at events
+WORK_PROBES = 2          # sub-steps tried to locate events
+WORK_ACTIVE_SETS = 3     # active sets tried by the contact solver, in all of these
+WORK_MOST_SETS = 4       # most active sets one step or sub-step needed
+N_WORK = 5
+
 
 @njit(cache=True, inline="always")
 def _interpolate(times, values, t, hint):
@@ -390,8 +398,8 @@ def integrate(p, fr, cmd_t, cmd_hz, cmd_theta, h, n_out, n_sub, state0, modes0, 
     the contact modes (MAX_CONTACTS values, all STICK for a start from rest).
 
     Returns the sampled states (n_out x N_STATE, the first being state0), the
-    contact modes (n_out x MAX_CONTACTS) and the largest number of active sets a
-    step needed.
+    contact modes (n_out x MAX_CONTACTS) and the run's work counts (N_WORK
+    integers, the WORK_* layout above).
     """
     backlash = int(p[L.BACKLASH_GAP] > 0.0)
     n = 3 + int(p[L.MOTOR_STALL_TORQUE] > 0.0) + backlash
@@ -413,10 +421,11 @@ def _sized_integrator(n, m):
         modes_out = np.zeros((n_out, L.MAX_CONTACTS), np.int8)
         states[0] = state0
         modes_out[0] = modes0
-        max_tries = _march(p, fr, cmd_t, cmd_hz, cmd_theta, h, n_sub, t0, n, m, states,
-                           modes_out, _scratch(n, m), np.zeros((4, N_STATE)),
-                           np.zeros((6, L.MAX_CONTACTS), np.int8), np.zeros(2, np.int64))
-        return states, modes_out, max_tries
+        work = np.zeros(N_WORK, np.int64)
+        _march(p, fr, cmd_t, cmd_hz, cmd_theta, h, n_sub, t0, n, m, states, modes_out,
+               _scratch(n, m), np.zeros((4, N_STATE)), np.zeros((6, L.MAX_CONTACTS), np.int8),
+               np.zeros(2, np.int64), work)
+        return states, modes_out, work
     return integrate_sized
 
 
@@ -445,13 +454,13 @@ def _copy(source, target):
 
 @compiled
 def _march(p, fr, cmd_t, cmd_hz, cmd_theta, h, n_sub, t0, n, m, states, modes_out, scratch,
-           state_buffers, mode_buffers, hints):
+           state_buffers, mode_buffers, hints, work):
     """Fill states[1:] and modes_out[1:] from their first rows (see integrate).
 
     n velocities and m contacts, compiled as constants (see _sized_integrator).
 
     state_buffers (4 x N_STATE) and mode_buffers (6 x MAX_CONTACTS) are
-    scratch rows; returns the largest number of active sets a step needed.
+    scratch rows; work (N_WORK zeros) receives the run's work counts.
     """
     n = literally(n)
     m = literally(m)
@@ -469,7 +478,6 @@ def _march(p, fr, cmd_t, cmd_hz, cmd_theta, h, n_sub, t0, n, m, states, modes_ou
     settled = mode_buffers[5]
     switch = scratch[-2]    # the step's switching estimates (see _scratch)
     steps_done = 0
-    max_tries = 0
     for k in range(1, states.shape[0]):
         for _ in range(n_sub):
             t = t0 + steps_done * h
@@ -480,7 +488,10 @@ def _march(p, fr, cmd_t, cmd_hz, cmd_theta, h, n_sub, t0, n, m, states, modes_ou
                 tries = _step(p, fr, cmd_t, cmd_hz, cmd_theta, hints, t, remaining,
                               s, modes, s_new, modes_new, scratch, n, m, settled,
                               EVENT_MARGIN * h)
-                max_tries = max(max_tries, tries)
+                if substep > 0:
+                    work[WORK_EVENT_SUBSTEPS] += 1
+                work[WORK_ACTIVE_SETS] += tries
+                work[WORK_MOST_SETS] = max(work[WORK_MOST_SETS], tries)
                 fraction = _next_change(modes, modes_new, switch, settled, m)
                 if fraction >= 1.0 - EVENT_MARGIN or substep == MAX_SUBSTEPS - 1:
                     break
@@ -493,8 +504,12 @@ def _march(p, fr, cmd_t, cmd_hz, cmd_theta, h, n_sub, t0, n, m, states, modes_ou
                 target = fraction - EVENT_TOLERANCE
                 for _ in range(EVENT_PROBES):
                     alpha = min(max(target, lo + 0.1 * (hi - lo)), hi - 0.1 * (hi - lo))
-                    _step(p, fr, cmd_t, cmd_hz, cmd_theta, hints, t, alpha * remaining,
-                          s, modes, s_mid, modes_mid, scratch, n, m, settled, 0.0)
+                    tries = _step(p, fr, cmd_t, cmd_hz, cmd_theta, hints, t,
+                                  alpha * remaining, s, modes, s_mid, modes_mid, scratch, n,
+                                  m, settled, 0.0)
+                    work[WORK_PROBES] += 1
+                    work[WORK_ACTIVE_SETS] += tries
+                    work[WORK_MOST_SETS] = max(work[WORK_MOST_SETS], tries)
                     same = True
                     for j in range(m):
                         same = same and (settled[j] or modes_mid[j] == modes[j])
@@ -526,4 +541,4 @@ def _march(p, fr, cmd_t, cmd_hz, cmd_theta, h, n_sub, t0, n, m, states, modes_ou
             steps_done += 1
         _copy(s, states[k])
         _copy(modes, modes_out[k])
-    return max_tries
+    work[WORK_STEPS] = steps_done

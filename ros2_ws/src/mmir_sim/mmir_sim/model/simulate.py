@@ -19,6 +19,35 @@ DEFAULT_SAMPLE_HZ = 200.0
 DEFAULT_STEPS_PER_SAMPLE = 4     # 1.25 ms steps at 200 Hz; see docs/model.md
 
 
+@dataclass(frozen=True)
+class StepWork:
+    """How much stepping a run took (kernel.WORK_* counts).
+
+    steps of h; event_substeps: the extra sub-steps of steps split at
+    events; probes: the sub-steps tried to locate those events;
+    active_sets: the contact solver's active sets tried in all of them;
+    most_active_sets: the most that one (sub-)step needed.
+    """
+
+    steps: int
+    event_substeps: int
+    probes: int
+    active_sets: int
+    most_active_sets: int
+
+    @classmethod
+    def from_counts(cls, counts: np.ndarray) -> StepWork:
+        """From the kernel's work counts."""
+        return cls(*(int(counts[i]) for i in (kernel.WORK_STEPS, kernel.WORK_EVENT_SUBSTEPS,
+                                              kernel.WORK_PROBES, kernel.WORK_ACTIVE_SETS,
+                                              kernel.WORK_MOST_SETS)))
+
+    @property
+    def step_calls(self) -> int:
+        """Times the step function ran: steps, event sub-steps and probes."""
+        return self.steps + self.event_substeps + self.probes
+
+
 @dataclass
 class Simulation:
     """A simulated run sampled at times t (s).
@@ -27,7 +56,8 @@ class Simulation:
     same bodies' velocities (m/s, rad/s); crank_angle (rad, 0 = full
     extension); crank_rate (rad/s); theta (servo angle, rad); modes: (n, 4)
     contact modes (layout.STICK/SLIDE_POS/SLIDE_NEG) for the contacts named in
-    layout.CONTACT_NAMES; friction_n: (n, 4) those contacts' friction forces (N).
+    layout.CONTACT_NAMES; friction_n: (n, 4) those contacts' friction forces (N);
+    work: how much stepping the run took.
     """
 
     t: np.ndarray
@@ -41,6 +71,7 @@ class Simulation:
     commands: CommandSchedule
     params: ModelParameters
     effects: tuple[Effect, ...]
+    work: StepWork
 
     @property
     def slider_extension_m(self) -> np.ndarray:
@@ -104,7 +135,7 @@ def simulate(params: ModelParameters, commands: CommandSchedule, duration_s: flo
         cmd_hz, cmd_theta = commands.crank_hz, commands.theta_rad
     state0 = kernel.initial_state(pose0, initial_crank_angle_rad, 0.0,
                                   2.0 * math.pi * float(cmd_hz[0]))
-    states, modes, _ = kernel.integrate(p, fr, cmd_t, cmd_hz, cmd_theta, h, n_out,
+    states, modes, work = kernel.integrate(p, fr, cmd_t, cmd_hz, cmd_theta, h, n_out,
                                         steps_per_sample, state0,
                                         np.zeros(L.MAX_CONTACTS, np.int8), 0.0)
     return Simulation(
@@ -119,4 +150,5 @@ def simulate(params: ModelParameters, commands: CommandSchedule, duration_s: flo
         commands=commands,
         params=model,
         effects=tuple(effects),
+        work=StepWork.from_counts(work),
     )
