@@ -65,5 +65,6 @@ def main():
         print(f'    batch: {batch / batch_calls * 1e9:.0f} ns per step call; the '
               f'{BATCH_TARGET:,.0f} s/s target allows {batch_budget_s / batch_calls * 1e9:.0f}')
 
+
 if __name__ == '__main__':
     main()
