@@ -136,8 +136,8 @@ def simulate(params: ModelParameters, commands: CommandSchedule, duration_s: flo
     state0 = kernel.initial_state(pose0, initial_crank_angle_rad, 0.0,
                                   2.0 * math.pi * float(cmd_hz[0]))
     states, modes, work = kernel.integrate(p, fr, cmd_t, cmd_hz, cmd_theta, h, n_out,
-                                        steps_per_sample, state0,
-                                        np.zeros(L.MAX_CONTACTS, np.int8), 0.0)
+                                           steps_per_sample, state0,
+                                           np.zeros(L.MAX_CONTACTS, np.int8), 0.0)
     return Simulation(
         t=np.arange(n_out) / sample_hz,
         poses=states[:, kernel.POSE:kernel.POSE + 6],
