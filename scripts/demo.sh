@@ -128,11 +128,14 @@ drive_s = float(sys.argv[1])
 rclpy.init()
 node = rclpy.create_node('demo_drive')
 publisher = node.create_publisher(GaitCommand, 'gait_command', 10)
+# Drive only once both the simulator and the recorder subscribe, so that the bag holds
+# every command (the recorder subscribes when it discovers this publisher).
 deadline = time.monotonic() + 15.0
-while publisher.get_subscription_count() < 1 and time.monotonic() < deadline:
+while publisher.get_subscription_count() < 2 and time.monotonic() < deadline:
     rclpy.spin_once(node, timeout_sec=0.1)
-if publisher.get_subscription_count() < 1:
-    sys.exit('no subscriber on gait_command (is the simulator running?)')
+if publisher.get_subscription_count() < 2:
+    sys.exit('gait_command has not both the simulator and the recorder subscribed '
+             f'({publisher.get_subscription_count()} subscriber(s) after 15 s)')
 start = time.monotonic()
 while (elapsed := time.monotonic() - start) < drive_s:
     publisher.publish(command(6.0, 0.0 if elapsed < 0.4 * drive_s else 15.0))
