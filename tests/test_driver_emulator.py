@@ -146,7 +146,11 @@ def test_driver_publishes_the_sim_topics_and_a_command_moves_the_robot(ros_run, 
     assert 2 <= len(recorder.messages['camera/image_raw']) <= 6  # 1 Hz
     image = recorder.last('camera/image_raw')
     assert (image.width, image.height, image.encoding) == (640, 480, 'rgb8')
-    assert recorder.last('camera/camera_info').header.stamp == image.header.stamp
+    # camera_info follows its image (as image_transport's CameraPublisher does): the last
+    # image's info may still be on its way when the 4 s window ends
+    assert spin_until(ros_node, lambda: any(
+        info.header.stamp == image.header.stamp
+        for info in recorder.messages['camera/camera_info']), 2.0)
     frames = {name: recorder.last(name).header.frame_id for name in TOPICS}
     assert frames['imu/data_raw'] == frames['imu/mag'] == 'imu_link'
     assert recorder.last('odom').child_frame_id == 'base_link' and frames['odom'] == 'odom'
