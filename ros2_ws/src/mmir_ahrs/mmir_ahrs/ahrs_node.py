@@ -15,22 +15,16 @@ import sys
 import time
 from collections import Counter
 
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.clock import Clock, ClockType
-from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException
-from rclpy.impl.implementation_singleton import rclpy_implementation
 from rclpy.node import Node
 from sensor_msgs.msg import Imu, MagneticField
 
+from mmir_common.node_runner import declare_parameters, run_node
 from mmir_msgs.msg import Heading
 
 from .filter import HISTORY_S, MAG_TOO_OLD, REFERENCE_ENU, AhrsFilter
 from .settings import PARAMETERS, validate
-
-RCLError = rclpy_implementation.RCLError
 
 LOG_PERIOD_S = 5.0
 
@@ -45,7 +39,7 @@ class AhrsNode(Node):
 
     def __init__(self):
         super().__init__('ahrs_node')
-        settings = validate(self._declare_parameters())
+        settings = validate(declare_parameters(self, PARAMETERS))
         v = settings.values
         self.values = v
         self.filter = AhrsFilter(settings.config, imu_rate_hz=v['imu_rate_hz'])
@@ -69,14 +63,6 @@ class AhrsNode(Node):
             f"ready: magnetometer {'on (world ENU)' if v['use_mag'] else 'off (yaw from start)'}"
             f", declination {math.degrees(v['declination_rad']):.2f} deg, mag bias "
             f"{[round(b * 1e6, 3) for b in v['mag_bias_t']]} uT")
-
-    def _declare_parameters(self) -> dict:
-        values = {}
-        for spec in PARAMETERS:
-            text = spec.description + (f' [{spec.unit}]' if spec.unit else '')
-            values[spec.name] = self.declare_parameter(
-                spec.name, spec.default, ParameterDescriptor(description=text)).value
-        return values
 
     def _ignore(self, topic: str, reason: str) -> None:
         key = f'ignored {topic}: ' + _reason_kind(reason)
@@ -213,27 +199,7 @@ def _reason_kind(reason: str) -> str:
 
 def main(args=None) -> int:
     """Run the heading estimator; a bad parameter exits 2 after one line on stderr."""
-    rclpy.init(args=args)
-    node = None
-    try:
-        try:
-            node = AhrsNode()
-        except (ValueError, ParameterException) as error:
-            print(f'ahrs_node: error: {error}', file=sys.stderr)
-            return 2
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except (RCLError, RuntimeError):
-        if rclpy.ok():
-            raise
-        # A signal shut the context down while a callback was publishing or a message
-        # was being taken: a normal stop.
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run_node('ahrs_node', AhrsNode, args)
 
 
 if __name__ == '__main__':

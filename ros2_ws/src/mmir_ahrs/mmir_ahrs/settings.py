@@ -9,18 +9,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, fields
 
+from mmir_common.parameter_spec import ParameterSpec
+
 from .filter import AhrsConfig
-
-
-@dataclass(frozen=True)
-class ParameterSpec:
-    """One node parameter: name, default (its type is the parameter's), unit, meaning."""
-
-    name: str
-    default: object
-    unit: str
-    description: str
-
 
 _DEFAULTS = AhrsConfig()
 

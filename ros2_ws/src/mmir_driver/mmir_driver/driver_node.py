@@ -21,14 +21,11 @@ import threading
 import time
 
 import numpy as np
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Twist, TwistStamped
-from rcl_interfaces.msg import ParameterDescriptor
-from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
+from mmir_common.node_runner import declare_parameters, run_node
 from mmir_msgs.msg import GaitCommand, LinkStatus
 
 from .driver_settings import PARAMETERS, SettingsError, validate
@@ -61,7 +58,7 @@ class DriverNode(Node):
         from mmir_sim.robot_topics import CrankOdometry, ImuNoise, RobotFrames, RobotTopics
         from mmir_sim.sensors import rotation_from_rpy
 
-        v = validate(self._declare_parameters())
+        v = validate(declare_parameters(self, PARAMETERS))
         self.values = v
         robot = load_robot(v['robot'])
         model = ModelParameters.load(v['robot'], v['surface'])
@@ -114,14 +111,6 @@ class DriverNode(Node):
         )
 
     # ------------------------------------------------------------------ set-up
-
-    def _declare_parameters(self) -> dict:
-        values = {}
-        for spec in PARAMETERS:
-            text = spec.description + (f' [{spec.unit}]' if spec.unit else '')
-            descriptor = ParameterDescriptor(description=text)
-            values[spec.name] = self.declare_parameter(spec.name, spec.default, descriptor).value
-        return values
 
     @staticmethod
     def _is_loopback(v: dict) -> bool:
@@ -375,35 +364,17 @@ class DriverNode(Node):
         array.status = [diag]
         self.diagnostics_pub.publish(array)
 
-    def shutdown(self):
-        """Stop the link thread and close the transport."""
+    def destroy_node(self):
+        """Stop the link thread and close the transport, then destroy the node."""
         self._running = False
         self._thread.join(timeout=1.0)
         self.transport.close()
+        super().destroy_node()
 
 
 def main(args=None) -> int:
     """Run the driver node; a bad parameter or key exits 2 after one line on stderr."""
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = DriverNode()
-        rclpy.spin(node)
-    except (SettingsError, ParameterException) as error:
-        print(f'driver_node: error: {error}', file=sys.stderr)
-        return 2
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except RuntimeError:
-        if rclpy.ok():
-            raise
-        # A signal shut the context down while a message was being taken: a normal stop.
-    finally:
-        if node is not None:
-            node.shutdown()
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run_node('driver_node', DriverNode, args, bad_parameter_errors=(SettingsError,))
 
 
 if __name__ == '__main__':

@@ -8,7 +8,8 @@ naming the parameter and the problem.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+
+from mmir_common.parameter_spec import ParameterSpec
 
 from .protocol import Config
 from .protocol.messages import (
@@ -24,16 +25,6 @@ TRANSPORTS = ('udp', 'serial')
 
 class SettingsError(ValueError):
     """A parameter of the driver node is invalid (one line, names the parameter)."""
-
-
-@dataclass(frozen=True)
-class ParameterSpec:
-    """One node parameter: name, default (its type is the parameter's), unit, meaning."""
-
-    name: str
-    default: object
-    unit: str
-    description: str
 
 
 PARAMETERS = (

@@ -24,18 +24,13 @@ import threading
 import time
 
 import numpy as np
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Twist, TwistStamped
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.clock import Clock, ClockType
-from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException
-from rclpy.impl.implementation_singleton import rclpy_implementation
 from rclpy.node import Node
-from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock as ClockMsg
 
+from mmir_common.node_runner import RCLError, declare_parameters, run_node
 from mmir_msgs.msg import GaitCommand, GaitState, ModulePoses
 
 from .camera_stub import FloorCamera
@@ -44,9 +39,7 @@ from .model import ModelStepper, layout
 from .model.slider_crank import extension
 from .robot_topics import CrankOdometry, ImuNoise, RobotFrames, RobotTopics, time_from_ns
 from .sensors import ImuNoiseSpec, InertialSensor, Magnetometer, rotation_from_rpy
-from .sim_settings import NO_DEFAULT_STRINGS, PARAMETERS, SettingsError, validate
-
-RCLError = rclpy_implementation.RCLError
+from .sim_settings import PARAMETERS, SettingsError, validate
 
 
 class RateDivider:
@@ -83,7 +76,7 @@ class SimNode(Node):
 
     def __init__(self):
         super().__init__('sim_node')
-        settings = validate(self._declare_parameters())
+        settings = validate(declare_parameters(self, PARAMETERS))
         self.settings = settings
         v = settings.values
         robot = settings.robot
@@ -153,16 +146,6 @@ class SimNode(Node):
             f"ready: {robot.name} on {settings.model.surface}, effects "
             f"[{', '.join(map(repr, settings.effects))}], IMU {rate:g} Hz, real-time factor "
             f"{self.rtf:g}, {'sim' if self.use_sim_time else 'wall'} time stamps")
-
-    def _declare_parameters(self) -> dict:
-        values = {}
-        for spec in PARAMETERS:
-            text = spec.description + (f' [{spec.unit}]' if spec.unit else '')
-            descriptor = ParameterDescriptor(description=text)
-            default = Parameter.Type.STRING_ARRAY if spec.default == NO_DEFAULT_STRINGS \
-                else spec.default
-            values[spec.name] = self.declare_parameter(spec.name, default, descriptor).value
-        return values
 
     # ------------------------------------------------------------------ commands
 
@@ -311,26 +294,7 @@ class SimNode(Node):
 
 def main(args=None) -> int:
     """Run the simulator node; a bad parameter exits 2 after one line on stderr."""
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = SimNode()
-        rclpy.spin(node)
-    except (SettingsError, ParameterException) as error:
-        print(f'sim_node: error: {error}', file=sys.stderr)
-        return 2
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except (RCLError, RuntimeError):
-        if rclpy.ok():
-            raise
-        # A signal shut the context down while a callback was publishing or a message
-        # was being taken: a normal stop.
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 1 if node is not None and node.failed else 0
+    return run_node('sim_node', SimNode, args, bad_parameter_errors=(SettingsError,))
 
 
 if __name__ == '__main__':

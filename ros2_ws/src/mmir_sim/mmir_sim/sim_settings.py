@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from mmir_common.parameter_spec import STRING_ARRAY, ParameterSpec
 from mmir_description.params import ParameterError, RobotSpec, load_robot, load_surface
 
 from .model import EffectError, ModelParameters, create_effect
@@ -20,24 +21,12 @@ class SettingsError(ValueError):
     """A parameter of the simulator node is invalid (one line, names the parameter)."""
 
 
-@dataclass(frozen=True)
-class ParameterSpec:
-    """One node parameter: name, default (its type is the parameter's), unit, meaning."""
-
-    name: str
-    default: object
-    unit: str
-    description: str
-
-
-NO_DEFAULT_STRINGS = 'string[]'  # marker: a string array declared without elements
-
 PARAMETERS = (
     ParameterSpec('robot', 'mmir_v2', '', 'robot name in mmir_description (or a YAML path)'),
     ParameterSpec('surface', 'carpet', '', 'surface name in mmir_description surfaces.yaml'),
-    ParameterSpec('effects', NO_DEFAULT_STRINGS, '',
+    ParameterSpec('effects', STRING_ARRAY, '',
                   'model effects to switch on, by name (mmir-model effects lists them)'),
-    ParameterSpec('effect_params', NO_DEFAULT_STRINGS, '',
+    ParameterSpec('effect_params', STRING_ARRAY, '',
                   "effect parameter values, 'EFFECT.NAME=VALUE' (or 'NAME=VALUE')"),
     ParameterSpec('real_time_factor', 1.0, '',
                   'simulated seconds per wall-clock second'),

@@ -34,7 +34,7 @@ def mapper(params):
 
 
 def defaults(**changes):
-    values = {p.name: ([] if p.default == 'string[]' else p.default) for p in PARAMETERS}
+    values = {p.name: p.value_when_unset for p in PARAMETERS}
     values.update(changes)
     return values
 

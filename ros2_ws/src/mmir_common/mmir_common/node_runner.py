@@ -1,0 +1,70 @@
+"""Declaring a node's parameters from specs, and the main loop of a node's executable.
+
+Every MMIR node ends the same way: Ctrl-C or ``ros2 launch`` shutting the context down is
+a normal stop (exit 0); a bad parameter is one line on stderr and exit 2.
+"""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Callable, Iterable
+
+import rclpy
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.exceptions import ParameterException
+from rclpy.executors import ExternalShutdownException
+from rclpy.impl.implementation_singleton import rclpy_implementation
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+
+from .parameter_spec import STRING_ARRAY, ParameterSpec
+
+RCLError = rclpy_implementation.RCLError
+EXIT_BAD_PARAMETER = 2
+
+
+def declare_parameters(node: Node, specs: Iterable[ParameterSpec]) -> dict:
+    """Declare every spec on node (description with unit); return {name: value}.
+
+    A string array left unset reads as [] (rclpy gives None for a parameter declared by
+    type alone).
+    """
+    values = {}
+    for spec in specs:
+        default = Parameter.Type.STRING_ARRAY if spec.default == STRING_ARRAY else spec.default
+        descriptor = ParameterDescriptor(description=spec.described)
+        value = node.declare_parameter(spec.name, default, descriptor).value
+        values[spec.name] = spec.value_when_unset if value is None else value
+    return values
+
+
+def run_node(name: str, create: Callable[[], Node], args=None,
+             bad_parameter_errors: tuple[type[Exception], ...] = (ValueError,)) -> int:
+    """Init rclpy, create the node, spin it until shutdown; return the exit status.
+
+    ``create`` raising one of bad_parameter_errors (or rclpy's ParameterException) prints
+    ``NAME: error: ...`` and returns 2. A node whose ``failed`` attribute is true at the
+    end returns 1. ``destroy_node`` is always called, so a node releases its own resources
+    (threads, sockets) there.
+    """
+    rclpy.init(args=args)
+    node = None
+    try:
+        try:
+            node = create()
+        except (*bad_parameter_errors, ParameterException) as error:
+            print(f'{name}: error: {error}', file=sys.stderr)
+            return EXIT_BAD_PARAMETER
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except (RCLError, RuntimeError):
+        if rclpy.ok():
+            raise
+        # A signal shut the context down while a callback was publishing or a message
+        # was being taken: a normal stop.
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 1 if getattr(node, 'failed', False) else 0

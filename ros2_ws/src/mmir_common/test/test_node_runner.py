@@ -1,0 +1,88 @@
+"""declare_parameters on a real node, and run_node's exit statuses in a child process."""
+
+import signal
+import sys
+import textwrap
+
+import pytest
+import rclpy
+from rcl_interfaces.msg import ParameterType
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+
+from mmir_common.node_runner import declare_parameters
+from mmir_common.parameter_spec import STRING_ARRAY, ParameterSpec
+
+pytestmark = pytest.mark.ros
+
+SPECS = (ParameterSpec('rate_hz', 50.0, 'Hz', 'publish rate'),
+         ParameterSpec('names', STRING_ARRAY, '', 'names to use'))
+
+# A node for run_node: MODE 'bad' fails as a bad parameter does, 'fail' marks itself failed
+# and shuts the context down, 'spin' spins until a signal. destroy_node() says it ran.
+CHILD = textwrap.dedent('''
+    import sys
+    import rclpy
+    from rclpy.node import Node
+    from mmir_common.node_runner import run_node
+
+    class SettingsError(ValueError):
+        pass
+
+    class Probe(Node):
+        def __init__(self, mode):
+            if mode == 'bad':
+                raise SettingsError('parameter rate_hz: must be > 0, got -1.0')
+            super().__init__('probe')
+            self.failed = mode == 'fail'
+            if self.failed:
+                self.create_timer(0.05, rclpy.shutdown)
+            print('spinning', flush=True)
+
+        def destroy_node(self):
+            print('destroy_node ran', flush=True)
+            super().destroy_node()
+
+    sys.exit(run_node('probe', lambda: Probe(sys.argv[1]), bad_parameter_errors=(SettingsError,)))
+''')
+
+
+def test_declared_with_unit_in_the_description_and_overrides_applied(ros_env):
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=ros_env.domain_id)
+    try:
+        node = Node('spec_probe', context=context,
+                    parameter_overrides=[Parameter('rate_hz', value=5.0)])
+        assert declare_parameters(node, SPECS) == {'rate_hz': 5.0, 'names': []}
+        assert node.describe_parameter('rate_hz').description == 'publish rate [Hz]'
+        assert node.describe_parameter('names').type == ParameterType.PARAMETER_STRING_ARRAY
+        node.destroy_node()
+    finally:
+        rclpy.try_shutdown(context=context)
+
+
+@pytest.fixture
+def run_probe(ros_popen, tmp_path):
+    script = tmp_path / 'probe.py'
+    script.write_text(CHILD)
+    return lambda mode: ros_popen([sys.executable, script, mode], name=f'probe-{mode}')
+
+
+def test_a_bad_parameter_is_one_line_and_exit_2(run_probe):
+    probe = run_probe('bad')
+    assert probe.wait(30.0) == 2
+    assert probe.output.strip() == 'probe: error: parameter rate_hz: must be > 0, got -1.0'
+
+
+def test_a_failed_node_exits_1_after_destroy_node(run_probe):
+    probe = run_probe('fail')
+    assert probe.wait(30.0) == 1, probe.tail()
+    assert 'destroy_node ran' in probe.output
+
+
+def test_ctrl_c_is_a_clean_stop(run_probe):
+    probe = run_probe('spin')
+    probe.wait_for_output('spinning', 30.0)
+    probe.send_signal(signal.SIGINT)
+    assert probe.wait(30.0) == 0, probe.tail()
+    assert 'destroy_node ran' in probe.output and 'Traceback' not in probe.output
