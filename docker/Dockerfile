@@ -14,12 +14,14 @@ WORKDIR /ws
 # Dependencies first (package.xml files only), so source edits do not re-run rosdep.
 # numba is installed from Ubuntu by name whether or not rosdep knows the python3-numba key.
 COPY ros2_ws/src/mmir_msgs/package.xml src/mmir_msgs/package.xml
+COPY ros2_ws/src/mmir_common/package.xml src/mmir_common/package.xml
 COPY ros2_ws/src/mmir_description/package.xml src/mmir_description/package.xml
 COPY ros2_ws/src/mmir_sim/package.xml src/mmir_sim/package.xml
 COPY ros2_ws/src/mmir_driver/package.xml src/mmir_driver/package.xml
 COPY ros2_ws/src/mmir_teleop/package.xml src/mmir_teleop/package.xml
 COPY ros2_ws/src/mmir_bringup/package.xml src/mmir_bringup/package.xml
 COPY ros2_ws/src/mmir_bag/package.xml src/mmir_bag/package.xml
+COPY ros2_ws/src/mmir_ahrs/package.xml src/mmir_ahrs/package.xml
 RUN apt-get update \
  && rosdep update --rosdistro "$ROS_DISTRO" \
  && rosdep install --from-paths src --ignore-src -y --rosdistro "$ROS_DISTRO" \
