@@ -19,12 +19,12 @@ import re
 import sys
 
 import rclpy
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
 from mmir_bag.bag_writer import BagWriter, RecordError
 from mmir_bag.topics import TopicSelection, bag_qos, subscription_qos
 from mmir_bag.types import UnknownTypeError, ensure_type, make_typestore
+from mmir_common.node_runner import run_node
 
 DISCOVERY_PERIOD_S = 0.5  # how often new topics are looked for, s
 FLUSH_PERIOD_S = 0.5  # how often the pending chunk goes to the file (SIGKILL loss bound), s
@@ -154,27 +154,18 @@ def main(args=None):
     except RecordError as error:
         print(f'record: error: {error}', file=sys.stderr)
         return 1
-    rclpy.init(args=args)
-    node = None
-    status = 0
-    try:
+
+    def start_recording() -> RecorderNode:
         node = RecorderNode(bag, options.topics, options.regex, options.all,
                             options.stats_period)
         print(f'recording to {bag.path}', flush=True)
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except RecordError as error:
+        return node
+
+    try:
+        status = run_node('record', start_recording, args, bad_parameter_errors=())
+    except RecordError as error:  # from a subscription callback: the bag cannot be written
         print(f'record: error: {error}', file=sys.stderr)
         status = 1
-    except RuntimeError:
-        if rclpy.ok():
-            raise
-        # A signal shut the context down while a message was being taken: a normal stop.
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
     if status == 0:
         try:
             bag.close()
