@@ -12,6 +12,7 @@ import math
 
 import pytest
 
+from mmir_sim.analysis.campaign import Campaign
 from mmir_sim.analysis.diagnose import diagnose
 from mmir_sim.analysis.runs import run_from_trajectory
 from mmir_sim.analysis.synthetic import synthetic_run
@@ -49,7 +50,7 @@ HIDDEN = [
 def _diagnose(effects, surface, crank_hz, theta_deg, seed=1):
     trajectory = synthetic_run('mmir_v2', surface, crank_hz, math.radians(theta_deg),
                                DURATION_S, effects, seed=seed)
-    return diagnose(run_from_trajectory(trajectory))
+    return diagnose(Campaign([run_from_trajectory(trajectory)]))
 
 
 @pytest.mark.parametrize('name, values, surface, crank_hz, theta_deg', HIDDEN,

@@ -11,6 +11,7 @@ import sys
 import pytest
 from PIL import Image
 
+from mmir_sim.analysis.campaign import Campaign
 from mmir_sim.analysis.diagnose import diagnose
 from mmir_sim.analysis.report import write_report
 from mmir_sim.analysis.runs import run_from_trajectory
@@ -50,7 +51,7 @@ def _assert_valid_pngs(folder, names):
 
 
 def test_report_page_and_plots(tmp_path, hidden_mass_split):
-    diagnosis = diagnose(run_from_trajectory(hidden_mass_split), CANDIDATES)
+    diagnosis = diagnose(Campaign([run_from_trajectory(hidden_mass_split)]), CANDIDATES)
     assert diagnosis.selected, 'the hidden mass split should be selected'
     page_path = write_report(diagnosis, tmp_path / 'report')
     assert page_path == tmp_path / 'report' / 'index.html'
@@ -69,16 +70,16 @@ def test_report_page_and_plots(tmp_path, hidden_mass_split):
         scale = math.degrees(1.0) if stroke['direction'] == 'yaw' else 1000.0
         assert f'<td>{stroke["mean"] * scale:+.3f}</td>' in page
     assert f'{data["unexplained_fraction"]:.0%}' in page
-    assert '<strong>Selected effects:</strong> mass_split' in page
+    assert '<strong>Identified. Selected effects:</strong> mass_split' in page
 
 
 def test_report_without_selection_says_none(tmp_path):
-    diagnosis = diagnose(run_from_trajectory(_trajectory([])), ['crank_backlash'])
+    diagnosis = diagnose(Campaign([run_from_trajectory(_trajectory([]))]), ['crank_backlash'])
     assert not diagnosis.selected
     page_path = write_report(diagnosis, tmp_path)
     page, images = _images(page_path)
     _assert_valid_pngs(tmp_path, images)
-    assert '<strong>Selected effects:</strong> none' in page
+    assert '<strong>Identified. Selected effects:</strong> none' in page
     assert 'base +' not in page
 
 

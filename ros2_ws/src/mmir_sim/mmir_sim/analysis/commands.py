@@ -1,28 +1,43 @@
-"""The model-versus-measurement subcommands of mmir-model: compare, diagnose, fit, report."""
+"""The model-versus-measurement subcommands of mmir-model: compare, diagnose, fit, report, plan.
+
+Each takes one run or several (CSV or bags) of one robot design; with
+several, fits are joint (see campaign) and results are given per run and in
+total.
+"""
 
 from __future__ import annotations
 
 import argparse
 import json
-import sys
+import math
 
-from ..model.effects import effect_names, load_effect_file
+import numpy as np
+
+from ..model.effects import effect_class, effect_names, load_effect_file
+from .campaign import load_campaign, model_name
 from .compare import compare
 from .diagnose import diagnose
-from .fitting import fit_named, score, split_run
-from .runs import load_run
+from .fitting import Evaluator, fit_named, split_campaign
+from .intervals import parameter_uncertainty
+from .plan import plan
+from .progress import Progress
+
+PLAN_SHOWN = 5      # experiments printed by plan
 
 
 def add_parsers(commands, add_model_options) -> None:
     """Register the subcommands on mmir-model's subparsers."""
-    for name, text in (('compare', 'compare the model with a measured run'),
+    for name, text in (('compare', 'compare the model with measured runs'),
                        ('diagnose', 'find which physical effect the model is missing'),
-                       ('fit', 'fit named effects to a run and show the error ladder'),
-                       ('report', 'write plots and an HTML page for a run')):
+                       ('fit', 'fit named effects to runs and show the error ladder'),
+                       ('report', 'write plots and an HTML page for a diagnosis'),
+                       ('plan', 'propose the next run that would tell rival effects apart')):
         sub = commands.add_parser(name, help=text, description=text)
-        sub.add_argument('data', help='run: mmir-trajectory-v1 CSV or rosbag2 bag')
-        sub.add_argument('--robot', help="robot name, if the run's metadata lacks it")
-        sub.add_argument('--surface', help="surface name, if the run's metadata lacks it")
+        sub.add_argument('data', nargs='+', metavar='RUN',
+                         help='runs: mmir-trajectory-v1 CSV or rosbag2 bag; several runs of '
+                              'one robot are analysed jointly')
+        sub.add_argument('--robot', help="robot name, if the runs' metadata lacks it")
+        sub.add_argument('--surface', help="surface name, if the runs' metadata lacks it")
         sub.add_argument('--json', metavar='OUT.json', help='write the results as JSON')
         sub.add_argument('--quiet', action='store_true', help='no progress messages')
         if name in ('compare', 'fit'):
@@ -32,15 +47,20 @@ def add_parsers(commands, add_model_options) -> None:
                              help='add the effects defined in a Python file to the candidates')
             sub.add_argument('--candidates', metavar='A,B,...',
                              help='comma-separated effects to try (default: all)')
+        if name in ('diagnose', 'report', 'plan'):
+            sub.add_argument('--surfaces', nargs='+', metavar='S',
+                             help='surfaces available for the next run (default: the runs\' '
+                                  'own)')
+            sub.add_argument('--max-hz', type=float, metavar='F',
+                             help="highest crank frequency for the next run (Hz; default the "
+                                  "robot's limit)")
         if name == 'report':
             sub.add_argument('--out', required=True, metavar='DIR',
                              help='folder for index.html and the PNG plots')
 
 
-def _progress(args):
-    if getattr(args, 'quiet', False):
-        return None
-    return lambda message: print(f'[{args.command}] {message}', file=sys.stderr, flush=True)
+def _progress(args) -> Progress:
+    return Progress(args.command, quiet=getattr(args, 'quiet', False))
 
 
 def _write_json(path: str | None, data: dict) -> None:
@@ -65,13 +85,12 @@ def _candidates(args) -> list[str]:
     return effect_names()
 
 
-def run_compare(args, effects_from_args) -> int:
-    """mmir-model compare."""
-    run = load_run(args.data, args.robot, args.surface)
-    effects = effects_from_args(args)
-    result = compare(run, run.params, effects)
-    print('\n'.join(result.summary_lines()))
-    _write_json(args.json, {
+def _campaign(args):
+    return load_campaign(args.data, args.robot, args.surface)
+
+
+def _comparison_dict(run, result, effects) -> dict:
+    return {
         'run': run.source, 'effects': [repr(e) for e in effects],
         'rmse_position_m': result.rmse_position_m,
         'rmse_position_electronics_m': result.module_rmse_m(0),
@@ -81,49 +100,131 @@ def run_compare(args, effects_from_args) -> int:
         'model_speed_m_s': result.model_speed_m_s,
         'speed_error_percent': result.speed_error_percent,
         'cycle_displacement_m': result.cycle_displacement_m.tolist(),
-        'noise_m': run.noise_m})
+        'noise_m': run.noise_m}
+
+
+def run_compare(args, effects_from_args) -> int:
+    """mmir-model compare."""
+    campaign = _campaign(args)
+    effects = effects_from_args(args)
+    entries = []
+    squares, samples = 0.0, 0
+    for run in campaign.runs:
+        result = compare(run, run.params, effects)
+        print('\n'.join(result.summary_lines()))
+        entries.append(_comparison_dict(run, result, effects))
+        covered = int(np.count_nonzero(np.isfinite(result.errors_m[:, 0])))
+        squares += result.rmse_position_m ** 2 * covered
+        samples += covered
+    if len(entries) == 1:
+        _write_json(args.json, entries[0])
+        return 0
+    total = math.sqrt(squares / samples)
+    print(f'all {len(entries)} runs: position RMSE {total * 1000:.2f} mm')
+    _write_json(args.json, {'runs': entries, 'rmse_position_m': total})
     return 0
+
+
+def _print_diagnosis(result) -> None:
+    print('\n'.join(result.summary_lines()))
+    if result.ruled_out:
+        print('ruled out by the direct checks: ' + ', '.join(result.ruled_out))
+    print('ranking (held-out position RMSE; intervals 95 %):')
+    for c in result.ranking:
+        status = 'accepted' if c.accepted else f'not accepted: {c.reason}'
+        print(f'  {c.effect:20s} {c.score.heldout_rmse_m * 1000:7.2f} mm  delta BIC '
+              f'{c.delta_bic:+9.0f}  {status}')
+        print(f'  {"":20s} {c.describe()}')
+    if result.pairs:
+        print('pairs:')
+        for c in result.pairs:
+            status = 'accepted' if c.accepted else f'not accepted: {c.reason}'
+            print(f'  {model_name(c.effects):40s} {c.score.heldout_rmse_m * 1000:7.2f} mm  '
+                  f'{status}')
+    label = 'ladder' if result.identified else 'ladder of the best rival'
+    print(f'{label}: ' + ' -> '.join(
+        f'{model_name(s.effects)} {s.heldout_rmse_m * 1000:.2f} mm' for s in result.ladder))
+    print(f'{result.model_runs} model runs in {result.seconds:.1f} s')
+
+
+def _planner(args, progress):
+    def planner(campaign, rivals):
+        return plan(campaign, [c.effects for c in rivals], [model_name(c.effects) for c in rivals],
+                    surfaces=getattr(args, 'surfaces', None), max_hz=getattr(args, 'max_hz', None),
+                    progress=progress)
+    return planner
+
+
+def _check_plan_options(args, campaign) -> None:
+    """Fail early, before any fitting, on an unusable --surfaces or --max-hz."""
+    from .plan import grid
+
+    grid(campaign, args.surfaces, args.max_hz)
 
 
 def run_diagnose(args) -> int:
     """mmir-model diagnose."""
-    run = load_run(args.data, args.robot, args.surface)
-    result = diagnose(run, _candidates(args), progress=_progress(args))
-    print('\n'.join(result.summary_lines()))
-    print('ranking (held-out position RMSE):')
-    for c in result.ranking:
-        print(f'  {c.effect:20s} {c.score.heldout_rmse_m * 1000:7.2f} mm  delta BIC '
-              f'{c.delta_bic:+9.0f}  {"accepted" if c.accepted else ""}')
-    print('ladder: ' + ' -> '.join(
-        f'{"+".join(e.name for e in s.effects) or "base"} {s.heldout_rmse_m * 1000:.2f} mm'
-        for s in result.ladder))
-    print(f'{result.model_runs} model runs in {result.seconds:.1f} s')
+    campaign = _campaign(args)
+    candidates = _candidates(args)
+    _check_plan_options(args, campaign)
+    progress = _progress(args)
+    result = diagnose(campaign, candidates, progress=progress,
+                      planner=_planner(args, progress))
+    _print_diagnosis(result)
     _write_json(args.json, result.as_dict())
     return 0
 
 
+def _held_values(args) -> dict:
+    """{effect: {parameter: value}} that fit keeps fixed (from --param)."""
+    from ..model.effects import parse_assignments
+
+    return {name: values for name, values in parse_assignments(args.param, args.effect).items()
+            if values}
+
+
 def run_fit(args, effects_from_args) -> int:
     """mmir-model fit: the named effects fitted in order, with the ladder."""
-    run = load_run(args.data, args.robot, args.surface)
+    campaign = _campaign(args)
     names = [e.name for e in effects_from_args(args)]
     if not names:
         raise ValueError('fit needs at least one --effect NAME')
-    split = split_run(run)
-    baseline = score(split, run.params, [])
-    steps, runs = fit_named(split, run.params, names, progress=_progress(args))
+    held = _held_values(args)
+    evaluator = Evaluator(campaign, split_campaign(campaign))
+    baseline = evaluator.score([])
+    progress = _progress(args)
+    steps = fit_named(evaluator, names, held, progress=progress)
+    intervals = parameter_uncertainty(evaluator, steps[-1], held).intervals
     print(f'baseline: held-out {baseline.heldout_rmse_m * 1000:.2f} mm, fitted windows '
           f'{baseline.fit_rmse_m * 1000:.2f} mm')
     for step in steps:
-        effect = step.effects[-1]
-        values = ', '.join(f'{k}={v:.4g}' for k, v in effect.values.items())
-        print(f'+ {effect.name} ({values}): held-out {step.heldout_rmse_m * 1000:.2f} mm, '
-              f'fitted windows {step.fit_rmse_m * 1000:.2f} mm')
-    print(f'{runs + 1} model runs')
+        fit = step.effects[-1]
+        print(f'+ {fit.describe()}: held-out {step.heldout_rmse_m * 1000:.2f} mm, fitted '
+              f'windows {step.fit_rmse_m * 1000:.2f} mm')
+    for name, values in held.items():
+        print(f'  held fixed: {name} ' + ', '.join(f'{k}={v:g}' for k, v in values.items()))
+    print('intervals (95 %) of the final fit:')
+    for (name, parameter, surface), (low, high) in intervals.items():
+        where = f'[{surface}]' if surface and len(campaign.surfaces) > 1 else ''
+        unit = next(p.unit for p in effect_class(name).parameters if p.name == parameter)
+        unit = '' if unit == '1' else f' {unit}'
+        print(f'  {name}.{parameter}{where}: [{low:.4g}, {high:.4g}]{unit}')
+    if len(campaign.runs) > 1:
+        for i in range(len(campaign.runs)):
+            print(f'  {campaign.label(i)}: held-out ' + ' -> '.join(
+                f'{s.heldout.rmse_m(i) * 1000:.2f}' for s in [baseline, *steps]) + ' mm')
+    print(f'{evaluator.replays} model runs')
     _write_json(args.json, {
-        'run': run.source,
-        'ladder': [{'effects': [e.name for e in s.effects],
-                    'params': {e.name: dict(e.values) for e in s.effects},
-                    'heldout_rmse_position_m': s.heldout_rmse_m} for s in [baseline, *steps]]})
+        'run': campaign.runs[0].source if len(campaign.runs) == 1
+        else [r.source for r in campaign.runs],
+        'held': held,
+        'ladder': [{'effects': s.names, 'params': {e.name: e.as_params() for e in s.effects},
+                    'heldout_rmse_position_m': s.heldout_rmse_m,
+                    'runs_heldout_rmse_position_m': [s.heldout.rmse_m(i) for i in
+                                                     range(len(campaign.runs))]}
+                   for s in [baseline, *steps]],
+        'intervals': {f'{n}.{p}' + (f'[{s}]' if s and len(campaign.surfaces) > 1 else ''):
+                      [lo, hi] for (n, p, s), (lo, hi) in intervals.items()}})
     return 0
 
 
@@ -131,12 +232,42 @@ def run_report(args) -> int:
     """mmir-model report."""
     from .report import write_report
 
-    run = load_run(args.data, args.robot, args.surface)
-    result = diagnose(run, _candidates(args), progress=_progress(args))
+    campaign = _campaign(args)
+    candidates = _candidates(args)
+    _check_plan_options(args, campaign)
+    progress = _progress(args)
+    result = diagnose(campaign, candidates, progress=progress,
+                      planner=_planner(args, progress))
     page = write_report(result, args.out)
     print('\n'.join(result.summary_lines()))
     print(f'report: {page}')
     _write_json(args.json, result.as_dict())
+    return 0
+
+
+def run_plan(args) -> int:
+    """mmir-model plan: diagnose, then rank feasible runs by how they separate the rivals."""
+    campaign = _campaign(args)
+    candidates = _candidates(args)
+    _check_plan_options(args, campaign)
+    progress = _progress(args)
+    result = diagnose(campaign, candidates, progress=progress,
+                      planner=_planner(args, progress))
+    floor = result.noise_floor_m
+    if result.identified:
+        what = model_name(result.selected) if result.selected else 'no effect'
+        print(f'the runs identify {what}: no further run is needed to tell rivals apart')
+    else:
+        print(f'{len(result.rivals)} rivals: ' + '; '.join(
+            c.describe() for c in result.rivals))
+        print(f'best of {len(result.plan)} feasible runs (separation of the closest rivals):')
+        for number, experiment in enumerate(result.plan[:PLAN_SHOWN], start=1):
+            print(f'  {number}. {experiment.describe(floor)}')
+    _write_json(args.json, {
+        'identified': result.identified,
+        'rivals': [c.rival_dict() for c in result.rivals],
+        'noise_floor_m': floor,
+        'experiments': [e.as_dict() for e in result.plan]})
     return 0
 
 
@@ -148,4 +279,7 @@ def dispatch(args: argparse.Namespace, effects_from_args) -> int:
         return run_diagnose(args)
     if args.command == 'fit':
         return run_fit(args, effects_from_args)
+    if args.command == 'plan':
+        return run_plan(args)
     return run_report(args)
+

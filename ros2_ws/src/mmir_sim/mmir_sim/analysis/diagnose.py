@@ -1,14 +1,30 @@
-"""Which physical effect is missing? Fit every candidate, rank, select, build the ladder.
+"""Which physical effect is missing? Check, fit every candidate, find the rivals, select.
 
-Each candidate effect is fitted to the first part of the run (see fitting)
-and scored on the held-out rest. A candidate is accepted when it lowers the
-held-out position RMSE by at least MIN_HELDOUT_GAIN and the Bayesian
-information criterion of the fit by more than BIC_MARGIN: the first guards
-against a fit that only memorises the fitted part, the second against extra
-parameters that buy too little. Accepted effects are added greedily, each
-refitted on top of those already chosen, giving the error ladder. The result
-says how much of the model error (the held-out RMSE above the tracking-noise
-floor) the chosen effects leave unexplained.
+On one run or several of one robot (a campaign):
+
+1. Direct checks (direct_checks) read what the runs show without fitting;
+   an effect they contradict is ruled out and not fitted.
+2. Every other candidate effect is fitted alone on the fitted cycles of
+   every run (fitting) and scored on the held-out cycles; its parameters get
+   intervals (intervals). It is accepted when it lowers the held-out RMSE by
+   at least MIN_HELDOUT_GAIN, lowers the Bayesian information criterion by
+   more than BIC_MARGIN, forecasts the held-out cycles better than the base
+   model by the paired test of rivals, and its fitted values are not all
+   neutral within their intervals (a neutral effect changes nothing).
+3. Pairs: each accepted single that cannot be told apart from the best is
+   paired with the PAIR_PARTNERS best other candidates, fitted on top and then
+   refitted jointly; a pair is accepted over its first effect by the same
+   test, and must also beat its second effect alone.
+4. The accepted models that the held-out cycles cannot tell apart from the
+   best (rivals.paired_test), less any that only add effects to another of
+   them, are the rivals. One rival: identified, and selected (extended
+   greedily up to max_effects when further effects pass the same test).
+   Several: nothing is selected; they are listed, and the next run that
+   would tell them apart is planned (plan).
+
+The error ladder goes from the base model through the selected effects (or
+the best rival's); the result says how much of the model error (the
+held-out RMSE above the tracking-noise floor) is left, and where.
 """
 
 from __future__ import annotations
@@ -17,195 +33,497 @@ import math
 import time
 from dataclasses import dataclass, field
 
-from ..model import Effect, effect_names
+import numpy as np
+
+from ..model.effects import effect_class, effect_names
+from ..model.effects.base import format_value
+from .campaign import Campaign, EffectFit, effects_on, model_name
 from .compare import compare
-from .fitting import Score, fit_effect, score, split_run
+from .direct_checks import DirectChecks, check_runs
+from .fitting import Coordinates, Evaluator, Score, fit_effect, refit_jointly, split_campaign
+from .intervals import Uncertainty, parameter_uncertainty
 from .localize import REPLAYS as LOCALIZE_REPLAYS
-from .localize import Localization, localize
-from .runs import Run
+from .localize import Localization, localize, pool
+from .rivals import paired_test
 
 MIN_HELDOUT_GAIN = 0.15     # relative drop of the held-out RMSE an effect must bring
 BIC_MARGIN = 10.0           # ... and of the BIC ("very strong" evidence, Kass & Raftery)
-SECOND_ROUND_CANDIDATES = 3
+PAIR_BASES = 3              # rival singles that get a partner
+PAIR_PARTNERS = 3           # best other candidates tried as partners
 UNEXPLAINED_WARNING = 0.25  # share of the model error left that is worth a warning
 NEAR_NOISE = 2.0            # a base model within this many noise floors has nothing to explain
-
-
-def _effect_params(effect: Effect) -> dict:
-    return {name: float(value) for name, value in effect.values.items()}
+BOUND_SHARE = 0.02          # a value this close to a bound (share of its range) is flagged
 
 
 @dataclass
 class Candidate:
-    """One effect fitted on top of the base model."""
+    """A model (one effect, or a pair) fitted on top of the base model.
 
-    effect: str
+    intervals: {(effect, parameter, surface or None): (low, high)}; at_bound:
+    the same keys of values within BOUND_SHARE of a bound; reason: why it was
+    not accepted ('' when it was).
+    """
+
     score: Score
     delta_bic: float
     accepted: bool
+    reason: str = ''
+    intervals: dict = field(default_factory=dict)
+    at_bound: dict = field(default_factory=dict)
+
+    @property
+    def effects(self) -> list[EffectFit]:
+        """The model's effects, fitted."""
+        return self.score.effects
+
+    @property
+    def names(self) -> list[str]:
+        """Names of its effects."""
+        return self.score.names
+
+    @property
+    def effect(self) -> str:
+        """Name of the last effect (the one this candidate adds)."""
+        return self.names[-1]
+
+    def interval_dict(self, fit: EffectFit) -> dict:
+        """{parameter: [low, high]} of one effect ({surface: [low, high]} per surface)."""
+        out: dict = {}
+        for (name, parameter, surface), (low, high) in self.intervals.items():
+            if name != fit.name:
+                continue
+            if surface is None or len(fit.surface_values) == 1:
+                out[parameter] = [low, high]
+            else:
+                out.setdefault(parameter, {})[surface] = [low, high]
+        return out
+
+    def bound_names(self, fit: EffectFit) -> list[str]:
+        """Parameters of one effect at a bound ('name[surface]' with several surfaces)."""
+        return [parameter if surface is None or len(fit.surface_values) == 1
+                else f'{parameter}[{surface}]'
+                for (name, parameter, surface) in self.at_bound if name == fit.name]
+
+    def describe(self) -> str:
+        """'a (x=1 [0.9, 1.1]) + b (...)'."""
+        parts = []
+        for fit in self.effects:
+            values = []
+            for parameter, surface in fit.slots():
+                label = parameter if surface is None or len(fit.surface_values) == 1 \
+                    else f'{parameter}[{surface}]'
+                text = f'{label}={fit.value(parameter, surface):.4g}'
+                interval = self.intervals.get((fit.name, parameter, surface))
+                if interval:
+                    text += f' [{interval[0]:.4g}, {interval[1]:.4g}]'
+                values.append(text)
+            parts.append(f'{fit.name} ({", ".join(values)})')
+        return ' + '.join(parts)
 
     def as_dict(self) -> dict:
-        """The JSON form."""
-        return {'effect': self.effect, 'params': _effect_params(self.score.effects[-1]),
+        """The JSON form of a ranking entry."""
+        fit = self.effects[-1]
+        return {'effect': fit.name, 'effects': self.names, 'params': fit.as_params(),
                 'heldout_rmse_position_m': self.score.heldout_rmse_m,
                 'fit_rmse_position_m': self.score.fit_rmse_m,
                 'delta_bic': self.delta_bic, 'accepted': self.accepted,
-                'model_runs': self.score.evaluations}
+                'reason': self.reason, 'model_runs': self.score.evaluations,
+                'intervals': self.interval_dict(fit), 'at_bound': self.bound_names(fit)}
+
+    def rival_dict(self) -> dict:
+        """The JSON form of a rival."""
+        return {'effects': self.names, 'heldout_rmse_position_m': self.score.heldout_rmse_m,
+                'params': {f.name: f.as_params() for f in self.effects},
+                'intervals': {f.name: self.interval_dict(f) for f in self.effects},
+                'at_bound': {f.name: self.bound_names(f) for f in self.effects}}
 
 
 @dataclass
 class Diagnosis:
     """Everything diagnose found, ready for JSON, printing and the report."""
 
-    run: Run
+    campaign: Campaign
     baseline: Score
     baseline_rmse_m: float
+    checks: DirectChecks
+    ruled_out: dict
     ranking: list[Candidate]
+    pairs: list[Candidate]
+    rivals: list[Candidate]
     ladder: list[Score]
+    run_localizations: list[tuple[Localization, Localization]]
     localization_before: Localization
     localization_after: Localization
     model_runs: int
     seconds: float
+    next_run: object = None
+    plan: list = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
+
+    @property
+    def run(self):
+        """The first (for one run, the only) run."""
+        return self.campaign.runs[0]
+
+    @property
+    def identified(self) -> bool:
+        """Whether the runs single out one model (or nothing to add)."""
+        return len(self.rivals) <= 1
 
     @property
     def noise_floor_m(self) -> float:
         """Position RMSE that tracking noise alone gives (m, planar per module)."""
-        return math.sqrt(2.0) * self.run.noise_m
+        return self.campaign.noise_floor_m
 
     def model_error_m(self, rmse_m: float) -> float:
         """The part of an RMSE above the noise floor (m)."""
         return math.sqrt(max(rmse_m ** 2 - self.noise_floor_m ** 2, 0.0))
 
     @property
-    def selected(self) -> list[Effect]:
-        """The effects diagnose recommends adding, fitted."""
-        return self.ladder[-1].effects
+    def selected(self) -> list[EffectFit]:
+        """The effects diagnose recommends adding, fitted (none when not identified)."""
+        return self.ladder[-1].effects if self.identified else []
+
+    @property
+    def explaining(self) -> Score:
+        """The model whose residual is 'what stays unexplained': selected, or the best rival."""
+        return self.ladder[-1]
+
+    def unexplained(self, score: Score | None = None, run: int | None = None) -> float:
+        """Share of the base model's error (above noise) that a model leaves."""
+        score = score or self.explaining
+        before = self.model_error_m(self.baseline.heldout.rmse_m(run))
+        if before == 0.0:
+            return 0.0
+        return self.model_error_m(score.heldout.rmse_m(run)) / before
 
     @property
     def unexplained_fraction(self) -> float:
         """Share of the base model's error (above noise) the selection leaves."""
-        before = self.model_error_m(self.baseline.heldout_rmse_m)
-        if before == 0.0:
-            return 0.0
-        return self.model_error_m(self.ladder[-1].heldout_rmse_m) / before
+        return self.unexplained()
+
+    def _bound_lines(self, candidate: Candidate) -> list[str]:
+        lines = []
+        for (name, parameter, surface), side in candidate.at_bound.items():
+            spec = next(p for p in effect_class(name).parameters if p.name == parameter)
+            fit = next(f for f in candidate.effects if f.name == name)
+            label = parameter if surface is None or len(fit.surface_values) == 1 \
+                else f'{parameter}[{surface}]'
+            value = format_value(fit.value(parameter, surface), spec.unit)
+            bound = spec.lower if side == 'lower' else spec.upper
+            if bound == spec.neutral and effect_class(name).neutral_is_identity:
+                lines.append(f'{name}: {label}={value} is at its {side} bound ({bound:g}), '
+                             'its neutral value: that part of the effect is off')
+            else:
+                lines.append(f'{name}: {label}={value} is at its {side} bound '
+                             f'({bound:g}): it may stand in for another effect')
+        return lines
+
+    def _bic_line(self) -> list[str]:
+        accepted = [c for c in self.ranking if c.accepted]
+        if len(accepted) < 2:
+            return []
+        by_heldout = min(accepted, key=lambda c: c.score.heldout_rmse_m)
+        by_bic = min(accepted, key=lambda c: c.delta_bic)
+        if by_heldout is by_bic:
+            return []
+        return [f'BIC and held-out error disagree: BIC prefers {by_bic.effect} (delta BIC '
+                f'{by_bic.delta_bic:+.0f} against {by_heldout.delta_bic:+.0f}), the held-out '
+                f'cycles prefer {by_heldout.effect} ({by_heldout.score.heldout_rmse_m * 1000:.2f}'
+                f' against {by_bic.score.heldout_rmse_m * 1000:.2f} mm)']
 
     def summary_lines(self) -> list[str]:
-        """A plain-language account."""
-        lines = [f'baseline: held-out position RMSE {self.baseline.heldout_rmse_m * 1000:.2f} '
-                 f'mm (tracking noise alone gives {self.noise_floor_m * 1000:.2f} mm)',
-                 f'where the base model fails: {self.localization_before.summary}']
-        top = self.ranking[0]
-        lines.append(f'best candidate: {top.effect} '
-                     f'({_format_params(top.score.effects[-1])}), held-out '
-                     f'{top.score.heldout_rmse_m * 1000:.2f} mm, delta BIC {top.delta_bic:+.0f}'
-                     f'{"" if top.accepted else " (not accepted)"}')
-        if not self.selected:
+        """A plain-language account; the last line is what stays unexplained."""
+        campaign = self.campaign
+        lines = []
+        if len(campaign.runs) > 1:
+            lines.append(f'{len(campaign.runs)} runs, analysed jointly: ' + '; '.join(
+                f'{campaign.label(i)} ({r.params.surface}, {r.trajectory.crank_hz.max():g} Hz)'
+                for i, r in enumerate(campaign.runs)))
+        lines.append(f'baseline: held-out position RMSE {self.baseline.heldout_rmse_m * 1000:.2f}'
+                     f' mm (tracking noise alone gives {self.noise_floor_m * 1000:.2f} mm)')
+        lines += [f'direct check: {line}' for line in self.ruled_out.values()]
+        lines += [f'direct check: {line}' for line in self.checks.evidence()]
+        lines.append(f'where the base model fails: {self.localization_before.summary}')
+        if len(campaign.runs) > 1:
+            lines += [f'  {campaign.label(i)}: {before.summary}'
+                      for i, (before, _) in enumerate(self.run_localizations)]
+        if self.ranking:
+            top = self.ranking[0]
+            lines.append(f'best candidate: {top.describe()}, held-out '
+                         f'{top.score.heldout_rmse_m * 1000:.2f} mm, delta BIC '
+                         f'{top.delta_bic:+.0f}'
+                         f'{"" if top.accepted else f" (not accepted: {top.reason})"}')
+        lines += self._bic_line()
+        shown = self.rivals or self.ranking[:1]
+        for candidate in shown:
+            lines += self._bound_lines(candidate)
+        if not self.rivals:
             if self.baseline.heldout_rmse_m < NEAR_NOISE * self.noise_floor_m:
                 lines.append(f'selected: none; the base model is within {NEAR_NOISE:g} times '
                              'the tracking noise on the held-out cycles: nothing to explain')
             else:
                 lines.append('selected: none; no candidate explains the residual: the missing '
                              'effect is not in the catalogue (see where the model fails above)')
-            return lines + self.notes
-        names = ', '.join(f'{e.name} ({_format_params(e)})' for e in self.selected)
-        lines.append(f'selected: {names}')
-        left = self.unexplained_fraction
-        final = self.ladder[-1].heldout_rmse_m
-        if left > UNEXPLAINED_WARNING:
-            lines.append(f'not fully explained: the selection leaves {left:.0%} of the model '
-                         f'error ({self.model_error_m(final) * 1000:.2f} of '
-                         f'{self.model_error_m(self.baseline.heldout_rmse_m) * 1000:.2f} mm '
-                         f'above noise); what remains: {self.localization_after.summary}')
+        elif not self.identified:
+            lines.append(f'selected: none; not identified: {len(self.rivals)} rivals explain '
+                         'the held-out cycles equally well (paired test over held-out cycles, '
+                         'within the tracking noise and the cycle-to-cycle spread):')
+            lines += [f'  rival {n}: {c.describe()}, held-out '
+                      f'{c.score.heldout_rmse_m * 1000:.2f} mm'
+                      for n, c in enumerate(self.rivals, start=1)]
+            if self.next_run is not None:
+                lines.append(f'next run: {self.next_run.describe(self.noise_floor_m)}')
         else:
-            lines.append(f'explained: held-out RMSE {final * 1000:.2f} mm, '
-                         f'{final / self.baseline.heldout_rmse_m:.0%} of the baseline; '
-                         f'{left:.0%} of the model error above noise is left')
-        return lines + self.notes
+            lines.append(f'selected: {self.rivals[0].describe()}')
+        lines += self.notes
+        lines += self._explained_lines()
+        return lines
+
+    def _explained_lines(self) -> list[str]:
+        final = self.explaining.heldout_rmse_m
+        left = self.unexplained_fraction
+        whose = 'the best rival' if not self.identified else 'the selection'
+        lines = []
+        if self.explaining.effects:
+            if left > UNEXPLAINED_WARNING:
+                lines.append(f'not fully explained: {whose} leaves {left:.0%} of the model error '
+                             f'({self.model_error_m(final) * 1000:.2f} of '
+                             f'{self.model_error_m(self.baseline.heldout_rmse_m) * 1000:.2f} mm'
+                             ' above noise)')
+            else:
+                lines.append(f'explained by {whose}: held-out RMSE {final * 1000:.2f} mm, '
+                             f'{final / self.baseline.heldout_rmse_m:.0%} of the baseline; '
+                             f'{left:.0%} of the model error above noise is left')
+            if len(self.campaign.runs) > 1:
+                lines += [f'  {self.campaign.label(i)}: held-out '
+                          f'{self.explaining.heldout.rmse_m(i) * 1000:.2f} mm '
+                          f'(base {self.baseline.heldout.rmse_m(i) * 1000:.2f} mm)'
+                          for i in range(len(self.campaign.runs))]
+        lines.append(f'unexplained: {self.localization_after.summary}')
+        return lines
 
     def as_dict(self) -> dict:
         """The JSON written by mmir-model diagnose --json."""
+        campaign = self.campaign
+        sources = [r.source for r in campaign.runs]
+        surfaces = campaign.surfaces
+        final = self.explaining
         return {
-            'run': self.run.source,
-            'robot': self.run.params.robot, 'surface': self.run.params.surface,
+            'run': sources[0] if len(sources) == 1 else sources,
+            'robot': self.run.params.robot,
+            'surface': surfaces[0] if len(surfaces) == 1 else surfaces,
+            'surfaces': surfaces,
             'baseline': {'rmse_position_m': self.baseline_rmse_m,
                          'heldout_rmse_position_m': self.baseline.heldout_rmse_m,
                          'fit_rmse_position_m': self.baseline.fit_rmse_m,
                          'noise_floor_m': self.noise_floor_m},
+            'direct_checks': [[c.as_dict() for c in checks] for checks in self.checks.per_run],
+            'ruled_out': self.ruled_out,
             'ranking': [c.as_dict() for c in self.ranking],
+            'pairs': [c.as_dict() for c in self.pairs],
+            'identified': self.identified,
+            'rivals': [c.rival_dict() for c in self.rivals],
             'selected': [e.name for e in self.selected],
-            'selected_params': {e.name: _effect_params(e) for e in self.selected},
-            'ladder': [{'effects': [e.name for e in s.effects],
-                        'params': {e.name: _effect_params(e) for e in s.effects},
+            'selected_params': {e.name: e.as_params() for e in self.selected},
+            'ladder': [{'effects': s.names,
+                        'params': {e.name: e.as_params() for e in s.effects},
                         'heldout_rmse_position_m': s.heldout_rmse_m,
                         'fit_rmse_position_m': s.fit_rmse_m} for s in self.ladder],
             'unexplained_fraction': self.unexplained_fraction,
             'localization': {
                 'before': self.localization_before.summary,
                 'after': self.localization_after.summary,
-                'strokes': [vars(s) for s in self.localization_before.strokes]},
+                'strokes': [s.as_dict() for s in self.localization_before.strokes]},
+            'runs': [{'path': run.source, 'surface': run.params.surface,
+                      'baseline_rmse_position_m': self.baseline.heldout.rmse_m(i),
+                      'heldout_rmse_position_m': final.heldout.rmse_m(i),
+                      'localization': {'before': before.summary, 'after': after.summary}}
+                     for i, (run, (before, after)) in enumerate(
+                         zip(campaign.runs, self.run_localizations, strict=True))],
+            'next_run': None if self.next_run is None else self.next_run.as_dict(),
             'summary': self.summary_lines(),
             'model_runs': self.model_runs,
             'seconds': self.seconds,
         }
 
 
-def _format_params(effect: Effect) -> str:
-    return ', '.join(f'{k}={v:.4g}' for k, v in effect.values.items())
+def _neutral_within(uncertainty: Uncertainty, fit: EffectFit) -> bool:
+    """Whether an effect's values are jointly consistent with its neutral ones."""
+    cls = effect_class(fit.name)
+    if not cls.neutral_is_identity:
+        return False
+    specs = {p.name: p for p in cls.parameters}
+    return uncertainty.contains({(fit.name, parameter, surface): specs[parameter].neutral
+                                 for parameter, surface in fit.slots()})
 
 
-def _accepts(new: Score, current: Score) -> tuple[bool, float]:
-    delta_bic = new.bic - current.bic
-    gain = 1.0 - new.heldout_rmse_m / current.heldout_rmse_m
-    return gain >= MIN_HELDOUT_GAIN and delta_bic < -BIC_MARGIN, delta_bic
+def _at_bound(fit_values: list[EffectFit]) -> dict:
+    """{(effect, parameter, surface): 'lower' or 'upper'} of values near a bound.
+
+    Near: within BOUND_SHARE of the range in the fit's coordinates (so on a
+    logarithmic scale for a range spanning decades).
+    """
+    out = {}
+    for fit in fit_values:
+        specs = {p.name: p for p in effect_class(fit.name).parameters}
+        for parameter, surface in fit.slots():
+            spec = specs[parameter]
+            z = float(Coordinates([spec]).to_z(np.array([fit.value(parameter, surface)]))[0])
+            if z <= BOUND_SHARE:
+                out[(fit.name, parameter, surface)] = 'lower'
+            elif z >= 1.0 - BOUND_SHARE:
+                out[(fit.name, parameter, surface)] = 'upper'
+    return out
 
 
-def diagnose(run: Run, candidates: list[str] | None = None, max_effects: int = 3,
-             progress=None) -> Diagnosis:
-    """Fit, rank and select effects for a run; progress(message) reports as it goes."""
+class _Search:
+    """The state of one diagnosis: the evaluator, the base score, the noise floor."""
+
+    def __init__(self, campaign: Campaign, progress):
+        self.campaign = campaign
+        self.evaluator = Evaluator(campaign, split_campaign(campaign))
+        self.baseline = self.evaluator.score([])
+        self.floor = campaign.noise_floor_m
+        self.progress = progress
+
+    def worse(self, better: Score, other: Score) -> bool:
+        """Whether the held-out cycles say `other` forecasts worse than `better`."""
+        return paired_test(better.heldout, other.heldout).worse(self.floor)
+
+    def judge(self, score: Score, over: Score, also_over: Score | None = None) -> Candidate:
+        """A fitted model as a candidate: intervals, flags, and whether it beats `over`."""
+        candidate = Candidate(score, score.bic - self.baseline.bic, False)
+        uncertainty = parameter_uncertainty(self.evaluator, score)
+        candidate.intervals = uncertainty.intervals
+        candidate.at_bound = _at_bound(score.effects)
+        gain = 1.0 - score.heldout_rmse_m / over.heldout_rmse_m
+        if gain < MIN_HELDOUT_GAIN:
+            candidate.reason = f'lowers the held-out error by {gain:.0%}, less than ' \
+                               f'{MIN_HELDOUT_GAIN:.0%}'
+        elif score.bic - over.bic >= -BIC_MARGIN:
+            candidate.reason = f'delta BIC {score.bic - over.bic:+.0f}, not below ' \
+                               f'{-BIC_MARGIN:g}'
+        elif not self.worse(score, over):
+            candidate.reason = f'the held-out cycles cannot tell it from {model_name(over.effects)}'
+        elif also_over is not None and not self.worse(score, also_over):
+            candidate.reason = ('the held-out cycles cannot tell it from '
+                                f'{model_name(also_over.effects)} alone')
+        elif _neutral_within(uncertainty, score.effects[-1]):
+            candidate.reason = 'its fitted values are neutral within their uncertainty'
+        else:
+            candidate.accepted = True
+        return candidate
+
+
+def _rivals(search: _Search, models: list[Candidate]) -> list[Candidate]:
+    """The models the held-out cycles cannot tell from the best, without mere supersets."""
+    if not models:
+        return []
+    best = min(models, key=lambda c: c.score.heldout_rmse_m)
+    tied = [c for c in models if c is best or not search.worse(best.score, c.score)]
+    kept = [c for c in tied if not any(set(o.names) < set(c.names) for o in tied)]
+    return sorted(kept, key=lambda c: c.score.heldout_rmse_m)
+
+
+def diagnose(campaign: Campaign, candidates: list[str] | None = None, max_effects: int = 3,
+             progress=None, planner=None) -> Diagnosis:
+    """Check, fit, rank and select effects for a campaign; progress(message, done, total).
+
+    planner(campaign, rivals) -> list of experiments, best first, is called
+    when the runs do not identify the effect.
+    """
     started = time.perf_counter()
+    report = progress or (lambda *args: None)
     candidates = candidates or effect_names()
-    params = run.params
-    split = split_run(run)
-    baseline = score(split, params, [])
-    runs = 1
+    search = _Search(campaign, report)
+    checks = check_runs(campaign.runs)
+    ruled_out = {name: line for name, line in checks.ruled_out.items() if name in candidates}
+    to_fit = [name for name in candidates if name not in ruled_out]
+    total = len(to_fit) + PAIR_BASES * PAIR_PARTNERS / 2 + 1
     ranking = []
-    for number, name in enumerate(candidates, start=1):
-        if progress:
-            progress(f'fitting {name} ({number}/{len(candidates)})')
-        result = fit_effect(split, params, [], name)
-        runs += result.evaluations
-        accepted, delta_bic = _accepts(result, baseline)
-        ranking.append(Candidate(name, result, delta_bic, accepted))
+    for number, name in enumerate(to_fit):
+        report(f'fitting {name} ({number + 1}/{len(to_fit)})', number, total)
+        score = fit_effect(search.evaluator, [], name)
+        ranking.append(search.judge(score, search.baseline))
     ranking.sort(key=lambda c: (c.score.heldout_rmse_m, c.delta_bic))
-    ladder = [baseline]
-    first = next((c for c in ranking if c.accepted), None)
-    if first is not None:
-        ladder.append(first.score)
-        chosen = {first.effect}
-        while len(ladder) - 1 < max_effects:
-            current = ladder[-1]
-            best = None
-            for c in [c for c in ranking if c.effect not in chosen][:SECOND_ROUND_CANDIDATES]:
-                if progress:
-                    progress(f'fitting {c.effect} on top of '
-                             f'{", ".join(e.name for e in current.effects)}')
-                result = fit_effect(split, params, current.effects, c.effect)
-                runs += result.evaluations
-                if _accepts(result, current)[0] and (
-                        best is None or result.heldout_rmse_m < best.heldout_rmse_m):
-                    best = result
-            if best is None:
-                break
-            ladder.append(best)
-            chosen.add(best.effects[-1].name)
-    if progress:
-        progress('localising the residual')
+    accepted = [c for c in ranking if c.accepted]
+    pairs = []
+    if accepted:
+        best = accepted[0]
+        bases = [c for c in accepted if c is best or not search.worse(best.score, c.score)]
+        tried = set()
+        done = len(to_fit)
+        for base in bases[:PAIR_BASES]:
+            for partner in [c for c in ranking if c is not base][:PAIR_PARTNERS]:
+                key = frozenset((base.effect, partner.effect))
+                if key in tried:
+                    continue
+                tried.add(key)
+                report(f'fitting {partner.effect} on top of {base.effect}', done, total)
+                done += 0.5
+                score = fit_effect(search.evaluator, base.effects, partner.effect)
+                if score.heldout_rmse_m < base.score.heldout_rmse_m:
+                    score = refit_jointly(search.evaluator, score.effects)
+                pairs.append(search.judge(score, base.score, partner.score))
+        pairs.sort(key=lambda c: c.score.heldout_rmse_m)
+    rivals = _rivals(search, accepted + [c for c in pairs if c.accepted])
+    ladder = [search.baseline]
+    if rivals:
+        chosen = rivals[0]
+        if len(chosen.effects) > 1:
+            first = next(c for c in ranking if c.effect == chosen.names[0])
+            ladder.append(first.score)
+        ladder.append(chosen.score)
+        if len(rivals) == 1:
+            extension = _extend(search, ranking, chosen, max_effects, report)
+            ladder += [c.score for c in extension]
+            rivals = extension[-1:] or rivals
+    report('localising the residual', total - 1, total)
+    explaining = ladder[-1].effects
+    run_localizations = []
+    for run in campaign.runs:
+        before = localize(run, run.params)
+        after = localize(run, run.params, effects_on(explaining, run.params.surface)) \
+            if explaining else before
+        run_localizations.append((before, after))
+    comparisons = [compare(run, run.params) for run in campaign.runs]
+    baseline_rmse = math.sqrt(sum(c.rmse_position_m ** 2 * run.t.size for c, run in
+                                  zip(comparisons, campaign.runs, strict=True))
+                              / sum(run.t.size for run in campaign.runs))
+    noise = campaign.noise_m
     diagnosis = Diagnosis(
-        run=run, baseline=baseline, baseline_rmse_m=compare(run, params).rmse_position_m,
-        ranking=ranking, ladder=ladder,
-        localization_before=localize(run, params),
-        localization_after=localize(run, params, ladder[-1].effects),
-        model_runs=runs + 1 + 2 * LOCALIZE_REPLAYS, seconds=0.0)
+        campaign=campaign, baseline=search.baseline, baseline_rmse_m=baseline_rmse,
+        checks=checks, ruled_out=ruled_out, ranking=ranking, pairs=pairs, rivals=rivals,
+        ladder=ladder, run_localizations=run_localizations,
+        localization_before=pool([b for b, _ in run_localizations], noise),
+        localization_after=pool([a for _, a in run_localizations], noise),
+        model_runs=search.evaluator.replays + len(campaign.runs) * (1 + 2 * LOCALIZE_REPLAYS),
+        seconds=0.0)
+    if len(rivals) > 1 and planner is not None:
+        report('planning the run that would tell the rivals apart', total - 0.5, total)
+        diagnosis.plan = planner(campaign, rivals)
+        diagnosis.next_run = diagnosis.plan[0] if diagnosis.plan else None
     diagnosis.seconds = time.perf_counter() - started
     return diagnosis
+
+
+def _extend(search: _Search, ranking: list[Candidate], chosen: Candidate, max_effects: int,
+            report) -> list[Candidate]:
+    """Further effects added greedily on top of an identified model, while they pass."""
+    steps = []
+    current = chosen
+    while len(current.effects) < max_effects:
+        best = None
+        for other in [c for c in ranking if c.effect not in current.names][:PAIR_PARTNERS]:
+            report(f'fitting {other.effect} on top of {model_name(current.effects)}')
+            score = fit_effect(search.evaluator, current.effects, other.effect)
+            candidate = search.judge(score, current.score, other.score)
+            if candidate.accepted and (best is None or score.heldout_rmse_m
+                                       < best.score.heldout_rmse_m):
+                best = candidate
+        if best is None:
+            break
+        steps.append(best)
+        current = best
+    return steps

@@ -1,40 +1,52 @@
-"""Fit an effect's parameters to part of a run and score it on the part it did not see.
+"""Fit effects' parameters to the fitted part of runs and score them on the part held out.
 
-The run's gait cycles are split: the first fit_fraction of them are replayed
-in one piece from the start of the run, and scored over windows of a few
-cycles, each relative to its value at the window's start (see replay): the
-sum of squared residuals is the objective. Windows restarted from the
-measured state at each window were tried first; their restarts from rest
-bias the objective where the robot is not quite at rest at a cycle start
-(kinetic friction below static made it prefer a wrong Stribeck law over the
-true one), which one continuous replay avoids. The remaining cycles are held
-out: the model runs on from the start of the run through them, as a forecast
-from what it was fitted on, and its position RMSE over the held-out cycles is
-what the candidates are ranked by.
+Each run's gait cycles are split: the first fit_fraction of them are
+replayed in one piece from the start of the run, and scored over windows of
+a few cycles, each relative to its value at the window's start (see
+replay): the sum of squared residuals over every run of a campaign is the
+objective. Windows restarted from the measured state at each window were
+tried first; their restarts from rest bias the objective where the robot is
+not quite at rest at a cycle start (kinetic friction below static made it
+prefer a wrong Stribeck law over the true one), which one continuous replay
+avoids. The remaining cycles are held out: the model runs on from the start
+of each run through them, as a forecast from what it was fitted on, and its
+position RMSE over the held-out cycles of all runs is what candidates are
+ranked by. The held-out error of each held-out cycle is kept for the paired
+comparisons of rivals.
 
 The objective is not convex in the parameters (narrow basins, side dips), so
-every fit starts from a coarse grid over the parameter's bounds, refines the
-best few grid points with bounded least squares on the windows, and polishes
-each result on the fitted part scored as a whole, which pins the parameters
-down more sharply; the lowest polished point is the fit.
+every fit starts from a coarse grid over the parameters' bounds (a
+surface-scoped parameter takes one value on every surface there), refines
+the best few grid points with bounded least squares on the windows (each
+surface its own value), and polishes each result on the fitted part scored
+as a whole, which pins the parameters down more sharply; the lowest polished
+point is the fit. A run is only replayed again when the values that act on
+its surface changed.
 """
 
 from __future__ import annotations
 
 import itertools
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.optimize import least_squares
 
-from ..model import Effect, ModelParameters
 from ..model.effects import effect_class
-from .replay import STEPS_PER_SAMPLE, Replayer, cycle_segments, whole_run_segment
+from .campaign import Campaign, EffectFit, effects_on
+from .replay import (
+    REFERENCE_SAMPLES,
+    STEPS_PER_SAMPLE,
+    Replayer,
+    cycle_segments,
+    whole_run_segment,
+)
 from .runs import Run
 
 GRID_POINTS = {1: 25, 2: 9, 3: 5}    # grid points per parameter, by number of parameters
 STARTS = 3                          # best grid points refined
+FIT_FRACTION = 0.6                  # share of each run's cycles that is fitted
 
 
 @dataclass
@@ -42,42 +54,84 @@ class Split:
     """How a run is divided into fitted windows and a held-out stretch.
 
     fit: the fitted part scored over windows; fit_whole: the fitted part
-    scored as a whole, for the final polish of a fit; whole: the whole run in
-    one piece, scored from heldout_from_s (s) on.
+    scored as a whole, for the final polish of a fit; cycles: the fitted
+    part scored cycle by cycle (for the parameters' intervals); whole: the
+    whole run in one piece, scored from heldout_from_s (s) on.
     """
 
     fit: Replayer
     fit_whole: Replayer
+    cycles: Replayer
     whole: Replayer
     heldout_from_s: float
     fit_cycles: int
     heldout_cycles: int
 
+    @property
+    def run(self) -> Run:
+        """The run split."""
+        return self.whole.run
 
-def split_run(run: Run, fit_fraction: float = 0.6, cycles_per_window: int = 5,
+
+def split_run(run: Run, fit_fraction: float = FIT_FRACTION, cycles_per_window: int = 5,
               steps_per_sample: int = STEPS_PER_SAMPLE) -> Split:
     """Windows over the first fit_fraction of the cycles, the rest held out."""
     n_cycles = run.cycle_starts.size - 1
     boundary = min(max(2, round(fit_fraction * n_cycles)), n_cycles - 1)
     fitted = [(float(run.cycle_starts[0]), float(run.cycle_starts[boundary]))]
     windows = cycle_segments(run, cycles_per_window, first=0, last=boundary)
-    fit = Replayer(run, fitted, steps_per_sample, scored_windows=windows)
-    fit_whole = Replayer(run, fitted, steps_per_sample)
-    whole = Replayer(run, whole_run_segment(run), steps_per_sample)
-    return Split(fit, fit_whole, whole, float(run.cycle_starts[boundary]), boundary,
-                 n_cycles - boundary)
+    return Split(
+        fit=Replayer(run, fitted, steps_per_sample, scored_windows=windows),
+        fit_whole=Replayer(run, fitted, steps_per_sample),
+        cycles=Replayer(run, fitted, steps_per_sample,
+                        scored_windows=cycle_segments(run, 1, first=0, last=boundary)),
+        whole=Replayer(run, whole_run_segment(run), steps_per_sample),
+        heldout_from_s=float(run.cycle_starts[boundary]), fit_cycles=boundary,
+        heldout_cycles=n_cycles - boundary)
+
+
+@dataclass
+class HeldOut:
+    """The forecast error of one model over the held-out cycles of every run.
+
+    cycle_mse_m2: mean squared planar position error (m^2, both modules) of
+    each held-out cycle, runs one after another; cycle_local_mse_m2: the same
+    of the error's change since the cycle's start (what the model gets wrong
+    within that cycle, without the drift of the cycles before it);
+    cycle_run: the run index of each; cycle_samples: its number of samples;
+    whole_cycle: False for the samples after a run's last cycle start (part of
+    the RMSE, not of the paired tests).
+    """
+
+    cycle_mse_m2: np.ndarray
+    cycle_local_mse_m2: np.ndarray
+    cycle_run: np.ndarray
+    cycle_samples: np.ndarray
+    whole_cycle: np.ndarray
+
+    def rmse_m(self, run: int | None = None) -> float:
+        """Held-out position RMSE (m, per module, planar), of one run or of all."""
+        keep = slice(None) if run is None else self.cycle_run == run
+        weights = self.cycle_samples[keep]
+        return float(np.sqrt(np.sum(self.cycle_mse_m2[keep] * weights) / np.sum(weights)))
 
 
 @dataclass
 class Score:
-    """How well one model (base parameters + effects) explains a run."""
+    """How well one model (base parameters + effects) explains a campaign."""
 
-    effects: list[Effect]
+    effects: list[EffectFit]
     fit_rss_m2: float
     n_residuals: int
-    heldout_rmse_m: float
+    heldout: HeldOut
     evaluations: int = 0
     extra_parameters: int = 0
+    intervals: dict = field(default_factory=dict)
+
+    @property
+    def heldout_rmse_m(self) -> float:
+        """Held-out position RMSE over every run (m, per module, planar)."""
+        return self.heldout.rmse_m()
 
     @property
     def fit_rmse_m(self) -> float:
@@ -90,24 +144,89 @@ class Score:
         n = self.n_residuals
         return n * math.log(self.fit_rss_m2 / n) + self.extra_parameters * math.log(n)
 
-
-def heldout_rmse(split: Split, params: ModelParameters, effects) -> float:
-    """Position RMSE (m, per module, planar) over the held-out cycles."""
-    run = split.whole.run
-    errors = split.whole.replay(params, effects).position_errors(run)
-    return float(np.sqrt(np.mean(errors[run.t >= split.heldout_from_s] ** 2)))
+    @property
+    def names(self) -> list[str]:
+        """Names of the model's effects."""
+        return [fit.name for fit in self.effects]
 
 
-def score(split: Split, params: ModelParameters, effects: list[Effect],
-          extra_parameters: int = 0) -> Score:
-    """Score a model without fitting anything."""
-    residuals = split.fit.residual_vector(params, effects)
-    return Score(list(effects), float(residuals @ residuals), residuals.size,
-                 heldout_rmse(split, params, effects), 1, extra_parameters)
+class Evaluator:
+    """Replays a campaign's runs for models, counting replays and reusing unchanged ones."""
+
+    def __init__(self, campaign: Campaign, splits: list[Split]):
+        self.campaign = campaign
+        self.splits = splits
+        self.replays = 0
+        self._memo: dict = {}
+
+    def _run_effects(self, index: int, model: list[EffectFit]):
+        return effects_on(model, self.campaign.runs[index].params.surface)
+
+    def residuals(self, model: list[EffectFit], kind: str) -> list[np.ndarray]:
+        """Per run, the residual vector of one Replayer of the splits ('fit', 'fit_whole')."""
+        out = []
+        for index, split in enumerate(self.splits):
+            effects = self._run_effects(index, model)
+            key = (kind, index, tuple((e.name, tuple(e.values.values())) for e in effects))
+            if key not in self._memo:
+                self.replays += 1
+                replayer = getattr(split, kind)
+                params = self.campaign.runs[index].params
+                self._memo[key] = (replayer.residual_vector(params, effects) if kind == 'fit'
+                                   else replayer.absolute_residual_vector(params, effects))
+            out.append(self._memo[key])
+        return out
+
+    def cycle_residuals(self, model: list[EffectFit]) -> list[np.ndarray]:
+        """Residuals of the fitted cycles, each relative to its start: one array per cycle."""
+        parts = []
+        for index, split in enumerate(self.splits):
+            self.replays += 1
+            parts += split.cycles.residual_parts(self.campaign.runs[index].params,
+                                                 self._run_effects(index, model))
+        return parts
+
+    def heldout(self, model: list[EffectFit]) -> HeldOut:
+        """The held-out forecast error of every run."""
+        mse, local, which, samples, whole = [], [], [], [], []
+        for index, split in enumerate(self.splits):
+            self.replays += 1
+            run = self.campaign.runs[index]
+            residuals = split.whole.replay(run.params, self._run_effects(index, model)
+                                           ).position_residuals(run)
+            edges = [int(np.searchsorted(run.t, s)) for s in run.cycle_starts[split.fit_cycles:]]
+            if edges[-1] < run.t.size:
+                edges.append(run.t.size)    # the samples after the last cycle start
+            for lo, hi in itertools.pairwise(edges):
+                part = residuals[lo:hi]
+                change = part - part[:REFERENCE_SAMPLES].mean(axis=0)
+                # Squared planar error of both modules, per sample and module.
+                mse.append(float(np.sum(part ** 2) / (2 * part.shape[0])))
+                local.append(float(np.sum(change ** 2) / (2 * part.shape[0])))
+                which.append(index)
+                samples.append(part.shape[0])
+                whole.append(hi <= int(np.searchsorted(run.t, run.cycle_starts[-1])))
+        return HeldOut(np.array(mse), np.array(local), np.array(which),
+                       np.array(samples, dtype=float), np.array(whole))
+
+    def score(self, model: list[EffectFit], extra_parameters: int = 0) -> Score:
+        """Score a model without fitting anything."""
+        residuals = np.concatenate(self.residuals(model, 'fit'))
+        return Score(list(model), float(residuals @ residuals), residuals.size,
+                     self.heldout(model), 1, extra_parameters)
+
+    def forget(self) -> None:
+        """Drop the remembered replays (they are only reused within one fit)."""
+        self._memo.clear()
 
 
-class _Coordinates:
-    """Maps each parameter of an effect to z in [0, 1] for the grid and the optimiser.
+def split_campaign(campaign: Campaign) -> list[Split]:
+    """The split of every run."""
+    return [split_run(run) for run in campaign.runs]
+
+
+class Coordinates:
+    """Maps each value of a model's free parameters to z in [0, 1] for the grid and optimiser.
 
     Bounds spanning decades map geometrically; bounds from zero map as
     upper (R^z - 1) / (R - 1), linear near zero and geometric above, so a grid
@@ -117,15 +236,15 @@ class _Coordinates:
     SPAN = 100.0
 
     def __init__(self, specs):
-        self.lower = np.array([p.lower for p in specs])
-        self.upper = np.array([p.upper for p in specs])
+        self.lower = np.array([p.lower for p in specs], dtype=float)
+        self.upper = np.array([p.upper for p in specs], dtype=float)
         self.geometric = (self.lower > 0.0) & (self.upper > 20.0 * self.lower)
         self.from_zero = (self.lower == 0.0) & (self.upper > 0.0)
         self.ratio = np.where(self.geometric, self.upper / np.where(self.geometric, self.lower,
                                                                     1.0), 1.0)
 
     def to_values(self, z: np.ndarray) -> np.ndarray:
-        z = np.clip(z, 0.0, 1.0)
+        z = np.clip(np.asarray(z, dtype=float), 0.0, 1.0)
         values = self.lower + z * (self.upper - self.lower)
         values = np.where(self.geometric, self.lower * self.ratio ** z, values)
         values = np.where(self.from_zero, self.upper * np.expm1(z * np.log(self.SPAN))
@@ -133,6 +252,7 @@ class _Coordinates:
         return np.clip(values, self.lower, self.upper)
 
     def to_z(self, values: np.ndarray) -> np.ndarray:
+        values = np.asarray(values, dtype=float)
         z = (values - self.lower) / (self.upper - self.lower)
         g = self.geometric
         z[g] = np.log(np.maximum(values[g], self.lower[g]) / self.lower[g]) / np.log(self.ratio[g])
@@ -142,72 +262,159 @@ class _Coordinates:
         return np.clip(z, 0.0, 1.0)
 
 
-def fit_effect(split: Split, params: ModelParameters, fixed: list[Effect], name: str,
-               progress=None) -> Score:
-    """Fit the parameters of effect `name` on top of the fixed effects.
+class FreeParameters:
+    """The free values of some effects of a model, as one vector z in [0, 1]^k.
 
-    Returns the Score of the fitted model (fixed effects + the fitted one last).
-    progress(message) is called now and then for long fits.
+    A slot is (effect index in the model, parameter spec, surface or None);
+    parameters named in held ({effect: {parameter: value}}) keep their value
+    and have no slot. Tied coordinates give a surface-scoped parameter one
+    value on every surface (for the grid).
     """
-    cls = effect_class(name)
-    specs = cls.parameters
-    coords = _Coordinates(specs)
-    names = [p.name for p in specs]
-    evaluations = 0
 
-    def effect_at(z):
-        return cls(**dict(zip(names, coords.to_values(np.asarray(z, dtype=float)),
-                              strict=True)))
+    def __init__(self, model: list[EffectFit], free: list[int], held: dict | None = None):
+        held = held or {}
+        self.model = [EffectFit(f.name, dict(f.values),
+                                {s: dict(v) for s, v in f.surface_values.items()})
+                      for f in model]
+        for fit in self.model:
+            for parameter, value in held.get(fit.name, {}).items():
+                if parameter in fit.values:
+                    fit.values[parameter] = value
+                for values in fit.surface_values.values():
+                    if parameter in values:
+                        values[parameter] = value
+        self.slots = []
+        self.tied = []          # tied coordinate of each slot
+        tied_keys: dict = {}
+        for index in free:
+            fit = self.model[index]
+            for spec in effect_class(fit.name).parameters:
+                if spec.name in held.get(fit.name, {}):
+                    continue
+                surfaces = [None] if spec.scope == 'robot' else list(fit.surface_values)
+                for surface in surfaces:
+                    self.slots.append((index, spec, surface))
+                    self.tied.append(tied_keys.setdefault((index, spec.name), len(tied_keys)))
+        self.tied = np.array(self.tied, dtype=int)
+        self.n_tied = len(tied_keys)
+        self.coordinates = Coordinates([spec for _, spec, _ in self.slots])
+        self.tied_coordinates = Coordinates(
+            [next(spec for (i, spec, _), t in zip(self.slots, self.tied, strict=True)
+                  if t == k) for k in range(self.n_tied)])
 
-    def residuals(z):
-        nonlocal evaluations
-        evaluations += 1
-        return split.fit.residual_vector(params, [*fixed, effect_at(z)])
+    @property
+    def size(self) -> int:
+        """Number of free values."""
+        return len(self.slots)
 
-    def whole_residuals(z):
-        nonlocal evaluations
-        evaluations += 1
-        return split.fit_whole.absolute_residual_vector(params, [*fixed, effect_at(z)])
+    def model_at(self, z) -> list[EffectFit]:
+        """The model with the free values at z."""
+        values = self.coordinates.to_values(z)
+        model = [EffectFit(f.name, dict(f.values), {s: dict(v) for s, v in
+                                                     f.surface_values.items()})
+                 for f in self.model]
+        for (index, spec, surface), value in zip(self.slots, values, strict=True):
+            if surface is None:
+                model[index].values[spec.name] = float(value)
+            else:
+                model[index].surface_values[surface][spec.name] = float(value)
+        return model
 
-    points = GRID_POINTS.get(len(specs), 3)
-    axes = [np.linspace(0.0, 1.0, points)] * len(specs)
-    neutral = coords.to_z(np.array([p.neutral for p in specs]))
-    candidates = [np.array(z) for z in itertools.product(*axes)] + [neutral]
-    costs = []
-    for z in candidates:
-        r = residuals(z)
-        costs.append(float(r @ r))
-    if progress:
-        progress(f'{name}: grid of {len(candidates)} done, refining')
-    # Refine the best few grid points on the windows, then polish each on the
-    # fitted part as a whole; keep whichever ends lowest there.
-    best_z, best_cost = None, np.inf
-    for index in np.argsort(costs)[:STARTS]:
-        start = candidates[index]
-        fit = least_squares(residuals, start, bounds=(0.0, 1.0), diff_step=0.02, x_scale=0.1,
-                            max_nfev=25 * len(specs), xtol=1e-4, ftol=1e-6)
-        z = fit.x if 2.0 * fit.cost <= costs[index] else start
-        polish = least_squares(whole_residuals, z, bounds=(0.0, 1.0), diff_step=0.005,
-                               x_scale=0.02, max_nfev=12 * len(specs), xtol=1e-5, ftol=1e-8)
+    def z_of(self, model: list[EffectFit]) -> np.ndarray:
+        """The z of a model's free values."""
+        values = np.array([model[i].value(spec.name, surface) for i, spec, surface in
+                           self.slots])
+        return self.coordinates.to_z(values)
+
+    def untie(self, z_tied: np.ndarray) -> np.ndarray:
+        """Full z from tied z (every surface the same value)."""
+        return self.coordinates.to_z(self.tied_coordinates.to_values(z_tied)[self.tied])
+
+    def labels(self) -> list[tuple[str, str, str | None]]:
+        """(effect, parameter, surface or None) of every slot."""
+        return [(self.model[i].name, spec.name, surface) for i, spec, surface in self.slots]
+
+
+def _least_squares(function, z0, diff_step, x_scale, max_nfev, xtol, ftol):
+    return least_squares(function, z0, bounds=(0.0, 1.0), diff_step=diff_step,
+                         x_scale=x_scale, max_nfev=max_nfev, xtol=xtol, ftol=ftol)
+
+
+def optimise(evaluator: Evaluator, free: FreeParameters, starts: list[np.ndarray],
+             start_costs: list[float]) -> np.ndarray:
+    """Refine each start on the windows, polish on the fitted parts as wholes; the best z."""
+    def windows(z):
+        return np.concatenate(evaluator.residuals(free.model_at(z), 'fit'))
+
+    def whole(z):
+        return np.concatenate(evaluator.residuals(free.model_at(z), 'fit_whole'))
+
+    best_z, best_cost = starts[0], np.inf
+    k = free.size
+    for start, cost in zip(starts, start_costs, strict=True):
+        fit = _least_squares(windows, start, 0.02, 0.1, 25 * k, 1e-4, 1e-6)
+        z = fit.x if 2.0 * fit.cost <= cost else start
+        polish = _least_squares(whole, z, 0.005, 0.02, 12 * k, 1e-5, 1e-8)
         if 2.0 * polish.cost < best_cost:
             best_z, best_cost = polish.x, 2.0 * polish.cost
-    result = score(split, params, [*fixed, effect_at(best_z)], extra_parameters=len(specs))
-    result.evaluations = evaluations + 1
+    return best_z
+
+
+def fit_effect(evaluator: Evaluator, fixed: list[EffectFit], name: str,
+               held: dict | None = None) -> Score:
+    """Fit the parameters of effect `name` on top of the fixed effects.
+
+    held: {effect: {parameter: value}} kept at those values. Returns the
+    Score of the fitted model (fixed effects + the fitted one last).
+    """
+    evaluator.forget()
+    before = evaluator.replays
+    model = [*fixed, EffectFit.neutral(name, evaluator.campaign.surfaces)]
+    free = FreeParameters(model, [len(model) - 1], held)
+    if free.size == 0:
+        result = evaluator.score(free.model)
+        result.evaluations = evaluator.replays - before
+        return result
+    points = GRID_POINTS.get(free.n_tied, 3)
+    axes = [np.linspace(0.0, 1.0, points)] * free.n_tied
+    starts = [free.untie(np.array(z)) for z in itertools.product(*axes)]
+    starts.append(free.z_of(model))
+    costs = []
+    for z in starts:
+        r = np.concatenate(evaluator.residuals(free.model_at(z), 'fit'))
+        costs.append(float(r @ r))
+    best = list(np.argsort(costs)[:STARTS])
+    z = optimise(evaluator, free, [starts[i] for i in best], [costs[i] for i in best])
+    result = evaluator.score(free.model_at(z), extra_parameters=free.size)
+    evaluator.forget()
+    result.evaluations = evaluator.replays - before
     return result
 
 
-def fit_named(split: Split, params: ModelParameters, names: list[str], progress=None
-              ) -> tuple[list[Score], int]:
-    """Fit effects one after another, each on top of those before it.
+def refit_jointly(evaluator: Evaluator, model: list[EffectFit],
+                  held: dict | None = None) -> Score:
+    """Refine every effect of a model together, from its current values."""
+    evaluator.forget()
+    before = evaluator.replays
+    free = FreeParameters(model, list(range(len(model))), held)
+    z0 = free.z_of(free.model)
+    r = np.concatenate(evaluator.residuals(free.model_at(z0), 'fit'))
+    z = optimise(evaluator, free, [z0], [float(r @ r)])
+    result = evaluator.score(free.model_at(z), extra_parameters=free.size)
+    evaluator.forget()
+    result.evaluations = evaluator.replays - before
+    return result
 
-    Returns the score after each addition and the total number of model runs.
-    """
-    fixed: list[Effect] = []
+
+def fit_named(evaluator: Evaluator, names: list[str], held: dict | None = None,
+              progress=None) -> list[Score]:
+    """Fit effects one after another, each on top of those before it; a score per step."""
+    fixed: list[EffectFit] = []
     scores = []
-    runs = 0
-    for name in names:
-        result = fit_effect(split, params, fixed, name, progress)
-        runs += result.evaluations
+    for number, name in enumerate(names, start=1):
+        if progress:
+            progress(f'fitting {name}', number - 1, len(names))
+        result = fit_effect(evaluator, fixed, name, held)
         fixed = result.effects
         scores.append(result)
-    return scores, runs
+    return scores

@@ -6,13 +6,18 @@ the model gets wrong in that cycle alone. Residuals are resolved in each
 module's own frame: longitudinal (forward positive), transverse (left
 positive) and yaw (left positive). A cycle's contraction stroke is its first
 half (crank angle 0 to pi, the modules drawing together), the expansion
-stroke its second half.
+stroke its second half. Several runs' cycles are pooled (pool) for the
+localization of a campaign.
+
+Wording: a module "slips back" only where the measured module moved
+backwards over that stroke; a module that moves forward less than the model
+says "moves forward ... less".
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -29,11 +34,18 @@ YAW_LEVER_M = 0.05        # a yaw residual of 1 rad weighs like 50 mm (about a m
 MIN_SIGNIFICANCE = 5.0    # standard errors for a stroke residual to count
 TIE = 0.25                # relative weight within which two modules' residuals tie
 REPLAYS = 2               # replays of the run one localisation takes (two offset sets)
+CONTACT_STATES = (('stick', L.STICK), ('slide_forward', L.SLIDE_POS),
+                  ('slide_backward', L.SLIDE_NEG))
 
 
 @dataclass
 class StrokeResidual:
-    """Mean residual per cycle over one stroke of one module in one direction."""
+    """Mean residual per cycle over one stroke of one module in one direction.
+
+    measured_mean: the measured module's own mean motion over the stroke in
+    that direction (m or rad per cycle), which says whether it moved
+    backwards at all.
+    """
 
     stroke: str
     module: str
@@ -42,11 +54,44 @@ class StrokeResidual:
     standard_error: float
     cycles: int
     anchor_share: float   # share of the stroke the model has this module stuck lengthwise
+    measured_mean: float = 0.0
 
     @property
     def significance(self) -> float:
         """|mean| in standard errors."""
         return abs(self.mean) / self.standard_error if self.standard_error > 0 else 0.0
+
+    @property
+    def weight(self) -> float:
+        """How much it stands out: size (yaw at YAW_LEVER_M) times capped significance."""
+        scale = YAW_LEVER_M if self.direction == 'yaw' else 1.0
+        return abs(self.mean) * scale * min(self.significance, 10.0)
+
+    def as_dict(self) -> dict:
+        """The JSON form."""
+        return {'stroke': self.stroke, 'module': self.module, 'direction': self.direction,
+                'mean': self.mean, 'standard_error': self.standard_error,
+                'cycles': self.cycles, 'anchor_share': self.anchor_share,
+                'measured_mean': self.measured_mean}
+
+
+@dataclass
+class CycleTable:
+    """What localisation measures in every cycle of one or more runs.
+
+    values[(stroke, module, d)]: per cycle residual over the stroke;
+    measured[(stroke, module, d)]: the measured motion over it; anchored[(stroke,
+    module)]: per cycle share stuck lengthwise; folded[module]: (PHASE_BINS, 3) sums
+    of the residual since cycle start, counts: samples per bin; growth[(module, state)]:
+    [sum, count] of the longitudinal residual growth (m/s) in that contact state.
+    """
+
+    values: dict = field(default_factory=dict)
+    measured: dict = field(default_factory=dict)
+    anchored: dict = field(default_factory=dict)
+    folded: dict = field(default_factory=dict)
+    counts: np.ndarray = field(default_factory=lambda: np.zeros(PHASE_BINS))
+    growth: dict = field(default_factory=dict)
 
 
 @dataclass
@@ -65,68 +110,88 @@ class Localization:
     phase_residual: dict
     slip_rates: dict
     summary: str
+    table: CycleTable = field(default_factory=CycleTable, repr=False)
 
     def largest(self) -> StrokeResidual:
-        """The stroke residual that stands out most (size times significance).
+        """The stroke residual that stands out most (size times significance)."""
+        return max(self.strokes, key=lambda s: s.weight)
+
+    def headline(self) -> list[StrokeResidual]:
+        """The largest stroke residual, with the other module's when it ties in weight.
 
         The slider ties the modules' lengthwise motion within a stroke, so both
-        show nearly the same lengthwise residual; of two within TIE of each
-        other it names the module that should have been anchoring.
+        often show nearly the same residual; then both are named, larger first.
         """
-        def weight(s):
-            scale = YAW_LEVER_M if s.direction == 'yaw' else 1.0
-            return abs(s.mean) * scale * min(s.significance, 10.0)
-        top = max(self.strokes, key=weight)
+        top = self.largest()
         twins = [s for s in self.strokes if s.stroke == top.stroke
                  and s.direction == top.direction and s.module != top.module
-                 and weight(s) >= (1.0 - TIE) * weight(top)]
-        if twins and twins[0].anchor_share > top.anchor_share:
-            return twins[0]
-        return top
+                 and s.weight >= (1.0 - TIE) * top.weight
+                 and math.copysign(1.0, s.mean) == math.copysign(1.0, top.mean)]
+        return [top, *twins[:1]]
 
 
-def _frame_residuals(run: Run, replay: Replay) -> dict:
-    """Residuals of each module in its own frame: {module: (n, 3)}."""
-    traj = run.trajectory
-    measured = traj.poses()
-    out = {}
+def _frame_residuals(run: Run, poses: np.ndarray) -> tuple[dict, dict]:
+    """Residuals and measured motion of each module in the model module's frame.
+
+    Both {module: (n, 3)}: longitudinal, transverse (m) and yaw (rad).
+    """
+    measured = run.trajectory.poses()
+    residuals, motion = {}, {}
     for k, module in enumerate(MODULES):
         x, y, phi = (3 * k, 3 * k + 1, 3 * k + 2)
-        heading = replay.poses[:, phi]
-        dx = measured[:, x] - replay.poses[:, x]
-        dy = measured[:, y] - replay.poses[:, y]
+        heading = poses[:, phi]
+        dx = measured[:, x] - poses[:, x]
+        dy = measured[:, y] - poses[:, y]
         longitudinal = np.cos(heading) * dx + np.sin(heading) * dy
         transverse = -np.sin(heading) * dx + np.cos(heading) * dy
         yaw = np.unwrap(measured[:, phi]) - np.unwrap(np.nan_to_num(heading))
         yaw = yaw - 2 * np.pi * np.round(yaw / (2 * np.pi))
-        out[module] = np.column_stack([longitudinal, transverse, yaw])
-    return out
+        residuals[module] = np.column_stack([longitudinal, transverse, yaw])
+        # Measured position in the model module's frame: its changes over a stroke are
+        # the measured module's own motion along the model's axes.
+        motion[module] = np.column_stack([
+            np.cos(heading) * measured[:, x] + np.sin(heading) * measured[:, y],
+            -np.sin(heading) * measured[:, x] + np.cos(heading) * measured[:, y],
+            np.unwrap(measured[:, phi])])
+    return residuals, motion
 
 
-def _describe(s: StrokeResidual) -> str:
+def _describe_one(s: StrokeResidual) -> str:
     size_mm = abs(s.mean) * 1000.0
     if s.direction == 'longitudinal':
-        what = (f'slips back {size_mm:.1f} mm per cycle more' if s.mean < 0
+        backwards = s.measured_mean < 0.0
+        if s.mean < 0.0:
+            return (f'slips back {size_mm:.1f} mm per cycle more' if backwards
+                    else f'moves forward {size_mm:.1f} mm per cycle less')
+        return (f'slips back {size_mm:.1f} mm per cycle less' if backwards
                 else f'moves forward {size_mm:.1f} mm per cycle more')
-    elif s.direction == 'transverse':
-        side = 'left' if s.mean > 0 else 'right'
-        what = f'drifts {size_mm:.1f} mm per cycle more to the {side}'
-    else:
-        side = 'left' if s.mean > 0 else 'right'
-        what = f'turns {math.degrees(abs(s.mean)):.2f} deg per cycle more to the {side}'
-    return f'during {s.stroke} the {s.module} module {what} than the model predicts'
+    side = 'left' if s.mean > 0 else 'right'
+    if s.direction == 'transverse':
+        return f'drifts {size_mm:.1f} mm per cycle more to the {side}'
+    return f'turns {math.degrees(abs(s.mean)):.2f} deg per cycle more to the {side}'
 
 
-def localize(run: Run, params, effects=(),
-             steps_per_sample: int = STEPS_PER_SAMPLE) -> Localization:
-    """Break down the residual of the model (params + effects) on a run."""
-    # Two-cycle segments, restarted at rest at the first cycle's start, scored over the
-    # second: the first lets the restart's transient die out. Each cycle is analysed in
-    # the segment whose second cycle it is.
+def describe(strokes: list[StrokeResidual]) -> str:
+    """One sentence for a headline (one module, or two of the same stroke and direction)."""
+    first = strokes[0]
+    if len(strokes) == 1:
+        return (f'during {first.stroke} the {first.module} module {_describe_one(first)} '
+                'than the model predicts')
+    second = strokes[1]
+    one, two = _describe_one(first), _describe_one(second)
+    if one == two:
+        return f'during {first.stroke} both modules {one} than the model predicts'
+    return (f'during {first.stroke} the {first.module} module {one} and the {second.module} '
+            f'module {two} than the model predicts')
+
+
+def _replay_cycles(run: Run, params, effects, steps_per_sample: int):
+    """Each cycle's residuals and measured motion, from two-cycle segments restarted at rest."""
     segments = cycle_segments(run, 2, overlap=1)
     t = run.t
     n_cycles = run.cycle_starts.size - 1
     residuals = {module: np.full((t.size, 3), np.nan) for module in MODULES}
+    motion = {module: np.full((t.size, 3), np.nan) for module in MODULES}
     replay = Replay(np.full((t.size, 6), np.nan), np.full((t.size, L.N_CONTACTS), -1, np.int8),
                     np.full(t.size, np.nan), np.full(t.size, -1))
     for number, start in enumerate(range(REPLAYS)):
@@ -134,7 +199,7 @@ def localize(run: Run, params, effects=(),
         if not chosen:
             continue
         part = Replayer(run, chosen, steps_per_sample).replay(params, effects)
-        frame = _frame_residuals(run, part)
+        frame, moved = _frame_residuals(run, part.poses)
         for first, _ in chosen:
             k = int(np.searchsorted(run.cycle_starts, first + 1e-9))
             if k + 1 > n_cycles:
@@ -143,17 +208,29 @@ def localize(run: Run, params, effects=(),
             hi = int(np.searchsorted(t, run.cycle_starts[k + 1], side='right'))
             for module in MODULES:
                 residuals[module][lo:hi] = frame[module][lo:hi]
+                motion[module][lo:hi] = moved[module][lo:hi]
             replay.poses[lo:hi] = part.poses[lo:hi]
             replay.modes[lo:hi] = part.modes[lo:hi]
             replay.crank_angle[lo:hi] = np.mod(part.crank_angle[lo:hi], 2 * np.pi)
             replay.segment[lo:hi] = number
-    per_cycle = {(stroke, module, d): [] for stroke in STROKES for module in MODULES
-                 for d in range(3)}
-    anchored = {(stroke, module): [] for stroke in STROKES for module in MODULES}
+    return residuals, motion, replay
+
+
+def cycle_table(run: Run, params, effects=(), steps_per_sample: int = STEPS_PER_SAMPLE
+                ) -> CycleTable:
+    """Measure every cycle of one run for the model params + effects."""
+    residuals, motion, replay = _replay_cycles(run, params, effects, steps_per_sample)
+    t = run.t
+    table = CycleTable()
+    for stroke in STROKES:
+        for module in MODULES:
+            table.anchored[(stroke, module)] = []
+            for d in range(3):
+                table.values[(stroke, module, d)] = []
+                table.measured[(stroke, module, d)] = []
     bins = np.linspace(0.0, 2.0 * np.pi, PHASE_BINS + 1)
-    folded = {module: np.zeros((PHASE_BINS, 3)) for module in MODULES}
-    counts = np.zeros(PHASE_BINS)
-    for k in range(n_cycles):
+    table.folded = {module: np.zeros((PHASE_BINS, 3)) for module in MODULES}
+    for k in range(run.cycle_starts.size - 1):
         lo = int(np.searchsorted(t, run.cycle_starts[k]))
         hi = int(np.searchsorted(t, run.cycle_starts[k + 1], side='right'))
         psi = replay.crank_angle[lo:hi]
@@ -162,52 +239,94 @@ def localize(run: Run, params, effects=(),
         psi = np.unwrap(psi)
         psi = psi - psi[0]
         mid = lo + int(np.argmin(np.abs(psi - np.pi)))
+        index = np.clip(np.digitize(np.mod(psi, 2 * np.pi), bins) - 1, 0, PHASE_BINS - 1)
         for k_module, module in enumerate(MODULES):
             stuck = replay.modes[lo:hi, 2 * k_module] == L.STICK
-            anchored[('contraction', module)].append(stuck[:mid - lo].mean())
-            anchored[('expansion', module)].append(stuck[mid - lo:].mean())
+            table.anchored[('contraction', module)].append(stuck[:mid - lo].mean())
+            table.anchored[('expansion', module)].append(stuck[mid - lo:].mean())
+            for source, target in ((residuals[module], table.values),
+                                   (motion[module], table.measured)):
+                start = source[lo:lo + ENDPOINT_SAMPLES].mean(axis=0)
+                middle = source[mid - ENDPOINT_SAMPLES // 2:
+                                mid + ENDPOINT_SAMPLES // 2 + 1].mean(axis=0)
+                end = source[hi - ENDPOINT_SAMPLES:hi].mean(axis=0)
+                for d in range(3):
+                    target[('contraction', module, d)].append(middle[d] - start[d])
+                    target[('expansion', module, d)].append(end[d] - middle[d])
             r = residuals[module]
-            start = r[lo:lo + ENDPOINT_SAMPLES].mean(axis=0)
-            middle = r[mid - ENDPOINT_SAMPLES // 2:mid + ENDPOINT_SAMPLES // 2 + 1].mean(axis=0)
-            end = r[hi - ENDPOINT_SAMPLES:hi].mean(axis=0)
-            for d in range(3):
-                per_cycle[('contraction', module, d)].append(middle[d] - start[d])
-                per_cycle[('expansion', module, d)].append(end[d] - middle[d])
-            index = np.clip(np.digitize(np.mod(psi, 2 * np.pi), bins) - 1, 0, PHASE_BINS - 1)
-            np.add.at(folded[module], index, r[lo:hi] - start)
-        np.add.at(counts, np.clip(np.digitize(np.mod(psi, 2 * np.pi), bins) - 1, 0,
-                                  PHASE_BINS - 1), 1)
-    strokes = []
-    for (stroke, module, d), values in per_cycle.items():
-        values = np.array(values)
-        if values.size < 2:
-            continue
-        strokes.append(StrokeResidual(stroke, module, DIRECTIONS[d], float(values.mean()),
-                                      float(values.std(ddof=1) / math.sqrt(values.size)),
-                                      values.size,
-                                      float(np.mean(anchored[(stroke, module)]))))
-    phase = {module: {DIRECTIONS[d]: folded[module][:, d] / np.maximum(counts, 1)
-                      for d in range(3)} for module in MODULES}
-    slip_rates = {}
+            np.add.at(table.folded[module], index, r[lo:hi] - r[lo:lo + ENDPOINT_SAMPLES]
+                      .mean(axis=0))
+        np.add.at(table.counts, index, 1)
     dt = float(np.median(np.diff(t)))
     for k, module in enumerate(MODULES):
         growth = np.gradient(residuals[module][:, 0], dt)
         contact = replay.modes[:, 2 * k]
-        slip_rates[module] = {
-            name: float(np.nanmean(growth[contact == mode])) if np.any(contact == mode)
-            else math.nan
-            for name, mode in (('stick', L.STICK), ('slide_forward', L.SLIDE_POS),
-                               ('slide_backward', L.SLIDE_NEG))}
-    result = Localization(strokes, 0.5 * (bins[:-1] + bins[1:]), phase, slip_rates, '')
+        for name, mode in CONTACT_STATES:
+            values = growth[(contact == mode) & np.isfinite(growth)]
+            table.growth[(module, name)] = [float(values.sum()), values.size]
+    return table
+
+
+def _merge(tables: list[CycleTable]) -> CycleTable:
+    merged = CycleTable()
+    merged.folded = {module: np.zeros((PHASE_BINS, 3)) for module in MODULES}
+    for table in tables:
+        for attribute in ('values', 'measured', 'anchored'):
+            target = getattr(merged, attribute)
+            for key, values in getattr(table, attribute).items():
+                target.setdefault(key, []).extend(values)
+        for module in MODULES:
+            merged.folded[module] += table.folded[module]
+        merged.counts += table.counts
+        for key, (total, count) in table.growth.items():
+            entry = merged.growth.setdefault(key, [0.0, 0])
+            entry[0] += total
+            entry[1] += count
+    return merged
+
+
+def summarise(table: CycleTable, noise_m: float) -> Localization:
+    """The Localization of measured cycles, its headline judged against the tracking noise."""
+    strokes = []
+    for (stroke, module, d), values in table.values.items():
+        values = np.array(values)
+        if values.size < 2:
+            continue
+        strokes.append(StrokeResidual(
+            stroke, module, DIRECTIONS[d], float(values.mean()),
+            float(values.std(ddof=1) / math.sqrt(values.size)), values.size,
+            float(np.mean(table.anchored[(stroke, module)])),
+            float(np.mean(table.measured[(stroke, module, d)]))))
+    bins = np.linspace(0.0, 2.0 * np.pi, PHASE_BINS + 1)
+    phase = {module: {DIRECTIONS[d]: table.folded[module][:, d] / np.maximum(table.counts, 1)
+                      for d in range(3)} for module in MODULES}
+    slip_rates = {module: {name: (table.growth[(module, name)][0]
+                                  / table.growth[(module, name)][1]
+                                  if table.growth.get((module, name), [0, 0])[1] else math.nan)
+                           for name, _ in CONTACT_STATES} for module in MODULES}
+    result = Localization(strokes, 0.5 * (bins[:-1] + bins[1:]), phase, slip_rates, '', table)
     if strokes:
         top = result.largest()
         # Below half the tracking noise per cycle a stroke residual is the restart's
         # own imprecision, not a physical effect.
-        floor = 0.5 * run.noise_m / (YAW_LEVER_M if top.direction == 'yaw' else 1.0)
+        floor = 0.5 * noise_m / (YAW_LEVER_M if top.direction == 'yaw' else 1.0)
         if abs(top.mean) < floor or top.significance < MIN_SIGNIFICANCE:
             result.summary = ('no stroke residual stands out: the largest, '
-                              + _describe(top) + ', is within the tracking noise')
+                              + describe([top]) + ', is within the tracking noise')
         else:
-            result.summary = (_describe(top) + f' ({top.significance:.0f} standard errors '
-                              f'over {top.cycles} cycles)')
+            result.summary = (describe(result.headline()) + f' ({top.significance:.0f} '
+                              f'standard errors over {top.cycles} cycles)')
     return result
+
+
+def localize(run: Run, params, effects=(),
+             steps_per_sample: int = STEPS_PER_SAMPLE) -> Localization:
+    """Break down the residual of the model (params + effects) on a run."""
+    return summarise(cycle_table(run, params, effects, steps_per_sample), run.noise_m)
+
+
+def pool(localizations: list[Localization], noise_m: float) -> Localization:
+    """One Localization over the cycles of several runs' localizations."""
+    if len(localizations) == 1:
+        return localizations[0]
+    return summarise(_merge([loc.table for loc in localizations]), noise_m)

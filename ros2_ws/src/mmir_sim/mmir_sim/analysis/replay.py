@@ -175,8 +175,8 @@ class Replayer:
         residuals = self.replay(params, effects).position_residuals(self.run)
         return residuals[self.covered].ravel()
 
-    def residual_vector(self, params: ModelParameters, effects=()) -> np.ndarray:
-        """Measured minus model positions (m) over the scored windows, flattened.
+    def residual_parts(self, params: ModelParameters, effects=()) -> list[np.ndarray]:
+        """Measured minus model positions (m) of each scored window, flattened.
 
         Each window's residuals are taken relative to their mean over its
         first REFERENCE_SAMPLES samples.
@@ -187,7 +187,11 @@ class Replayer:
             part = residuals[first:hi]
             reference = part[:REFERENCE_SAMPLES].mean(axis=0)
             parts.append((part - reference).ravel())
-        return np.concatenate(parts)
+        return parts
+
+    def residual_vector(self, params: ModelParameters, effects=()) -> np.ndarray:
+        """The residual_parts of every scored window in one vector (m)."""
+        return np.concatenate(self.residual_parts(params, effects))
 
 
 def cycle_segments(run: Run, cycles_per_segment: int, first: int = 0,

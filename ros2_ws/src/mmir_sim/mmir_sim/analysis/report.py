@@ -33,12 +33,13 @@ import numpy as np
 from matplotlib.figure import Figure
 from scipy.signal import savgol_filter
 
+from .campaign import effects_on, model_name
 from .compare import Comparison, compare
 from .localize import DIRECTIONS, MODULES, STROKES, Localization, StrokeResidual
 
 ZOOM_S = 2.0                # length of the zoomed displacement window (s), as Figs. 6-8
 RESIDUAL_ZOOM_S = 1.0       # length of the zoomed residual window (s)
-VELOCITY_WINDOW_S = 0.055   # Savitzky-Golay window for the measured velocity (s)
+VELOCITY_WINDOW_S = 0.055   # Savitzky-Golay window of the velocities (s)
 DPI = 110
 MODULE_COLOURS = ('tab:blue', 'tab:orange')
 MODEL_STYLES = {'measured': '-', 'base': '--', 'final': ':'}
@@ -56,7 +57,7 @@ class Plot:
 
 
 def _model_label(effects) -> str:
-    return 'base + ' + ' + '.join(e.name for e in effects) if effects else 'base model'
+    return f'base + {model_name(effects)}' if effects else 'base model'
 
 
 def _travelled(poses: np.ndarray) -> np.ndarray:
@@ -111,6 +112,18 @@ def _save(fig: Figure, path: Path) -> None:
     fig.savefig(path, dpi=DPI)
 
 
+def _smoothed_velocity(displacement: np.ndarray, width: int, dt: float) -> np.ndarray:
+    """Savitzky-Golay derivative (m/s) over the finite samples; NaN elsewhere.
+
+    Measurement and model are smoothed alike, so that their peaks compare.
+    """
+    out = np.full(displacement.shape, np.nan)
+    finite = np.isfinite(displacement)
+    if np.count_nonzero(finite) > width:
+        out[finite] = savgol_filter(displacement[finite], width, 2, deriv=1, delta=dt)
+    return out
+
+
 def _plot_displacement_zoom(path: Path, models: dict, t: np.ndarray, start: float) -> None:
     fig = Figure(figsize=(10, 7), layout='constrained')
     ax_x, ax_v = fig.subplots(2, 1, sharex=True)
@@ -123,14 +136,14 @@ def _plot_displacement_zoom(path: Path, models: dict, t: np.ndarray, start: floa
         measured = first['displacement']['measured'][:, k]
         ax_x.plot(t[window], 1000 * measured[window], MODEL_STYLES['measured'], color=colour,
                   lw=1.0, label=f'{module}: measured')
-        velocity = savgol_filter(measured, width, 2, deriv=1, delta=dt)
+        velocity = _smoothed_velocity(measured, width, dt)
         ax_v.plot(t[window], 1000 * velocity[window], MODEL_STYLES['measured'], color=colour,
                   lw=1.0, label=f'{module}: measured')
         for key, model in models.items():
             displacement = model['displacement']['model'][:, k]
             ax_x.plot(t[window], 1000 * displacement[window], MODEL_STYLES[key], color=colour,
                       lw=1.6, label=f'{module}: {model["label"]}')
-            ax_v.plot(t[window], 1000 * np.gradient(displacement, dt)[window],
+            ax_v.plot(t[window], 1000 * _smoothed_velocity(displacement, width, dt)[window],
                       MODEL_STYLES[key], color=colour, lw=1.6)
     ax_x.set_ylabel('forward displacement (mm)')
     ax_v.set_ylabel('forward velocity (mm/s)')
@@ -345,129 +358,249 @@ figcaption { font-size: 0.9em; color: #555; }
 """
 
 
-def _page(diagnosis, models: dict, plots: list[Plot]) -> str:
-    data = diagnosis.as_dict()
-    run = diagnosis.run
-    title = f'Model vs measurement: {Path(run.source).name}'
-    parts = [f'<!DOCTYPE html><html lang="en"><head><meta charset="utf-8">'
-             f'<title>{html.escape(title)}</title><style>{CSS}</style></head><body>',
-             f'<h1>{html.escape(title)}</h1>',
-             f'<p class="meta">{html.escape(run.source)}: {html.escape(data["robot"])} on '
-             f'{html.escape(data["surface"])}, {run.t[-1] - run.t[0]:.1f} s, '
+def _params_of(params: dict) -> str:
+    """'a=1, b[carpet]=2' from an effect's JSON params."""
+    parts = []
+    for name, value in params.items():
+        if isinstance(value, dict):
+            parts += [f'{name}[{surface}]={v:.4g}' for surface, v in value.items()]
+        else:
+            parts.append(f'{name}={value:.4g}')
+    return ', '.join(parts)
+
+
+def _intervals_of(intervals: dict) -> str:
+    parts = []
+    for name, value in intervals.items():
+        if isinstance(value, dict):
+            parts += [f'{name}[{surface}]: [{lo:.4g}, {hi:.4g}]'
+                      for surface, (lo, hi) in value.items()]
+        else:
+            parts.append(f'{name}: [{value[0]:.4g}, {value[1]:.4g}]')
+    return ', '.join(parts)
+
+
+def _verdict(data: dict) -> list[str]:
+    parts = []
+    if data['identified']:
+        selected = data['selected']
+        text = ('none' if not selected else html.escape(', '.join(
+            f'{name} ({_params_of(data["selected_params"][name])})' for name in selected)))
+        parts.append(f'<p><strong>Identified. Selected effects:</strong> {text}. '
+                     'Unexplained share of the model error above noise: '
+                     f'{data["unexplained_fraction"]:.0%}.</p>')
+    else:
+        parts.append(f'<p><strong>Not identified:</strong> {len(data["rivals"])} models '
+                     'explain the held-out cycles equally well (paired test over held-out '
+                     'cycles); nothing is selected.</p>')
+    rows = [[str(n), ' + '.join(r['effects']),
+             '; '.join(f'{e}: {_params_of(p)}' for e, p in r['params'].items()),
+             '; '.join(f'{e}: {_intervals_of(i)}' for e, i in r['intervals'].items() if i),
+             '; '.join(f'{e}: {", ".join(b)}' for e, b in r['at_bound'].items() if b),
+             _mm(r['heldout_rmse_position_m'])] for n, r in enumerate(data['rivals'], start=1)]
+    if rows:
+        parts.append('<h2>Rivals</h2>')
+        parts.append(_table(['rival', 'effects', 'fitted parameters', 'intervals (95 %)',
+                             'at a bound', 'held-out RMSE (mm)'], rows))
+    return parts
+
+
+def _plan_table(diagnosis) -> str:
+    floor = diagnosis.noise_floor_m
+    rows = [[str(n), f'{e.crank_hz:g}', f'{e.theta_deg:+g}', e.surface, f'{e.duration_s:g}',
+             f'{e.separation_m * 1000:.1f}', f'{e.separation_m / floor:.1f}', e.favours]
+            for n, e in enumerate(diagnosis.plan[:5], start=1)]
+    return _table(['', 'crank (Hz)', 'theta (deg)', 'surface', 'duration (s)',
+                   'separation (mm)', 'x noise floor', 'favours'], rows)
+
+
+def _checks_table(diagnosis) -> str:
+    rows = []
+    for index, checks in enumerate(diagnosis.checks.per_run):
+        for check in checks:
+            rows.append([diagnosis.campaign.label(index), check.check, check.effect,
+                         'ruled out' if check.consistent else 'departure found',
+                         check.line])
+    return _table(['run', 'check', 'effect', 'verdict', 'finding'], rows)
+
+
+def _run_section(diagnosis, index: int, models: dict, plots: dict) -> list[str]:
+    run = diagnosis.campaign.runs[index]
+    before, after = diagnosis.run_localizations[index]
+    explaining = bool(diagnosis.explaining.effects)
+    parts = [f'<h2>Run {index + 1}: {html.escape(diagnosis.campaign.label(index))}</h2>',
+             f'<p class="meta">{html.escape(run.source)}: {html.escape(run.params.robot)} on '
+             f'{html.escape(run.params.surface)}, {run.t[-1] - run.t[0]:.1f} s, '
              f'{run.cycle_starts.size - 1} gait cycles, tracking noise '
-             f'{run.noise_m * 1000:.2f} mm; diagnosis: {data["model_runs"]} model runs in '
-             f'{data["seconds"]:.1f} s</p>',
-             '<h2>Summary</h2><ul class="summary">']
-    parts += [f'<li>{html.escape(line)}</li>' for line in data['summary']]
-    parts.append('</ul>')
-    selected = data['selected']
-    parts.append('<p><strong>Selected effects:</strong> '
-                 + (html.escape(', '.join(f'{name} ({_params_text(data["selected_params"][name])})'
-                                          for name in selected)) if selected else 'none')
-                 + f'. Unexplained share of the model error above noise: '
-                   f'{data["unexplained_fraction"]:.0%}.</p>')
-    by_file = {p.file: p for p in plots}
-
-    def figure(name):
-        plot = by_file[name]
-        return (f'<figure><img src="{plot.file}" alt="{html.escape(plot.title)}">'
-                f'<figcaption><strong>{html.escape(plot.title)}.</strong> '
-                f'{html.escape(plot.caption)}</figcaption></figure>')
-
-    parts.append('<h2>Error ladder</h2>')
-    parts.append(_table(
-        ['step', 'effects', 'parameters', 'held-out RMSE (mm)', 'fitted windows RMSE (mm)'],
-        [[str(n), ' + '.join(step['effects']) or 'base model',
-          '; '.join(f'{e}: {_params_text(p)}' for e, p in step['params'].items()),
-          _mm(step['heldout_rmse_position_m']), _mm(step['fit_rmse_position_m'])]
-         for n, step in enumerate(data['ladder'])]))
-    parts.append(f'<p>Tracking-noise floor: {_mm(data["baseline"]["noise_floor_m"])} mm. '
-                 f'Whole-run position RMSE of the base model: '
-                 f'{_mm(data["baseline"]["rmse_position_m"])} mm.</p>')
-    parts.append(figure('ladder.png'))
-    parts.append('<h2>Candidates</h2>')
-    parts.append(_table(
-        ['rank', 'effect', 'fitted parameters', 'held-out RMSE (mm)', 'fitted windows RMSE (mm)',
-         'delta BIC', 'accepted', 'model runs'],
-        [[str(n), c['effect'], _params_text(c['params']), _mm(c['heldout_rmse_position_m']),
-          _mm(c['fit_rmse_position_m']), f'{c["delta_bic"]:+.0f}',
-          'yes' if c['accepted'] else 'no', str(c['model_runs'])]
-         for n, c in enumerate(data['ranking'], start=1)],
-        ['accepted' if c['accepted'] else '' for c in data['ranking']]))
-    parts.append(figure('ranking.png'))
-    parts.append('<h2>Whole-run comparison</h2><ul>')
+             f'{run.noise_m * 1000:.2f} mm; held-out RMSE: base '
+             f'{_mm(diagnosis.baseline.heldout.rmse_m(index))} mm, '
+             f'{html.escape(_model_label(diagnosis.explaining.effects))} '
+             f'{_mm(diagnosis.explaining.heldout.rmse_m(index))} mm</p>', '<ul>']
     for model in models.values():
         parts.append(f'<li><strong>{html.escape(model["label"])}</strong><pre>'
                      + html.escape('\n'.join(model['comparison'].summary_lines()))
                      + '</pre></li>')
     parts.append('</ul>')
-    parts.append(figure('displacement.png'))
-    parts.append(figure('displacement_run.png'))
-    parts.append(figure('trajectory.png'))
-    parts.append('<h2>Where the model fails</h2>')
-    parts.append(f'<p>Base model: {html.escape(data["localization"]["before"])}.</p>')
-    if selected:
-        parts.append(f'<p>With the selected effects: '
-                     f'{html.escape(data["localization"]["after"])}.</p>')
+    parts += [plots['displacement'], plots['displacement_run'], plots['trajectory']]
+    parts.append(f'<h3>Where the model fails</h3><p>Base model: {html.escape(before.summary)}.'
+                 '</p>')
+    if explaining:
+        parts.append(f'<p>With {html.escape(_model_label(diagnosis.explaining.effects))}: '
+                     f'{html.escape(after.summary)}.</p>')
     parts.append('<p>Residual per gait cycle over each stroke (measured minus model, each '
                  'cycle replayed on its own from its measured start; longitudinal forward, '
                  'transverse and yaw to the left positive). Highlighted: the largest.</p>')
-    parts.append(_stroke_table(diagnosis.localization_before,
-                               diagnosis.localization_after if selected else None))
-    parts.append(figure('residual.png'))
-    parts.append(figure('phase.png'))
+    parts.append(_stroke_table(before, after if explaining else None))
+    parts += [plots['residual'], plots['phase']]
+    return parts
+
+
+def _page(diagnosis, run_models: list[dict], figures: list[dict], shared: dict) -> str:
+    data = diagnosis.as_dict()
+    campaign = diagnosis.campaign
+    title = ('Model vs measurement: ' + (campaign.label(0) if len(campaign.runs) == 1
+                                         else f'{len(campaign.runs)} runs'))
+    parts = [f'<!DOCTYPE html><html lang="en"><head><meta charset="utf-8">'
+             f'<title>{html.escape(title)}</title><style>{CSS}</style></head><body>',
+             f'<h1>{html.escape(title)}</h1>',
+             f'<p class="meta">{html.escape(data["robot"])}; '
+             + html.escape('; '.join(f'{campaign.label(i)} on {r.params.surface}'
+                                     for i, r in enumerate(campaign.runs)))
+             + f'; tracking-noise floor {_mm(diagnosis.noise_floor_m)} mm; diagnosis: '
+             f'{data["model_runs"]} model runs in {data["seconds"]:.1f} s</p>',
+             '<h2>Summary</h2><ul class="summary">']
+    parts += [f'<li>{html.escape(line)}</li>' for line in data['summary']]
+    parts.append('</ul>')
+    parts += _verdict(data)
+    if diagnosis.plan:
+        parts.append('<h2>The next run</h2><p>Feasible runs ranked by how far apart the '
+                     'rivals\' predicted trajectories are (the closest pair of rivals, RMS '
+                     'planar distance over the run):</p>')
+        parts.append(_plan_table(diagnosis))
+    parts.append('<h2>Direct checks</h2>')
+    parts.append(_checks_table(diagnosis))
+    ladder_title = 'Error ladder' if diagnosis.identified else 'Error ladder of the best rival'
+    parts.append(f'<h2>{ladder_title}</h2>')
+    header = ['step', 'effects', 'parameters', 'held-out RMSE (mm)', 'fitted windows RMSE (mm)']
+    if len(campaign.runs) > 1:
+        header += [f'{campaign.label(i)} held-out (mm)' for i in range(len(campaign.runs))]
+    rows = []
+    for n, (step, score) in enumerate(zip(data['ladder'], diagnosis.ladder, strict=True)):
+        row = [str(n), ' + '.join(step['effects']) or 'base model',
+               '; '.join(f'{e}: {_params_of(p)}' for e, p in step['params'].items()),
+               _mm(step['heldout_rmse_position_m']), _mm(step['fit_rmse_position_m'])]
+        if len(campaign.runs) > 1:
+            row += [_mm(score.heldout.rmse_m(i)) for i in range(len(campaign.runs))]
+        rows.append(row)
+    parts.append(_table(header, rows))
+    parts.append(f'<p>Tracking-noise floor: {_mm(data["baseline"]["noise_floor_m"])} mm. '
+                 f'Whole-run position RMSE of the base model: '
+                 f'{_mm(data["baseline"]["rmse_position_m"])} mm.</p>')
+    parts.append(shared['ladder'])
+    parts.append('<h2>Candidates</h2>')
+    if data['ruled_out']:
+        parts.append('<p>Ruled out by the direct checks, not fitted: '
+                     + html.escape(', '.join(data['ruled_out'])) + '.</p>')
+    parts.append(_table(
+        ['rank', 'effect', 'fitted parameters', 'intervals (95 %)', 'at a bound',
+         'held-out RMSE (mm)', 'fitted windows RMSE (mm)', 'delta BIC', 'verdict',
+         'model runs'],
+        [[str(n), c['effect'], _params_of(c['params']), _intervals_of(c['intervals']),
+          ', '.join(c['at_bound']), _mm(c['heldout_rmse_position_m']),
+          _mm(c['fit_rmse_position_m']), f'{c["delta_bic"]:+.0f}',
+          'accepted' if c['accepted'] else c['reason'], str(c['model_runs'])]
+         for n, c in enumerate(data['ranking'], start=1)],
+        ['accepted' if c['accepted'] else '' for c in data['ranking']]))
+    parts.append(shared['ranking'])
+    if data['pairs']:
+        parts.append('<h3>Pairs</h3>')
+        parts.append(_table(
+            ['effects', 'fitted parameters', 'held-out RMSE (mm)', 'verdict'],
+            [[' + '.join(c['effects']), _params_of(c['params']),
+              _mm(c['heldout_rmse_position_m']), 'accepted' if c['accepted'] else c['reason']]
+             for c in data['pairs']],
+            ['accepted' if c['accepted'] else '' for c in data['pairs']]))
+    for index, models in enumerate(run_models):
+        parts += _run_section(diagnosis, index, models, figures[index])
     parts.append('</body></html>')
     return '\n'.join(parts)
+
+
+def _figure(plot: Plot) -> str:
+    return (f'<figure><img src="{plot.file}" alt="{html.escape(plot.title)}">'
+            f'<figcaption><strong>{html.escape(plot.title)}.</strong> '
+            f'{html.escape(plot.caption)}</figcaption></figure>')
+
+
+def _run_plots(diagnosis, index: int, out: Path, suffix: str) -> tuple[dict, dict]:
+    """Draw one run's plots; returns its models and {plot key: figure HTML}."""
+    run = diagnosis.campaign.runs[index]
+    t = run.t
+    explaining = diagnosis.explaining.effects
+    models = {}
+    for key, model in (('base', []), ('final', explaining)):
+        if key == 'final' and not model:
+            continue
+        effects = effects_on(model, run.params.surface)
+        comparison = compare(run, run.params, effects)
+        models[key] = {'label': _model_label(model), 'comparison': comparison,
+                       'displacement': _displacements(comparison),
+                       'residual': _frame_residuals(comparison)}
+    shade = 'final' if 'final' in models else 'base'
+    final_label = models[shade]['label']
+    before, after = diagnosis.run_localizations[index]
+    plots = {
+        'displacement': Plot(f'displacement{suffix}.png',
+                             f'Displacement and velocity, first {ZOOM_S:g} s',
+                             'Forward displacement of each module along the robot\'s own '
+                             'heading, and its velocity (a Savitzky-Golay derivative of '
+                             f'{VELOCITY_WINDOW_S * 1000:.0f} ms, measurement and models '
+                             'alike), measured against the base model and the '
+                             f'{final_label}, both replayed from the first gait cycle.'),
+        'displacement_run': Plot(f'displacement_run{suffix}.png',
+                                 'Displacement over the whole run',
+                                 'The same over the whole run: a small error per cycle '
+                                 'accumulates.'),
+        'trajectory': Plot(f'trajectory{suffix}.png', 'Plane trajectory',
+                           'Path of the electronics module centre, measured and modelled.'),
+        'residual': Plot(f'residual{suffix}.png', 'Position residual over time',
+                         'Measured minus model position of each module in the model module\'s'
+                         ' frame (solid longitudinal, dashed transverse), shaded where the '
+                         f'{final_label}\'s crank is in its contraction stroke; right: a zoom.'),
+        'phase': Plot(f'phase{suffix}.png', 'Phase-folded residual',
+                      'Each gait cycle replayed on its own; the residual since its start, '
+                      'averaged over cycles by crank angle, for the base model and the '
+                      f'{final_label}.'),
+    }
+    _plot_displacement_zoom(out / plots['displacement'].file, models, t,
+                            float(run.cycle_starts[0]))
+    _plot_displacement_run(out / plots['displacement_run'].file, models, t)
+    _plot_trajectory(out / plots['trajectory'].file, models, run)
+    _plot_residual(out / plots['residual'].file, models, t, shade)
+    _plot_phase(out / plots['phase'].file, before, after if 'final' in models else None,
+                ('base model', final_label))
+    return models, {key: _figure(plot) for key, plot in plots.items()}
 
 
 def write_report(diagnosis, out_dir) -> Path:
     """Write the plots and index.html of a diagnosis into out_dir; returns the page's path."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    run = diagnosis.run
-    t = run.t
-    models = {}
-    for key, effects in (('base', []), ('final', diagnosis.selected)):
-        if key == 'final' and not effects:
-            continue
-        comparison = compare(run, run.params, effects)
-        models[key] = {'label': _model_label(effects), 'comparison': comparison,
-                       'displacement': _displacements(comparison),
-                       'residual': _frame_residuals(comparison)}
-    shade = 'final' if 'final' in models else 'base'
-    final_label = models[shade]['label']
-    start = float(run.cycle_starts[0])
-    plots = [
-        Plot('displacement.png', f'Displacement and velocity, first {ZOOM_S:g} s',
-             'Forward displacement of each module along the robot\'s own heading, and its '
-             'velocity (measured: Savitzky-Golay derivative), measured against the base '
-             f'model and the {final_label}, both replayed from the first gait cycle.'),
-        Plot('displacement_run.png', 'Displacement over the whole run',
-             'The same over the whole run: a small error per cycle accumulates.'),
-        Plot('trajectory.png', 'Plane trajectory',
-             'Path of the electronics module centre, measured and modelled.'),
-        Plot('residual.png', 'Position residual over time',
-             'Measured minus model position of each module in the model module\'s frame '
-             '(solid longitudinal, dashed transverse), shaded where the '
-             f'{final_label}\'s crank is in its contraction stroke; right: a zoom.'),
-        Plot('phase.png', 'Phase-folded residual',
-             'Each gait cycle replayed on its own; the residual since its start, averaged '
-             'over cycles by crank angle, for the base model and with the selected effects.'),
-        Plot('ladder.png', 'Error ladder',
-             'Held-out position RMSE after each added effect (fitted on the first part of '
-             'the run, scored on the rest), and on the fitted windows.'),
-        Plot('ranking.png', 'Candidate ranking',
-             'Held-out position RMSE of each candidate effect fitted alone.'),
-    ]
-    _plot_displacement_zoom(out / 'displacement.png', models, t, start)
-    _plot_displacement_run(out / 'displacement_run.png', models, t)
-    _plot_trajectory(out / 'trajectory.png', models, run)
-    _plot_residual(out / 'residual.png', models, t, shade)
-    _plot_phase(out / 'phase.png', diagnosis.localization_before,
-                diagnosis.localization_after if 'final' in models else None,
-                ('base model', final_label))
-    _plot_ladder(out / 'ladder.png', diagnosis)
-    _plot_ranking(out / 'ranking.png', diagnosis)
+    several = len(diagnosis.campaign.runs) > 1
+    run_models, figures = [], []
+    for index in range(len(diagnosis.campaign.runs)):
+        models, plots = _run_plots(diagnosis, index, out, f'_{index + 1}' if several else '')
+        run_models.append(models)
+        figures.append(plots)
+    ladder = Plot('ladder.png', 'Error ladder',
+                  'Held-out position RMSE after each added effect (fitted on the first part '
+                  'of each run, scored on the rest), and on the fitted windows.')
+    ranking = Plot('ranking.png', 'Candidate ranking',
+                   'Held-out position RMSE of each candidate effect fitted alone.')
+    _plot_ladder(out / ladder.file, diagnosis)
+    _plot_ranking(out / ranking.file, diagnosis)
     page = out / 'index.html'
-    page.write_text(_page(diagnosis, models, plots), encoding='utf-8')
+    page.write_text(_page(diagnosis, run_models, figures,
+                          {'ladder': _figure(ladder), 'ranking': _figure(ranking)}),
+                    encoding='utf-8')
     return page

@@ -26,6 +26,7 @@ from ..model import (
     write_trajectory_csv,
 )
 from ..model.effects import parse_assignments
+from ..model.simulate import DEFAULT_STEPS_PER_SAMPLE
 from ..model.trajectory import add_tracking_noise
 
 THETA_RAMP_S = 0.15
@@ -33,8 +34,14 @@ THETA_RAMP_S = 0.15
 
 def synthetic_run(robot: str, surface: str, crank_hz: float, theta_rad: float,
                   duration_s: float, effects=(), noise_m: float = 0.0005,
-                  noise_rad: float = 0.005, seed: int = 0) -> Trajectory:
-    """A noisy 200 Hz trajectory of the model with the given (hidden) effects."""
+                  noise_rad: float = 0.005, seed: int = 0,
+                  steps_per_sample: int = DEFAULT_STEPS_PER_SAMPLE) -> Trajectory:
+    """A noisy 200 Hz trajectory of the model with the given (hidden) effects.
+
+    steps_per_sample sets the integrator step (1 / (200 Hz steps_per_sample));
+    a step other than the analysis' own makes data and model differ as a
+    measurement and a model do, not bit for bit.
+    """
     params = ModelParameters.load(robot, surface)
     params.max_theta_rad = max(params.max_theta_rad, abs(theta_rad))
     ramp = np.linspace(0.0, THETA_RAMP_S, 16)
@@ -42,7 +49,8 @@ def synthetic_run(robot: str, surface: str, crank_hz: float, theta_rad: float,
     thetas = np.concatenate([theta_rad * 0.5 * (1 - np.cos(np.pi * ramp / THETA_RAMP_S)),
                              [theta_rad]])
     schedule = CommandSchedule(times, np.full(times.size, crank_hz), thetas)
-    run = simulate(params, schedule, duration_s, effects=list(effects))
+    run = simulate(params, schedule, duration_s, effects=list(effects),
+                   steps_per_sample=steps_per_sample)
     nominal = ModelParameters.load(robot, surface)
     trajectory = run.to_trajectory(metadata={
         'mass1_kg': f'{nominal.mass1_kg:.6g}', 'mass2_kg': f'{nominal.mass2_kg:.6g}'})
@@ -63,6 +71,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--noise-m', type=float, default=0.0005)
     parser.add_argument('--noise-rad', type=float, default=0.005)
     parser.add_argument('--seed', type=int, default=0)
+    parser.add_argument('--steps-per-sample', type=int, default=DEFAULT_STEPS_PER_SAMPLE,
+                        help='integrator steps per 200 Hz sample')
     parser.add_argument('--out', required=True)
     args = parser.parse_args(argv)
     try:
@@ -70,7 +80,8 @@ def main(argv: list[str] | None = None) -> int:
         effects = [create_effect(name, **values[name]) for name in args.effect]
         trajectory = synthetic_run(args.robot, args.surface, args.crank_hz,
                                    math.radians(args.theta_deg), args.duration, effects,
-                                   args.noise_m, args.noise_rad, args.seed)
+                                   args.noise_m, args.noise_rad, args.seed,
+                                   args.steps_per_sample)
         write_trajectory_csv(trajectory, args.out)
     except (ValueError, OSError) as error:
         print(f'make_synthetic_run: error: {error}', file=sys.stderr)

@@ -11,6 +11,10 @@ through one method:
 
 Each parameter's ``neutral`` value is the one at which the effect changes
 nothing (``neutral_is_identity``), so a fit can start from the base model.
+Its ``scope`` says what a joint fit over several runs shares: ``'robot'``
+(one value for every run: a mass split, a servo offset, a backlash, a
+motor line) or ``'surface'`` (one value per surface: friction-like
+effects).
 An effect with no such value (the crank motor, whose limit is an ideal
 drive) sets ``neutral_is_identity = False``; ``neutral`` then holds its
 nominal values. To add an effect, subclass
@@ -29,9 +33,21 @@ class EffectError(ValueError):
     """An effect name, parameter name or value is not valid."""
 
 
+SCOPES = ('robot', 'surface')
+
+
+def format_value(value: float, unit: str) -> str:
+    """A value with its unit, the unit left out for a ratio ('1')."""
+    return f'{value:g}' if unit in ('1', '') else f'{value:g} {unit}'
+
+
 @dataclass(frozen=True)
 class EffectParameter:
-    """One parameter of an effect: its name, unit, neutral value and bounds."""
+    """One parameter of an effect: its name, unit, neutral value, bounds and scope.
+
+    scope: 'robot' (shared by every run of a joint fit) or 'surface' (one
+    value per surface).
+    """
 
     name: str
     unit: str
@@ -39,6 +55,12 @@ class EffectParameter:
     lower: float
     upper: float
     description: str
+    scope: str = 'robot'
+
+    def __post_init__(self):
+        if self.scope not in SCOPES:
+            raise EffectError(f'parameter {self.name}: scope must be one of '
+                              f'{", ".join(SCOPES)}, got {self.scope!r}')
 
     def check(self, effect: str, value: float) -> float:
         """The value as a float, or EffectError if it is NaN or out of bounds."""
@@ -49,8 +71,8 @@ class EffectParameter:
         if not math.isfinite(value):
             raise EffectError(f'{effect}.{self.name}: must be finite, got {value}')
         if not self.lower <= value <= self.upper:
-            raise EffectError(f'{effect}.{self.name}: {value:g} {self.unit} is outside '
-                              f'[{self.lower:g}, {self.upper:g}]')
+            raise EffectError(f'{effect}.{self.name}: {format_value(value, self.unit)} is '
+                              f'outside [{self.lower:g}, {self.upper:g}]')
         return value
 
 

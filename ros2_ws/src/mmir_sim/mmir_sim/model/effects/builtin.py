@@ -43,9 +43,9 @@ class Stribeck(Effect):
     summary = 'sliding friction falls from static to kinetic with speed'
     parameters = (
         EffectParameter('kinetic_ratio', '1', 1.0, 0.2, 1.0,
-                        'kinetic over static coefficient at high speed'),
+                        'kinetic over static coefficient at high speed', 'surface'),
         EffectParameter('stribeck_speed_m_s', 'm/s', 0.02, 0.001, 0.5,
-                        'speed over which friction falls to kinetic'),
+                        'speed over which friction falls to kinetic', 'surface'),
     )
 
     def apply(self, model) -> None:
@@ -63,7 +63,7 @@ class ViscousFriction(Effect):
     summary = 'friction coefficient grows linearly with sliding speed'
     parameters = (EffectParameter('mu_per_speed_s_per_m', 's/m', 0.0, 0.0, 5.0,
                                   'increase of the friction coefficient per m/s of '
-                                  'sliding speed'),)
+                                  'sliding speed', 'surface'),)
 
     def apply(self, model) -> None:
         normals = (model.normal1_n, model.normal1_n, model.normal2_n, model.normal2_n)
@@ -84,10 +84,10 @@ class FrictionDrift(Effect):
     summary = 'friction coefficients and their anisotropy change linearly over the run'
     parameters = (
         EffectParameter('scale_rate_per_s', '1/s', 0.0, -0.05, 0.05,
-                        'relative change of every coefficient per second'),
+                        'relative change of every coefficient per second', 'surface'),
         EffectParameter('anisotropy_loss_per_s', '1/s', 0.0, -0.05, 0.05,
                         'share of the backward and transverse excess over forward friction '
-                        'lost per second'),
+                        'lost per second', 'surface'),
     )
 
     def apply(self, model) -> None:
@@ -176,7 +176,7 @@ class BristleCompliance(Effect):
     summary = 'stuck modules creep elastically on their bristles before sliding'
     parameters = (EffectParameter('compliance_m', 'm', 0.0, 0.0, 0.003,
                                   'bristle deflection under a tangential force equal to the '
-                                  'module weight'),)
+                                  'module weight', 'surface'),)
 
     def apply(self, model) -> None:
         compliance = self.values['compliance_m']

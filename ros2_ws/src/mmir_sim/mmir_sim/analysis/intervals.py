@@ -1,0 +1,133 @@
+"""Uncertainty intervals of fitted effect parameters.
+
+The interval of each fitted value is a cluster-robust (sandwich) interval
+over gait cycles: the model is linearised around the fit, residual by
+residual, over the fitted cycles of every run (each cycle's residual taken
+relative to its start, in the fit's continuous replay), and
+
+    Cov(z) = A^-1 B A^-1,   A = sum_c J_c' J_c,   B = sum over cycles c, c' of s_c s_c'',
+
+with s_c = J_c' r_c a cycle's score (centred), summed over the same run's
+cycles up to MAX_LAG apart with Bartlett weights (Newey-West), so that
+tracking noise, the cycle-to-cycle spread and a correlation between
+neighbouring cycles all enter, without assuming the residuals independent
+or their variance known. Fitted values live in the fit's [0, 1]
+coordinates (linear, geometric or from-zero, see fitting.Coordinates). The
+Gauss-Newton step that would move the fit to the per-cycle objective's own
+minimum (the two objectives disagree where the model misses something) is
+added to each value's variance, as (step / CONFIDENCE_Z)^2. The interval is
+z +- CONFIDENCE_Z sigma, mapped back to values and clipped to the
+parameter's bounds; a parameter the data does not constrain gets its whole
+range. Whether a point (such as the neutral values) is consistent with the
+fit is decided jointly, in the chi-square region of the covariance, not
+value by value: two correlated values can each have neutral inside its
+interval while the pair is far from neutral.
+
+This is a linearised bootstrap over cycles; a true bootstrap refits the
+model hundreds of times, which a diagnosis cannot afford.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.stats import chi2
+
+from ..model.effects import effect_class
+from .fitting import Coordinates, Evaluator, FreeParameters, Score
+
+CONFIDENCE = 0.95       # of the intervals and of the joint region
+CONFIDENCE_Z = 1.96     # its two-sided normal quantile
+DIFF_STEP = 0.01        # finite-difference step in the [0, 1] coordinates
+MAX_LAG = 2             # neighbouring cycles whose scores may correlate
+
+
+def _lagged_scores(scores: np.ndarray, runs: np.ndarray) -> np.ndarray:
+    """Newey-West sum of outer products of centred cycle scores, within each run."""
+    centred = scores - scores.mean(axis=0)
+    total = centred.T @ centred
+    for lag in range(1, MAX_LAG + 1):
+        weight = 1.0 - lag / (MAX_LAG + 1.0)
+        same = runs[lag:] == runs[:-lag]
+        a, b = centred[lag:][same], centred[:-lag][same]
+        total += weight * (a.T @ b + b.T @ a)
+    return total
+
+
+@dataclass
+class Uncertainty:
+    """The fitted values of a model with their covariance in the fit's coordinates.
+
+    labels: (effect, parameter, surface or None) of each free value; z: the
+    fit; covariance: of z (the sandwich plus the Gauss-Newton step, see the
+    module docstring); constrained: False where the data does not constrain
+    the value; intervals: {label: (low, high)} in the parameters' units.
+    """
+
+    labels: list
+    z: np.ndarray
+    covariance: np.ndarray
+    constrained: np.ndarray
+    intervals: dict
+
+    def contains(self, values: dict) -> bool:
+        """Whether {label: value} lies in the joint CONFIDENCE region of those values.
+
+        Values the data does not constrain are left out of the test.
+        """
+        keep = [i for i, label in enumerate(self.labels)
+                if label in values and self.constrained[i]]
+        if not keep:
+            return True
+        specs = [_spec(self.labels[i]) for i in keep]
+        target = Coordinates(specs).to_z(np.array([values[self.labels[i]] for i in keep]))
+        d = target - self.z[keep]
+        block = self.covariance[np.ix_(keep, keep)]
+        distance = float(d @ np.linalg.pinv(block, rcond=1e-12) @ d)
+        return distance <= chi2.ppf(CONFIDENCE, len(keep))
+
+
+def _spec(label):
+    name, parameter, _ = label
+    return next(p for p in effect_class(name).parameters if p.name == parameter)
+
+
+def parameter_uncertainty(evaluator: Evaluator, score: Score, held: dict | None = None
+                          ) -> Uncertainty:
+    """The Uncertainty of a fitted model's free values."""
+    free = FreeParameters(score.effects, list(range(len(score.effects))), held)
+    if free.size == 0:
+        return Uncertainty([], np.zeros(0), np.zeros((0, 0)), np.zeros(0, bool), {})
+    z0 = free.z_of(free.model)
+    base = evaluator.cycle_residuals(free.model_at(z0))
+    runs = np.concatenate([[index] * split.fit_cycles
+                           for index, split in enumerate(evaluator.splits)])
+    k = free.size
+    jacobians = [np.empty((part.size, k)) for part in base]
+    for j in range(k):
+        up, down = z0.copy(), z0.copy()
+        up[j] = min(1.0, z0[j] + DIFF_STEP)
+        down[j] = max(0.0, z0[j] - DIFF_STEP)
+        plus = evaluator.cycle_residuals(free.model_at(up))
+        minus = evaluator.cycle_residuals(free.model_at(down))
+        for c in range(len(base)):
+            jacobians[c][:, j] = (plus[c] - minus[c]) / (up[j] - down[j])
+    a = sum(jc.T @ jc for jc in jacobians)
+    scores = np.array([jc.T @ rc for jc, rc in zip(jacobians, base, strict=True)])
+    cycles = len(base)
+    b = _lagged_scores(scores, runs[:cycles]) * cycles / max(cycles - k, 1)
+    a_inv = np.linalg.pinv(a, rcond=1e-10)
+    # The Gauss-Newton step to the per-cycle objective's minimum (J' r with r = data - model)
+    # widens each value's spread, as a disagreement of the two objectives.
+    shift = a_inv @ scores.sum(axis=0)
+    covariance = a_inv @ b @ a_inv + np.diag((shift / CONFIDENCE_Z) ** 2)
+    constrained = np.diag(a) > 1e-12 * max(float(np.max(np.diag(a))), 1e-300)
+    half = np.where(constrained, CONFIDENCE_Z * np.sqrt(np.maximum(np.diag(covariance), 0.0)),
+                    1.0)
+    low = free.coordinates.to_values(np.clip(z0 - half, 0.0, 1.0))
+    high = free.coordinates.to_values(np.clip(z0 + half, 0.0, 1.0))
+    labels = free.labels()
+    return Uncertainty(labels, z0, covariance, constrained,
+                       {label: (float(lo), float(hi))
+                        for label, lo, hi in zip(labels, low, high, strict=True)})
