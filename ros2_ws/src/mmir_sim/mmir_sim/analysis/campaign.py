@@ -71,9 +71,7 @@ class EffectFit:
         return out
 
     def as_params(self) -> dict:
-        """JSON form: {parameter: value}; {surface: value} for a surface-scoped one
-        when the campaign has several surfaces.
-        """
+        """JSON form: {parameter: value}, a surface-scoped one {surface: value} if several."""
         out = {}
         for p in effect_class(self.name).parameters:
             if p.scope == 'robot':

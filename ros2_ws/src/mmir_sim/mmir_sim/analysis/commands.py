@@ -48,6 +48,8 @@ def add_parsers(commands, add_model_options) -> None:
             sub.add_argument('--candidates', metavar='A,B,...',
                              help='comma-separated effects to try (default: all)')
         if name in ('diagnose', 'report', 'plan'):
+            sub.add_argument('--no-direct-checks', action='store_true',
+                             help='fit every candidate, also those the direct checks rule out')
             sub.add_argument('--surfaces', nargs='+', metavar='S',
                              help='surfaces available for the next run (default: the runs\' '
                                   'own)')
@@ -169,7 +171,8 @@ def run_diagnose(args) -> int:
     _check_plan_options(args, campaign)
     progress = _progress(args)
     result = diagnose(campaign, candidates, progress=progress,
-                      planner=_planner(args, progress))
+                      planner=_planner(args, progress),
+                      direct_checks=not args.no_direct_checks)
     _print_diagnosis(result)
     _write_json(args.json, result.as_dict())
     return 0
@@ -237,7 +240,8 @@ def run_report(args) -> int:
     _check_plan_options(args, campaign)
     progress = _progress(args)
     result = diagnose(campaign, candidates, progress=progress,
-                      planner=_planner(args, progress))
+                      planner=_planner(args, progress),
+                      direct_checks=not args.no_direct_checks)
     page = write_report(result, args.out)
     print('\n'.join(result.summary_lines()))
     print(f'report: {page}')
@@ -252,7 +256,8 @@ def run_plan(args) -> int:
     _check_plan_options(args, campaign)
     progress = _progress(args)
     result = diagnose(campaign, candidates, progress=progress,
-                      planner=_planner(args, progress))
+                      planner=_planner(args, progress),
+                      direct_checks=not args.no_direct_checks)
     floor = result.noise_floor_m
     if result.identified:
         what = model_name(result.selected) if result.selected else 'no effect'

@@ -11,8 +11,9 @@ On one run or several of one robot (a campaign):
    more than BIC_MARGIN, forecasts the held-out cycles better than the base
    model by the paired test of rivals, and its fitted values are not all
    neutral within their intervals (a neutral effect changes nothing).
-3. Pairs: each accepted single that cannot be told apart from the best is
-   paired with the PAIR_PARTNERS best other candidates, fitted on top and then
+3. Pairs: each accepted single that cannot be told apart from the best, and
+   that leaves room above the noise for another effect to show, is paired
+   with the PAIR_PARTNERS best other candidates, fitted on top and then
    refitted jointly; a pair is accepted over its first effect by the same
    test, and must also beat its second effect alone.
 4. The accepted models that the held-out cycles cannot tell apart from the
@@ -44,7 +45,7 @@ from .fitting import Coordinates, Evaluator, Score, fit_effect, refit_jointly, s
 from .intervals import Uncertainty, parameter_uncertainty
 from .localize import REPLAYS as LOCALIZE_REPLAYS
 from .localize import Localization, localize, pool
-from .rivals import paired_test
+from .rivals import MISMATCH_SHARE, paired_test
 
 MIN_HELDOUT_GAIN = 0.15     # relative drop of the held-out RMSE an effect must bring
 BIC_MARGIN = 10.0           # ... and of the BIC ("very strong" evidence, Kass & Raftery)
@@ -387,6 +388,16 @@ class _Search:
         self.floor = campaign.noise_floor_m
         self.progress = progress
 
+    def room_left(self, score: Score) -> bool:
+        """Whether a model leaves enough error above the noise for another effect to show.
+
+        An added effect must lower the error by MISMATCH_SHARE of the noise
+        floor (rivals.paired_test); a model closer than that to the floor is
+        not worth extending.
+        """
+        excess = math.sqrt(max(score.heldout_rmse_m ** 2 - self.floor ** 2, 0.0))
+        return excess >= MISMATCH_SHARE * self.floor
+
     def worse(self, better: Score, other: Score) -> bool:
         """Whether the held-out cycles say `other` forecasts worse than `better`."""
         return paired_test(better.heldout, other.heldout).worse(self.floor)
@@ -405,7 +416,8 @@ class _Search:
             candidate.reason = f'delta BIC {score.bic - over.bic:+.0f}, not below ' \
                                f'{-BIC_MARGIN:g}'
         elif not self.worse(score, over):
-            candidate.reason = f'the held-out cycles cannot tell it from {model_name(over.effects)}'
+            candidate.reason = ('the held-out cycles cannot tell it from '
+                                f'{model_name(over.effects)}')
         elif also_over is not None and not self.worse(score, also_over):
             candidate.reason = ('the held-out cycles cannot tell it from '
                                 f'{model_name(also_over.effects)} alone')
@@ -427,18 +439,20 @@ def _rivals(search: _Search, models: list[Candidate]) -> list[Candidate]:
 
 
 def diagnose(campaign: Campaign, candidates: list[str] | None = None, max_effects: int = 3,
-             progress=None, planner=None) -> Diagnosis:
+             progress=None, planner=None, direct_checks: bool = True) -> Diagnosis:
     """Check, fit, rank and select effects for a campaign; progress(message, done, total).
 
     planner(campaign, rivals) -> list of experiments, best first, is called
-    when the runs do not identify the effect.
+    when the runs do not identify the effect. direct_checks=False fits every
+    candidate, also those the direct checks rule out (they are still reported).
     """
     started = time.perf_counter()
     report = progress or (lambda *args: None)
     candidates = candidates or effect_names()
     search = _Search(campaign, report)
     checks = check_runs(campaign.runs)
-    ruled_out = {name: line for name, line in checks.ruled_out.items() if name in candidates}
+    ruled_out = {name: line for name, line in checks.ruled_out.items()
+                 if name in candidates and direct_checks}
     to_fit = [name for name in candidates if name not in ruled_out]
     total = len(to_fit) + PAIR_BASES * PAIR_PARTNERS / 2 + 1
     ranking = []
@@ -454,7 +468,7 @@ def diagnose(campaign: Campaign, candidates: list[str] | None = None, max_effect
         bases = [c for c in accepted if c is best or not search.worse(best.score, c.score)]
         tried = set()
         done = len(to_fit)
-        for base in bases[:PAIR_BASES]:
+        for base in [b for b in bases[:PAIR_BASES] if search.room_left(b.score)]:
             for partner in [c for c in ranking if c is not base][:PAIR_PARTNERS]:
                 key = frozenset((base.effect, partner.effect))
                 if key in tried:
@@ -513,7 +527,7 @@ def _extend(search: _Search, ranking: list[Candidate], chosen: Candidate, max_ef
     """Further effects added greedily on top of an identified model, while they pass."""
     steps = []
     current = chosen
-    while len(current.effects) < max_effects:
+    while len(current.effects) < max_effects and search.room_left(current.score):
         best = None
         for other in [c for c in ranking if c.effect not in current.names][:PAIR_PARTNERS]:
             report(f'fitting {other.effect} on top of {model_name(current.effects)}')

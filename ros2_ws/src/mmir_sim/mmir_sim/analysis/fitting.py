@@ -55,13 +55,15 @@ class Split:
 
     fit: the fitted part scored over windows; fit_whole: the fitted part
     scored as a whole, for the final polish of a fit; cycles: the fitted
-    part scored cycle by cycle (for the parameters' intervals); whole: the
+    part scored cycle by cycle (for the parameters' intervals), cycles_fine
+    the same at half the integrator step; whole: the
     whole run in one piece, scored from heldout_from_s (s) on.
     """
 
     fit: Replayer
     fit_whole: Replayer
     cycles: Replayer
+    cycles_fine: Replayer
     whole: Replayer
     heldout_from_s: float
     fit_cycles: int
@@ -80,11 +82,12 @@ def split_run(run: Run, fit_fraction: float = FIT_FRACTION, cycles_per_window: i
     boundary = min(max(2, round(fit_fraction * n_cycles)), n_cycles - 1)
     fitted = [(float(run.cycle_starts[0]), float(run.cycle_starts[boundary]))]
     windows = cycle_segments(run, cycles_per_window, first=0, last=boundary)
+    per_cycle = cycle_segments(run, 1, first=0, last=boundary)
     return Split(
         fit=Replayer(run, fitted, steps_per_sample, scored_windows=windows),
         fit_whole=Replayer(run, fitted, steps_per_sample),
-        cycles=Replayer(run, fitted, steps_per_sample,
-                        scored_windows=cycle_segments(run, 1, first=0, last=boundary)),
+        cycles=Replayer(run, fitted, steps_per_sample, scored_windows=per_cycle),
+        cycles_fine=Replayer(run, fitted, 2 * steps_per_sample, scored_windows=per_cycle),
         whole=Replayer(run, whole_run_segment(run), steps_per_sample),
         heldout_from_s=float(run.cycle_starts[boundary]), fit_cycles=boundary,
         heldout_cycles=n_cycles - boundary)
@@ -177,13 +180,17 @@ class Evaluator:
             out.append(self._memo[key])
         return out
 
-    def cycle_residuals(self, model: list[EffectFit]) -> list[np.ndarray]:
-        """Residuals of the fitted cycles, each relative to its start: one array per cycle."""
+    def cycle_residuals(self, model: list[EffectFit], fine: bool = False) -> list[np.ndarray]:
+        """Residuals of the fitted cycles, each relative to its start: one array per cycle.
+
+        fine: at half the integrator step.
+        """
         parts = []
         for index, split in enumerate(self.splits):
             self.replays += 1
-            parts += split.cycles.residual_parts(self.campaign.runs[index].params,
-                                                 self._run_effects(index, model))
+            replayer = split.cycles_fine if fine else split.cycles
+            parts += replayer.residual_parts(self.campaign.runs[index].params,
+                                             self._run_effects(index, model))
         return parts
 
     def heldout(self, model: list[EffectFit]) -> HeldOut:

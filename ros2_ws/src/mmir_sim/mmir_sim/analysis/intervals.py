@@ -15,7 +15,10 @@ or their variance known. Fitted values live in the fit's [0, 1]
 coordinates (linear, geometric or from-zero, see fitting.Coordinates). The
 Gauss-Newton step that would move the fit to the per-cycle objective's own
 minimum (the two objectives disagree where the model misses something) is
-added to each value's variance, as (step / CONFIDENCE_Z)^2. The interval is
+added to each value's variance, as (step / CONFIDENCE_Z)^2, and so is the
+integrator's own error: twice the step that the fit would take if the
+model ran at half its integrator step (first-order convergence; with
+bristle compliance it is of the size of the noise's). The interval is
 z +- CONFIDENCE_Z sigma, mapped back to values and clipped to the
 parameter's bounds; a parameter the data does not constrain gets its whole
 range. Whether a point (such as the neutral values) is consistent with the
@@ -121,7 +124,13 @@ def parameter_uncertainty(evaluator: Evaluator, score: Score, held: dict | None 
     # The Gauss-Newton step to the per-cycle objective's minimum (J' r with r = data - model)
     # widens each value's spread, as a disagreement of the two objectives.
     shift = a_inv @ scores.sum(axis=0)
-    covariance = a_inv @ b @ a_inv + np.diag((shift / CONFIDENCE_Z) ** 2)
+    # How far the fit would move with half the integrator step; the error of the step itself
+    # is about twice that (first-order convergence).
+    fine = evaluator.cycle_residuals(free.model_at(z0), fine=True)
+    step = 2.0 * a_inv @ sum(jc.T @ (rf - rc) for jc, rf, rc in zip(jacobians, fine, base,
+                                                                      strict=True))
+    covariance = a_inv @ b @ a_inv + np.diag((shift / CONFIDENCE_Z) ** 2
+                                             + (step / CONFIDENCE_Z) ** 2)
     constrained = np.diag(a) > 1e-12 * max(float(np.max(np.diag(a))), 1e-300)
     half = np.where(constrained, CONFIDENCE_Z * np.sqrt(np.maximum(np.diag(covariance), 0.0)),
                     1.0)

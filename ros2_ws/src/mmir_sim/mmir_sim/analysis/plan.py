@@ -1,4 +1,4 @@
-"""The next run: which feasible experiment would tell the rival models apart?
+"""The next run: the feasible experiment that would tell the rival models apart.
 
 Every rival (a model the runs so far cannot tell from the best) is simulated
 on a grid of runs the user can make: crank frequencies up to the robot's

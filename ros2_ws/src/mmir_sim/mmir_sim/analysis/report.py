@@ -274,20 +274,30 @@ def _plot_ladder(path: Path, diagnosis) -> None:
 
 
 def _plot_ranking(path: Path, diagnosis) -> None:
-    fig = Figure(figsize=(7.5, 0.5 * len(diagnosis.ranking) + 1.5), layout='constrained')
+    ranking = diagnosis.ranking
+    rivals = {tuple(c.names) for c in diagnosis.rivals}
+    ruled_out = list(diagnosis.ruled_out)
+    fig = Figure(figsize=(7.5, 0.5 * (len(ranking) + len(ruled_out)) + 1.8),
+                 layout='constrained')
     ax = fig.subplots()
-    names = [c.effect for c in diagnosis.ranking][::-1]
-    values = [1000 * c.score.heldout_rmse_m for c in diagnosis.ranking][::-1]
-    colours = ['tab:green' if c.accepted else 'tab:gray' for c in diagnosis.ranking][::-1]
-    bars = ax.barh(names, values, color=colours)
-    ax.bar_label(bars, fmt='%.2f', fontsize=8)
+    names = [c.effect for c in ranking][::-1] + ruled_out
+    values = [1000 * c.score.heldout_rmse_m for c in ranking][::-1] + [0.0] * len(ruled_out)
+    colours = [('tab:blue' if tuple(c.names) in rivals else 'tab:green') if c.accepted
+               else 'tab:gray' for c in ranking][::-1] + ['white'] * len(ruled_out)
+    bars = ax.barh(names, values, color=colours, edgecolor='k', linewidth=0.3)
+    ax.bar_label(bars, labels=[f'{v:.2f}' for v in values[:len(ranking)]]
+                 + ['ruled out by a direct check'] * len(ruled_out), fontsize=8)
     ax.axvline(1000 * diagnosis.baseline.heldout_rmse_m, color='tab:red', lw=1,
                label='base model')
     ax.axvline(1000 * diagnosis.noise_floor_m, color='k', ls='--', lw=1,
                label='tracking-noise floor')
-    if max(values) > LOG_SCALE_RATIO * min(values):
+    scale = [v for v in values if v > 0] + [1000 * diagnosis.baseline.heldout_rmse_m,
+                                           1000 * diagnosis.noise_floor_m]
+    if max(scale) > LOG_SCALE_RATIO * min(scale):
         ax.set_xscale('log')
-    ax.set_xlabel('held-out position RMSE (mm); green: accepted')
+        ax.set_xlim(left=0.5 * min(scale))
+    ax.set_xlabel('held-out position RMSE (mm); green: accepted, blue: a rival, '
+                  'grey: not accepted')
     ax.set_title('Candidates, each fitted alone on top of the base model')
     fig.legend(fontsize=8, loc='outside lower center', ncol=2)
     ax.grid(alpha=0.3, axis='x')

@@ -8,9 +8,13 @@ difference of the two models' mean squares of it, d_c, carries the
 tracking noise and the cycle-to-cycle spread of what either model misses.
 Model b is worse than model a, as far as the data can tell, when both
 
-* mean(d) > T_CRITICAL standard errors, the standard error taken with a
-  Newey-West (Bartlett) estimate over neighbouring cycles of the same run,
-  never below the one that treats cycles as independent; and
+* mean(d) > T_CRITICAL standard errors of the mean over cycles. If the two
+  models made the same errors, d_c would be tracking noise, independent
+  from cycle to cycle; where b's errors grow over the run (a heading that
+  drifts), the spread of d_c grows with them, which only makes the test
+  more cautious. (A Newey-West estimate, tried first, took such a steady
+  growth for correlated noise and could not tell a 58 mm forecast from a
+  0.7 mm one over 24 cycles.) And
 * b's forecast error above a's, sqrt(RMSE_b^2 - RMSE_a^2) over the held-out
   cycles, is at least MISMATCH_SHARE of the tracking-noise floor: below
   that, the difference is of the size that the model's own approximations
@@ -32,7 +36,6 @@ from .fitting import HeldOut
 
 T_CRITICAL = 3.0        # one-sided, about 0.1 % for a normal statistic
 MISMATCH_SHARE = 0.25   # of the noise floor: smaller differences are the model's own
-MAX_LAG = 2             # neighbouring cycles whose differences may correlate
 
 
 @dataclass(frozen=True)
@@ -49,17 +52,9 @@ class PairedTest:
                 and self.excess_m >= MISMATCH_SHARE * noise_floor_m)
 
 
-def _standard_error(d: np.ndarray, runs: np.ndarray) -> float:
-    n = d.size
-    centred = d - d.mean()
-    independent = float(centred @ centred) / (n * (n - 1))
-    lags = MAX_LAG
-    total = float(centred @ centred)
-    for lag in range(1, min(lags, n - 1) + 1):
-        same = runs[lag:] == runs[:-lag]
-        total += 2.0 * (1.0 - lag / (lags + 1.0)) * float(
-            centred[lag:][same] @ centred[:-lag][same])
-    return math.sqrt(max(total / (n * (n - 1)), independent))
+def _standard_error(d: np.ndarray) -> float:
+    """Standard error of the mean of the cycles' differences, cycles taken as independent."""
+    return float(np.std(d, ddof=1) / math.sqrt(d.size))
 
 
 def paired_test(a: HeldOut, b: HeldOut) -> PairedTest:
@@ -69,7 +64,7 @@ def paired_test(a: HeldOut, b: HeldOut) -> PairedTest:
     d = (b.cycle_local_mse_m2 - a.cycle_local_mse_m2)[keep] * weights
     if d.size < 3:
         return PairedTest(0.0, 0.0, d.size)
-    se = _standard_error(d, a.cycle_run[keep])
+    se = _standard_error(d)
     mean = float(d.mean())
     statistic = mean / se if se > 0.0 else (math.inf if mean > 0.0 else 0.0)
     excess = math.sqrt(max(b.rmse_m() ** 2 - a.rmse_m() ** 2, 0.0))
