@@ -18,7 +18,13 @@ import pytest
 from mmir_sim.analysis.campaign import Campaign, EffectFit, load_campaign, model_name
 from mmir_sim.analysis.diagnose import diagnose
 from mmir_sim.analysis.direct_checks import check_runs
-from mmir_sim.analysis.fitting import Evaluator, FreeParameters, HeldOut, fit_effect, split_campaign
+from mmir_sim.analysis.fitting import (
+    Evaluator,
+    FreeParameters,
+    HeldOut,
+    fit_effect,
+    split_campaign,
+)
 from mmir_sim.analysis.intervals import Uncertainty, parameter_uncertainty
 from mmir_sim.analysis.localize import StrokeResidual, describe
 from mmir_sim.analysis.plan import plan
