@@ -3,7 +3,7 @@
     source env.sh && python scripts/update_tutorial.py
 
 Each ```text block that starts with "$ " holds commands and what they
-printed; the commands run in order in a scratch folder holding the bundled run
+printed; the commands run in order in a scratch folder holding the bundled runs
 and the tutorial's effect file (the ```python block), and each block's
 outputs are replaced by the new ones. Prose numbers around the blocks are
 not touched: read the diff and update them.
@@ -19,7 +19,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 TUTORIAL = ROOT / 'docs' / 'tutorial.md'
-DATA = ROOT / 'ros2_ws' / 'src' / 'mmir_sim' / 'data' / 'measured_carpet_mass_split.csv'
+DATA = ROOT / 'ros2_ws' / 'src' / 'mmir_sim' / 'data'
 BLOCK = re.compile(r'```text\n(\$ .*?)```', flags=re.DOTALL)
 
 
@@ -41,7 +41,8 @@ def main() -> int:
     code = re.search(r'```python\n(.*?)```', text, flags=re.DOTALL).group(1)
     with tempfile.TemporaryDirectory() as scratch:
         folder = Path(scratch)
-        shutil.copy(DATA, folder / DATA.name)
+        for run in sorted(DATA.glob('*.csv')):
+            shutil.copy(run, folder / run.name)
         (folder / 'worn_skin.py').write_text(code, encoding='utf-8')
         text = BLOCK.sub(lambda m: '```text\n' + run_block(m.group(1), folder) + '```', text)
     TUTORIAL.write_text(text, encoding='utf-8')

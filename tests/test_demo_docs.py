@@ -36,11 +36,11 @@ def catalogue_markdown() -> str:
         if not cls.neutral_is_identity:
             parts.append('Its neutral values are nominal ones, not an identity: switched on at '
                          'them, the effect still changes the model.\n')
-        parts.append('| parameter | unit | neutral | lower | upper | meaning |')
-        parts.append('| --- | --- | --- | --- | --- | --- |')
+        parts.append('| parameter | unit | neutral | lower | upper | one value per | meaning |')
+        parts.append('| --- | --- | --- | --- | --- | --- | --- |')
         for p in cls.parameters:
             parts.append(f'| `{p.name}` | {p.unit} | {p.neutral:g} | {p.lower:g} | '
-                         f'{p.upper:g} | {p.description} |')
+                         f'{p.upper:g} | {p.scope} | {p.description} |')
         parts.append('')
     return '\n'.join(parts)
 

@@ -134,7 +134,7 @@ def run_effects() -> int:
         print(f'{name}: {cls.summary}')
         for p in cls.parameters:
             print(f'  {p.name} [{p.unit}] neutral {p.neutral:g}, bounds '
-                  f'[{p.lower:g}, {p.upper:g}]: {p.description}')
+                  f'[{p.lower:g}, {p.upper:g}], one per {p.scope}: {p.description}')
     return 0
 
 
