@@ -76,30 +76,29 @@ def _planner(campaign, rivals):
 
 # ---- the paired test and the joint region (no model runs)
 
-def _held_out(local, forecast=None):
-    local = np.asarray(local, dtype=float)
-    forecast = local if forecast is None else np.asarray(forecast, dtype=float)
-    n = local.size
-    return HeldOut(forecast, local, np.zeros(n, int), np.full(n, 40.0), np.ones(n, bool))
+def _held_out(mse):
+    mse = np.asarray(mse, dtype=float)
+    n = mse.size
+    return HeldOut(mse, np.zeros(n, int), np.full(n, 40.0), np.ones(n, bool))
 
 
 def test_paired_test_tells_a_worse_model_and_not_noise():
     rng = np.random.default_rng(3)
     noise = (0.7e-3) ** 2 * (1 + 0.1 * rng.standard_normal((2, 30)))
-    same = paired_test(_held_out(noise[0]), _held_out(noise[1]))
+    same = paired_test(_held_out(noise[0]), _held_out(noise[1]), 1.0e-3)
     assert abs(same.statistic) < T_CRITICAL
-    assert not same.worse(1.0e-3)
-    worse = paired_test(_held_out(noise[0]), _held_out(noise[1] + (0.5e-3) ** 2))
-    assert worse.statistic > T_CRITICAL and worse.worse(1.0e-3)
+    assert not same.worse
+    worse = paired_test(_held_out(noise[0]), _held_out(noise[1] + (0.5e-3) ** 2), 1.0e-3)
+    assert worse.statistic > T_CRITICAL and worse.worse
     # significant, but smaller than a quarter of the noise floor: the model's own size
-    tiny = paired_test(_held_out(noise[0]), _held_out(noise[0] + (0.1e-3) ** 2))
-    assert tiny.statistic > T_CRITICAL and not tiny.worse(1.0e-3)
+    tiny = paired_test(_held_out(noise[0]), _held_out(noise[0] + (0.1e-3) ** 2), 1.0e-3)
+    assert tiny.statistic > T_CRITICAL and not tiny.worse
 
 
 def test_a_steadily_growing_error_is_worse():
     base = np.full(24, (0.72e-3) ** 2)
     growing = (np.linspace(2.5e-3, 10e-3, 24)) ** 2
-    assert paired_test(_held_out(base), _held_out(growing)).worse(1.0e-3)
+    assert paired_test(_held_out(base), _held_out(growing), 1.0e-3).worse
 
 
 def test_neutral_is_judged_jointly_not_value_by_value():
@@ -192,6 +191,38 @@ def test_direct_checks_rule_out_what_the_data_contradicts():
 
 # ---- (a) a tie on one run, (b) the planned run resolves it
 
+def test_a_tie_is_reported_and_the_planned_run_resolves_it():
+    # At 3 Hz the gait is nearly quasi-static: friction growing with sliding speed and a
+    # Stribeck fall explain a straight run equally well (docs/identifiability.md).
+    truth = create_effect('viscous_friction', mu_per_speed_s_per_m=1.0)
+    candidates = ['viscous_friction', 'stribeck', 'mass_split', 'bristle_compliance']
+    slow = _run('floor_tiles', 3.0, 0.0, [truth], 8, duration_s=12.0)
+    alone = diagnose(Campaign([slow]), candidates, planner=_planner)
+    assert not alone.identified
+    assert alone.selected == []
+    names = [r.names for r in alone.rivals]
+    assert ['viscous_friction'] in names and ['stribeck'] in names
+    text = '\n'.join(alone.summary_lines())
+    assert 'not identified' in text and 'rival 2:' in text
+    assert alone.next_run is not None
+    assert f'next run: {alone.next_run.describe(alone.noise_floor_m)}' in text
+    data = alone.as_dict()
+    assert data['identified'] is False and data['next_run']['surface'] == 'floor_tiles'
+    assert {tuple(r['effects']) for r in data['rivals']} >= {('viscous_friction',),
+                                                             ('stribeck',)}
+    proposal = alone.next_run
+    assert proposal.separation_m > 10 * alone.noise_floor_m
+    planned = _run(proposal.surface, proposal.crank_hz, proposal.theta_deg, [truth], 6,
+                   duration_s=proposal.duration_s)
+    joint = diagnose(Campaign([slow, planned]), candidates, planner=_planner)
+    assert joint.identified
+    assert [f.name for f in joint.selected] == ['viscous_friction']
+    low, high = joint.rivals[0].intervals[('viscous_friction', 'mu_per_speed_s_per_m',
+                                           'floor_tiles')]
+    assert low <= 1.0 <= high
+    assert joint.as_dict()['next_run'] is None
+
+
 @pytest.fixture(scope='module')
 def skins(tmp_path_factory):
     path = tmp_path_factory.mktemp('effects') / 'skins.py'
@@ -200,33 +231,17 @@ def skins(tmp_path_factory):
     return path
 
 
-def test_a_tie_is_reported_and_the_planned_run_resolves_it(skins):
+def test_two_hand_written_effects_are_told_apart_where_they_differ(skins):
+    # A straight run: both skins' backward friction up 16 %, or the motor module's forward
+    # friction down; they part by more than the noise over the held-out cycles.
     truth = create_effect('backward_grip', scale=1.16)
-    candidates = ['backward_grip', 'rear_forward_slip', 'mass_split', 'stribeck']
     straight = _run('concrete_brick', 5.0, 0.0, [truth], 5)
-    alone = diagnose(Campaign([straight]), candidates, planner=_planner)
-    assert not alone.identified
-    assert alone.selected == []
-    names = [r.names for r in alone.rivals]
-    assert ['backward_grip'] in names and ['rear_forward_slip'] in names
-    text = '\n'.join(alone.summary_lines())
-    assert 'not identified' in text and 'rival 2:' in text
-    assert alone.next_run is not None
-    assert f'next run: {alone.next_run.describe(alone.noise_floor_m)}' in text
-    data = alone.as_dict()
-    assert data['identified'] is False and data['next_run']['surface'] == 'concrete_brick'
-    assert {tuple(r['effects']) for r in data['rivals']} >= {('backward_grip',),
-                                                             ('rear_forward_slip',)}
-    proposal = alone.next_run
-    assert proposal.separation_m > 10 * alone.noise_floor_m
-    planned = _run(proposal.surface, proposal.crank_hz, proposal.theta_deg, [truth], 6,
-                   duration_s=proposal.duration_s)
-    joint = diagnose(Campaign([straight, planned]), candidates, planner=_planner)
-    assert joint.identified
-    assert [f.name for f in joint.selected] == ['backward_grip']
-    low, high = joint.rivals[0].intervals[('backward_grip', 'scale', 'concrete_brick')]
+    result = diagnose(Campaign([straight]), ['backward_grip', 'rear_forward_slip'])
+    assert [f.name for f in result.selected] == ['backward_grip']
+    other = next(c for c in result.ranking if c.effect == 'rear_forward_slip')
+    assert other.score.heldout_rmse_m > result.rivals[0].score.heldout_rmse_m
+    low, high = result.rivals[0].intervals[('backward_grip', 'scale', 'concrete_brick')]
     assert low <= 1.16 <= high
-    assert joint.as_dict()['next_run'] is None
 
 
 # ---- (c) controls select nothing, alone and in groups
@@ -351,24 +366,24 @@ def test_fit_holds_a_parameter_given_with_param(tmp_path, two_runs):
     assert 'held fixed: stribeck kinetic_ratio=0.9' in done.stdout
 
 
-def test_plan_writes_its_experiments(tmp_path, two_runs, skins):
+def test_plan_writes_its_experiments(tmp_path):
     out = tmp_path / 'plan.json'
-    truth = create_effect('backward_grip', scale=1.16)
-    run = tmp_path / 'straight.csv'
-    write_trajectory_csv(synthetic_run('mmir_v2', 'concrete_brick', 5.0, 0.0, 10.0, [truth],
-                                       seed=5, steps_per_sample=DATA_STEPS), run)
-    done = _cli('plan', run, '--effect-file', skins, '--candidates',
-                'backward_grip,rear_forward_slip', '--surfaces', 'concrete_brick', 'carpet',
-                '--max-hz', '5', '--json', out, '--quiet')
+    truth = create_effect('viscous_friction', mu_per_speed_s_per_m=1.0)
+    run = tmp_path / 'slow.csv'
+    write_trajectory_csv(synthetic_run('mmir_v2', 'floor_tiles', 3.0, 0.0, 12.0, [truth],
+                                       seed=8, steps_per_sample=DATA_STEPS), run)
+    done = _cli('plan', run, '--candidates', 'viscous_friction,stribeck', '--surfaces',
+                'floor_tiles', 'carpet', '--max-hz', '5', '--json', out, '--quiet')
     assert done.returncode == 0, done.stderr
     data = json.loads(out.read_text())
+    assert data['identified'] is False
     experiments = data['experiments']
     assert len(experiments) >= 30
-    assert {e['surface'] for e in experiments} == {'concrete_brick', 'carpet'}
+    assert {e['surface'] for e in experiments} == {'floor_tiles', 'carpet'}
     assert max(e['crank_hz'] for e in experiments) == 5.0
     separations = [e['separation_m'] for e in experiments]
     assert separations == sorted(separations, reverse=True)
-    assert experiments[0]['favours'] in ('backward_grip', 'rear_forward_slip')
+    assert experiments[0]['favours'] in ('viscous_friction', 'stribeck')
     assert f'{experiments[0]["separation_m"] * 1000:.1f} mm apart' in done.stdout
 
 

@@ -102,3 +102,26 @@ def test_report_command_without_display(tmp_path, hidden_mass_split):
     value = data['selected_params']['mass_split']['front_fraction']
     assert f'front_fraction={value:.4g}' in page
     assert f'<td>{data["baseline"]["heldout_rmse_position_m"] * 1000:.2f}</td>' in page
+
+
+def test_report_of_two_runs_has_a_section_and_plots_per_run(tmp_path):
+    runs = [run_from_trajectory(synthetic_run('mmir_v2', surface, hz, 0.0, 5.0,
+                                              [create_effect('viscous_friction',
+                                                             mu_per_speed_s_per_m=1.0)],
+                                              seed=9 + n))
+            for n, (surface, hz) in enumerate((('floor_tiles', 3.0), ('carpet', 5.0)))]
+    diagnosis = diagnose(Campaign(runs), ['viscous_friction', 'stribeck'])
+    page_path = write_report(diagnosis, tmp_path)
+    page, images = _images(page_path)
+    per_run = {f'{stem}_{n}.png' for n in (1, 2) for stem in
+               ('displacement', 'displacement_run', 'residual', 'phase', 'trajectory')}
+    assert set(images) == per_run | {'ladder.png', 'ranking.png'}
+    assert page.count('<h2>Run ') == 2
+    for index in range(2):
+        assert f'<td>{diagnosis.baseline.heldout.rmse_m(index) * 1000:.2f}</td>' in page
+    data = diagnosis.as_dict()
+    for rival in data['rivals']:
+        assert f'<td>{" + ".join(rival["effects"])}</td>' in page
+    viscous = next(c for c in data['ranking'] if c['effect'] == 'viscous_friction')
+    assert set(viscous['params']['mu_per_speed_s_per_m']) == {'floor_tiles', 'carpet'}
+    assert 'mu_per_speed_s_per_m[carpet]=' in page

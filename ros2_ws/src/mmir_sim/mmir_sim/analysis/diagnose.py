@@ -400,7 +400,7 @@ class _Search:
 
     def worse(self, better: Score, other: Score) -> bool:
         """Whether the held-out cycles say `other` forecasts worse than `better`."""
-        return paired_test(better.heldout, other.heldout).worse(self.floor)
+        return paired_test(better.heldout, other.heldout, self.floor).worse
 
     def judge(self, score: Score, over: Score, also_over: Score | None = None) -> Candidate:
         """A fitted model as a candidate: intervals, flags, and whether it beats `over`."""

@@ -35,13 +35,7 @@ from scipy.optimize import least_squares
 
 from ..model.effects import effect_class
 from .campaign import Campaign, EffectFit, effects_on
-from .replay import (
-    REFERENCE_SAMPLES,
-    STEPS_PER_SAMPLE,
-    Replayer,
-    cycle_segments,
-    whole_run_segment,
-)
+from .replay import STEPS_PER_SAMPLE, Replayer, cycle_segments, whole_run_segment
 from .runs import Run
 
 GRID_POINTS = {1: 25, 2: 9, 3: 5}    # grid points per parameter, by number of parameters
@@ -98,16 +92,13 @@ class HeldOut:
     """The forecast error of one model over the held-out cycles of every run.
 
     cycle_mse_m2: mean squared planar position error (m^2, both modules) of
-    each held-out cycle, runs one after another; cycle_local_mse_m2: the same
-    of the error's change since the cycle's start (what the model gets wrong
-    within that cycle, without the drift of the cycles before it);
-    cycle_run: the run index of each; cycle_samples: its number of samples;
+    each held-out cycle, runs one after another; cycle_run: the run index of
+    each; cycle_samples: its number of samples;
     whole_cycle: False for the samples after a run's last cycle start (part of
     the RMSE, not of the paired tests).
     """
 
     cycle_mse_m2: np.ndarray
-    cycle_local_mse_m2: np.ndarray
     cycle_run: np.ndarray
     cycle_samples: np.ndarray
     whole_cycle: np.ndarray
@@ -195,7 +186,7 @@ class Evaluator:
 
     def heldout(self, model: list[EffectFit]) -> HeldOut:
         """The held-out forecast error of every run."""
-        mse, local, which, samples, whole = [], [], [], [], []
+        mse, which, samples, whole = [], [], [], []
         for index, split in enumerate(self.splits):
             self.replays += 1
             run = self.campaign.runs[index]
@@ -206,15 +197,13 @@ class Evaluator:
                 edges.append(run.t.size)    # the samples after the last cycle start
             for lo, hi in itertools.pairwise(edges):
                 part = residuals[lo:hi]
-                change = part - part[:REFERENCE_SAMPLES].mean(axis=0)
                 # Squared planar error of both modules, per sample and module.
                 mse.append(float(np.sum(part ** 2) / (2 * part.shape[0])))
-                local.append(float(np.sum(change ** 2) / (2 * part.shape[0])))
                 which.append(index)
                 samples.append(part.shape[0])
                 whole.append(hi <= int(np.searchsorted(run.t, run.cycle_starts[-1])))
-        return HeldOut(np.array(mse), np.array(local), np.array(which),
-                       np.array(samples, dtype=float), np.array(whole))
+        return HeldOut(np.array(mse), np.array(which), np.array(samples, dtype=float),
+                       np.array(whole))
 
     def score(self, model: list[EffectFit], extra_parameters: int = 0) -> Score:
         """Score a model without fitting anything."""
