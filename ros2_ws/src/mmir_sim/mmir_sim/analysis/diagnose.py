@@ -422,7 +422,8 @@ class _Search:
             candidate.reason = ('the held-out cycles cannot tell it from '
                                 f'{model_name(also_over.effects)} alone')
         elif _neutral_within(uncertainty, score.effects[-1]):
-            candidate.reason = 'its fitted values are neutral within their uncertainty'
+            candidate.reason = (f"{score.effects[-1].name}'s fitted values are consistent "
+                                'with its neutral ones')
         else:
             candidate.accepted = True
         return candidate
