@@ -18,6 +18,7 @@ import numpy as np
 
 from ..model import ModelParameters, apply_effects, kernel
 from ..model import layout as L
+from ..model.hooks import kernel_hooks
 from ..model.slider_crank import extension
 from .runs import Run
 
@@ -146,6 +147,7 @@ class Replayer:
         """The model with these parameters and effects over every segment."""
         model = apply_effects(params, effects)
         p, fr = model.kernel_arrays()
+        hooks = kernel_hooks(effects)
         traj = self.run.trajectory
         n = len(traj)
         poses = np.full((n, 6), np.nan)
@@ -159,7 +161,7 @@ class Replayer:
             n_out = math.ceil((stop - start) / self._dt) + 2
             states, seg_modes, _ = kernel.integrate(
                 p, fr, *self._cmd, h, n_out, self.steps_per_sample,
-                restart_state(self.run, start, model), modes0, start)
+                restart_state(self.run, start, model), modes0, start, hooks)
             grid = start + self._dt * np.arange(n_out)
             times = traj.t[lo:hi]
             for column in range(6):

@@ -20,7 +20,7 @@ from numba import njit
 
 compiled = njit(cache=True, _nrt=False)
 
-KERNEL_SOURCES = ('compiled.py', 'contact_solver.py', 'kernel.py', 'layout.py',
+KERNEL_SOURCES = ('compiled.py', 'contact_solver.py', 'hooks.py', 'kernel.py', 'layout.py',
                   'slider_crank.py')
 STAMP = 'mmir-kernel-sources.sha256'
 

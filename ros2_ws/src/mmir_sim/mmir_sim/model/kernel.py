@@ -50,6 +50,8 @@ from numba import literally, njit
 from . import layout as L
 from .compiled import compiled
 from .contact_solver import make_workspace, prepare, solve, try_active_set
+from .effects import EffectError
+from .hooks import NO_HOOKS, KernelHooks, no_hook
 from .slider_crank import extension, extension_rate
 
 # Layout of the float state vector of one instant.
@@ -99,25 +101,91 @@ def _interpolate(times, values, t, hint):
 
 
 @njit(cache=True, inline="always")
-def _friction_levels(fr, j, t, was_stuck, speed_prev, normal, out_pos, out_neg):
+def _friction_levels(fr, mu, j, t, was_stuck, speed_prev, normal, out_pos, out_neg):
     """Force levels (N) for sliding contact j each way during this step.
 
-    A contact that was stuck starts sliding against its static limit; one that
-    was already sliding feels the sliding law at its last speed.
+    mu: this step's coefficients (contact x static pos, static neg, sliding
+    pos, sliding neg). A contact that was stuck starts sliding against its
+    static limit; one that was already sliding feels the sliding law at its
+    last speed.
     """
     drift_pos = 1.0 + fr[j, L.DRIFT_POS_PER_S] * t
     drift_neg = 1.0 + fr[j, L.DRIFT_NEG_PER_S] * t
-    mu_pos = fr[j, L.MU_STATIC_POS]
-    mu_neg = fr[j, L.MU_STATIC_NEG]
+    mu_pos = mu[j, 0]
+    mu_neg = mu[j, 1]
     if not was_stuck:
         v_s = fr[j, L.STRIBECK_SPEED]
         share = 0.0
         if v_s > 0.0:
             share = math.exp(-(abs(speed_prev) / v_s) ** fr[j, L.STRIBECK_EXPONENT])
-        mu_pos = fr[j, L.MU_KINETIC_POS] + share * (mu_pos - fr[j, L.MU_KINETIC_POS])
-        mu_neg = fr[j, L.MU_KINETIC_NEG] + share * (mu_neg - fr[j, L.MU_KINETIC_NEG])
+        mu_pos = mu[j, 2] + share * (mu_pos - mu[j, 2])
+        mu_neg = mu[j, 3] + share * (mu_neg - mu[j, 3])
     out_pos[j] = max(mu_pos * drift_pos, 0.0) * normal
     out_neg[j] = max(mu_neg * drift_neg, 0.0) * normal
+
+
+@njit(cache=True, inline="always")
+def _step_coefficients(p, fr, mu, loads):
+    """This step's friction coefficients and normal loads, as the parameters give them."""
+    for j in range(L.N_CONTACTS):
+        mu[j, 0] = fr[j, L.MU_STATIC_POS]
+        mu[j, 1] = fr[j, L.MU_STATIC_NEG]
+        mu[j, 2] = fr[j, L.MU_KINETIC_POS]
+        mu[j, 3] = fr[j, L.MU_KINETIC_NEG]
+    loads[0] = p[L.NORMAL_1]
+    loads[1] = p[L.NORMAL_2]
+
+
+@compiled
+def _call_hooks(p, s, t, hook, hook_values, mu, q, out, loads, fault):
+    """Let the effects' per-step functions (hooks.py) change forces, loads and coefficients.
+
+    Fills q (layout.STATE_*) from the state s at time t and out (layout.HOOK_*)
+    with the step's values so far, calls the hook, and takes back the normal
+    loads (a negative one as 0: the module lifts off) and the coefficients
+    (transverse the same both ways). Returns False, with the fault recorded
+    (layout.FAULT_*), when an effect's function failed.
+    """
+    for i in range(6):
+        q[L.STATE_X1 + i] = s[POSE + i]
+        q[L.STATE_VX1 + i] = s[VEL + i]
+    q[L.STATE_PSI] = s[PSI]
+    q[L.STATE_PSI_RATE] = s[RATE]
+    for i in range(6):
+        out[L.HOOK_FORCES + i] = 0.0
+    out[L.HOOK_NORMAL_1] = loads[0]
+    out[L.HOOK_NORMAL_2] = loads[1]
+    for k in range(2):
+        first = L.HOOK_MU + 6 * k
+        out[first + 0] = mu[2 * k, 0]
+        out[first + 1] = mu[2 * k, 1]
+        out[first + 2] = mu[2 * k + 1, 0]
+        out[first + 3] = mu[2 * k, 2]
+        out[first + 4] = mu[2 * k, 3]
+        out[first + 5] = mu[2 * k + 1, 2]
+    out[L.HOOK_FAULT] = 0.0
+    out[L.HOOK_FAULT_KIND] = 0.0
+    hook(t, q.ctypes, hook_values.ctypes, p.ctypes, out.ctypes)
+    if out[L.HOOK_FAULT] != 0.0:
+        fault[L.FAULT_CODE] = out[L.HOOK_FAULT]
+        fault[L.FAULT_KIND] = out[L.HOOK_FAULT_KIND]
+        fault[L.FAULT_TIME] = t
+        for i in range(L.N_STATE_VALUES):
+            fault[L.FAULT_STATE + i] = q[i]
+        return False
+    loads[0] = max(out[L.HOOK_NORMAL_1], 0.0)
+    loads[1] = max(out[L.HOOK_NORMAL_2], 0.0)
+    for k in range(2):
+        first = L.HOOK_MU + 6 * k
+        mu[2 * k, 0] = out[first + 0]
+        mu[2 * k, 1] = out[first + 1]
+        mu[2 * k + 1, 0] = out[first + 2]
+        mu[2 * k + 1, 1] = out[first + 2]
+        mu[2 * k, 2] = out[first + 3]
+        mu[2 * k, 3] = out[first + 4]
+        mu[2 * k + 1, 2] = out[first + 5]
+        mu[2 * k + 1, 3] = out[first + 5]
+    return True
 
 
 @njit(cache=True, inline="always")
@@ -159,6 +227,13 @@ def _estimate_switches(s, modes, modes_new, reference, Fp, Fn, visc, stiff, defl
 
 
 @njit(cache=True)
+def _hook_scratch():
+    """Scratch arrays of the per-step coefficients, loads and hook call (see _step)."""
+    return (np.zeros((L.N_CONTACTS, 4)), np.zeros(2), np.zeros(L.N_STATE_VALUES),
+            np.zeros(L.N_HOOK_OUT))
+
+
+@njit(cache=True)
 def _scratch(n, m):
     """Scratch arrays of one simulation, in the order _step unpacks them.
 
@@ -174,19 +249,25 @@ def _scratch(n, m):
 
 @compiled
 def _step(p, fr, cmd_t, cmd_hz, cmd_theta, hints, t, h, s, modes, s_new, modes_new, scratch,
-          n, m, settled, confirm_s):
+          n, m, settled, confirm_s, hooked, hook, hook_values, hook_scratch, fault):
     """Advance state s (modes) over [t, t + h] into s_new (modes_new).
 
     n velocities, m contacts (the sizes of the scratch arrays); settled flags
     the contacts whose mode change at the start of this step is already
-    located (see below for confirm_s, in s).
+    located (see below for confirm_s, in s). hooked: call hook (the
+    effects' per-step functions, see hooks.py) with hook_values at the
+    step's start; a failure is recorded in fault.
 
-    Returns the number of active sets tried, and leaves in the scratch array
-    ``switch`` the estimated fraction of the step at which each contact not
-    settled changed mode (1.0 for the others).
+    Returns the number of active sets tried (-1 after a fault), and leaves in
+    the scratch array ``switch`` the estimated fraction of the step at which
+    each contact not settled changed mode (1.0 for the others).
     """
     (T, c, H, g, A, d, Fp, Fn, visc, u, eta, w, work, w_old, eta_old, u_old, stiff,
      defl, switch, reference) = scratch
+    mu, loads, q, hook_out = hook_scratch
+    _step_coefficients(p, fr, mu, loads)
+    if hooked and not _call_hooks(p, s, t, hook, hook_values, mu, q, hook_out, loads, fault):
+        return -1
     motor = p[L.MOTOR_STALL_TORQUE] > 0.0
     i_psi = 3 if motor else -1
     i_gap = n - 1 if m > L.N_CONTACTS else -1
@@ -237,6 +318,9 @@ def _step(p, fr, cmd_t, cmd_hz, cmd_theta, hints, t, h, s, modes, s_new, modes_n
         acc = 0.0
         for i in range(6):
             acc += mass[i] * T[i, a] * (c[i] - s[VEL + i])
+        if hooked:
+            for i in range(6):
+                acc -= h * T[i, a] * hook_out[L.HOOK_FORCES + i]
         g[a] = acc
         for b in range(a, n):
             acc = 0.0
@@ -267,8 +351,8 @@ def _step(p, fr, cmd_t, cmd_hz, cmd_theta, hints, t, h, s, modes, s_new, modes_n
     d[L.CONTACT_2L] = 0.0
     d[L.CONTACT_2T] = 0.0
     for j in range(L.N_CONTACTS):
-        normal = p[L.NORMAL_1] if j < 2 else p[L.NORMAL_2]
-        _friction_levels(fr, j, t1, modes[j] == L.STICK, s[SPEED + j], normal, Fp, Fn)
+        normal = loads[0] if j < 2 else loads[1]
+        _friction_levels(fr, mu, j, t1, modes[j] == L.STICK, s[SPEED + j], normal, Fp, Fn)
         visc[j] = fr[j, L.VISCOUS]
         stiff[j] = fr[j, L.STIFFNESS]
         defl[j] = s[DEFLECTION + j] if stiff[j] > 0.0 else 0.0
@@ -298,8 +382,9 @@ def _step(p, fr, cmd_t, cmd_hz, cmd_theta, hints, t, h, s, modes, s_new, modes_n
     resolve = False
     for j in range(L.N_CONTACTS):
         if fr[j, L.STRIBECK_SPEED] > 0.0 and modes[j] != L.STICK and modes_new[j] != L.STICK:
-            normal = p[L.NORMAL_1] if j < 2 else p[L.NORMAL_2]
-            _friction_levels(fr, j, t1, False, 0.5 * (s[SPEED + j] + w[j]), normal, Fp, Fn)
+            normal = loads[0] if j < 2 else loads[1]
+            _friction_levels(fr, mu, j, t1, False, 0.5 * (s[SPEED + j] + w[j]), normal, Fp,
+                             Fn)
             resolve = True
     if resolve:
         tries += solve(modes_new, Fp, Fn, visc, stiff, defl, h, n, m, u, eta, w, work)
@@ -389,23 +474,31 @@ def initial_state(pose0, psi0, theta0, crank_rate0):
     return s
 
 
-def integrate(p, fr, cmd_t, cmd_hz, cmd_theta, h, n_out, n_sub, state0, modes0, t0):
+def integrate(p, fr, cmd_t, cmd_hz, cmd_theta, h, n_out, n_sub, state0, modes0, t0,
+              hooks: KernelHooks = NO_HOOKS):
     """Integrate the model from state0 at time t0 and sample it every n_sub steps of h s.
 
     p: scalar parameters (layout), fr: friction table (layout), cmd_*: the
     piecewise-linear command schedule (s, Hz, rad), state0: the state vector
     (see the layout above; poses consistent with the constraints), modes0:
-    the contact modes (MAX_CONTACTS values, all STICK for a start from rest).
+    the contact modes (MAX_CONTACTS values, all STICK for a start from rest),
+    hooks: the effects' per-step functions (hooks.kernel_hooks).
 
     Returns the sampled states (n_out x N_STATE, the first being state0), the
     contact modes (n_out x MAX_CONTACTS) and the run's work counts (N_WORK
-    integers, the WORK_* layout above).
+    integers, the WORK_* layout above). An effect's function that fails
+    raises EffectError naming the effect, the function and the time.
     """
     backlash = int(p[L.BACKLASH_GAP] > 0.0)
     n = 3 + int(p[L.MOTOR_STALL_TORQUE] > 0.0) + backlash
     m = L.N_CONTACTS + backlash
-    return _SIZED_INTEGRATORS[n, m](p, fr, cmd_t, cmd_hz, cmd_theta, h, n_out, n_sub, state0,
-                                    modes0, t0)
+    fault = np.zeros(L.N_FAULT)
+    states, modes, work = _SIZED_INTEGRATORS[n, m](
+        p, fr, cmd_t, cmd_hz, cmd_theta, h, n_out, n_sub, state0, modes0, t0, hooks.active,
+        hooks.function if hooks.active else no_hook, hooks.values, fault)
+    if fault[L.FAULT_CODE] != 0.0:
+        raise EffectError(hooks.fault_message(fault, p))
+    return states, modes, work
 
 
 def _sized_integrator(n, m):
@@ -416,7 +509,8 @@ def _sized_integrator(n, m):
     than sizes read at run time.
     """
     @njit(cache=True)
-    def integrate_sized(p, fr, cmd_t, cmd_hz, cmd_theta, h, n_out, n_sub, state0, modes0, t0):
+    def integrate_sized(p, fr, cmd_t, cmd_hz, cmd_theta, h, n_out, n_sub, state0, modes0, t0,
+                        hooked, hook, hook_values, fault):
         states = np.zeros((n_out, N_STATE))
         modes_out = np.zeros((n_out, L.MAX_CONTACTS), np.int8)
         states[0] = state0
@@ -424,7 +518,7 @@ def _sized_integrator(n, m):
         work = np.zeros(N_WORK, np.int64)
         _march(p, fr, cmd_t, cmd_hz, cmd_theta, h, n_sub, t0, n, m, states, modes_out,
                _scratch(n, m), np.zeros((4, N_STATE)), np.zeros((6, L.MAX_CONTACTS), np.int8),
-               np.zeros(2, np.int64), work)
+               np.zeros(2, np.int64), work, hooked, hook, hook_values, _hook_scratch(), fault)
         return states, modes_out, work
     return integrate_sized
 
@@ -454,13 +548,15 @@ def _copy(source, target):
 
 @compiled
 def _march(p, fr, cmd_t, cmd_hz, cmd_theta, h, n_sub, t0, n, m, states, modes_out, scratch,
-           state_buffers, mode_buffers, hints, work):
+           state_buffers, mode_buffers, hints, work, hooked, hook, hook_values, hook_scratch,
+           fault):
     """Fill states[1:] and modes_out[1:] from their first rows (see integrate).
 
     n velocities and m contacts, compiled as constants (see _sized_integrator).
 
     state_buffers (4 x N_STATE) and mode_buffers (6 x MAX_CONTACTS) are
-    scratch rows; work (N_WORK zeros) receives the run's work counts.
+    scratch rows; work (N_WORK zeros) receives the run's work counts. The
+    march stops at the first fault of the effects' functions (see _step).
     """
     n = literally(n)
     m = literally(m)
@@ -487,7 +583,10 @@ def _march(p, fr, cmd_t, cmd_hz, cmd_theta, h, n_sub, t0, n, m, states, modes_ou
             for substep in range(MAX_SUBSTEPS):
                 tries = _step(p, fr, cmd_t, cmd_hz, cmd_theta, hints, t, remaining,
                               s, modes, s_new, modes_new, scratch, n, m, settled,
-                              EVENT_MARGIN * h)
+                              EVENT_MARGIN * h, hooked, hook, hook_values, hook_scratch, fault)
+                if tries < 0:
+                    work[WORK_STEPS] = steps_done
+                    return
                 if substep > 0:
                     work[WORK_EVENT_SUBSTEPS] += 1
                 work[WORK_ACTIVE_SETS] += tries
@@ -506,7 +605,11 @@ def _march(p, fr, cmd_t, cmd_hz, cmd_theta, h, n_sub, t0, n, m, states, modes_ou
                     alpha = min(max(target, lo + 0.1 * (hi - lo)), hi - 0.1 * (hi - lo))
                     tries = _step(p, fr, cmd_t, cmd_hz, cmd_theta, hints, t,
                                   alpha * remaining, s, modes, s_mid, modes_mid, scratch, n,
-                                  m, settled, 0.0)
+                                  m, settled, 0.0, hooked, hook, hook_values, hook_scratch,
+                                  fault)
+                    if tries < 0:
+                        work[WORK_STEPS] = steps_done
+                        return
                     work[WORK_PROBES] += 1
                     work[WORK_ACTIVE_SETS] += tries
                     work[WORK_MOST_SETS] = max(work[WORK_MOST_SETS], tries)

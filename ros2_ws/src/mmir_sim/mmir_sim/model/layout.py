@@ -55,3 +55,36 @@ N_FRICTION = 10
 STICK = 0
 SLIDE_POS = 1
 SLIDE_NEG = 2
+
+# ---- the state an effect's per-step functions see (hooks.py): ``state``
+STATE_X1 = 0         # electronics module position (m), world frame
+STATE_Y1 = 1
+STATE_PHI1 = 2       # its heading (rad)
+STATE_X2 = 3         # motor module position (m)
+STATE_Y2 = 4
+STATE_PHI2 = 5       # its heading (rad)
+STATE_VX1 = 6        # electronics module velocity (m/s), world frame
+STATE_VY1 = 7
+STATE_OMEGA1 = 8     # its yaw rate (rad/s)
+STATE_VX2 = 9        # motor module velocity (m/s)
+STATE_VY2 = 10
+STATE_OMEGA2 = 11    # its yaw rate (rad/s)
+STATE_PSI = 12       # crank angle (rad, 0 = full extension, growing)
+STATE_PSI_RATE = 13  # crank rate (rad/s)
+N_STATE_VALUES = 14
+
+# ---- what they return, gathered by the kernel's hook in one array
+HOOK_FORCES = 0      # 6 values: fx1, fy1, tau1, fx2, fy2, tau2 (N, N m), world frame
+HOOK_NORMAL_1 = 6    # normal load on the electronics module (N)
+HOOK_NORMAL_2 = 7    # normal load on the motor module (N)
+HOOK_MU = 8          # 12 values: per module mu_F, mu_B, mu_T static, then sliding
+HOOK_FAULT = 20      # 0, or 1 + 3 * (effect index) + (function index) of a fault
+HOOK_FAULT_KIND = 21  # 1: a result not finite, 2: the function raised
+N_HOOK_OUT = 22
+
+# ---- a fault the kernel records (integrate's fault array)
+FAULT_CODE = 0       # HOOK_FAULT of the fault (0: none)
+FAULT_KIND = 1       # HOOK_FAULT_KIND of the fault
+FAULT_TIME = 2       # simulated time of the step that faulted (s)
+FAULT_STATE = 3      # N_STATE_VALUES values: the state the functions were given
+N_FAULT = FAULT_STATE + N_STATE_VALUES

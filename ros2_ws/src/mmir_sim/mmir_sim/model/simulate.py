@@ -11,6 +11,7 @@ from . import kernel
 from . import layout as L
 from .commands import CommandSchedule
 from .effects import Effect
+from .hooks import kernel_hooks
 from .parameters import ModelParameters
 from .slider_crank import extension, extension_array
 from .trajectory import Trajectory
@@ -137,7 +138,8 @@ def simulate(params: ModelParameters, commands: CommandSchedule, duration_s: flo
                                   2.0 * math.pi * float(cmd_hz[0]))
     states, modes, work = kernel.integrate(p, fr, cmd_t, cmd_hz, cmd_theta, h, n_out,
                                            steps_per_sample, state0,
-                                           np.zeros(L.MAX_CONTACTS, np.int8), 0.0)
+                                           np.zeros(L.MAX_CONTACTS, np.int8), 0.0,
+                                           kernel_hooks(effects))
     return Simulation(
         t=np.arange(n_out) / sample_hz,
         poses=states[:, kernel.POSE:kernel.POSE + 6],

@@ -16,6 +16,7 @@ import numpy as np
 from . import kernel
 from . import layout as L
 from .effects import Effect
+from .hooks import kernel_hooks
 from .imu import specific_force_at
 from .parameters import ModelParameters
 from .simulate import apply_effects
@@ -55,6 +56,7 @@ class ModelStepper:
                  imu_lever_arm_m: tuple[float, float] = (0.0, 0.0)):
         self.params = apply_effects(params, effects)
         self._p, self._fr = self.params.kernel_arrays()
+        self._hooks = kernel_hooks(effects)
         self.max_step_s = max_step_s
         self.lever_arm = imu_lever_arm_m
         x2, y2, phi2 = initial_pose
@@ -82,7 +84,7 @@ class ModelStepper:
         cmd_t = np.array([self.t, self.t + duration_s])
         states, modes, _ = kernel.integrate(
             self._p, self._fr, cmd_t, np.full(2, crank_hz), np.full(2, theta_rad), h, 2,
-            n_sub, self._state, self._modes, self.t)
+            n_sub, self._state, self._modes, self.t, self._hooks)
         before, after = states[0], states[1]
         self._state, self._modes = after.copy(), modes[1].copy()
         self.t += duration_s

@@ -17,7 +17,9 @@ motor line) or ``'surface'`` (one value per surface: friction-like
 effects).
 An effect with no such value (the crank motor, whose limit is an ideal
 drive) sets ``neutral_is_identity = False``; ``neutral`` then holds its
-nominal values. To add an effect, subclass
+nominal values. An effect may also act at every step, through forces,
+normal loads and friction coefficients that depend on the state
+(mmir_sim.model.hooks). To add an effect, subclass
 :class:`Effect` in any Python file and pass that file to ``--effect-file``
 (see docs/effects.md).
 """
@@ -94,8 +96,12 @@ class Effect:
                        for p in self.parameters}
 
     def apply(self, model) -> None:
-        """Change the model parameters in place (model is a private copy)."""
-        raise NotImplementedError
+        """Change the model parameters in place (model is a private copy).
+
+        The default changes nothing: an effect that acts only through its
+        per-step functions (forces, normal_load, friction; see
+        mmir_sim.model.hooks) needs no apply.
+        """
 
     def __repr__(self) -> str:
         args = ', '.join(f'{k}={v:g}' for k, v in self.values.items())

@@ -5,6 +5,7 @@ from __future__ import annotations
 import importlib.util
 import inspect
 import sys
+import traceback
 from pathlib import Path
 
 from .base import Effect, EffectError
@@ -46,8 +47,14 @@ def load_effect_file(path: str | Path) -> list[str]:
     try:
         sys.modules[spec.name] = module
         spec.loader.exec_module(module)
+    except SyntaxError as error:
+        raise EffectError(f'{path}, line {error.lineno}: {type(error).__name__}: '
+                          f'{error.msg}') from None
     except Exception as error:  # noqa: BLE001 - report any failure of user code in one line
-        raise EffectError(f'{path}: failed to import: {type(error).__name__}: {error}'
+        frames = [f for f in traceback.extract_tb(error.__traceback__)
+                  if Path(f.filename).resolve() == path.resolve()]
+        where = f'{path}, line {frames[-1].lineno}' if frames else f'{path}'
+        raise EffectError(f'{where}: failed to import: {type(error).__name__}: {error}'
                           ) from None
     found = [obj for _, obj in inspect.getmembers(module, inspect.isclass)
              if issubclass(obj, Effect) and obj is not Effect
