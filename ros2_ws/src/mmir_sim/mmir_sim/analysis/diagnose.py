@@ -8,9 +8,12 @@ On one run or several of one robot (a campaign):
    every run (fitting) and scored on the held-out cycles; its parameters get
    intervals (intervals). It is accepted when it lowers the held-out RMSE by
    at least MIN_HELDOUT_GAIN, lowers the Bayesian information criterion by
-   more than BIC_MARGIN, forecasts the held-out cycles better than the base
-   model by the paired test of rivals, and its fitted values are not all
-   neutral within their intervals (a neutral effect changes nothing).
+   more than BIC_MARGIN, and forecasts the held-out cycles better than the
+   base model by the paired test of rivals. At its neutral values an effect
+   is the base model, so this test is also the test of whether its fitted
+   values are neutral within their uncertainty: it is done on the model
+   itself, where intervals from a linearisation can be far too wide (two
+   parameters that trade off, as a Stribeck law's).
 3. Pairs: each accepted single that cannot be told apart from the best, and
    that leaves room above the noise for another effect to show, is paired
    with the PAIR_PARTNERS best other candidates, fitted on top and then
@@ -42,7 +45,7 @@ from .campaign import Campaign, EffectFit, effects_on, model_name
 from .compare import compare
 from .direct_checks import DirectChecks, check_runs
 from .fitting import Coordinates, Evaluator, Score, fit_effect, refit_jointly, split_campaign
-from .intervals import Uncertainty, parameter_uncertainty
+from .intervals import parameter_uncertainty
 from .localize import REPLAYS as LOCALIZE_REPLAYS
 from .localize import Localization, localize, pool
 from .rivals import MISMATCH_SHARE, paired_test
@@ -247,8 +250,12 @@ class Diagnosis:
         lines += [f'direct check: {line}' for line in self.checks.evidence()]
         lines.append(f'where the base model fails: {self.localization_before.summary}')
         if len(campaign.runs) > 1:
-            lines += [f'  {campaign.label(i)}: {before.summary}'
-                      for i, (before, _) in enumerate(self.run_localizations)]
+            for i, (before, _) in enumerate(self.run_localizations):
+                lines.append(f'  {campaign.label(i)}: {before.summary}')
+                lines += [f'  {campaign.label(i)}, over the run: {line}'
+                          for line in before.trend_lines]
+        else:
+            lines += [f'over the run: {line}' for line in self.run_localizations[0][0].trend_lines]
         if self.ranking:
             top = self.ranking[0]
             lines.append(f'best candidate: {top.describe()}, held-out '
@@ -302,6 +309,9 @@ class Diagnosis:
                           f'(base {self.baseline.heldout.rmse_m(i) * 1000:.2f} mm)'
                           for i in range(len(self.campaign.runs))]
         lines.append(f'unexplained: {self.localization_after.summary}')
+        for i, (_, after) in enumerate(self.run_localizations):
+            where = f'{self.campaign.label(i)}, ' if len(self.campaign.runs) > 1 else ''
+            lines += [f'unexplained, {where}over the run: {line}' for line in after.trend_lines]
         return lines
 
     def as_dict(self) -> dict:
@@ -335,11 +345,17 @@ class Diagnosis:
             'localization': {
                 'before': self.localization_before.summary,
                 'after': self.localization_after.summary,
-                'strokes': [s.as_dict() for s in self.localization_before.strokes]},
+                'strokes': [s.as_dict() for s in self.localization_before.strokes],
+                'trends_before': [t.as_dict() for b, _ in self.run_localizations
+                                  for t in b.trends],
+                'trends_after': [t.as_dict() for _, a in self.run_localizations
+                                 for t in a.trends]},
             'runs': [{'path': run.source, 'surface': run.params.surface,
                       'baseline_rmse_position_m': self.baseline.heldout.rmse_m(i),
                       'heldout_rmse_position_m': final.heldout.rmse_m(i),
-                      'localization': {'before': before.summary, 'after': after.summary}}
+                      'localization': {'before': before.summary, 'after': after.summary,
+                                       'trends_before': [t.as_dict() for t in before.trends],
+                                       'trends_after': [t.as_dict() for t in after.trends]}}
                      for i, (run, (before, after)) in enumerate(
                          zip(campaign.runs, self.run_localizations, strict=True))],
             'next_run': None if self.next_run is None else self.next_run.as_dict(),
@@ -347,16 +363,6 @@ class Diagnosis:
             'model_runs': self.model_runs,
             'seconds': self.seconds,
         }
-
-
-def _neutral_within(uncertainty: Uncertainty, fit: EffectFit) -> bool:
-    """Whether an effect's values are jointly consistent with its neutral ones."""
-    cls = effect_class(fit.name)
-    if not cls.neutral_is_identity:
-        return False
-    specs = {p.name: p for p in cls.parameters}
-    return uncertainty.contains({(fit.name, parameter, surface): specs[parameter].neutral
-                                 for parameter, surface in fit.slots()})
 
 
 def _at_bound(fit_values: list[EffectFit]) -> dict:
@@ -405,8 +411,7 @@ class _Search:
     def judge(self, score: Score, over: Score, also_over: Score | None = None) -> Candidate:
         """A fitted model as a candidate: intervals, flags, and whether it beats `over`."""
         candidate = Candidate(score, score.bic - self.baseline.bic, False)
-        uncertainty = parameter_uncertainty(self.evaluator, score)
-        candidate.intervals = uncertainty.intervals
+        candidate.intervals = parameter_uncertainty(self.evaluator, score).intervals
         candidate.at_bound = _at_bound(score.effects)
         gain = 1.0 - score.heldout_rmse_m / over.heldout_rmse_m
         if gain < MIN_HELDOUT_GAIN:
@@ -416,14 +421,13 @@ class _Search:
             candidate.reason = f'delta BIC {score.bic - over.bic:+.0f}, not below ' \
                                f'{-BIC_MARGIN:g}'
         elif not self.worse(score, over):
+            neutral = ' (its neutral values)' if effect_class(
+                score.effects[-1].name).neutral_is_identity else ''
             candidate.reason = ('the held-out cycles cannot tell it from '
-                                f'{model_name(over.effects)}')
+                                f'{model_name(over.effects)}{neutral}')
         elif also_over is not None and not self.worse(score, also_over):
             candidate.reason = ('the held-out cycles cannot tell it from '
                                 f'{model_name(also_over.effects)} alone')
-        elif _neutral_within(uncertainty, score.effects[-1]):
-            candidate.reason = (f"{score.effects[-1].name}'s fitted values are consistent "
-                                'with its neutral ones')
         else:
             candidate.accepted = True
         return candidate

@@ -24,6 +24,7 @@ import numpy as np
 from ..model import layout as L
 from .replay import STEPS_PER_SAMPLE, Replay, Replayer, cycle_segments
 from .runs import Run
+from .trends import CyclePlaces, Trend, find_trends
 
 MODULES = ('electronics', 'motor')
 DIRECTIONS = ('longitudinal', 'transverse', 'yaw')
@@ -83,7 +84,8 @@ class CycleTable:
     measured[(stroke, module, d)]: the measured motion over it; anchored[(stroke,
     module)]: per cycle share stuck lengthwise; folded[module]: (PHASE_BINS, 3) sums
     of the residual since cycle start, counts: samples per bin; growth[(module, state)]:
-    [sum, count] of the longitudinal residual growth (m/s) in that contact state.
+    [sum, count] of the longitudinal residual growth (m/s) in that contact state;
+    places: where and when each cycle was, with its whole-cycle residual (one run).
     """
 
     values: dict = field(default_factory=dict)
@@ -92,6 +94,7 @@ class CycleTable:
     folded: dict = field(default_factory=dict)
     counts: np.ndarray = field(default_factory=lambda: np.zeros(PHASE_BINS))
     growth: dict = field(default_factory=dict)
+    places: CyclePlaces | None = None
 
 
 @dataclass
@@ -102,7 +105,8 @@ class Localization:
     phase_bins_rad: centres of the crank-angle bins; phase_residual[module][direction]:
     the residual since the cycle start at those phases (m, or rad).
     slip_rates[module]: mean residual growth (m/s, longitudinal) while the model
-    says that module sticks or slides.
+    says that module sticks or slides. trends: how the per-cycle residual changes
+    over time, place and heading (trends.py; one run only).
     """
 
     strokes: list[StrokeResidual]
@@ -111,6 +115,12 @@ class Localization:
     slip_rates: dict
     summary: str
     table: CycleTable = field(default_factory=CycleTable, repr=False)
+    trends: list[Trend] = field(default_factory=list)
+
+    @property
+    def trend_lines(self) -> list[str]:
+        """The trends' sentences, most significant first."""
+        return [trend.sentence for trend in self.trends]
 
     def largest(self) -> StrokeResidual:
         """The stroke residual that stands out most (size times significance)."""
@@ -230,6 +240,11 @@ def cycle_table(run: Run, params, effects=(), steps_per_sample: int = STEPS_PER_
                 table.measured[(stroke, module, d)] = []
     bins = np.linspace(0.0, 2.0 * np.pi, PHASE_BINS + 1)
     table.folded = {module: np.zeros((PHASE_BINS, 3)) for module in MODULES}
+    traj = run.trajectory
+    mid_x, mid_y = 0.5 * (traj.x1 + traj.x2), 0.5 * (traj.y1 + traj.y2)
+    path = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(mid_x), np.diff(mid_y)))])
+    heading = np.unwrap(traj.phi2)
+    places = []
     for k in range(run.cycle_starts.size - 1):
         lo = int(np.searchsorted(t, run.cycle_starts[k]))
         hi = int(np.searchsorted(t, run.cycle_starts[k + 1], side='right'))
@@ -257,6 +272,13 @@ def cycle_table(run: Run, params, effects=(), steps_per_sample: int = STEPS_PER_
             np.add.at(table.folded[module], index, r[lo:hi] - r[lo:lo + ENDPOINT_SAMPLES]
                       .mean(axis=0))
         np.add.at(table.counts, index, 1)
+        whole = np.mean([residuals[module][hi - ENDPOINT_SAMPLES:hi].mean(axis=0)
+                         - residuals[module][lo:lo + ENDPOINT_SAMPLES].mean(axis=0)
+                         for module in MODULES], axis=0)
+        places.append((t[lo], mid_x[lo], mid_y[lo], path[lo], heading[lo], *whole))
+    if places:
+        columns = np.array(places).T
+        table.places = CyclePlaces(*columns[:5], residual=columns[5:].T.copy())
     dt = float(np.median(np.diff(t)))
     for k, module in enumerate(MODULES):
         growth = np.gradient(residuals[module][:, 0], dt)
@@ -304,7 +326,9 @@ def summarise(table: CycleTable, noise_m: float) -> Localization:
                                   / table.growth[(module, name)][1]
                                   if table.growth.get((module, name), [0, 0])[1] else math.nan)
                            for name, _ in CONTACT_STATES} for module in MODULES}
-    result = Localization(strokes, 0.5 * (bins[:-1] + bins[1:]), phase, slip_rates, '', table)
+    trends = find_trends(table.places, noise_m) if table.places is not None else []
+    result = Localization(strokes, 0.5 * (bins[:-1] + bins[1:]), phase, slip_rates, '', table,
+                          trends)
     if strokes:
         top = result.largest()
         # Below half the tracking noise per cycle a stroke residual is the restart's

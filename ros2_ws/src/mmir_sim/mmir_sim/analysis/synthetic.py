@@ -25,7 +25,7 @@ from ..model import (
     simulate,
     write_trajectory_csv,
 )
-from ..model.effects import parse_assignments
+from ..model.effects import load_effect_file, parse_assignments
 from ..model.simulate import DEFAULT_STEPS_PER_SAMPLE
 from ..model.trajectory import add_tracking_noise
 
@@ -67,6 +67,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--theta-deg', type=float, default=0.0)
     parser.add_argument('--duration', type=float, default=12.0, help='s')
     parser.add_argument('--effect', action='append', default=[], help='hidden effect')
+    parser.add_argument('--effect-file', action='append', default=[], metavar='FILE.py',
+                        help='load effects defined in a Python file (repeatable)')
     parser.add_argument('--param', action='append', default=[], help='[EFFECT.]NAME=VALUE')
     parser.add_argument('--noise-m', type=float, default=0.0005)
     parser.add_argument('--noise-rad', type=float, default=0.005)
@@ -76,6 +78,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--out', required=True)
     args = parser.parse_args(argv)
     try:
+        for path in args.effect_file:
+            load_effect_file(path)
         values = parse_assignments(args.param, args.effect)
         effects = [create_effect(name, **values[name]) for name in args.effect]
         trajectory = synthetic_run(args.robot, args.surface, args.crank_hz,

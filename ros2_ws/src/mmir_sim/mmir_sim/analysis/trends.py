@@ -20,7 +20,8 @@ A shape is reported when it stands MIN_SIGNIFICANCE standard errors out
 (the same guard as the stroke residuals; for the step, searched over every
 split, it is the test's own large threshold that keeps chance splits out)
 and its size per cycle is above half the tracking noise. Of a step and a
-trend in the same direction, the more significant is reported.
+trend in the same direction, the more significant is reported; a shape in
+time and one in heading are each tested again with the other taken out.
 """
 
 from __future__ import annotations
@@ -104,8 +105,8 @@ def _compass(heading: float) -> str:
     return f'at heading {degrees:.0f} deg'
 
 
-def _step(places: CyclePlaces, d: int, floor: float) -> Trend | None:
-    r = places.residual[:, d]
+def _step(places: CyclePlaces, r: np.ndarray, d: int, floor: float):
+    """The most significant step, and the residual it fits (or None, None)."""
     best = None
     for k in range(MIN_SIDE, r.size - MIN_SIDE + 1):
         before, after = r[:k], r[k:]
@@ -116,23 +117,24 @@ def _step(places: CyclePlaces, d: int, floor: float) -> Trend | None:
         if best is None or t > best[0]:
             best = (t, k, float(before.mean()), float(after.mean()))
     if best is None:
-        return None
+        return None, None
     t, k, before, after = best
     if t < MIN_SIGNIFICANCE or abs(after - before) < floor:
-        return None
+        return None, None
     direction = DIRECTIONS[d]
     sentence = (f'from t = {places.t_s[k]:.1f} s (x = {places.x_m[k]:.2f} m, y = '
                 f'{places.y_m[k]:.2f} m, {places.path_m[k]:.2f} m along the path) the robot '
                 f'{_amount(direction, after)} than the model predicts (before: '
                 f'{_signed(direction, before)} per cycle; {t:.0f} standard errors)')
-    return Trend('step', direction, t, after - before, sentence, at_index=k)
+    fitted = np.where(np.arange(r.size) < k, before, after)
+    return Trend('step', direction, t, after - before, sentence, at_index=k), fitted
 
 
-def _trend(places: CyclePlaces, d: int, floor: float) -> Trend | None:
-    r = places.residual[:, d]
+def _trend(places: CyclePlaces, r: np.ndarray, d: int, floor: float):
+    """A steady change over time, and the residual it fits (or None, None)."""
     t = places.t_s
     if r.size < 2 * MIN_SIDE:
-        return None
+        return None, None
     design = np.column_stack([np.ones_like(t), t - t.mean()])
     coefficients, *_ = np.linalg.lstsq(design, r, rcond=None)
     residual = r - design @ coefficients
@@ -143,21 +145,21 @@ def _trend(places: CyclePlaces, d: int, floor: float) -> Trend | None:
     first = float(coefficients[0] + slope * (t[0] - t.mean()))
     last = float(coefficients[0] + slope * (t[-1] - t.mean()))
     if significance < MIN_SIGNIFICANCE or abs(last - first) < floor:
-        return None
+        return None, None
     direction = DIRECTIONS[d]
     sentence = (f'over the run the robot comes to {_amount(direction, last, False)} than the '
                 'model predicts: the residual changes steadily from '
                 f'{_signed(direction, first)} per cycle at t = {t[0]:.1f} s to '
                 f'{_signed(direction, last)} at t = {t[-1]:.1f} s ({significance:.0f} standard '
                 'errors)')
-    return Trend('trend', direction, significance, last - first, sentence)
+    return Trend('trend', direction, significance, last - first, sentence), design @ coefficients
 
 
-def _heading(places: CyclePlaces, d: int, floor: float) -> Trend | None:
+def _heading(places: CyclePlaces, r: np.ndarray, d: int, floor: float):
+    """A dependence on the heading, and the residual it fits (or None, None)."""
     headings = np.unwrap(places.heading_rad)
     if headings.size < 8 or math.degrees(np.ptp(headings)) < MIN_HEADING_SPAN_DEG:
-        return None
-    r = places.residual[:, d]
+        return None, None
     design = np.column_stack([np.ones_like(headings), np.cos(headings), np.sin(headings)])
     coefficients, *_ = np.linalg.lstsq(design, r, rcond=None)
     residual = r - design @ coefficients
@@ -166,31 +168,45 @@ def _heading(places: CyclePlaces, d: int, floor: float) -> Trend | None:
     b, c = float(coefficients[1]), float(coefficients[2])
     amplitude = math.hypot(b, c)
     if amplitude == 0.0:
-        return None
+        return None, None
     # The amplitude's standard error along the fitted direction (delta method).
     unit = np.array([0.0, b, c]) / amplitude
     se = math.sqrt(max(float(unit @ covariance @ unit), 0.0))
     significance = amplitude / se if se > 0 else 0.0
     if significance < MIN_SIGNIFICANCE or amplitude < floor:
-        return None
+        return None, None
     peak = math.atan2(c, b)
     direction = DIRECTIONS[d]
     sentence = (f'the {direction} residual varies with the heading by +-'
                 f'{_signed(direction, amplitude)[1:]} per cycle (about '
                 f'{_signed(direction, float(coefficients[0]))}), largest {_compass(peak)} '
                 f'({significance:.0f} standard errors)')
-    return Trend('heading', direction, significance, amplitude, sentence, heading_rad=peak)
+    fitted = design @ coefficients - coefficients[0]
+    return (Trend('heading', direction, significance, amplitude, sentence, heading_rad=peak),
+            fitted)
+
+
+def _over_time(places: CyclePlaces, r: np.ndarray, d: int, floor: float):
+    """The more significant of a step and a trend (or None, None)."""
+    found = [x for x in (_step(places, r, d, floor), _trend(places, r, d, floor)) if x[0]]
+    return max(found, key=lambda x: x[0].significance) if found else (None, None)
 
 
 def find_trends(places: CyclePlaces, noise_m: float) -> list[Trend]:
-    """The shapes that stand out in the per-cycle residual, most significant first."""
+    """The shapes that stand out in the per-cycle residual, most significant first.
+
+    In a turning run time and heading go together: a shape over time is only
+    reported if it still stands out once the heading's is taken out, and the
+    other way round.
+    """
     found = []
     for d, direction in enumerate(DIRECTIONS):
         floor = 0.5 * noise_m / (YAW_LEVER_M if direction == 'yaw' else 1.0)
-        over_time = [x for x in (_step(places, d, floor), _trend(places, d, floor)) if x]
-        if over_time:
-            found.append(max(over_time, key=lambda x: x.significance))
-        heading = _heading(places, d, floor)
-        if heading:
-            found.append(heading)
+        r = places.residual[:, d]
+        in_time, time_fit = _over_time(places, r, d, floor)
+        with_heading, heading_fit = _heading(places, r, d, floor)
+        if in_time and with_heading:
+            in_time, _ = _over_time(places, r - heading_fit, d, floor)
+            with_heading, _ = _heading(places, r - time_fit + time_fit.mean(), d, floor)
+        found += [x for x in (in_time, with_heading) if x]
     return sorted(found, key=lambda x: -x.significance)
