@@ -8,6 +8,7 @@ import subprocess
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -46,9 +47,17 @@ def test_demo_short_run(tmp_path):
     # the simulator run: recorded, converted, summarized, compared
     assert (out / 'sim_run' / 'metadata.yaml').exists()
     assert (out / 'sim_run.csv').exists()
-    travelled = re.search(r'distance travelled: ([0-9.]+) mm', stdout)
-    assert travelled and float(travelled.group(1)) > 100.0, stdout
     compare_bag = json.loads((out / 'compare_bag.json').read_text())
+    travelled = re.search(r'path length: ([0-9.]+) mm \(straight-line displacement ([0-9.]+) '
+                          r'mm\)', stdout)
+    assert travelled and float(travelled.group(1)) > 100.0, stdout
+    assert float(travelled.group(2)) <= float(travelled.group(1))
+    crawling = re.search(r'speed while crawling: ([0-9.]+) mm/s along the path, ([0-9.]+) mm per '
+                         r'crank cycle', stdout)
+    # The same run read twice: the summary's path per cycle agrees with compare's measured
+    # displacement per cycle (the summary's runs along the path, compare's along the heading).
+    per_cycle = np.mean(np.array(compare_bag['cycle_displacement_m'])[:, 0]) * 1000
+    assert crawling and float(crawling.group(2)) == pytest.approx(per_cycle, rel=0.1), stdout
     assert compare_bag['measured_speed_m_s'] > 0.02
     assert compare_bag['model_speed_m_s'] > 0.02
     assert 'position RMSE' in stdout

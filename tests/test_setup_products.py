@@ -1,6 +1,7 @@
 """What scripts/setup.sh leaves behind, and its helpers: env, shims, fix-ups, run summary."""
 
 import importlib.util
+import math
 import os
 import subprocess
 import sys
@@ -90,11 +91,40 @@ def test_summarize_run(tmp_path, capsys):
     s = summarize.summarize(summarize.read_rows(path))
     assert s['samples'] == 3
     assert s['duration_s'] == 2.0
+    # the midpoint zig-zags: two 50 mm steps, 60 mm from start to end
+    assert s['path_length_m'] == pytest.approx(0.100)
     assert s['displacement_m'] == pytest.approx(0.060)
-    assert s['speed_mps'] == pytest.approx(0.030)
+    assert s['crawl_speed_mps'] == pytest.approx(0.050)
     assert s['heading_change_rad'] == pytest.approx(0.1)
     summarize.main([str(path)])
-    assert 'average speed: 30.00 mm/s' in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert 'path length: 100.0 mm (straight-line displacement 60.0 mm)' in out
+    assert 'speed while crawling: 50.00 mm/s' in out
+    assert 'ended 60.0 mm forward and 0.0 mm left of the start' in out
+
+
+def test_summarize_run_unwraps_heading_and_skips_standing_still(tmp_path):
+    """A full left turn and a bit (370 deg) after standing still for 2 s, then a stop."""
+    summarize = _load(ROOT / 'scripts' / 'summarize_run.py')
+    header = CSV[:CSV.index('0.0,0.052')]
+    rows = ['0.0,0,0,0,0,0,0,0.0,0', '2.0,0,0,0,0,0,0,6.0,0.26']
+    radius, turn = 0.1, math.radians(370.0)
+    for k in range(1, 101):  # 4 s on a circle of 0.1 m radius, left turn
+        a = turn * k / 100
+        x, y = radius * math.sin(a), radius * (1 - math.cos(a))
+        phi = math.atan2(math.sin(a), math.cos(a))  # wrapped, as a tracker gives it
+        crank_hz = 6.0 if k < 100 else 0.0  # stopped at the end of the turn
+        rows.append(f'{2.0 + 0.04 * k},{x},{y},{phi},{x},{y},{phi},{crank_hz},0.26')
+    rows.append(f'{7.0},{x},{y},{phi},{x},{y},{phi},0.0,0.26')
+    path = tmp_path / 'turn.csv'
+    path.write_text(header + '\n'.join(rows) + '\n')
+    s = summarize.summarize(summarize.read_rows(path))
+    assert math.degrees(s['heading_change_rad']) == pytest.approx(370.0)
+    assert s['path_length_m'] == pytest.approx(radius * turn, rel=1e-3)
+    assert s['crawl_time_s'] == pytest.approx(4.0)  # not the 2 s before nor the 1 s after
+    assert s['crawl_speed_mps'] == pytest.approx(radius * turn / 4.0, rel=1e-3)
+    assert s['end_forward_m'] == pytest.approx(radius * math.sin(turn))
+    assert s['end_left_m'] == pytest.approx(radius * (1 - math.cos(turn)))
 
 
 @pytest.mark.parametrize(
