@@ -105,6 +105,7 @@ def test_record_counts_contents_and_type_hashes(ros_run, ros_popen, ros_node, tm
         assert meta['type_description_hash'] == live_hashes[meta['name']]
     assert info['storage_identifier'] == 'mcap'
     assert info['custom_data']['robot'] == 'mmir_v2'
+    assert info['ros_distro'] == 'jazzy'
 
     trajectory = read_trajectory(bag)
     assert len(trajectory) == published['poses']

@@ -27,7 +27,22 @@ from rosbags.rosbag2 import StoragePlugin, Writer, WriterError
 from rosbags.typesys.store import Typestore
 
 RECORDING_FILE = 'recording.yaml'  # custom_data while recording; removed when the bag closes
+ROS_DISTRO = 'jazzy'  # the distribution whose message definitions and hashes the bags carry
 MIN_FREE_BYTES = 16 * 2**20  # refuse to start with less free space than this, bytes
+
+
+def mark_ros_distro(folder: Path) -> None:
+    """Set metadata.yaml's ``ros_distro`` to ROS_DISTRO (rosbags writes 'rosbags' there).
+
+    The types, definitions and RIHS01 hashes in our bags are Jazzy's; ``ros2 bag info`` shows
+    the field. The file is replaced atomically.
+    """
+    path = Path(folder) / 'metadata.yaml'
+    metadata = yaml.safe_load(path.read_text(encoding='utf-8'))
+    metadata['rosbag2_bagfile_information']['ros_distro'] = ROS_DISTRO
+    staging = path.with_suffix('.yaml.tmp')
+    staging.write_text(yaml.safe_dump(metadata, sort_keys=False), encoding='utf-8')
+    os.replace(staging, path)
 
 
 class RecordError(RuntimeError):
@@ -129,6 +144,7 @@ class BagWriter:
         """Write the MCAP summary and metadata.yaml: the bag is complete."""
         try:
             self._writer.close()
+            mark_ros_distro(self.path)
             (self.path / RECORDING_FILE).unlink()
         except OSError as error:
             raise self._write_error(error) from None

@@ -25,7 +25,7 @@ from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.rosbag2.metadata import parse_qos
 from rosbags.typesys import Stores, get_types_from_idl, get_types_from_msg, get_typestore
 
-from mmir_bag.bag_writer import RECORDING_FILE
+from mmir_bag.bag_writer import RECORDING_FILE, mark_ros_distro
 from mmir_bag.reader import BagError
 
 REPAIR_FOLDER = '.repair'
@@ -114,6 +114,7 @@ def repair_bag(path: str | Path, custom_data: dict | None = None) -> dict[str, i
             if message.channel_id in connections:
                 writer.write(connections[message.channel_id], message.log_time, message.data)
                 counts[channels[message.channel_id].topic] += 1
+    mark_ros_distro(staging)
     os.replace(source, source.with_name(source.name + '.cut'))
     os.replace(staging / f'{path.name}.mcap', path / f'{path.name}.mcap')
     os.replace(staging / 'metadata.yaml', path / 'metadata.yaml')

@@ -1,6 +1,7 @@
 """BagWriter and the type store: definitions, hash checks, flushes, refusals (no ROS)."""
 
 import pytest
+from rosbags.rosbag2 import Reader
 
 from mmir_bag.bag_writer import BagWriter, RecordError
 from mmir_bag.record import message_class
@@ -48,6 +49,9 @@ def test_flush_puts_every_message_in_the_file(tmp_path):
     assert not (tmp_path / 'bag' / 'recording.yaml').exists()
     assert (tmp_path / 'bag' / 'metadata.yaml').is_file()
     assert read_complete_records(bag.mcap_path)[3] is None
+    with Reader(tmp_path / 'bag') as reader:  # the metadata still reads, now saying jazzy
+        assert reader.ros_distro == 'jazzy'
+        assert reader.message_count == 5
 
 
 def test_existing_bag_is_not_overwritten(tmp_path):

@@ -6,6 +6,7 @@ import sys
 
 import numpy as np
 import pytest
+import yaml
 from rosbags.rosbag2 import StoragePlugin, Writer
 
 from mmir_bag import bag_to_csv
@@ -217,6 +218,8 @@ def test_cut_off_recording_is_repaired(tmp_path):
     trajectory = read_trajectory(bag)
     np.testing.assert_allclose(trajectory.x1, source.x1)
     assert (bag / 'bag.mcap.cut').exists()
+    info = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    assert info['ros_distro'] == 'jazzy'
 
 
 def test_missing_topic(tmp_path):
