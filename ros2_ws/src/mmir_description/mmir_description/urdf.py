@@ -13,12 +13,20 @@ module's centre, where the servo axis is; ``r1 = r2 + K(psi) e(phi2)``,
               crank_joint  continuous about z: position psi (rad, 0 = full extension)
                 crank_link
       imu_joint, camera_joint  fixed, from the sensor mounts -> imu_link, camera_link
+        camera_optical_joint  fixed -> camera_optical_frame (REP-103 optical frame:
+                              z forward, x right, y down; the camera topics' frame)
 
 Module boxes have the modules' dimensions (visual and collision), their origin
-raised by half the height; inertias are a uniform box's of the module's mass.
-Links without data (slider_link, crank_link) carry no inertia. Joint limits come
-from the servo (angle, speed, torque), the slider-crank (K between l - r and l + r)
-and the DC motor (crank torque and speed), where the robot has them.
+raised by half the height; inertias are a uniform box's of the module's mass: the
+modules are the robot's real bodies and carry its whole mass, as in the dynamic
+model. slider_link and crank_link are kinematic stand-ins: the paper treats the
+slider-crank as massless (its mass is in the modules), so each gets a token
+STAND_IN_MASS_KG (1 g, 0.5 % of an mmir_v2 module) with the inertia of a uniform
+sphere of STAND_IN_RADIUS_M, only so that simulators accept them (MuJoCo refuses
+moving bodies without mass, Gazebo drops massless links). Sensor frames are fixed
+and carry no inertia. Joint limits come from the servo (angle, speed, torque), the
+slider-crank (K between l - r and l + r) and the DC motor (crank torque and speed),
+where the robot has them.
 
 Run ``generate_urdf --robot mmir_v2`` to print the URDF, ``--out FILE`` to write it,
 ``--check FILE`` to exit non-zero if FILE differs from what the data gives.
@@ -33,6 +41,12 @@ import xml.etree.ElementTree as ET
 from pathlib import Path
 
 from .params import ModuleSpec, ParameterError, RobotSpec, load_robot
+
+STAND_IN_MASS_KG = 0.001  # token mass of a kinematic stand-in link (slider_link, crank_link)
+STAND_IN_RADIUS_M = 0.005  # radius of the uniform sphere whose inertia a stand-in gets
+CAMERA_OPTICAL_FRAME = 'camera_optical_frame'
+# camera_link (x forward, y left, z up) -> optical frame (z forward, x right, y down), REP-103.
+OPTICAL_RPY_RAD = (-0.5 * math.pi, 0.0, -0.5 * math.pi)
 
 
 def _fmt(value: float) -> str:
@@ -66,6 +80,16 @@ def _module_link(robot_el: ET.Element, name: str, module: ModuleSpec) -> None:
     ET.SubElement(inertial, 'inertia', **_box_inertia(module))
 
 
+def _stand_in_link(robot_el: ET.Element, name: str) -> None:
+    link = ET.SubElement(robot_el, 'link', name=name)
+    inertial = ET.SubElement(link, 'inertial')
+    ET.SubElement(inertial, 'origin', xyz='0 0 0', rpy='0 0 0')
+    ET.SubElement(inertial, 'mass', value=_fmt(STAND_IN_MASS_KG))
+    moment = _fmt(0.4 * STAND_IN_MASS_KG * STAND_IN_RADIUS_M**2)
+    ET.SubElement(inertial, 'inertia', ixx=moment, ixy='0', ixz='0', iyy=moment, iyz='0',
+                  izz=moment)
+
+
 def _joint(robot_el: ET.Element, name: str, kind: str, parent: str, child: str,
            xyz=(0.0, 0.0, 0.0), rpy=(0.0, 0.0, 0.0), axis=None, limit=None) -> None:
     joint = ET.SubElement(robot_el, 'joint', name=name, type=kind)
@@ -85,9 +109,9 @@ def robot_urdf(robot: RobotSpec) -> str:
                            ': do not edit, run generate_urdf. '))
     crank = robot.slider_crank
     _module_link(root, 'base_link', robot.electronics)
-    ET.SubElement(root, 'link', name='slider_link')
+    _stand_in_link(root, 'slider_link')
     _module_link(root, 'motor_module_link', robot.motor)
-    ET.SubElement(root, 'link', name='crank_link')
+    _stand_in_link(root, 'crank_link')
     if robot.servo is not None:
         _joint(root, 'servo_joint', 'revolute', 'base_link', 'slider_link', axis=(0, 0, -1),
                limit={'lower': -robot.servo.max_angle_rad, 'upper': robot.servo.max_angle_rad,
@@ -112,6 +136,9 @@ def robot_urdf(robot: RobotSpec) -> str:
         ET.SubElement(root, 'link', name=mount.frame_id)
         _joint(root, mount.frame_id.removesuffix('_link') + '_joint', 'fixed', 'base_link',
                mount.frame_id, xyz=mount.xyz_m, rpy=mount.rpy_rad)
+    ET.SubElement(root, 'link', name=CAMERA_OPTICAL_FRAME)
+    _joint(root, 'camera_optical_joint', 'fixed', robot.camera.frame_id, CAMERA_OPTICAL_FRAME,
+           rpy=OPTICAL_RPY_RAD)
     ET.indent(root, space='  ')
     return '<?xml version="1.0"?>\n' + ET.tostring(root, encoding='unicode') + '\n'
 

@@ -4,8 +4,10 @@ import math
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
+import numpy as np
 import pytest
 
+from mmir_description.frames import JointTree
 from mmir_description.params import load_robot, robot_names
 from mmir_description.urdf import main, robot_urdf, urdf_dir
 
@@ -30,10 +32,10 @@ def test_urdf_structure_follows_the_data():
     links = {link.get('name'): link for link in root.iter('link')}
     joints = {joint.get('name'): joint for joint in root.iter('joint')}
     assert set(links) == {'base_link', 'slider_link', 'motor_module_link', 'crank_link',
-                          'imu_link', 'camera_link'}
+                          'imu_link', 'camera_link', 'camera_optical_frame'}
     assert {n: j.get('type') for n, j in joints.items()} == {
         'servo_joint': 'revolute', 'slider_joint': 'prismatic', 'crank_joint': 'continuous',
-        'imu_joint': 'fixed', 'camera_joint': 'fixed'}
+        'imu_joint': 'fixed', 'camera_joint': 'fixed', 'camera_optical_joint': 'fixed'}
     # One tree rooted at base_link.
     children = [j.find('child').get('link') for j in joints.values()]
     assert sorted(children) == sorted(set(links) - {'base_link'})
@@ -62,6 +64,44 @@ def test_urdf_structure_follows_the_data():
         origin = joints[mount.frame_id.removesuffix('_link') + '_joint'].find('origin')
         assert floats(origin.get('xyz')) == pytest.approx(list(mount.xyz_m))
         assert floats(origin.get('rpy')) == pytest.approx(list(mount.rpy_rad))
+
+
+@pytest.mark.parametrize('name', robot_names())
+def test_every_moving_link_has_mass_and_inertia(name):
+    """What MuJoCo and Gazebo need: a positive mass and a positive-definite inertia."""
+    robot = load_robot(name)
+    root = ET.fromstring(robot_urdf(robot))
+    links = {link.get('name'): link for link in root.iter('link')}
+    moving = [j.find('child').get('link') for j in root.iter('joint') if j.get('type') != 'fixed']
+    assert moving
+    for link_name in ['base_link', *moving]:
+        inertial = links[link_name].find('inertial')
+        assert inertial is not None, link_name
+        mass = float(inertial.find('mass').get('value'))
+        i = inertial.find('inertia')
+        tensor = np.array([[float(i.get('ixx')), float(i.get('ixy')), float(i.get('ixz'))],
+                           [float(i.get('ixy')), float(i.get('iyy')), float(i.get('iyz'))],
+                           [float(i.get('ixz')), float(i.get('iyz')), float(i.get('izz'))]])
+        eigen = np.linalg.eigvalsh(tensor)
+        assert mass > 0.0 and eigen.min() > 0.0, link_name
+        assert eigen.max() <= eigen.sum() - eigen.max() + 1e-15, link_name  # triangle rule
+    # The stand-ins are tokens: the modules keep the robot's mass.
+    stand_ins = sum(float(links[n].find('inertial/mass').get('value'))
+                    for n in ('slider_link', 'crank_link'))
+    assert stand_ins < 0.02 * (robot.electronics.mass_kg + robot.motor.mass_kg)
+
+
+def test_camera_optical_frame_follows_rep_103():
+    """z forward, x right, y down, in camera_link's axes (x forward, y left, z up)."""
+    tree = JointTree.from_urdf(robot_urdf(load_robot('mmir_v2')))
+    camera = tree.pose('camera_link')
+    optical = np.linalg.inv(camera) @ tree.pose('camera_optical_frame')
+    x, y, z = optical[:3, 0], optical[:3, 1], optical[:3, 2]
+    # the URDF writes angles with 9 significant digits: pi/2 to within 4e-9 rad
+    np.testing.assert_allclose(z, [1, 0, 0], atol=1e-8)  # forward
+    np.testing.assert_allclose(x, [0, -1, 0], atol=1e-8)  # right
+    np.testing.assert_allclose(y, [0, 0, -1], atol=1e-8)  # down
+    np.testing.assert_allclose(optical[:3, 3], 0.0, atol=1e-15)  # same origin as the mount
 
 
 def test_robot_without_servo_has_a_fixed_servo_joint():

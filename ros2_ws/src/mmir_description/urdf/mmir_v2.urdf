@@ -20,7 +20,13 @@
       <inertia ixx="0.0001313" ixy="0" ixz="0" iyy="0.00019994" iyz="0" izz="0.00025636" />
     </inertial>
   </link>
-  <link name="slider_link" />
+  <link name="slider_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0" />
+      <mass value="0.001" />
+      <inertia ixx="1e-08" ixy="0" ixz="0" iyy="1e-08" iyz="0" izz="1e-08" />
+    </inertial>
+  </link>
   <link name="motor_module_link">
     <visual>
       <origin xyz="0 0 0.024" rpy="0 0 0" />
@@ -40,7 +46,13 @@
       <inertia ixx="0.0001313" ixy="0" ixz="0" iyy="0.00019994" iyz="0" izz="0.00025636" />
     </inertial>
   </link>
-  <link name="crank_link" />
+  <link name="crank_link">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0" />
+      <mass value="0.001" />
+      <inertia ixx="1e-08" ixy="0" ixz="0" iyy="1e-08" iyz="0" izz="1e-08" />
+    </inertial>
+  </link>
   <joint name="servo_joint" type="revolute">
     <origin xyz="0 0 0" rpy="0 0 0" />
     <parent link="base_link" />
@@ -73,5 +85,11 @@
     <origin xyz="0.05 0 0.01" rpy="0 0 0" />
     <parent link="base_link" />
     <child link="camera_link" />
+  </joint>
+  <link name="camera_optical_frame" />
+  <joint name="camera_optical_joint" type="fixed">
+    <origin xyz="0 0 0" rpy="-1.57079633 0 -1.57079633" />
+    <parent link="camera_link" />
+    <child link="camera_optical_frame" />
   </joint>
 </robot>
