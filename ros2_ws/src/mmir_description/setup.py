@@ -36,6 +36,7 @@ setup(
     entry_points={
         'console_scripts': [
             'generate_urdf = mmir_description.urdf:main',
+            'state_publisher = mmir_description.state_publisher:main',
         ],
     },
 )
