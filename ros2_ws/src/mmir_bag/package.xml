@@ -13,6 +13,7 @@
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>nav_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>mmir_msgs</exec_depend>
   <exec_depend>mmir_sim</exec_depend>
   <exec_depend>ament_index_python</exec_depend>

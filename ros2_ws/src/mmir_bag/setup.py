@@ -36,6 +36,7 @@ setup(
             'record = mmir_bag.record:main',
             'bag_to_csv = mmir_bag.bag_to_csv:main',
             'repair = mmir_bag.repair:main',
+            'play = mmir_bag.play:main',
         ],
     },
 )

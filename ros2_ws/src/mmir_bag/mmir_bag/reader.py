@@ -27,7 +27,6 @@ the file and the problem.
 from __future__ import annotations
 
 import math
-import sqlite3
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -35,10 +34,12 @@ from pathlib import Path
 import numpy as np
 import yaml
 from rosbags.interfaces import Connection, MessageDefinitionFormat
-from rosbags.rosbag2 import Reader, ReaderError
+from rosbags.rosbag2 import Reader
 from rosbags.typesys import get_types_from_idl, get_types_from_msg
 from rosbags.typesys.store import Typestore
 
+from mmir_bag import bagfiles
+from mmir_bag.bagfiles import READ_ERRORS, BagFileError, damaged
 from mmir_bag.types import make_typestore
 from mmir_sim.model import ImuSeries, Trajectory, TrajectoryError, read_trajectory_csv
 from mmir_sim.model.trajectory import NUMERIC_METADATA
@@ -97,18 +98,10 @@ def read_trajectory(path: str | Path, *, metadata: Mapping[str, str] | None = No
 
 def bag_folder(path: Path) -> Path:
     """The rosbag2 folder for ``path`` (the folder itself or a storage file in it)."""
-    if path.is_file() and path.suffix.lower() in ('.mcap', '.db3'):
-        path = path.parent
-    if not path.exists():
-        raise BagError(f'{path}: no such file or folder')
-    if not path.is_dir():
-        raise BagError(f'{path}: not a bag folder, .mcap/.db3 file or .csv file')
-    if not (path / 'metadata.yaml').is_file():
-        if any(path.glob('*.mcap')):
-            raise BagError(f'{path}: no metadata.yaml: the recording was cut off (killed or '
-                           f'disk full); recover it with `ros2 run mmir_bag repair {path}`')
-        raise BagError(f'{path}: not a rosbag2 bag (no metadata.yaml)')
-    return path
+    try:
+        return bagfiles.bag_folder(path)
+    except BagFileError as error:
+        raise BagError(str(error)) from None
 
 
 def _topic_connection(connections: list[Connection], name: str) -> Connection | None:
@@ -156,12 +149,8 @@ class _BagTrajectoryReader:
         try:
             with Reader(self.path) as reader:
                 return self._read(reader, overrides, poses)
-        except ReaderError as error:
-            raise BagError(f'{self.path}: cannot read the bag (truncated or damaged?): '
-                           f'{_one_line(error)}') from None
-        except (sqlite3.DatabaseError, OSError, EOFError, yaml.YAMLError) as error:
-            raise BagError(f'{self.path}: cannot read the bag (truncated or damaged?): '
-                           f'{_one_line(error)}') from None
+        except READ_ERRORS as error:
+            raise BagError(str(damaged(self.path, error))) from None
 
     def _read(self, reader: Reader, overrides: dict, poses: str) -> Trajectory:
         connections = list(reader.connections)
@@ -328,8 +317,3 @@ def _imu_series(imu: TimedSeries, mag: TimedSeries | None, poses: TimedSeries,
         mag_values = np.column_stack([np.interp(t, mag_t, mag.values[mag_keep, k])
                                       for k in range(3)])
     return ImuSeries(t, values[:, :3], values[:, 3:], mag_values)
-
-
-def _one_line(error: BaseException) -> str:
-    text = ' '.join(str(error).split())
-    return text or type(error).__name__

@@ -1,4 +1,4 @@
-"""Which topics the recorder takes, and with which QoS (plain Python, no node needed)."""
+"""Which topics the recorder takes, and the QoS of recording and playback (no node needed)."""
 
 from __future__ import annotations
 
@@ -25,6 +25,7 @@ DEFAULT_TOPICS = (
 # Never taken by --all (infrastructure topics); a list or regex can still name them.
 INFRASTRUCTURE_TOPICS = ('/rosout', '/parameter_events')
 SUBSCRIPTION_DEPTH = 1000  # messages queued per topic before DDS drops, enough for stalls
+PLAYBACK_DEPTH = 10  # keep-last depth of a played topic whose bag has no recorded QoS
 
 
 def resolve(name: str, namespace: str) -> str:
@@ -74,6 +75,26 @@ def subscription_qos(publisher_profiles: list[QoSProfile]) -> QoSProfile:
     return QoSProfile(
         history=HistoryPolicy.KEEP_LAST,
         depth=SUBSCRIPTION_DEPTH,
+        reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE,
+    )
+
+
+def playback_qos(offered: list[Qos]) -> QoSProfile:
+    """The publisher QoS that replays a topic as its recorded publishers offered it.
+
+    Reliable if every recorded publisher was (else best effort, which every subscriber
+    matches); transient local if every one was (latched topics such as /tf_static stay
+    latched); the deepest recorded keep-last depth. Without recorded profiles: reliable,
+    volatile, depth PLAYBACK_DEPTH (rosbag2's default).
+    """
+    if not offered:
+        return QoSProfile(depth=PLAYBACK_DEPTH, reliability=ReliabilityPolicy.RELIABLE)
+    reliable = all(q.reliability == QosReliability.RELIABLE for q in offered)
+    latched = all(q.durability == QosDurability.TRANSIENT_LOCAL for q in offered)
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST,
+        depth=max([q.depth for q in offered if q.depth > 0] or [PLAYBACK_DEPTH]),
         reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
         durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE,
     )

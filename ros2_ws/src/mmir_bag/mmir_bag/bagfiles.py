@@ -1,0 +1,50 @@
+"""Finding a rosbag2 bag on disk and naming what is wrong with it (no model, no ROS).
+
+Shared by the trajectory reader and the player: ``bag_folder`` resolves a bag folder or a
+storage file in one; ``READ_ERRORS`` is what reading a damaged or truncated bag raises, and
+``damaged`` the one-line error for it.
+"""
+
+from __future__ import annotations
+
+import sqlite3
+from pathlib import Path
+
+import yaml
+from rosbags.rosbag2 import ReaderError
+
+
+class BagFileError(ValueError):
+    """A bag cannot be opened or read; the message is one line naming the bag."""
+
+
+# What reading a damaged or truncated bag raises (rosbags, its storage back ends, the files).
+READ_ERRORS = (ReaderError, sqlite3.DatabaseError, OSError, EOFError, yaml.YAMLError)
+
+
+def one_line(error: BaseException) -> str:
+    """An exception's message on one line (its type name if it has none)."""
+    text = ' '.join(str(error).split())
+    return text or type(error).__name__
+
+
+def damaged(path: Path, error: BaseException) -> BagFileError:
+    """The error for a bag that ``error`` shows to be truncated or damaged."""
+    return BagFileError(f'{path}: cannot read the bag (truncated or damaged?): '
+                        f'{one_line(error)}')
+
+
+def bag_folder(path: Path) -> Path:
+    """The rosbag2 folder for ``path`` (the folder itself or a storage file in it)."""
+    if path.is_file() and path.suffix.lower() in ('.mcap', '.db3'):
+        path = path.parent
+    if not path.exists():
+        raise BagFileError(f'{path}: no such file or folder')
+    if not path.is_dir():
+        raise BagFileError(f'{path}: not a bag folder, .mcap/.db3 file or .csv file')
+    if not (path / 'metadata.yaml').is_file():
+        if any(path.glob('*.mcap')):
+            raise BagFileError(f'{path}: no metadata.yaml: the recording was cut off (killed or '
+                               f'disk full); recover it with `ros2 run mmir_bag repair {path}`')
+        raise BagFileError(f'{path}: not a rosbag2 bag (no metadata.yaml)')
+    return path
