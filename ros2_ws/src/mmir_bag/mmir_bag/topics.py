@@ -15,12 +15,14 @@ from rosbags.interfaces import (
     QosTime,
 )
 
-# The stack's topics (team topic table) except the camera images: recorded when no topic
+# The stack's topics (team topic table) except the camera images, plus the frames and the
+# robot description (so a bag opens in Foxglove's or RViz's 3D view): recorded when no topic
 # selection is given. Relative names, resolved in the recorder's namespace.
 DEFAULT_TOPICS = (
     'imu/data_raw', 'imu/mag', 'imu/data', 'heading', 'odom', 'joint_states',
     'gait_command', 'gait_state', 'cmd_vel', 'ground_truth/module_poses', 'link_status',
     'tracking/electronics/pose', 'tracking/motor/pose', '/diagnostics',
+    '/tf', '/tf_static', 'robot_description',
 )
 # Never taken by --all (infrastructure topics); a list or regex can still name them.
 INFRASTRUCTURE_TOPICS = ('/rosout', '/parameter_events')
@@ -61,7 +63,8 @@ class TopicSelection:
         return self.take_all and not hidden and topic not in INFRASTRUCTURE_TOPICS
 
 
-def subscription_qos(publisher_profiles: list[QoSProfile]) -> QoSProfile:
+def subscription_qos(publisher_profiles: list[QoSProfile],
+                     depth: int = SUBSCRIPTION_DEPTH) -> QoSProfile:
     """A subscription QoS compatible with every publisher that loses as little as possible.
 
     Reliable only if all publishers are reliable (a reliable reader does not match a
@@ -74,7 +77,7 @@ def subscription_qos(publisher_profiles: list[QoSProfile]) -> QoSProfile:
         p.durability == DurabilityPolicy.TRANSIENT_LOCAL for p in publisher_profiles)
     return QoSProfile(
         history=HistoryPolicy.KEEP_LAST,
-        depth=SUBSCRIPTION_DEPTH,
+        depth=depth,
         reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
         durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE,
     )

@@ -18,6 +18,7 @@ def test_default_selection_is_the_stack_topics_without_images():
     select = TopicSelection()
     assert select('/imu/data_raw') and select('/ground_truth/module_poses')
     assert select('/diagnostics') and select('/tracking/motor/pose')
+    assert select('/tf') and select('/tf_static') and select('/robot_description')
     assert not select('/camera/image_raw')
     assert not select('/rosout')
 
