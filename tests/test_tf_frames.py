@@ -1,7 +1,7 @@
 """Frames in the default environment: /tf, /tf_static and robot_description with the simulator.
 
 sim_node publishes odom -> base_link on /tf (tf2_msgs is built in the workspace where the
-wheels lack it); mmir_description's state_publisher publishes what robot_state_publisher
+wheels lack it); mmir_viz's state_publisher publishes what robot_state_publisher
 would from joint_states and the URDF. Composing both gives odom -> camera_optical_frame.
 """
 
@@ -44,7 +44,7 @@ def test_tfmessage_has_the_jazzy_type_hash():
 
 def test_odom_to_camera_optical_frame_from_tf_and_tf_static(ros_run, ros_node):
     sim = ros_run('mmir_sim', 'sim_node', params={'initial_x_m': 0.3, 'initial_yaw_rad': 0.7})
-    states = ros_run('mmir_description', 'state_publisher')
+    states = ros_run('mmir_viz', 'state_publisher')
     sim.wait_for_output('ready', timeout=60)
     states.wait_for_output('ready', timeout=30)
     static, dynamic, descriptions, odoms = {}, {}, [], {}

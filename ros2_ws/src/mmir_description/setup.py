@@ -36,7 +36,6 @@ setup(
     entry_points={
         'console_scripts': [
             'generate_urdf = mmir_description.urdf:main',
-            'state_publisher = mmir_description.state_publisher:main',
         ],
     },
 )

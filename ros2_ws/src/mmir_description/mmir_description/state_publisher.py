@@ -7,50 +7,29 @@
 
 and ``publish_joint_state(msg)`` / ``publish_positions(stamp, positions)`` publish the moving
 joints' transforms on ``/tf`` (reliable, depth 100), stamped with the joint state's stamp.
-The transforms come from ``mmir_description.frames`` (no ROS there).
-
-``ros2 run mmir_description state_publisher [--ros-args -p robot:=mmir_v2]`` is the same as a
-node: it subscribes ``joint_states`` (best effort, so it matches reliable and best-effort
-publishers) and stands in for robot_state_publisher where that is not installed.
+The transforms come from ``mmir_description.frames`` (no ROS there). The simulator and the
+driver can publish their frames with it; ``ros2 run mmir_viz state_publisher`` is a node
+around it that stands in for robot_state_publisher where that is not installed.
 """
 
 from __future__ import annotations
 
 import math
-import sys
 from collections.abc import Mapping
 
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import TransformStamped
 from rclpy.node import Node
-from rclpy.qos import (
-    DurabilityPolicy,
-    QoSProfile,
-    ReliabilityPolicy,
-    qos_profile_sensor_data,
-)
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 from tf2_msgs.msg import TFMessage
 
-from mmir_common.node_runner import declare_parameters, run_node
-from mmir_common.parameter_spec import ParameterSpec
-
-from .frames import JointTree, Transform, UrdfError
-from .params import ParameterError, load_robot
-from .urdf import robot_urdf
+from .frames import JointTree, Transform
 
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
 TF_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
-
-PARAMETERS = (
-    ParameterSpec('robot', 'mmir_v2', '', 'robot name in mmir_description (or a YAML path) '
-                  'whose generated URDF is published'),
-    ParameterSpec('robot_description', '', '', 'URDF text to publish instead of the robot\'s '
-                  'generated one (as robot_state_publisher\'s parameter)'),
-)
-
 
 def transform_message(transform: Transform, stamp: Time) -> TransformStamped:
     """geometry_msgs/TransformStamped of a frames.Transform."""
@@ -89,27 +68,3 @@ class StatePublisher:
     def publish_joint_state(self, msg: JointState) -> None:
         """Publish /tf for one sensor_msgs/JointState (its stamp, its positions)."""
         self.publish_positions(msg.header.stamp, dict(zip(msg.name, msg.position, strict=False)))
-
-
-class StatePublisherNode(Node):
-    """robot_state_publisher's topics for the MMIR URDF, from ``joint_states``."""
-
-    def __init__(self):
-        super().__init__('state_publisher')
-        values = declare_parameters(self, PARAMETERS)
-        text = values['robot_description'] or robot_urdf(load_robot(values['robot']))
-        self.publisher = StatePublisher(self, text)
-        self.create_subscription(JointState, 'joint_states', self.publisher.publish_joint_state,
-                                 qos_profile_sensor_data)
-        frames = ', '.join(self.publisher.tree.frames())
-        self.get_logger().info(f'ready: frames {frames}')
-
-
-def main(args=None):
-    """Run the node; a bad robot name or URDF is one line and exit 2."""
-    return run_node('state_publisher', StatePublisherNode, args,
-                    bad_parameter_errors=(ParameterError, UrdfError))
-
-
-if __name__ == '__main__':
-    sys.exit(main())

@@ -1,0 +1,1 @@
+"""Seeing the MMIR robot: Foxglove WebSocket bridge, Foxglove layout, state publisher."""

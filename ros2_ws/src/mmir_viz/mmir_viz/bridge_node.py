@@ -1,0 +1,217 @@
+"""``ros2 run mmir_viz foxglove_bridge``: the stack's topics live in Foxglove, no ROS needed there.
+
+A Foxglove WebSocket server (the ``foxglove-sdk`` package; subprotocol ``foxglove.sdk.v1``)
+on ``address:port`` (127.0.0.1:8765 by default: loopback only, Foxglove's usual port).
+Every ROS topic whose name fully matches one of ``topic_whitelist`` becomes a channel: the
+messages as received (CDR bytes, never deserialized) with the type's ``ros2msg`` schema
+(``mmir_viz.schemas``). Each ``sensor_msgs/msg/Image`` topic also gets a
+``<topic>/jpeg`` channel of ``foxglove.CompressedImage`` (JPEG, ``jpeg_quality``), about a
+tenth of the raw frame. Subscriptions follow demand: the bridge subscribes to a topic only
+while a client views one of its channels and unsubscribes when the last one leaves, so a
+topic nobody views costs nothing. Topics are looked for every ``discovery_period_s``;
+channels of topics that lost their last publisher are removed.
+
+Each message is logged at its receive time on the node's clock (ROS time, or /clock with
+``use_sim_time``). A bad parameter, or a port that cannot be bound, is one line and exit 2.
+"""
+
+from __future__ import annotations
+
+import re
+import sys
+import threading
+from dataclasses import dataclass
+
+import foxglove
+from foxglove.channels import CompressedImageChannel
+from foxglove.websocket import ServerListener
+from rclpy.node import Node
+from rclpy.serialization import deserialize_message
+from sensor_msgs.msg import Image
+
+from mmir_bag.record import message_class
+from mmir_bag.topics import subscription_qos
+from mmir_bag.types import UnknownTypeError, make_typestore
+from mmir_common.node_runner import declare_parameters, run_node
+from mmir_common.parameter_spec import ParameterSpec
+
+from .schemas import (
+    IMAGE_TYPE,
+    JPEG_SUFFIX,
+    MESSAGE_ENCODING,
+    UnsupportedImageError,
+    jpeg_image,
+    ros2msg_schema,
+)
+
+PARAMETERS = (
+    ParameterSpec('port', 8765, '', 'TCP port of the WebSocket server (0 = any free port)'),
+    ParameterSpec('address', '127.0.0.1', '', 'address to listen on; 127.0.0.1 = this machine '
+                  'only, 0.0.0.0 = every interface'),
+    ParameterSpec('topic_whitelist', ['.*'], '', 'regular expressions; a topic is bridged if '
+                  'its full name matches one'),
+    ParameterSpec('jpeg_quality', 80, '', 'JPEG quality of the <image topic>/jpeg channels, '
+                  '1..95'),
+    ParameterSpec('discovery_period_s', 1.0, 's', 'how often new and vanished topics are '
+                  'looked for'),
+    ParameterSpec('qos_depth', 10, '', 'queue depth of the bridge\'s subscriptions'),
+)
+
+
+def check_parameters(values: dict) -> None:
+    """Raise ValueError naming the first bad parameter."""
+    if not 0 <= values['port'] <= 65535:
+        raise ValueError(f'parameter port: must be 0..65535, got {values["port"]}')
+    if not 1 <= values['jpeg_quality'] <= 95:
+        raise ValueError(f'parameter jpeg_quality: must be 1..95, got {values["jpeg_quality"]}')
+    if not values['discovery_period_s'] > 0.0:
+        raise ValueError('parameter discovery_period_s: must be > 0, got '
+                         f'{values["discovery_period_s"]}')
+    if values['qos_depth'] < 1:
+        raise ValueError(f'parameter qos_depth: must be >= 1, got {values["qos_depth"]}')
+    for pattern in values['topic_whitelist']:
+        try:
+            re.compile(pattern)
+        except re.error as error:
+            raise ValueError(f'parameter topic_whitelist: {pattern!r}: {error}') from None
+
+
+@dataclass
+class BridgedTopic:
+    """A ROS topic and its Foxglove channels; ``subscription`` is set while someone views it."""
+
+    topic: str
+    msgtype: str
+    channel: foxglove.Channel
+    jpeg: CompressedImageChannel | None = None
+    subscription: object | None = None
+
+
+class _Viewers(ServerListener):
+    """Counts the clients subscribed to each channel; called from the server's own thread."""
+
+    def __init__(self, changed):
+        self._lock = threading.Lock()
+        self._count: dict[int, int] = {}
+        self._changed = changed
+
+    def on_subscribe(self, client, channel) -> None:
+        with self._lock:
+            self._count[channel.id] = self._count.get(channel.id, 0) + 1
+        self._changed()
+
+    def on_unsubscribe(self, client, channel) -> None:
+        with self._lock:
+            self._count[channel.id] = max(0, self._count.get(channel.id, 0) - 1)
+        self._changed()
+
+    def viewed(self, channel) -> bool:
+        """True while at least one client is subscribed to ``channel``."""
+        if channel is None:
+            return False
+        with self._lock:
+            return self._count.get(channel.id(), 0) > 0
+
+
+class FoxgloveBridge(Node):
+    """Bridges ROS topics to Foxglove channels on demand (see the module docstring)."""
+
+    def __init__(self):
+        super().__init__('foxglove_bridge')
+        self.values = declare_parameters(self, PARAMETERS)
+        check_parameters(self.values)
+        self.patterns = [re.compile(p) for p in self.values['topic_whitelist']]
+        self.store = make_typestore(())
+        self.topics: dict[str, BridgedTopic] = {}
+        self._skipped: set[str] = set()
+        # The server's callbacks run on its thread: they only wake the executor, which then
+        # subscribes and unsubscribes (rclpy entities are changed on the executor's thread).
+        self._demand = self.create_guard_condition(self.follow_demand)
+        self.viewers = _Viewers(self._demand.trigger)
+        try:
+            self.server = foxglove.start_server(
+                name=self.get_fully_qualified_name(), host=self.values['address'],
+                port=self.values['port'], server_listener=self.viewers,
+                supported_encodings=[MESSAGE_ENCODING])
+        except RuntimeError as error:
+            raise ValueError(f'cannot listen on {self.values["address"]}:'
+                             f'{self.values["port"]}: {error}') from None
+        self.create_timer(self.values['discovery_period_s'], self.discover)
+        self.discover()
+        self.get_logger().info(f'ready: ws://{self.values["address"]}:{self.server.port} '
+                               f'({len(self.topics)} topics advertised)')
+
+    def discover(self) -> None:
+        """Advertise new topics, remove vanished ones, then follow the demand."""
+        present = {}
+        for topic, types in self.get_topic_names_and_types():
+            if any(p.fullmatch(topic) for p in self.patterns) and self.count_publishers(topic):
+                present[topic] = types[0]
+        for topic in [t for t in self.topics if t not in present]:
+            self._remove(self.topics.pop(topic))
+        for topic, msgtype in present.items():
+            if topic not in self.topics and topic not in self._skipped:
+                self._advertise(topic, msgtype)
+        self.follow_demand()
+
+    def _advertise(self, topic: str, msgtype: str) -> None:
+        try:
+            schema = ros2msg_schema(self.store, msgtype)
+            message_class(msgtype)
+        except UnknownTypeError as error:
+            self._skipped.add(topic)
+            self.get_logger().warning(f'not bridging {topic}: {error}')
+            return
+        channel = foxglove.Channel(topic, schema=schema, message_encoding=MESSAGE_ENCODING)
+        jpeg = CompressedImageChannel(topic + JPEG_SUFFIX) if msgtype == IMAGE_TYPE else None
+        self.topics[topic] = BridgedTopic(topic, msgtype, channel, jpeg)
+
+    def _remove(self, bridged: BridgedTopic) -> None:
+        if bridged.subscription is not None:
+            self.destroy_subscription(bridged.subscription)
+        bridged.channel.close()
+        if bridged.jpeg is not None:
+            bridged.jpeg.close()
+
+    def follow_demand(self) -> None:
+        """Subscribe to the topics someone views; drop the subscriptions nobody needs."""
+        for bridged in self.topics.values():
+            wanted = self.viewers.viewed(bridged.channel) or self.viewers.viewed(bridged.jpeg)
+            if wanted and bridged.subscription is None:
+                publishers = self.get_publishers_info_by_topic(bridged.topic)
+                qos = subscription_qos([p.qos_profile for p in publishers],
+                                       self.values['qos_depth'])
+                bridged.subscription = self.create_subscription(
+                    message_class(bridged.msgtype), bridged.topic,
+                    lambda data, bridged=bridged: self.forward(bridged, data), qos, raw=True)
+                self.get_logger().info(f'subscribed to {bridged.topic}')
+            elif not wanted and bridged.subscription is not None:
+                self.destroy_subscription(bridged.subscription)
+                bridged.subscription = None
+                self.get_logger().info(f'unsubscribed from {bridged.topic}')
+
+    def forward(self, bridged: BridgedTopic, data: bytes) -> None:
+        """Log one received message on its channel (and the camera's JPEG channel)."""
+        now = self.get_clock().now().nanoseconds
+        if self.viewers.viewed(bridged.channel):
+            bridged.channel.log(data, log_time=now)
+        if self.viewers.viewed(bridged.jpeg):
+            try:
+                bridged.jpeg.log(jpeg_image(deserialize_message(data, Image),
+                                            self.values['jpeg_quality']), log_time=now)
+            except UnsupportedImageError as error:
+                self.get_logger().warning(f'{bridged.topic}: {error}', once=True)
+
+    def destroy_node(self):
+        """Stop the server (clients are disconnected), then the node."""
+        self.server.stop()
+        return super().destroy_node()
+
+
+def main(args=None):
+    """Run the bridge until Ctrl-C; a bad parameter or port is one line and exit 2."""
+    return run_node('foxglove_bridge', FoxgloveBridge, args)
+
+
+if __name__ == '__main__':
+    sys.exit(main())

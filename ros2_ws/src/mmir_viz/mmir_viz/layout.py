@@ -1,0 +1,149 @@
+"""The Foxglove layout of the stack (``layouts/mmir.json``), generated with foxglove-sdk's models.
+
+Panels: a 3D view (the URDF from ``/robot_description``, the frames from /tf and /tf_static,
+a 5 cm grid in ``odom``, following ``base_link``), the camera (``/camera/image_raw/jpeg``,
+the bridge's JPEG channel), and plots of the crank frequency (commanded and actual), the
+forward speed (odometry), the heading against ground truth, the IMU, the link status (an
+indicator and the round-trip time and packet losses) and the gait state (each module's
+contact mode over time). The same layout opens a recorded bag: every path is a topic the
+recorder records by default (the camera excepted).
+
+``TOPIC_TYPES`` names the type each panel expects on its topic; the tests check every path
+against the message definitions. Run ``generate_layout --out FILE`` to write the layout,
+``--check FILE`` to exit 1 if FILE differs from what this module gives.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import foxglove.layouts as fl
+
+TOPIC_TYPES = {
+    '/robot_description': 'std_msgs/msg/String',
+    '/camera/image_raw/jpeg': 'foxglove.CompressedImage',
+    '/gait_command': 'mmir_msgs/msg/GaitCommand',
+    '/gait_state': 'mmir_msgs/msg/GaitState',
+    '/odom': 'nav_msgs/msg/Odometry',
+    '/heading': 'mmir_msgs/msg/Heading',
+    '/ground_truth/module_poses': 'mmir_msgs/msg/ModulePoses',
+    '/imu/data_raw': 'sensor_msgs/msg/Imu',
+    '/link_status': 'mmir_msgs/msg/LinkStatus',
+}
+FIXED_FRAME = 'odom'
+ROBOT_FRAME = 'base_link'
+GRID_CELL_M = 0.05  # the simulator's floor tiles
+
+
+def _plot(title: str, *series: tuple[str, str], y_label: str) -> fl.PlotPanel:
+    return fl.PlotPanel(title=title, config=fl.PlotConfig(
+        paths=[fl.PlotSeries(value=path, label=label, timestamp_method='receiveTime')
+               for path, label in series],
+        y_axis_label=y_label, show_legend=True, time_window_mode='sliding',
+        following_view_width=10.0))
+
+
+def _column(*panels, proportions=None) -> fl.SplitContainer:
+    proportions = proportions or [1] * len(panels)
+    return fl.SplitContainer(direction='column', items=[
+        fl.SplitItem(proportion=p, content=panel)
+        for p, panel in zip(proportions, panels, strict=True)])
+
+
+def mmir_layout() -> fl.Layout:
+    """The stack's layout (see the module docstring)."""
+    three_d = fl.ThreeDeePanel(title='robot', config=fl.ThreeDeeConfig(
+        follow_tf=ROBOT_FRAME, fixed_frame=FIXED_FRAME, follow_mode='follow-position',
+        layers={
+            'grid': fl.BaseRendererGridLayerSettings(frame_id=FIXED_FRAME, size=2.0,
+                                                     divisions=int(2.0 / GRID_CELL_M)),
+            'urdf': fl.BaseRendererUrdfLayerSettings(source_type='topic',
+                                                     topic='/robot_description',
+                                                     display_mode='visual', show_axis=False,
+                                                     opacity=0.6),
+        },
+        scene=fl.BaseRendererSceneSettings(
+            transforms=fl.BaseRendererTransforms(visible=True, show_label=True,
+                                                 axis_size=0.02, label_size=0.01))))
+    camera = fl.ImagePanel(title='camera', config=fl.ImageConfig(
+        image_mode=fl.ImageModeConfig(image_topic='/camera/image_raw/jpeg')))
+    contacts = fl.StateTransitionsPanel(title='gait state: contact modes',
+                                        config=fl.StateTransitionsConfig(paths=[fl.StateTransitionsSeries(value='/gait_state.module1_contact',
+                                         label='electronics module'),
+               fl.StateTransitionsSeries(value='/gait_state.module2_contact',
+                                         label='motor module')]))
+    link = fl.IndicatorPanel(title='link', config=fl.IndicatorConfig(
+        path='/link_status.connected', style='background', fallback_label='link down',
+        fallback_color='#c0392b',
+        rules=[fl.IndicatorRule(raw_value='true', operator='=', color='#27ae60',
+                                label='link up')]))
+    left = _column(three_d, camera, proportions=[3, 2])
+    right = _column(
+        _plot('crank frequency', ('/gait_command.crank_hz', 'commanded'),
+              ('/gait_state.crank_hz', 'actual'), y_label='Hz'),
+        _plot('forward speed', ('/odom.twist.twist.linear.x', 'odometry'), y_label='m/s'),
+        _plot('heading', ('/heading.yaw_rad', 'estimate'),
+              ('/ground_truth/module_poses.phi1', 'ground truth'), y_label='rad'),
+        _plot('IMU', ('/imu/data_raw.angular_velocity.z', 'gyro z (rad/s)'),
+              ('/imu/data_raw.linear_acceleration.x', 'accel x (m/s^2)'),
+              ('/imu/data_raw.linear_acceleration.y', 'accel y (m/s^2)'), y_label=''),
+        fl.SplitContainer(direction='row', items=[
+            fl.SplitItem(proportion=1, content=link),
+            fl.SplitItem(proportion=3, content=_plot(
+                'link', ('/link_status.rtt_ms', 'round trip (ms)'),
+                ('/link_status.packets_lost', 'packets lost'), y_label='')),
+        ]),
+        contacts)
+    return fl.Layout(content=fl.SplitContainer(direction='row', items=[
+        fl.SplitItem(proportion=1, content=left), fl.SplitItem(proportion=1, content=right)]))
+
+
+def layout_json() -> str:
+    """The layout as indented JSON text, ending in a newline."""
+    return json.dumps(json.loads(mmir_layout().to_json()), indent=2) + '\n'
+
+
+def layout_path() -> Path:
+    """The installed ``layouts/mmir.json`` (the source tree's when not installed)."""
+    try:
+        from ament_index_python.packages import get_package_share_directory
+
+        share = Path(get_package_share_directory('mmir_viz')) / 'layouts' / 'mmir.json'
+        if share.is_file():
+            return share
+    except Exception:  # noqa: BLE001 - ament index absent or package not installed
+        pass
+    return Path(__file__).resolve().parent.parent / 'layouts' / 'mmir.json'
+
+
+def main(argv=None) -> int:
+    """Command line: print, write or check the layout."""
+    parser = argparse.ArgumentParser(prog='generate_layout', description=__doc__.split('\n')[0])
+    group = parser.add_mutually_exclusive_group()
+    group.add_argument('--out', help='write the layout to this file')
+    group.add_argument('--check', help='exit 1 if this layout file differs from the generated')
+    args = parser.parse_args(argv)
+    text = layout_json()
+    if args.check:
+        try:
+            same = Path(args.check).read_text(encoding='utf-8') == text
+        except OSError as error:
+            print(f'generate_layout: error: {args.check}: {error.strerror}', file=sys.stderr)
+            return 2
+        if not same:
+            print(f'generate_layout: {args.check} differs from the generated layout: '
+                  f'regenerate with generate_layout --out {args.check}', file=sys.stderr)
+            return 1
+        return 0
+    if args.out:
+        Path(args.out).write_text(text, encoding='utf-8')
+    else:
+        sys.stdout.write(text)
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,73 @@
+"""What the bridge tells Foxglove about a ROS topic, and the camera as JPEG (no node needed).
+
+A ROS 2 topic becomes a Foxglove channel with message encoding ``cdr`` and a schema of
+encoding ``ros2msg`` named after the type (``sensor_msgs/msg/Imu``) whose text is the full
+concatenated message definition: the type's own fields, then each type it uses after a
+line of 80 ``=`` and ``MSG: pkg/Name``, as rosbag2 stores it in MCAP and Foxglove's ROS 2
+bridges send it. The definitions come from rosbags' Jazzy type store and, for other
+packages (mmir_msgs), the installed ``.msg`` files (``mmir_bag.types``), so Foxglove can
+decode every message without a ROS install.
+
+``jpeg_image`` compresses a sensor_msgs/Image (rgb8, bgr8, rgba8, bgra8, mono8) with Pillow
+into ``foxglove.CompressedImage``, for the camera's extra ``<topic>/jpeg`` channel.
+"""
+
+from __future__ import annotations
+
+import io
+
+import foxglove
+from foxglove.messages import CompressedImage, Timestamp
+from PIL import Image
+from rosbags.typesys.store import Typestore
+
+from mmir_bag.types import ensure_type
+
+SCHEMA_ENCODING = 'ros2msg'
+MESSAGE_ENCODING = 'cdr'
+JPEG_SUFFIX = '/jpeg'  # the camera's foxglove.CompressedImage channel: <image topic>/jpeg
+IMAGE_TYPE = 'sensor_msgs/msg/Image'
+# sensor_msgs/Image encoding -> (Pillow mode of the buffer, Pillow raw decoder mode)
+PIXEL_FORMATS = {
+    'rgb8': ('RGB', 'RGB'),
+    'bgr8': ('RGB', 'BGR'),
+    'rgba8': ('RGBA', 'RGBA'),
+    'bgra8': ('RGBA', 'BGRA'),
+    'mono8': ('L', 'L'),
+}
+
+
+class UnsupportedImageError(ValueError):
+    """An image encoding the JPEG channel cannot compress (16-bit, Bayer, ...)."""
+
+
+def ros2msg_schema(store: Typestore, msgtype: str) -> foxglove.Schema:
+    """The ``ros2msg`` schema of ``msgtype`` (``pkg/msg/Name``); UnknownTypeError if unknown."""
+    ensure_type(store, msgtype)
+    definition, _ = store.generate_msgdef(msgtype, ros_version=2)
+    return foxglove.Schema(name=msgtype, encoding=SCHEMA_ENCODING,
+                           data=definition.encode('utf-8'))
+
+
+def jpeg_bytes(image, quality: int) -> bytes:
+    """The JPEG file of a sensor_msgs/msg/Image (rclpy message); quality 1..95."""
+    formats = PIXEL_FORMATS.get(image.encoding)
+    if formats is None:
+        raise UnsupportedImageError(f'image encoding {image.encoding!r} cannot be sent as JPEG '
+                               f'(supported: {", ".join(PIXEL_FORMATS)})')
+    mode, raw_mode = formats
+    picture = Image.frombuffer(mode, (image.width, image.height), bytes(image.data), 'raw',
+                               raw_mode, image.step, 1)
+    if picture.mode == 'RGBA':
+        picture = picture.convert('RGB')
+    buffer = io.BytesIO()
+    picture.save(buffer, format='JPEG', quality=quality)
+    return buffer.getvalue()
+
+
+def jpeg_image(image, quality: int) -> CompressedImage:
+    """A sensor_msgs/msg/Image as a foxglove.CompressedImage: JPEG, same stamp and frame."""
+    stamp = image.header.stamp
+    return CompressedImage(timestamp=Timestamp(stamp.sec, stamp.nanosec),
+                           frame_id=image.header.frame_id, data=jpeg_bytes(image, quality),
+                           format='jpeg')

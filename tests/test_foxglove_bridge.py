@@ -1,0 +1,118 @@
+"""``ros2 run mmir_viz foxglove_bridge`` with the simulator, seen by a Foxglove WebSocket client.
+
+The client (tools/testing/foxglove_client.py, ``websockets`` speaking foxglove.sdk.v1) sees
+the stack's topics advertised with their ros2msg schemas, subscribes to the IMU, /tf and the
+camera (raw and JPEG), and decodes what arrives with nothing but the advertised schemas.
+The bridge subscribes to a ROS topic only while a client views it.
+"""
+
+import asyncio
+import io
+
+import pytest
+from foxglove_client import SUBPROTOCOL, FoxgloveClient
+from PIL import Image
+
+from mmir_testing import spin_until
+
+SIM_TOPICS = {
+    '/imu/data_raw': 'sensor_msgs/msg/Imu',
+    '/imu/mag': 'sensor_msgs/msg/MagneticField',
+    '/odom': 'nav_msgs/msg/Odometry',
+    '/joint_states': 'sensor_msgs/msg/JointState',
+    '/gait_state': 'mmir_msgs/msg/GaitState',
+    '/ground_truth/module_poses': 'mmir_msgs/msg/ModulePoses',
+    '/camera/image_raw': 'sensor_msgs/msg/Image',
+    '/camera/camera_info': 'sensor_msgs/msg/CameraInfo',
+    '/tf': 'tf2_msgs/msg/TFMessage',
+    '/tf_static': 'tf2_msgs/msg/TFMessage',
+    '/robot_description': 'std_msgs/msg/String',
+    '/diagnostics': 'diagnostic_msgs/msg/DiagnosticArray',
+}
+
+
+def bridge_subscriptions(node, topic):
+    """How many subscriptions the bridge node holds on ``topic``."""
+    return sum(1 for info in node.get_subscriptions_info_by_topic(topic)
+               if info.node_name == 'foxglove_bridge')
+
+
+def test_bridge_serves_the_sim_topics_on_demand(ros_run, ros_node):
+    sim = ros_run('mmir_sim', 'sim_node', params={'camera_rate_hz': 2.0})
+    states = ros_run('mmir_viz', 'state_publisher')
+    bridge = ros_run('mmir_viz', 'foxglove_bridge', params={'port': 0})
+    sim.wait_for_output('ready', timeout=60)
+    states.wait_for_output('ready', timeout=30)
+    url = bridge.wait_for_output(r'ready: (ws://127\.0\.0\.1:\d+)', timeout=30).group(1)
+
+    # Nobody views anything yet: the bridge holds no subscription.
+    assert spin_until(ros_node, lambda: ros_node.count_publishers('/imu/data_raw') > 0, 10.0)
+    assert bridge_subscriptions(ros_node, '/imu/data_raw') == 0
+
+    async def session():
+        async with FoxgloveClient(url) as client:
+            channels = await client.wait_for_topics(set(SIM_TOPICS), timeout=20.0)
+            assert client.subprotocol == SUBPROTOCOL
+            assert client.server_info['supportedEncodings'] == ['cdr']
+            for topic, msgtype in SIM_TOPICS.items():
+                channel = channels[topic]
+                assert (channel['encoding'], channel['schemaEncoding'],
+                        channel['schemaName']) == ('cdr', 'ros2msg', msgtype), topic
+                assert channel['schema'].strip(), topic
+            jpeg = channels['/camera/image_raw/jpeg']
+            assert (jpeg['schemaName'], jpeg['encoding']) == ('foxglove.CompressedImage',
+                                                            'protobuf')
+
+            imu_sub = await client.subscribe(channels['/imu/data_raw'])
+            imus = [client.decode(channels['/imu/data_raw'],
+                                  (await client.next_message(imu_sub, 10.0))[1])
+                    for _ in range(20)]
+            assert all(m.header.frame_id == 'imu_link' for m in imus)
+            assert sum(m.linear_acceleration.z for m in imus) / 20 == pytest.approx(9.8, abs=0.3)
+            stamps = [m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for m in imus]
+            assert stamps == sorted(stamps)
+
+            tf_sub = await client.subscribe(channels['/tf'])
+            pairs = set()
+            while not {('odom', 'base_link'), ('base_link', 'slider_link')} <= pairs:
+                tf = client.decode(channels['/tf'], (await client.next_message(tf_sub, 10.0))[1])
+                pairs |= {(t.header.frame_id, t.child_frame_id) for t in tf.transforms}
+
+            raw_sub = await client.subscribe(channels['/camera/image_raw'])
+            image = client.decode(channels['/camera/image_raw'],
+                                  (await client.next_message(raw_sub, 10.0))[1])
+            assert (image.width, image.height, image.encoding) == (640, 480, 'rgb8')
+            await client.unsubscribe(raw_sub)
+            jpeg_sub = await client.subscribe(jpeg)
+            compressed = client.decode(jpeg, (await client.next_message(jpeg_sub, 10.0))[1])
+            assert compressed.format == 'jpeg'
+            assert Image.open(io.BytesIO(compressed.data)).size == (640, 480)
+            assert len(compressed.data) < len(image.data) / 5
+            # while viewed, the bridge subscribes; the camera once for both channels
+            assert bridge_subscriptions(ros_node, '/imu/data_raw') == 1
+            assert bridge_subscriptions(ros_node, '/camera/image_raw') == 1
+            await client.unsubscribe(imu_sub)
+            for _ in range(100):  # the bridge lets go once nobody views the IMU
+                if bridge_subscriptions(ros_node, '/imu/data_raw') == 0:
+                    break
+                await asyncio.sleep(0.1)
+            assert bridge_subscriptions(ros_node, '/imu/data_raw') == 0
+            assert bridge_subscriptions(ros_node, '/camera/image_raw') == 1
+
+    asyncio.run(session())
+    # the client is gone: every subscription is dropped
+    assert spin_until(ros_node, lambda: bridge_subscriptions(ros_node, '/tf') == 0, 10.0), \
+        bridge.tail()
+    assert bridge_subscriptions(ros_node, '/camera/image_raw') == 0
+    for process in (bridge, states, sim):
+        assert process.stop() == 0, process.tail()
+
+
+def test_bad_port_is_one_line(ros_run):
+    first = ros_run('mmir_viz', 'foxglove_bridge', params={'port': 0})
+    port = int(first.wait_for_output(r'ready: ws://127\.0\.0\.1:(\d+)', timeout=30).group(1))
+    second = ros_run('mmir_viz', 'foxglove_bridge', params={'port': port})
+    assert second.wait(30) == 2
+    assert f'foxglove_bridge: error: cannot listen on 127.0.0.1:{port}' in second.output
+    assert 'Traceback' not in second.output
+    assert first.stop() == 0
