@@ -5,11 +5,12 @@ on ``address:port`` (127.0.0.1:8765 by default: loopback only, Foxglove's usual 
 Every ROS topic whose name fully matches one of ``topic_whitelist`` becomes a channel: the
 messages as received (CDR bytes, never deserialized) with the type's ``ros2msg`` schema
 (``mmir_viz.schemas``). Each ``sensor_msgs/msg/Image`` topic also gets a
-``<topic>/jpeg`` channel of ``foxglove.CompressedImage`` (JPEG, ``jpeg_quality``), about a
-tenth of the raw frame. Subscriptions follow demand: the bridge subscribes to a topic only
-while a client views one of its channels and unsubscribes when the last one leaves, so a
-topic nobody views costs nothing. Topics are looked for every ``discovery_period_s``;
-channels of topics that lost their last publisher are removed.
+``<topic>/jpeg`` channel of ``foxglove.CompressedImage`` (JPEG, ``jpeg_quality``; the
+simulator's 640x480 frame is 922 kB raw, 11 kB as JPEG at quality 80). Subscriptions
+follow demand: the bridge subscribes to a topic only while a client views one of its
+channels and unsubscribes when the last one leaves, so a topic nobody views costs nothing.
+Topics are looked for every ``discovery_period_s``; channels of topics that lost their last
+publisher are removed.
 
 Each message is logged at its receive time on the node's clock (ROS time, or /clock with
 ``use_sim_time``). A bad parameter, or a port that cannot be bound, is one line and exit 2.
