@@ -40,6 +40,7 @@ import sys
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
+from .generated import emit
 from .params import ModuleSpec, ParameterError, RobotSpec, load_robot
 
 STAND_IN_MASS_KG = 0.001  # token mass of a kinematic stand-in link (slider_link, crank_link)
@@ -169,22 +170,8 @@ def main(argv=None) -> int:
     except ParameterError as error:
         print(f'generate_urdf: error: {error}', file=sys.stderr)
         return 2
-    if args.check:
-        try:
-            same = Path(args.check).read_text(encoding='utf-8') == text
-        except OSError as error:
-            print(f'generate_urdf: error: {args.check}: {error.strerror}', file=sys.stderr)
-            return 2
-        if not same:
-            print(f'generate_urdf: {args.check} differs from {args.robot} data: regenerate '
-                  f'with generate_urdf --robot {args.robot} --out {args.check}', file=sys.stderr)
-            return 1
-        return 0
-    if args.out:
-        Path(args.out).write_text(text, encoding='utf-8')
-    else:
-        sys.stdout.write(text)
-    return 0
+    return emit('generate_urdf', text, args.out, args.check, f'{args.robot} data',
+                f'generate_urdf --robot {args.robot} --out {args.check}')
 
 
 if __name__ == '__main__':

@@ -22,6 +22,8 @@ from pathlib import Path
 
 import foxglove.layouts as fl
 
+from mmir_description.generated import emit
+
 TOPIC_TYPES = {
     '/robot_description': 'std_msgs/msg/String',
     '/camera/image_raw/jpeg': 'foxglove.CompressedImage',
@@ -126,23 +128,8 @@ def main(argv=None) -> int:
     group.add_argument('--out', help='write the layout to this file')
     group.add_argument('--check', help='exit 1 if this layout file differs from the generated')
     args = parser.parse_args(argv)
-    text = layout_json()
-    if args.check:
-        try:
-            same = Path(args.check).read_text(encoding='utf-8') == text
-        except OSError as error:
-            print(f'generate_layout: error: {args.check}: {error.strerror}', file=sys.stderr)
-            return 2
-        if not same:
-            print(f'generate_layout: {args.check} differs from the generated layout: '
-                  f'regenerate with generate_layout --out {args.check}', file=sys.stderr)
-            return 1
-        return 0
-    if args.out:
-        Path(args.out).write_text(text, encoding='utf-8')
-    else:
-        sys.stdout.write(text)
-    return 0
+    return emit('generate_layout', layout_json(), args.out, args.check, 'the generated layout',
+                f'generate_layout --out {args.check}')
 
 
 if __name__ == '__main__':
