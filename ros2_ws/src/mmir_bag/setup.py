@@ -30,7 +30,7 @@ setup(
     maintainer_email='maintainers@mmir-robot.org',
     description='Recording MMIR runs as rosbag2 (MCAP) bags and reading them back.',
     license='Apache-2.0',
-    tests_require=['pytest'],
+    extras_require={'test': ['pytest']},
     entry_points={
         'console_scripts': [
             'record = mmir_bag.record:main',
