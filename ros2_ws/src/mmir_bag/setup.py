@@ -30,12 +30,13 @@ setup(
     maintainer_email='maintainers@mmir-robot.org',
     description='Recording MMIR runs as rosbag2 (MCAP) bags and reading them back.',
     license='Apache-2.0',
-    tests_require=['pytest'],
+    extras_require={'test': ['pytest']},
     entry_points={
         'console_scripts': [
             'record = mmir_bag.record:main',
             'bag_to_csv = mmir_bag.bag_to_csv:main',
             'repair = mmir_bag.repair:main',
+            'play = mmir_bag.play:main',
         ],
     },
 )
