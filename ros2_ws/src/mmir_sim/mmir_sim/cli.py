@@ -73,7 +73,9 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument('--seed', type=int, default=0, help='seed of the tracking noise')
     _add_model_options(sim)
 
-    commands.add_parser('effects', help='list the effects and their parameters')
+    listing = commands.add_parser('effects', help='list the effects and their parameters')
+    listing.add_argument('--effect-file', action='append', default=[], metavar='FILE.py',
+                         help="list this file's effects instead of the catalogue (repeatable)")
     analysis.add_parsers(commands, _add_model_options)
     return parser
 
@@ -125,13 +127,17 @@ def run_simulate(args: argparse.Namespace) -> int:
     return 0
 
 
-def run_effects() -> int:
-    """The effects subcommand."""
+def run_effects(args: argparse.Namespace) -> int:
+    """The effects subcommand: the catalogue, or the effects of the files given."""
     from .model.effects import effect_class
+    from .model.hooks import hooked_functions
 
-    for name in effect_names():
+    names = [name for path in args.effect_file for name in load_effect_file(path)]
+    for name in names or effect_names():
         cls = effect_class(name)
-        print(f'{name}: {cls.summary}')
+        functions = hooked_functions(cls)
+        per_step = f' (per step: {", ".join(functions)})' if functions else ''
+        print(f'{name}: {cls.summary}{per_step}')
         for p in cls.parameters:
             print(f'  {p.name} [{p.unit}] neutral {p.neutral:g}, bounds '
                   f'[{p.lower:g}, {p.upper:g}], one per {p.scope}: {p.description}')
@@ -145,7 +151,7 @@ def main(argv: list[str] | None = None) -> int:
         if args.command == 'simulate':
             return run_simulate(args)
         if args.command == 'effects':
-            return run_effects()
+            return run_effects(args)
         return analysis.dispatch(args, effects_from_args)
     except EXPECTED_ERRORS as error:
         print(f'mmir-model: error: {error}', file=sys.stderr)

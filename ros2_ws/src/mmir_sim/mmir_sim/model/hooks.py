@@ -105,8 +105,16 @@ def _argument_types(function: str, n_values: int):
 def compile_function(cls: type[Effect], function: str):
     """The effect's function compiled alone, or EffectError saying why it cannot be.
 
-    Checks that it returns RESULT_SIZES[function] numbers.
+    Checks that it returns RESULT_SIZES[function] numbers. Compiled once per
+    class and function.
     """
+    key = (cls, function)
+    if key not in _FUNCTIONS:
+        _FUNCTIONS[key] = _compile_function(cls, function)
+    return _FUNCTIONS[key]
+
+
+def _compile_function(cls: type[Effect], function: str):
     source = getattr(cls, function)
     dispatcher = njit(source)
     try:
@@ -244,7 +252,8 @@ def _exception_text(effect, function, t, fault, model_params) -> str:
     return 'an exception'
 
 
-_COMPILED: dict = {}
+_COMPILED: dict = {}     # combined hook per tuple of effect classes
+_FUNCTIONS: dict = {}    # each effect function compiled, per (class, function)
 NO_HOOKS = KernelHooks(None, np.zeros(1), ())
 
 
