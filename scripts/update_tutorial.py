@@ -4,7 +4,8 @@
 
 Each ```text block that starts with "$ " holds commands and what they
 printed; the commands run in order in a scratch folder holding the bundled runs
-and the tutorial's effect file (the ```python block), and each block's
+and the tutorial's effect files (each ```python block after "Save this as
+`NAME.py`:"), and each block's
 outputs are replaced by the new ones. Prose numbers around the blocks are
 not touched: read the diff and update them.
 """
@@ -21,6 +22,7 @@ ROOT = Path(__file__).resolve().parents[1]
 TUTORIAL = ROOT / 'docs' / 'tutorial.md'
 DATA = ROOT / 'ros2_ws' / 'src' / 'mmir_sim' / 'data'
 BLOCK = re.compile(r'```text\n(\$ .*?)```', flags=re.DOTALL)
+SAVED = re.compile(r'Save this as `([\w.]+)`:\n\n```python\n(.*?)```', flags=re.DOTALL)
 
 
 def run_block(block: str, folder: Path) -> str:
@@ -38,12 +40,12 @@ def run_block(block: str, folder: Path) -> str:
 def main() -> int:
     """Rewrite the tutorial's command outputs."""
     text = TUTORIAL.read_text(encoding='utf-8')
-    code = re.search(r'```python\n(.*?)```', text, flags=re.DOTALL).group(1)
     with tempfile.TemporaryDirectory() as scratch:
         folder = Path(scratch)
         for run in sorted(DATA.glob('*.csv')):
             shutil.copy(run, folder / run.name)
-        (folder / 'worn_skin.py').write_text(code, encoding='utf-8')
+        for name, code in SAVED.findall(text):
+            (folder / name).write_text(code, encoding='utf-8')
         text = BLOCK.sub(lambda m: '```text\n' + run_block(m.group(1), folder) + '```', text)
     TUTORIAL.write_text(text, encoding='utf-8')
     print(f'update_tutorial: {TUTORIAL.relative_to(ROOT)} rewritten; check the prose numbers')

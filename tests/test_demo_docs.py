@@ -17,7 +17,9 @@ import subprocess
 import sys
 from pathlib import Path
 
-from mmir_sim.model import ModelParameters, apply_effects
+import numpy as np
+
+from mmir_sim.model import CommandSchedule, ModelParameters, apply_effects, simulate
 from mmir_sim.model import layout as L
 from mmir_sim.model.effects import CATALOGUE, effect_class, load_effect_file
 
@@ -115,11 +117,18 @@ def test_effects_doc_matches_mmir_model_effects():
         assert f'| `{name}` | {unit} | {neutral} | {lower} | {upper} | {scope} |' in section
 
 
-def test_tutorial_effect_file_loads_and_changes_the_model(tmp_path):
+def _saved(name: str) -> str:
+    """The ```python block the tutorial tells the reader to save as name."""
     text = TUTORIAL.read_text(encoding='utf-8')
-    code = re.search(r'```python\n(.*?)```', text, flags=re.DOTALL).group(1)
+    blocks = dict(re.findall(r'Save this as `([\w.]+)`:\n\n```python\n(.*?)```', text,
+                             flags=re.DOTALL))
+    assert f'--effect-file {name}' in text
+    return blocks[name]
+
+
+def test_tutorial_effect_file_loads_and_changes_the_model(tmp_path):
     path = tmp_path / 'worn_skin.py'
-    path.write_text(code, encoding='utf-8')
+    path.write_text(_saved('worn_skin.py'), encoding='utf-8')
     names = load_effect_file(path)
     assert names == ['worn_motor_skin']
     effect = effect_class('worn_motor_skin')(grip=0.85)
@@ -127,4 +136,32 @@ def test_tutorial_effect_file_loads_and_changes_the_model(tmp_path):
     worn = apply_effects(nominal, [effect])
     changed = worn.friction != nominal.friction
     assert changed.sum() == 2 and changed[L.CONTACT_2L].sum() == 2
-    assert '--effect-file worn_skin.py' in text
+
+
+def _per_step_run(effects, duration_s=8.0):
+    return simulate(ModelParameters.load('mmir_v2', 'carpet'), CommandSchedule.constant(6.0),
+                    duration_s, effects=effects)
+
+
+def test_tutorial_per_step_effect_is_short_and_acts_beyond_its_line(tmp_path):
+    code = _saved('dusty_patch.py')
+    assert len(code.strip().splitlines()) <= 30
+    path = tmp_path / 'dusty_patch.py'
+    path.write_text(code, encoding='utf-8')
+    assert load_effect_file(path) == ['dusty_patch']
+    nominal = _per_step_run([])
+    patch = _per_step_run([effect_class('dusty_patch')(start_m=0.5, hook=0.7)])
+    before = nominal.poses[:, 3] < 0.45
+    assert np.array_equal(patch.poses[before], nominal.poses[before])
+    assert patch.poses[-1, 3] < nominal.poses[-1, 3] - 0.02
+
+
+def test_effects_doc_slope_example_runs(tmp_path):
+    text = EFFECTS_DOC.read_text(encoding='utf-8')
+    path = tmp_path / 'slope_example.py'
+    path.write_text(re.search(r'```python\n(.*?)```', text, flags=re.DOTALL).group(1),
+                    encoding='utf-8')
+    load_effect_file(path)
+    flat = _per_step_run([], 4.0)
+    uphill = _per_step_run([effect_class('slope')(angle_deg=3.0, downhill_deg=180.0)], 4.0)
+    assert uphill.poses[-1, 3] < 0.95 * flat.poses[-1, 3]

@@ -25,7 +25,7 @@ from mmir_sim.analysis.fitting import (
     fit_effect,
     split_campaign,
 )
-from mmir_sim.analysis.intervals import parameter_uncertainty
+from mmir_sim.analysis.intervals import Uncertainty, parameter_uncertainty
 from mmir_sim.analysis.localize import StrokeResidual, describe
 from mmir_sim.analysis.plan import plan
 from mmir_sim.analysis.rivals import T_CRITICAL, paired_test
@@ -99,6 +99,20 @@ def test_a_steadily_growing_error_is_worse():
     base = np.full(24, (0.72e-3) ** 2)
     growing = (np.linspace(2.5e-3, 10e-3, 24)) ** 2
     assert paired_test(_held_out(base), _held_out(growing), 1.0e-3).worse
+
+
+def test_neutral_is_judged_jointly_not_value_by_value():
+    labels = [('friction_drift', 'scale_rate_per_s', None),
+              ('friction_drift', 'anisotropy_loss_per_s', None)]
+    z = np.array([0.4, 0.6])            # 0.5 is neutral for both (bounds -0.05, 0.05)
+    sigma = 0.08
+    covariance = sigma ** 2 * np.array([[1.0, 0.99], [0.99, 1.0]])
+    uncertainty = Uncertainty(labels, z, covariance, np.array([True, True]), {})
+    # each value alone is within 1.96 sigma of neutral ...
+    assert all(abs(v - 0.5) < 1.96 * sigma for v in z)
+    # ... but not the pair, which the data constrain along their difference
+    assert not uncertainty.contains({labels[0]: 0.0, labels[1]: 0.0})
+    assert uncertainty.contains({labels[0]: -0.01, labels[1]: 0.01})
 
 
 def test_surface_scoped_parameters_get_one_value_per_surface():

@@ -20,7 +20,7 @@ from mmir_sim.model import create_effect, write_trajectory_csv
 
 CANDIDATES = ['mass_split', 'crank_backlash']
 EXPECTED_PLOTS = {'displacement.png', 'displacement_run.png', 'residual.png', 'phase.png',
-                  'trajectory.png', 'ladder.png', 'ranking.png'}
+                  'trends.png', 'trajectory.png', 'ladder.png', 'ranking.png'}
 
 
 def _trajectory(effects):
@@ -114,7 +114,7 @@ def test_report_of_two_runs_has_a_section_and_plots_per_run(tmp_path):
     page_path = write_report(diagnosis, tmp_path)
     page, images = _images(page_path)
     per_run = {f'{stem}_{n}.png' for n in (1, 2) for stem in
-               ('displacement', 'displacement_run', 'residual', 'phase', 'trajectory')}
+               ('displacement', 'displacement_run', 'residual', 'phase', 'trends', 'trajectory')}
     assert set(images) == per_run | {'ladder.png', 'ranking.png'}
     assert page.count('<h2>Run ') == 2
     for index in range(2):

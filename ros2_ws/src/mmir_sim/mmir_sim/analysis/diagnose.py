@@ -10,15 +10,17 @@ On one run or several of one robot (a campaign):
    at least MIN_HELDOUT_GAIN, lowers the Bayesian information criterion by
    more than BIC_MARGIN, and forecasts the held-out cycles better than the
    base model by the paired test of rivals. At its neutral values an effect
-   is the base model, so this test is also the test of whether its fitted
-   values are neutral within their uncertainty: it is done on the model
-   itself, where intervals from a linearisation can be far too wide (two
-   parameters that trade off, as a Stribeck law's).
+   is the base model, so for a single effect this is the direct test of
+   whether its fitted values are neutral; linearised intervals can be far
+   too wide where two parameters trade off (a Stribeck law's).
 3. Pairs: each accepted single that cannot be told apart from the best, and
    that leaves room above the noise for another effect to show, is paired
    with the PAIR_PARTNERS best other candidates, fitted on top and then
    refitted jointly; a pair is accepted over its first effect by the same
-   test, and must also beat its second effect alone.
+   test, must also beat its second effect alone, and its second effect's
+   values must not be jointly consistent with neutral (a partner fitted at
+   a 0.5 % Stribeck fall only absorbs the model's own discretisation
+   error).
 4. The accepted models that the held-out cycles cannot tell apart from the
    best (rivals.paired_test), less any that only add effects to another of
    them, are the rivals. One rival: identified, and selected (extended
@@ -45,7 +47,7 @@ from .campaign import Campaign, EffectFit, effects_on, model_name
 from .compare import compare
 from .direct_checks import DirectChecks, check_runs
 from .fitting import Coordinates, Evaluator, Score, fit_effect, refit_jointly, split_campaign
-from .intervals import parameter_uncertainty
+from .intervals import Uncertainty, parameter_uncertainty
 from .localize import REPLAYS as LOCALIZE_REPLAYS
 from .localize import Localization, localize, pool
 from .rivals import MISMATCH_SHARE, paired_test
@@ -274,9 +276,12 @@ class Diagnosis:
                 lines.append('selected: none; no candidate explains the residual: the missing '
                              'effect is not in the catalogue (see where the model fails above)')
         elif not self.identified:
-            lines.append(f'selected: none; not identified: {len(self.rivals)} rivals explain '
-                         'the held-out cycles equally well (paired test over held-out cycles, '
-                         'within the tracking noise and the cycle-to-cycle spread):')
+            how = ('explain the held-out cycles equally well'
+                   if self.unexplained_fraction <= UNEXPLAINED_WARNING else
+                   'cannot be told apart, and none of them explains the run (below)')
+            lines.append(f'selected: none; not identified: {len(self.rivals)} rivals {how} '
+                         '(paired test over held-out cycles, within the tracking noise and the '
+                         'cycle-to-cycle spread):')
             lines += [f'  rival {n}: {c.describe()}, held-out '
                       f'{c.score.heldout_rmse_m * 1000:.2f} mm'
                       for n, c in enumerate(self.rivals, start=1)]
@@ -365,6 +370,16 @@ class Diagnosis:
         }
 
 
+def _neutral_within(uncertainty: Uncertainty, fit: EffectFit) -> bool:
+    """Whether an effect's fitted values are jointly consistent with its neutral ones."""
+    cls = effect_class(fit.name)
+    if not cls.neutral_is_identity:
+        return False
+    specs = {p.name: p for p in cls.parameters}
+    return uncertainty.contains({(fit.name, parameter, surface): specs[parameter].neutral
+                                 for parameter, surface in fit.slots()})
+
+
 def _at_bound(fit_values: list[EffectFit]) -> dict:
     """{(effect, parameter, surface): 'lower' or 'upper'} of values near a bound.
 
@@ -411,7 +426,8 @@ class _Search:
     def judge(self, score: Score, over: Score, also_over: Score | None = None) -> Candidate:
         """A fitted model as a candidate: intervals, flags, and whether it beats `over`."""
         candidate = Candidate(score, score.bic - self.baseline.bic, False)
-        candidate.intervals = parameter_uncertainty(self.evaluator, score).intervals
+        uncertainty = parameter_uncertainty(self.evaluator, score)
+        candidate.intervals = uncertainty.intervals
         candidate.at_bound = _at_bound(score.effects)
         gain = 1.0 - score.heldout_rmse_m / over.heldout_rmse_m
         if gain < MIN_HELDOUT_GAIN:
@@ -428,6 +444,9 @@ class _Search:
         elif also_over is not None and not self.worse(score, also_over):
             candidate.reason = ('the held-out cycles cannot tell it from '
                                 f'{model_name(also_over.effects)} alone')
+        elif also_over is not None and _neutral_within(uncertainty, score.effects[-1]):
+            candidate.reason = (f"{score.effects[-1].name}'s fitted values are neutral within "
+                                'their uncertainty')
         else:
             candidate.accepted = True
         return candidate

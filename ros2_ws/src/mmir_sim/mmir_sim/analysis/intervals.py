@@ -21,10 +21,10 @@ model ran at half its integrator step (first-order convergence; with
 bristle compliance it is of the size of the noise's). The interval is
 z +- CONFIDENCE_Z sigma, mapped back to values and clipped to the
 parameter's bounds; a parameter the data does not constrain gets its whole
-range. The covariance is kept for what a user may ask of it (two correlated
-values can each have a point inside its interval while the pair is far from
-it); whether an effect's values are neutral is decided on the model itself
-(diagnose).
+range. Whether a point (an effect's neutral values) is consistent with the
+fit is judged jointly, in the chi-square region of the covariance: two
+correlated values can each have a point inside its interval while the pair
+is far from it.
 
 This is a linearised bootstrap over cycles; a true bootstrap refits the
 model hundreds of times, which a diagnosis cannot afford.
@@ -35,8 +35,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.stats import chi2
 
-from .fitting import Evaluator, FreeParameters, Score
+from ..model.effects import effect_class
+from .fitting import Coordinates, Evaluator, FreeParameters, Score
 
 CONFIDENCE_Z = 1.96     # two-sided 95 % normal quantile
 DIFF_STEP = 0.01        # finite-difference step in the [0, 1] coordinates
@@ -70,6 +72,27 @@ class Uncertainty:
     covariance: np.ndarray
     constrained: np.ndarray
     intervals: dict
+
+    def contains(self, values: dict) -> bool:
+        """Whether {label: value} lies in the joint 95 % region of those values.
+
+        Judged jointly (chi-square of the covariance's block), not value by
+        value; values the data does not constrain are left out.
+        """
+        keep = [i for i, label in enumerate(self.labels)
+                if label in values and self.constrained[i]]
+        if not keep:
+            return True
+        specs = [_spec(self.labels[i]) for i in keep]
+        target = Coordinates(specs).to_z(np.array([values[self.labels[i]] for i in keep]))
+        d = target - self.z[keep]
+        block = self.covariance[np.ix_(keep, keep)]
+        return float(d @ np.linalg.pinv(block, rcond=1e-12) @ d) <= chi2.ppf(0.95, len(keep))
+
+
+def _spec(label):
+    name, parameter, _ = label
+    return next(p for p in effect_class(name).parameters if p.name == parameter)
 
 
 def parameter_uncertainty(evaluator: Evaluator, score: Score, held: dict | None = None

@@ -1,9 +1,10 @@
 """The report of a diagnosis: PNG plots and one HTML page (mmir-model report).
 
-write_report(diagnosis, out_dir) draws, for the diagnosed run, the base
+write_report(diagnosis, out_dir) draws, for each diagnosed run, the base
 model and the final model of the error ladder (the base model with every
-selected effect), each replayed over the whole run from its first gait
-cycle (see compare):
+selected effect, or the best rival's when the runs identify none), each
+replayed over the whole run from its first gait cycle (see compare); with
+several runs each run's files carry its number (displacement_1.png, ...):
 
 * displacement.png: measured and model forward displacement and velocity of
   both modules over the first seconds (as the paper's Figs. 6-8);
@@ -12,11 +13,16 @@ cycle (see compare):
   frame, over time, shaded by the final model's stroke;
 * phase.png: the residual folded over the crank angle, per module and
   direction, before and after the selected effects;
+* trends.png: each cycle's residual against time, distance along the path
+  and heading (what an effect that starts somewhere, drifts or depends on
+  the heading shows);
 * trajectory.png: the electronics module's path in the plane (as Fig. 9);
 * ladder.png and ranking.png: held-out error per ladder step and per
   candidate, with the tracking-noise floor.
 
-index.html shows them with the diagnosis' own sentences and tables; every
+index.html shows them with the diagnosis' own sentences and tables (summary,
+verdict and rivals, the next run, direct checks, ladder, candidates with
+intervals, pairs, and per run the stroke residuals and trends); every
 number on it is taken from the diagnosis or computed from its run and
 effects. Plots are drawn on matplotlib Figures directly (Agg), so no display
 or pyplot state is involved.
@@ -228,6 +234,40 @@ def _plot_phase(path: Path, before: Localization, after: Localization, labels: t
     axes[0, 0].legend(fontsize=8)
     fig.suptitle('Residual since the start of the cycle, folded over the crank angle (mean '
                  'over cycles); 0 deg = full extension, shaded: contraction stroke', fontsize=10)
+    _save(fig, path)
+
+
+def _plot_trends(path: Path, before: Localization, after: Localization | None,
+                 labels: tuple) -> None:
+    """Each cycle's residual against time, distance along the path and heading."""
+    fig = Figure(figsize=(11, 7.5), layout='constrained')
+    axes = fig.subplots(3, 3, sharey='row')
+    for column, (key, xlabel) in enumerate((('t_s', 'time at the cycle start (s)'),
+                                            ('path_m', 'distance along the path (m)'),
+                                            ('heading_rad', 'heading (deg)'))):
+        for localization, colour, label in ((before, 'tab:red', labels[0]),
+                                            (after, 'tab:green', labels[1])):
+            places = localization.table.places if localization is not None else None
+            if places is None:
+                continue
+            x = getattr(places, key)
+            if key == 'heading_rad':
+                x = np.degrees(np.angle(np.exp(1j * x)))
+            for row, direction in enumerate(('forward', 'sideways', 'yaw')):
+                scale = math.degrees(1.0) if direction == 'yaw' else 1000.0
+                axes[row, column].plot(x, scale * places.residual[:, row], 'o', ms=3,
+                                       color=colour, label=label)
+        for row, direction in enumerate(('forward', 'sideways', 'yaw')):
+            ax = axes[row, column]
+            ax.axhline(0.0, color='k', lw=0.5)
+            ax.grid(alpha=0.3)
+            if column == 0:
+                unit = 'deg' if direction == 'yaw' else 'mm'
+                ax.set_ylabel(f'{direction} residual\nper cycle ({unit})')
+        axes[2, column].set_xlabel(xlabel)
+    axes[0, 0].legend(fontsize=8)
+    fig.suptitle('What the model gets wrong in each cycle (replayed on its own), against when, '
+                 'where and which way the robot was', fontsize=10)
     _save(fig, path)
 
 
@@ -462,6 +502,15 @@ def _run_section(diagnosis, index: int, models: dict, plots: dict) -> list[str]:
                  'transverse and yaw to the left positive). Highlighted: the largest.</p>')
     parts.append(_stroke_table(before, after if explaining else None))
     parts += [plots['residual'], plots['phase']]
+    parts.append('<h3>Over the run</h3>')
+    lines = [f'Base model: {line}.' for line in before.trend_lines]
+    if explaining:
+        lines += [f'With {_model_label(diagnosis.explaining.effects)}: {line}.'
+                  for line in after.trend_lines]
+    parts.append('<ul>' + ''.join(f'<li>{html.escape(line)}</li>' for line in lines) + '</ul>'
+                 if lines else '<p>No step, trend or dependence on the heading stands out in '
+                 'the per-cycle residual.</p>')
+    parts.append(plots['trends'])
     return parts
 
 
@@ -577,6 +626,11 @@ def _run_plots(diagnosis, index: int, out: Path, suffix: str) -> tuple[dict, dic
                          'Measured minus model position of each module in the model module\'s'
                          ' frame (solid longitudinal, dashed transverse), shaded where the '
                          f'{final_label}\'s crank is in its contraction stroke; right: a zoom.'),
+        'trends': Plot(f'trends{suffix}.png', 'Residual over time, place and heading',
+                       'Each cycle\'s residual (forward, sideways, yaw), against the time of '
+                       'the cycle, the distance travelled and the heading: an effect that '
+                       'starts somewhere, drifts or depends on the heading shows here, not in '
+                       'the phase-folded residual.'),
         'phase': Plot(f'phase{suffix}.png', 'Phase-folded residual',
                       'Each gait cycle replayed on its own; the residual since its start, '
                       'averaged over cycles by crank angle, for the base model and the '
@@ -589,6 +643,8 @@ def _run_plots(diagnosis, index: int, out: Path, suffix: str) -> tuple[dict, dic
     _plot_residual(out / plots['residual'].file, models, t, shade)
     _plot_phase(out / plots['phase'].file, before, after if 'final' in models else None,
                 ('base model', final_label))
+    _plot_trends(out / plots['trends'].file, before, after if 'final' in models else None,
+                 ('base model', final_label))
     return models, {key: _figure(plot) for key, plot in plots.items()}
 
 
