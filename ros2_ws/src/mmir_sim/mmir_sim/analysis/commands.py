@@ -134,8 +134,10 @@ def _print_diagnosis(result) -> None:
     print('ranking (held-out position RMSE; intervals 95 %):')
     for c in result.ranking:
         status = 'accepted' if c.accepted else f'not accepted: {c.reason}'
+        per_run = ('  (per run: ' + ', '.join(f'{r * 1000:.2f}' for r in c.run_rmse_m())
+                   + ' mm)') if len(result.campaign.runs) > 1 else ''
         print(f'  {c.effect:20s} {c.score.heldout_rmse_m * 1000:7.2f} mm  delta BIC '
-              f'{c.delta_bic:+9.0f}  {status}')
+              f'{c.delta_bic:+9.0f}  {status}{per_run}')
         print(f'  {"":20s} {c.describe()}')
     if result.pairs:
         print('pairs:')
@@ -146,6 +148,10 @@ def _print_diagnosis(result) -> None:
     label = 'ladder' if result.identified else 'ladder of the best rival'
     print(f'{label}: ' + ' -> '.join(
         f'{model_name(s.effects)} {s.heldout_rmse_m * 1000:.2f} mm' for s in result.ladder))
+    if len(result.campaign.runs) > 1:
+        for i in range(len(result.campaign.runs)):
+            print(f'  {result.campaign.label(i)}: ' + ' -> '.join(
+                f'{s.heldout.rmse_m(i) * 1000:.2f}' for s in result.ladder) + ' mm')
     print(f'{result.model_runs} model runs in {result.seconds:.1f} s')
 
 

@@ -131,10 +131,16 @@ class Candidate:
         fit = self.effects[-1]
         return {'effect': fit.name, 'effects': self.names, 'params': fit.as_params(),
                 'heldout_rmse_position_m': self.score.heldout_rmse_m,
+                'runs_heldout_rmse_position_m': self.run_rmse_m(),
                 'fit_rmse_position_m': self.score.fit_rmse_m,
                 'delta_bic': self.delta_bic, 'accepted': self.accepted,
                 'reason': self.reason, 'model_runs': self.score.evaluations,
                 'intervals': self.interval_dict(fit), 'at_bound': self.bound_names(fit)}
+
+    def run_rmse_m(self) -> list[float]:
+        """Held-out position RMSE of each run (m)."""
+        return [self.score.heldout.rmse_m(i)
+                for i in sorted(set(self.score.heldout.cycle_run.tolist()))]
 
     def rival_dict(self) -> dict:
         """The JSON form of a rival."""
@@ -345,6 +351,8 @@ class Diagnosis:
             'ladder': [{'effects': s.names,
                         'params': {e.name: e.as_params() for e in s.effects},
                         'heldout_rmse_position_m': s.heldout_rmse_m,
+                        'runs_heldout_rmse_position_m': [s.heldout.rmse_m(i) for i in
+                                                         range(len(campaign.runs))],
                         'fit_rmse_position_m': s.fit_rmse_m} for s in self.ladder],
             'unexplained_fraction': self.unexplained_fraction,
             'localization': {
