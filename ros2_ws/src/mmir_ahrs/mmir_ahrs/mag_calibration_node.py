@@ -19,6 +19,8 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from sensor_msgs.msg import MagneticField
 
+from mmir_common.node_runner import init_rclpy
+
 from .calibration import CalibrationError, fit_hard_iron
 from .filter import AhrsConfig
 
@@ -64,10 +66,10 @@ class MagCalibrationNode(Node):
 
 def main(args=None) -> int:
     """Record, fit, print; exit 0 with the offset, 1 when no fit, 2 on a bad parameter."""
-    rclpy.init(args=args)
     node = None
     try:
         try:
+            init_rclpy(args)
             node = MagCalibrationNode()
         except ValueError as error:
             print(f'mag_calibration: error: {error}', file=sys.stderr)

@@ -1,11 +1,15 @@
 """Declaring a node's parameters from specs, and the main loop of a node's executable.
 
 Every MMIR node ends the same way: Ctrl-C or ``ros2 launch`` shutting the context down is
-a normal stop (exit 0); a bad parameter is one line on stderr and exit 2.
+a normal stop (exit 0); a bad parameter or malformed ROS arguments (``--ros-args -p foo``,
+a params file that does not parse) is one line on stderr and exit 2.
 """
 
 from __future__ import annotations
 
+import contextlib
+import os
+import re
 import sys
 from collections.abc import Callable, Iterable
 
@@ -23,6 +27,10 @@ RCLError = rclpy_implementation.RCLError
 EXIT_BAD_PARAMETER = 2
 
 
+class RosArgumentsError(ValueError):
+    """The command line's ROS arguments do not parse (one line)."""
+
+
 def declare_parameters(node: Node, specs: Iterable[ParameterSpec]) -> dict:
     """Declare every spec on node (description with unit); return {name: value}.
 
@@ -38,21 +46,56 @@ def declare_parameters(node: Node, specs: Iterable[ParameterSpec]) -> dict:
     return values
 
 
-def run_node(name: str, create: Callable[[], Node], args=None,
-             bad_parameter_errors: tuple[type[Exception], ...] = (ValueError,)) -> int:
+@contextlib.contextmanager
+def _stderr_silenced():
+    """Send file descriptor 2 to /dev/null for the block (rcl logs its own parse errors)."""
+    sys.stderr.flush()
+    saved = os.dup(2)
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(devnull, 2)
+        yield
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
+        os.close(devnull)
+
+
+def init_rclpy(args=None, **kwargs) -> None:
+    """rclpy.init; RosArgumentsError in one line when the ROS arguments do not parse.
+
+    rcl prints its own multi-line report of the failure to stderr; it is silenced and
+    condensed into the exception's message (the rule that failed and why, without rcl's
+    source locations).
+    """
+    try:
+        with _stderr_silenced():
+            rclpy.init(args=args, **kwargs)
+    except RCLError as error:
+        text = str(error).removeprefix('failed to initialize rcl: ')
+        text = re.sub(r', at \S+:\d+', '', text).splitlines()[0] if text else 'rcl error'
+        raise RosArgumentsError(f'bad ROS arguments: {text}') from None
+
+
+def run_node(
+    name: str,
+    create: Callable[[], Node],
+    args=None,
+    bad_parameter_errors: tuple[type[Exception], ...] = (ValueError,),
+) -> int:
     """Init rclpy, create the node, spin it until shutdown; return the exit status.
 
-    ``create`` raising one of bad_parameter_errors (or rclpy's ParameterException) prints
-    ``NAME: error: ...`` and returns 2. A node whose ``failed`` attribute is true at the
-    end returns 1. ``destroy_node`` is always called, so a node releases its own resources
-    (threads, sockets) there.
+    Malformed ROS arguments, or ``create`` raising one of bad_parameter_errors (or rclpy's
+    ParameterException), print ``NAME: error: ...`` and return 2. A node whose ``failed``
+    attribute is true at the end returns 1. ``destroy_node`` is always called, so a node
+    releases its own resources (threads, sockets) there.
     """
-    rclpy.init(args=args)
     node = None
     try:
         try:
+            init_rclpy(args)
             node = create()
-        except (*bad_parameter_errors, ParameterException) as error:
+        except (RosArgumentsError, *bad_parameter_errors, ParameterException) as error:
             print(f'{name}: error: {error}', file=sys.stderr)
             return EXIT_BAD_PARAMETER
         rclpy.spin(node)

@@ -1,7 +1,9 @@
-"""One ROS parameter of a node, as data: name, default, unit, meaning (no ROS import)."""
+"""One ROS parameter of a node, as data: name, default, unit, meaning, bounds (no ROS import)."""
 
 from __future__ import annotations
 
+import math
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 
 STRING_ARRAY = 'string[]'
@@ -10,12 +12,20 @@ STRING_ARRAY = 'string[]'
 
 @dataclass(frozen=True)
 class ParameterSpec:
-    """One node parameter: name, default (its type is the parameter's), unit, meaning."""
+    """One node parameter: name, default (its type is the parameter's), unit, meaning.
+
+    A number (or each number of a list) must be finite and within ``minimum`` ..
+    ``maximum`` where they are given; ``above_minimum`` makes the lower bound exclusive
+    (a rate must be > 0).
+    """
 
     name: str
     default: object
     unit: str
     description: str
+    minimum: float | None = None
+    maximum: float | None = None
+    above_minimum: bool = False
 
     @property
     def described(self) -> str:
@@ -26,3 +36,35 @@ class ParameterSpec:
     def value_when_unset(self) -> object:
         """The value the node reads when no one sets the parameter."""
         return [] if self.default == STRING_ARRAY else self.default
+
+    @property
+    def range_text(self) -> str:
+        """The allowed range as text ('> 0, <= 100'), '' when unbounded."""
+        parts = []
+        if self.minimum is not None:
+            parts.append(f'{">" if self.above_minimum else ">="} {self.minimum:g}')
+        if self.maximum is not None:
+            parts.append(f'<= {self.maximum:g}')
+        return ', '.join(parts)
+
+    def problem(self, value: object) -> str | None:
+        """What is wrong with a value of this parameter (one line), or None."""
+        items = value if isinstance(value, list | tuple) else [value]
+        numbers = [v for v in items if isinstance(v, int | float) and not isinstance(v, bool)]
+        for number in numbers:
+            if not math.isfinite(number):
+                return f'parameter {self.name}: must be finite, got {value}'
+            low, high = self.minimum, self.maximum
+            below = low is not None and (number < low or (self.above_minimum and number == low))
+            if below or (high is not None and number > high):
+                return f'parameter {self.name}: {number:g} outside {self.range_text}'
+        return None
+
+
+def first_problem(specs: Iterable[ParameterSpec], values: Mapping[str, object]) -> str | None:
+    """The first parameter of specs whose value in values breaks its spec, as a line, or None."""
+    for spec in specs:
+        problem = spec.problem(values[spec.name])
+        if problem:
+            return problem
+    return None

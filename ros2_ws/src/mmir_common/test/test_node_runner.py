@@ -15,12 +15,14 @@ from mmir_common.parameter_spec import STRING_ARRAY, ParameterSpec
 
 pytestmark = pytest.mark.ros
 
-SPECS = (ParameterSpec('rate_hz', 50.0, 'Hz', 'publish rate'),
-         ParameterSpec('names', STRING_ARRAY, '', 'names to use'))
+SPECS = (
+    ParameterSpec('rate_hz', 50.0, 'Hz', 'publish rate'),
+    ParameterSpec('names', STRING_ARRAY, '', 'names to use'),
+)
 
 # A node for run_node: MODE 'bad' fails as a bad parameter does, 'fail' marks itself failed
 # and shuts the context down, 'spin' spins until a signal. destroy_node() says it ran.
-CHILD = textwrap.dedent('''
+CHILD = textwrap.dedent("""
     import sys
     import rclpy
     from rclpy.node import Node
@@ -44,15 +46,16 @@ CHILD = textwrap.dedent('''
             super().destroy_node()
 
     sys.exit(run_node('probe', lambda: Probe(sys.argv[1]), bad_parameter_errors=(SettingsError,)))
-''')
+""")
 
 
 def test_declared_with_unit_in_the_description_and_overrides_applied(ros_env):
     context = rclpy.Context()
     rclpy.init(context=context, domain_id=ros_env.domain_id)
     try:
-        node = Node('spec_probe', context=context,
-                    parameter_overrides=[Parameter('rate_hz', value=5.0)])
+        node = Node(
+            'spec_probe', context=context, parameter_overrides=[Parameter('rate_hz', value=5.0)]
+        )
         assert declare_parameters(node, SPECS) == {'rate_hz': 5.0, 'names': []}
         assert node.describe_parameter('rate_hz').description == 'publish rate [Hz]'
         assert node.describe_parameter('names').type == ParameterType.PARAMETER_STRING_ARRAY
@@ -65,7 +68,9 @@ def test_declared_with_unit_in_the_description_and_overrides_applied(ros_env):
 def run_probe(ros_popen, tmp_path):
     script = tmp_path / 'probe.py'
     script.write_text(CHILD)
-    return lambda mode: ros_popen([sys.executable, script, mode], name=f'probe-{mode}')
+    return lambda mode, *args: ros_popen(
+        [sys.executable, script, mode, *args], name=f'probe-{mode}'
+    )
 
 
 def test_a_bad_parameter_is_one_line_and_exit_2(run_probe):
@@ -86,3 +91,19 @@ def test_ctrl_c_is_a_clean_stop(run_probe):
     probe.send_signal(signal.SIGINT)
     assert probe.wait(30.0) == 0, probe.tail()
     assert 'destroy_node ran' in probe.output and 'Traceback' not in probe.output
+
+
+@pytest.mark.parametrize(
+    'ros_args, words',
+    [
+        (['-p', 'foo'], ["parameter override rule: '-p foo'"]),
+        (['--params-file', '/nonexistent/stack.yaml'], ['params file', 'Error opening YAML file']),
+    ],
+)
+def test_malformed_ros_arguments_are_one_line_and_exit_2(run_probe, ros_args, words):
+    probe = run_probe('spin', '--ros-args', *ros_args)
+    assert probe.wait(30.0) == 2, probe.tail()
+    line = probe.output.strip()
+    assert '\n' not in line and line.startswith('probe: error: bad ROS arguments: '), line
+    for word in words:
+        assert word in line

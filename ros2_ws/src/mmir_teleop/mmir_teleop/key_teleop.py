@@ -27,6 +27,7 @@ from rclpy.qos import qos_profile_sensor_data
 from rclpy.signals import SignalHandlerOptions
 from sensor_msgs.msg import Imu
 
+from mmir_common.node_runner import RosArgumentsError, init_rclpy
 from mmir_description.params import ParameterError, load_robot
 from mmir_msgs.msg import GaitCommand, GaitState, Heading, LinkStatus
 
@@ -287,7 +288,11 @@ def main(args=None) -> int:
               'interactive terminal (not under a launch file, a pipe or a redirect)',
               file=sys.stderr)
         return EXIT_NO_TERMINAL
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    try:
+        init_rclpy(args, signal_handler_options=SignalHandlerOptions.NO)
+    except RosArgumentsError as err:
+        print(f'key_teleop: error: {err}', file=sys.stderr)
+        return EXIT_BAD_PARAMETER
     node = None
     try:
         terminal = CursesTerminal()
