@@ -16,6 +16,7 @@ WORKDIR /ws
 COPY ros2_ws/src/mmir_msgs/package.xml src/mmir_msgs/package.xml
 COPY ros2_ws/src/mmir_common/package.xml src/mmir_common/package.xml
 COPY ros2_ws/src/mmir_description/package.xml src/mmir_description/package.xml
+COPY ros2_ws/src/mmir_robot/package.xml src/mmir_robot/package.xml
 COPY ros2_ws/src/mmir_sim/package.xml src/mmir_sim/package.xml
 COPY ros2_ws/src/mmir_driver/package.xml src/mmir_driver/package.xml
 COPY ros2_ws/src/mmir_teleop/package.xml src/mmir_teleop/package.xml

@@ -9,7 +9,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .filter import AhrsFilter, wrap_angle
+from mmir_robot.geometry import wrap_angle
+
+from .filter import AhrsFilter
 
 
 @dataclass(frozen=True)

@@ -23,11 +23,11 @@ import math
 from collections import deque
 from dataclasses import dataclass
 
-import numpy as np
+from mmir_robot.earth import STANDARD_GRAVITY
+from mmir_robot.geometry import wrap_angle
 
 from . import quaternion as quat
 
-STANDARD_GRAVITY = 9.80665
 REFERENCE_ENU = 0
 REFERENCE_START = 1
 _UP = (0.0, 0.0, 1.0)
@@ -35,11 +35,6 @@ HISTORY_S = 0.5            # how late a magnetometer sample may arrive behind th
 MAG_USED, MAG_REJECTED, MAG_TOO_OLD, MAG_OFF = 'used', 'rejected', 'too old', 'off'
 MAG_PENDING = 'pending'
 _PEAK_RATE_MEMORY_S = 1.0   # decay time of the recent peak z rate (lost-sample uncertainty)
-
-
-def wrap_angle(angle_rad):
-    """Angle(s) wrapped to [-pi, pi)."""
-    return (np.asarray(angle_rad) + math.pi) % (2.0 * math.pi) - math.pi
 
 
 @dataclass(frozen=True)

@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import math
 
+from mmir_robot.geometry import yaw_from_quaternion
+
 Quaternion = tuple[float, float, float, float]
 Vector = tuple[float, float, float]
 
@@ -61,7 +63,7 @@ def rotate_inverse(q: Quaternion, v: Vector) -> Vector:
 def yaw(q: Quaternion) -> float:
     """Yaw of a body-to-world rotation (z-y-x Euler angles), rad in (-pi, pi]."""
     w, x, y, z = q
-    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+    return yaw_from_quaternion(x, y, z, w)
 
 
 def about_z(angle_rad: float) -> Quaternion:

@@ -10,7 +10,7 @@ import argparse
 import sys
 
 from mmir_bag.reader import POSE_SOURCES, read_trajectory
-from mmir_sim.model import TrajectoryError, write_trajectory_csv
+from mmir_robot.trajectory import TrajectoryError, write_trajectory_csv
 
 
 def main(args=None):

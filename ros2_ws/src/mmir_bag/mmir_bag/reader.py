@@ -26,7 +26,6 @@ the file and the problem.
 
 from __future__ import annotations
 
-import math
 import sqlite3
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -40,8 +39,14 @@ from rosbags.typesys import get_types_from_idl, get_types_from_msg
 from rosbags.typesys.store import Typestore
 
 from mmir_bag.types import make_typestore
-from mmir_sim.model import ImuSeries, Trajectory, TrajectoryError, read_trajectory_csv
-from mmir_sim.model.trajectory import NUMERIC_METADATA
+from mmir_robot.geometry import yaw_from_quaternion
+from mmir_robot.trajectory import (
+    NUMERIC_METADATA,
+    ImuSeries,
+    Trajectory,
+    TrajectoryError,
+    read_trajectory_csv,
+)
 
 GROUND_TRUTH_TOPIC = 'ground_truth/module_poses'
 TRACKING_TOPICS = ('tracking/electronics/pose', 'tracking/motor/pose')
@@ -120,11 +125,6 @@ def _topic_connection(connections: list[Connection], name: str) -> Connection | 
     return suffixed[0] if len(suffixed) == 1 else None
 
 
-def _yaw(x: float, y: float, z: float, w: float) -> float:
-    """Heading (rotation about z), rad, of a unit quaternion."""
-    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
-
-
 def _stamp_ns(header) -> int:
     return int(header.stamp.sec) * 1_000_000_000 + int(header.stamp.nanosec)
 
@@ -135,7 +135,7 @@ _EXTRACTORS = {
                                             m.crank_hz, m.theta_cmd_rad),
     'geometry_msgs/msg/PoseStamped': lambda m: (
         m.pose.position.x, m.pose.position.y,
-        _yaw(m.pose.orientation.x, m.pose.orientation.y, m.pose.orientation.z,
+        yaw_from_quaternion(m.pose.orientation.x, m.pose.orientation.y, m.pose.orientation.z,
              m.pose.orientation.w)),
     'mmir_msgs/msg/GaitCommand': lambda m: (m.crank_hz, m.theta_rad, float(m.enable)),
     'sensor_msgs/msg/Imu': lambda m: (

@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from .sensors import rotation_from_rpy
+from mmir_robot.geometry import rotation_from_rpy
 
 FLOOR_COLOURS = np.array([[200, 190, 170], [90, 80, 70]], dtype=np.uint8)
 SKY_COLOUR = np.array([150, 180, 220], dtype=np.uint8)

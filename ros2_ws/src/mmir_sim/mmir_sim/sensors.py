@@ -13,14 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-
-def rotation_from_rpy(roll: float, pitch: float, yaw: float) -> np.ndarray:
-    """Rotation matrix of URDF rpy angles (fixed axes x, y, z; rad): parent <- child."""
-    cr, sr, cp, sp = math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch)
-    cy, sy = math.cos(yaw), math.sin(yaw)
-    return np.array([[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-                     [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-                     [-sp, cp * sr, cp * cr]])
+from mmir_robot.geometry import rotation_from_rpy
 
 
 @dataclass(frozen=True)

@@ -30,6 +30,7 @@ from sensor_msgs.msg import Imu
 from mmir_common.node_runner import RosArgumentsError, init_rclpy
 from mmir_description.params import ParameterError, load_robot
 from mmir_msgs.msg import GaitCommand, GaitState, Heading, LinkStatus
+from mmir_robot.geometry import yaw_from_quaternion
 
 from .command import Action, Command, CommandLimits, HeldCommand
 from .screen import HeadingReading, LinkSummary, RobotObservations, TeleopView, screen_lines
@@ -46,11 +47,6 @@ STOP_ACK_TIMEOUT_S = 1.0
 EXIT_OK = 0
 EXIT_NO_TERMINAL = 1  # no terminal at start, or the terminal was lost while running
 EXIT_BAD_PARAMETER = 2
-
-
-def yaw_from_quaternion(x: float, y: float, z: float, w: float) -> float:
-    """Rotation about z (rad, CCW, in (-pi, pi]) of a unit quaternion."""
-    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
 
 
 class KeyTeleopNode(Node):

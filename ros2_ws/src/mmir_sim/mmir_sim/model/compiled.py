@@ -8,9 +8,10 @@ of the kernel's time (perf, 10 s benchmark run: 18 ms with, 7.5 ms without).
 
 numba recompiles a cached function when its own file changes, but not when a
 function or constant it uses from another file does: an edit to
-contact_solver.py or layout.py alone would leave the old kernel running.
-So the cache of the model's compiled files is dropped, on import, whenever
-any of them has changed since it was written.
+contact_solver.py or layout.py alone (or to mmir_robot's slider_crank.py, whose
+functions the kernel inlines) would leave the old kernel running. So the cache
+of the model's compiled files is dropped, on import, whenever any of them has
+changed since it was written.
 """
 
 import hashlib
@@ -18,10 +19,12 @@ from pathlib import Path
 
 from numba import njit
 
+from mmir_robot import slider_crank as kinematics
+
 compiled = njit(cache=True, _nrt=False)
 
 KERNEL_SOURCES = ('compiled.py', 'contact_solver.py', 'kernel.py', 'layout.py',
-                  'slider_crank.py')
+                  'slider_crank.py', kinematics.__file__)  # names in the model's folder, or paths
 STAMP = 'mmir-kernel-sources.sha256'
 
 

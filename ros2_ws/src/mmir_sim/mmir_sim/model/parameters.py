@@ -20,10 +20,9 @@ from mmir_description.params import (
     load_robot,
     load_surface,
 )
+from mmir_robot.earth import STANDARD_GRAVITY
 
 from . import layout as L
-
-STANDARD_GRAVITY = 9.80665  # m/s^2
 
 
 @dataclass

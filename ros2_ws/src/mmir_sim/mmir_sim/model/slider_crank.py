@@ -1,32 +1,13 @@
-"""Slider-crank kinematics, Eq. (1) of the paper.
+"""Slider-crank kinematics, Eq. (1) of the paper, compiled for the model's kernel.
 
-K(psi) = r cos(psi) + sqrt(l^2 - r^2 sin^2(psi)) is the distance between the
-module centres (m) for crank angle psi (rad), crank radius r (m) and coupler
-length l (m). psi = 0 is full extension, K = l + r.
+The law itself is :mod:`mmir_robot.slider_crank` (plain Python, for the nodes); numba
+compiles the same functions here, inlined into the kernel.
 """
 
-import math
-
-import numpy as np
 from numba import njit
 
+from mmir_robot import slider_crank as kinematics
 
-@njit(cache=True, inline="always")
-def extension(psi, r, l):
-    """Slider extension K(psi) (m)."""
-    s = math.sin(psi)
-    return r * math.cos(psi) + math.sqrt(l * l - r * r * s * s)
-
-
-@njit(cache=True, inline="always")
-def extension_rate(psi, r, l):
-    """dK/dpsi (m/rad)."""
-    s = math.sin(psi)
-    c = math.cos(psi)
-    return -r * s - r * r * s * c / math.sqrt(l * l - r * r * s * s)
-
-
-def extension_array(psi, r, l):
-    """K(psi) for an array of crank angles (m); the same law as extension."""
-    psi = np.asarray(psi, dtype=float)
-    return r * np.cos(psi) + np.sqrt(l * l - (r * np.sin(psi)) ** 2)
+extension = njit(cache=True, inline='always')(kinematics.extension)
+extension_rate = njit(cache=True, inline='always')(kinematics.extension_rate)
+extension_array = kinematics.extension_array
