@@ -35,6 +35,8 @@ from .model.trajectory import add_tracking_noise
 
 EXPECTED_ERRORS = (ParameterError, CommandError, EffectError, TrajectoryError, RunError,
                    ValueError, OSError)
+MAX_SAMPLES = 1_000_000  # rows simulate writes at most (about 90 MB of CSV)
+MAX_STEPS = 50_000_000  # integrator steps a run may take (about a minute on one core)
 
 
 def _add_model_options(parser: argparse.ArgumentParser) -> None:
@@ -92,8 +94,28 @@ def _finite(name: str, value: float, minimum: float = 0.0) -> float:
     return value
 
 
+def check_run_size(duration_s: float, sample_hz: float, steps_per_sample: int) -> None:
+    """ValueError unless the run's output and work stay within MAX_SAMPLES and MAX_STEPS."""
+    _finite('--duration', duration_s)
+    if not (math.isfinite(sample_hz) and sample_hz > 0.0):
+        raise ValueError(f'--sample-hz must be finite and > 0, got {sample_hz}')
+    if steps_per_sample < 1:
+        raise ValueError(f'--steps-per-sample must be >= 1, got {steps_per_sample}')
+    samples = duration_s * sample_hz + 1.0
+    if samples > MAX_SAMPLES:
+        raise ValueError(f'--duration {duration_s:g} s at --sample-hz {sample_hz:g} is '
+                         f'{samples:,.0f} samples, more than the {MAX_SAMPLES:,} simulate '
+                         'writes: shorten the run or lower --sample-hz')
+    steps = samples * steps_per_sample
+    if steps > MAX_STEPS:
+        raise ValueError(f'{samples:,.0f} samples x --steps-per-sample {steps_per_sample} is '
+                         f'{steps:,.0f} integrator steps, more than the {MAX_STEPS:,} allowed: '
+                         'lower --steps-per-sample or --sample-hz')
+
+
 def run_simulate(args: argparse.Namespace) -> int:
     """The simulate subcommand."""
+    check_run_size(args.duration, args.sample_hz, args.steps_per_sample)
     params = ModelParameters.load(args.robot, args.surface)
     if args.commands:
         schedule = CommandSchedule.from_csv(args.commands)
@@ -102,7 +124,7 @@ def run_simulate(args: argparse.Namespace) -> int:
                                             math.radians(_finite('--theta-deg', args.theta_deg,
                                                                  -math.inf)))
     effects = effects_from_args(args)
-    run = simulate(params, schedule, _finite('--duration', args.duration), effects=effects,
+    run = simulate(params, schedule, args.duration, effects=effects,
                    sample_hz=args.sample_hz, steps_per_sample=args.steps_per_sample)
     trajectory = run.to_trajectory()
     noise_m = _finite('--noise-m', args.noise_m)

@@ -57,6 +57,11 @@ def test_simulate_with_effect_noise_and_command_file(tmp_path):
     (['--robot', 'mmir_v9'], "unknown robot 'mmir_v9'"),
     (['--duration', 'nan'], 'duration must be finite'),
     (['--effect', 'mass_split', '--param', 'front_fraction=2'], 'outside'),
+    (['--duration', '1e9'], '200,000,000,001 samples, more than the 1,000,000 simulate writes'),
+    (['--sample-hz', '1e9'], '10,000,000,001 samples, more than the 1,000,000'),
+    (['--steps-per-sample', '1000000000'], 'integrator steps, more than the 50,000,000'),
+    (['--sample-hz', '0'], '--sample-hz must be finite and > 0'),
+    (['--steps-per-sample', '0'], '--steps-per-sample must be >= 1'),
 ])
 def test_simulate_errors_are_one_line(tmp_path, capsys, args, message):
     assert main(['simulate', '--out', str(tmp_path / 'x.csv'), *args]) == 2
@@ -104,3 +109,22 @@ def test_mmir_model_runs_as_a_program(tmp_path):
     done = subprocess.run([sys.executable, '-m', 'mmir_sim.cli', 'effects'],
                           capture_output=True, text=True, check=True)
     assert 'mass_split' in done.stdout and 'front_fraction' in done.stdout
+
+
+def test_a_run_too_short_for_the_model_tools_names_the_file(tmp_path, capsys):
+    path = tmp_path / 'two_rows.csv'
+    path.write_text(HEADER + '0,0.056,0,0,0,0,0,6,0\n0.005,0.0561,0,0,0,0,0,6,0\n')
+    assert main(['compare', str(path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == f'mmir-model: error: {path}: 2 samples, the model tools need at least 16'
+
+
+def test_a_huge_value_is_one_line_without_numpy_warnings(tmp_path, capsys):
+    rows = [f'{k * 0.005:g},0.056,0,0,0,0,0,6,0' for k in range(40)]
+    rows[7] = '0.035,0.056,0,0,0,0,0,1e9,0'
+    path = tmp_path / 'fast.csv'
+    path.write_text(HEADER + '\n'.join(rows) + '\n')
+    assert main(['compare', str(path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == (f'mmir-model: error: {path}: column crank_hz, sample 8: 1e+09 outside '
+                   '[0, 100]')

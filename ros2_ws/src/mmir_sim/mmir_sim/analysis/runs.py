@@ -100,6 +100,8 @@ def find_cycle_starts(trajectory: Trajectory, crank_radius_m: float,
         return np.array([])
     period_samples = 1.0 / (float(np.median(running)) * dt)
     width = max(3, round(period_samples / 10.0) | 1)
+    if width > t.size:  # shorter than a tenth of a cycle
+        return np.array([])
     smooth = savgol_filter(distance, width, 2, mode='interp')
     stroke = 2.0 * crank_radius_m
     peaks, _ = find_peaks(smooth, distance=max(1, int(0.6 * period_samples)),
@@ -132,8 +134,14 @@ def _fit_extension_peak(t, distance, t_guess, omega_guess, r, l_c) -> float:
     return float(fit.x[0])
 
 
+MIN_SAMPLES = 16  # fewer cannot hold the cycles and the noise estimate's differences
+
+
 def run_from_trajectory(trajectory: Trajectory) -> Run:
     """Attach the nominal model, inputs, cycles and noise to a trajectory."""
+    if len(trajectory) < MIN_SAMPLES:
+        raise RunError(f'{trajectory.source}: {len(trajectory)} samples, the model tools need '
+                       f'at least {MIN_SAMPLES}')
     try:
         params = nominal_parameters(trajectory)
     except ValueError as error:
