@@ -52,7 +52,7 @@ def process_cpu_s(pid: int) -> float:
 def start_emulator(*args: str) -> tuple[RosProcess, int]:
     """Start mcu_emulator on a free loopback UDP port; return it and the port."""
     log = LOG_DIR / f'bench_driver-emulator-{os.getpid()}-{time.monotonic_ns()}.log'
-    cmd = [resolve_executable('mmir_driver', 'mcu_emulator'), '--udp-port', '0', *args]
+    cmd = [resolve_executable('mmir_sim', 'mcu_emulator'), '--udp-port', '0', *args]
     emulator = RosProcess(cmd, child_env(), log, 'mcu_emulator')
     port = int(emulator.wait_for_output(r'listening on udp://127\.0\.0\.1:(\d+)', 30.0)[1])
     return emulator, port

@@ -3,13 +3,17 @@
 The emulator writes what it injected and what its own codec counted to a JSON
 report; the driver's counters come from link_status. UDP ports are chosen by
 the OS (the emulator binds port 0 and prints it; the driver binds local_port 0).
+Rates are checked on header stamps (their spacing, and counts of one topic against
+another over the same stamps), never against the wall clock.
 """
 
+import itertools
 import json
 import os
 import re
 import signal
 import socket
+import statistics
 import threading
 import time
 from pathlib import Path
@@ -41,15 +45,16 @@ TOPICS = {
 }
 RATES_HZ = {'imu/data_raw': 200.0, 'imu/mag': 100.0, 'odom': 50.0, 'joint_states': 50.0,
             'gait_state': 50.0}
+STATE_TOPICS = ('odom', 'joint_states', 'gait_state')
 SIM_NODE = Path(__file__).resolve().parents[1] / 'ros2_ws/install/mmir_sim/lib/mmir_sim/sim_node'
 
 
 @pytest.fixture(scope='module', autouse=True)
 def warm_model_cache():
-    """Compile (or load) the model's numba kernels once here, not in three processes at once.
+    """Compile (or load) the model's numba kernels once here, not in two processes at once.
 
-    After a change to the model the first import recompiles it; the emulator, the driver
-    (cmd_vel mapping) and the simulator starting together would each do it, slowly.
+    After a change to the model the first import recompiles it; the emulator and the
+    simulator starting together would each do it, slowly.
     """
     from mmir_sim.model import CommandSchedule, ModelParameters, ModelStepper, simulate
 
@@ -73,11 +78,31 @@ class Recorder:
     def last(self, name):
         return self.messages[name][-1] if self.messages[name] else None
 
-    def rate_hz(self, name, skip_s=0.5):
-        """Messages per second by their stamps, after skip_s of start-up."""
+    def stamps(self, name, skip_s=0.5):
+        """Header stamps (s) of a topic, after skip_s of start-up."""
         stamps = [stamp_s(m) for m in self.messages[name]]
-        stamps = [s for s in stamps if s >= stamps[0] + skip_s]
-        return (len(stamps) - 1) / (stamps[-1] - stamps[0])
+        return [s for s in stamps if s >= stamps[0] + skip_s]
+
+    def spacing_s(self, name):
+        """Median spacing of a topic's header stamps (s): its rate on the robot's clock."""
+        return statistics.median(b - a for a, b in itertools.pairwise(self.stamps(name)))
+
+    def count_between(self, name, first_s, last_s):
+        """Messages of a topic whose stamps lie in [first_s, last_s]."""
+        return sum(first_s <= stamp_s(m) <= last_s for m in self.messages[name])
+
+
+def assert_rates_follow_the_stamps(recorder):
+    """Each topic's stamps are 1/rate apart; per stamp interval, counts match the rates."""
+    for name, rate in RATES_HZ.items():
+        assert recorder.spacing_s(name) == pytest.approx(1.0 / rate, rel=0.02), name
+    imu = recorder.stamps('imu/data_raw')
+    first, last = imu[0], imu[-1]
+    count = recorder.count_between('imu/data_raw', first, last)
+    for name, rate in RATES_HZ.items():
+        expected = count * rate / RATES_HZ['imu/data_raw']
+        assert recorder.count_between(name, first, last) == pytest.approx(expected, rel=0.1), \
+            name
 
 
 class Emulator:
@@ -85,7 +110,7 @@ class Emulator:
 
     def __init__(self, ros_run, tmp_path, *args):
         self.report_path = tmp_path / f'emulator-{time.monotonic_ns()}.json'
-        self.proc = ros_run('mmir_driver', 'mcu_emulator', '--report', str(self.report_path),
+        self.proc = ros_run('mmir_sim', 'mcu_emulator', '--report', str(self.report_path),
                             *args)
 
     def wait_udp_port(self) -> int:
@@ -141,9 +166,11 @@ def test_driver_publishes_the_sim_topics_and_a_command_moves_the_robot(ros_run, 
             messages.clear()
     spin_until(ros_node, lambda: False, 4.0)
 
-    for name, rate in RATES_HZ.items():
-        assert recorder.rate_hz(name) == pytest.approx(rate, rel=0.05), name
-    assert 2 <= len(recorder.messages['camera/image_raw']) <= 6  # 1 Hz
+    assert_rates_follow_the_stamps(recorder)
+    images = [stamp_s(m) for m in recorder.messages['camera/image_raw']]
+    assert len(images) >= 2  # 1 Hz, by the stamps
+    assert statistics.median(b - a for a, b in itertools.pairwise(images)) == pytest.approx(1.0,
+                                                                                        rel=0.02)
     image = recorder.last('camera/image_raw')
     assert (image.width, image.height, image.encoding) == (640, 480, 'rgb8')
     # camera_info follows its image (as image_transport's CameraPublisher does): the last
@@ -167,8 +194,8 @@ def test_driver_publishes_the_sim_topics_and_a_command_moves_the_robot(ros_run, 
             assert list(getattr(recorder.last('imu/data_raw'), field)) == pytest.approx(
                 list(getattr(sim_recorder.last('imu/data_raw'), field)), rel=1e-9)
         for name in RATES_HZ:
-            assert recorder.rate_hz(name) == pytest.approx(sim_recorder.rate_hz(name),
-                                                           rel=0.05), name
+            assert recorder.spacing_s(name) == pytest.approx(sim_recorder.spacing_s(name),
+                                                             rel=0.02), name
         theirs = sim_recorder.last('camera/image_raw')
         assert (image.width, image.height, image.encoding) == (
             theirs.width, theirs.height, theirs.encoding)
@@ -340,7 +367,7 @@ def test_serial_transport_through_a_pty_with_stamped_cmd_vel(ros_run, ros_node, 
     driver = start_driver(ros_run, transport='serial', serial_port=device, cmd_vel_stamped=True)
     recorder = Recorder(ros_node, {'imu/data_raw': Imu, 'link_status': LinkStatus})
     assert spin_until(ros_node, lambda: len(recorder.messages['imu/data_raw']) > 400, 10.0)
-    assert recorder.rate_hz('imu/data_raw') == pytest.approx(200.0, rel=0.05)
+    assert recorder.spacing_s('imu/data_raw') == pytest.approx(1.0 / 200.0, rel=0.02)
     status = recorder.last('link_status')
     assert status.connected and status.transport == f'serial://{device}'
     assert status.packets_lost == 0 and status.rejected_crc == 0
@@ -351,3 +378,21 @@ def test_serial_transport_through_a_pty_with_stamped_cmd_vel(ros_run, ros_node, 
     firmware = emulator.report()['firmware']
     assert firmware['running'] and 0.5 < firmware['crank_hz'] < 6.0
     assert driver.stop() == 0
+
+
+def test_after_an_mcu_reboot_every_topic_comes_back_at_once(ros_run, ros_node, tmp_path):
+    """The rebooted MCU's clock restarts from 0: odom, joint_states, gait_state and imu/mag
+    must not wait until it passes the time the previous session had reached."""
+    emulator = Emulator(ros_run, tmp_path, '--udp-port', '0', '--camera', 'off',
+                        '--reboot-at-s', '4')
+    driver = start_driver(ros_run, robot_port=emulator.wait_udp_port())
+    recorder = Recorder(ros_node, {name: TOPICS[name] for name in RATES_HZ})
+    assert spin_until(ros_node, lambda: driver.output.count('link up: session') >= 2, 15.0), \
+        driver.tail()
+    for messages in recorder.messages.values():
+        messages.clear()
+    assert spin_until(ros_node, lambda: len(recorder.messages['imu/data_raw']) >= 300, 10.0)
+    imu = len(recorder.messages['imu/data_raw'])
+    for name, rate in RATES_HZ.items():  # the 4 s the old session lasted are not waited for
+        assert len(recorder.messages[name]) >= 0.8 * imu * rate / 200.0, name
+    assert emulator.report()['firmware']['reboots'] == 1

@@ -3,12 +3,13 @@
 <package format="3">
   <name>mmir_driver</name>
   <version>0.1.0</version>
-  <description>Hardware driver of the MMIR inchworm robot: the Cortex-M4 link over Wi-Fi/UDP or serial.</description>
+  <description>Hardware driver of the MMIR inchworm robot: the Cortex-M4 link over Wi-Fi/UDP or serial, and its protocol. Needs no simulator.</description>
   <maintainer email="maintainers@mmir-robot.org">MMIR maintainers</maintainer>
   <license>Apache-2.0</license>
 
   <exec_depend>rclpy</exec_depend>
   <exec_depend>mmir_common</exec_depend>
+  <exec_depend>mmir_robot</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>nav_msgs</exec_depend>
@@ -19,7 +20,6 @@
   <exec_depend>python3-serial</exec_depend>
   <exec_depend>python3-pil</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
-  <exec_depend>mmir_sim</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

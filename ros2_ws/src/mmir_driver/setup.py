@@ -1,19 +1,6 @@
-import glob
-import os
-
 from setuptools import find_packages, setup
 
 PACKAGE = 'mmir_driver'
-
-
-def share_files(folder):
-    """Install every file under folder/ (any depth) to share/PACKAGE/folder/, keeping the tree."""
-    entries = {}
-    for path in sorted(glob.glob(os.path.join(folder, '**', '*'), recursive=True)):
-        if os.path.isfile(path):
-            entries.setdefault(os.path.dirname(path), []).append(path)
-    return [(os.path.join('share', PACKAGE, d), files) for d, files in entries.items()]
-
 
 setup(
     name=PACKAGE,
@@ -22,8 +9,6 @@ setup(
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + PACKAGE]),
         ('share/' + PACKAGE, ['package.xml']),
-        *share_files('config'),
-        *share_files('launch'),
     ],
     install_requires=['setuptools'],
     zip_safe=True,
@@ -35,7 +20,6 @@ setup(
     entry_points={
         'console_scripts': [
             'driver_node = mmir_driver.driver_node:main',
-            'mcu_emulator = mmir_driver.emulator:main',
         ],
     },
 )

@@ -3,12 +3,13 @@
 <package format="3">
   <name>mmir_sim</name>
   <version>0.1.0</version>
-  <description>Simulator of the MMIR inchworm robot: the dynamic model (mmir-model) and the ROS 2 simulator node.</description>
+  <description>Simulator of the MMIR inchworm robot: the dynamic model (mmir-model), the ROS 2 simulator node and the MCU emulator (the robot's firmware on the model, speaking mmir_driver's protocol).</description>
   <maintainer email="maintainers@mmir-robot.org">MMIR maintainers</maintainer>
   <license>Apache-2.0</license>
 
   <exec_depend>rclpy</exec_depend>
   <exec_depend>mmir_robot</exec_depend>
+  <exec_depend>mmir_driver</exec_depend>
   <exec_depend>mmir_common</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
   <exec_depend>std_msgs</exec_depend>
@@ -27,6 +28,7 @@
   <exec_depend>python3-numba</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>python3-pil</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

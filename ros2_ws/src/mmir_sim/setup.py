@@ -40,6 +40,7 @@ setup(
             'paper_effects = mmir_sim.paper_effects:main',
             'make_synthetic_run = mmir_sim.analysis.synthetic:main',
             'sim_node = mmir_sim.sim_node:main',
+            'mcu_emulator = mmir_sim.emulator.mcu_emulator:main',
         ],
     },
 )

@@ -13,7 +13,6 @@
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>mmir_msgs</exec_depend>
   <exec_depend>mmir_description</exec_depend>
-  <exec_depend>mmir_sim</exec_depend>
   <exec_depend>nav_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>

@@ -1,19 +1,25 @@
 """The MMIR hardware driver node: the robot's MCU over UDP or serial, as the standard topics.
 
-Subscribes gait_command (mmir_msgs/GaitCommand) and cmd_vel (geometry_msgs/Twist,
-or TwistStamped with cmd_vel_stamped), mapped exactly as the simulator maps them
-(``mmir_sim.commanding``); publishes the standard backend topics through
-``mmir_sim.robot_topics.RobotTopics`` (imu/data_raw, imu/mag, odom, joint_states,
-gait_state, camera/image_raw, camera/camera_info, /tf), plus link_status
-(mmir_msgs/LinkStatus) and /diagnostics. The link itself is
-:class:`mmir_driver.link.DriverLink`, run by a thread that waits on the transport.
-Parameters: :mod:`mmir_driver.driver_settings` and README.md.
+Built on the backend contract (:mod:`mmir_robot`), as the simulator node is: the command
+topics (``CommandInput``: gait_command, and cmd_vel mapped by ``CommandMapper`` from the
+robot's command curve table in mmir_description), the topic set (``RobotTopics``:
+imu/data_raw, imu/mag, odom, joint_states, gait_state, camera/image_raw,
+camera/camera_info, /tf), odometry and rate division (:class:`TelemetryPublisher`); plus
+link_status (mmir_msgs/LinkStatus) and /diagnostics. Parameters:
+:mod:`mmir_driver.driver_settings` and README.md.
+
+Threads: the link itself (:class:`mmir_driver.link.DriverLink`: handshake, heartbeats,
+command repeats) runs in a thread that only moves bytes and hands what arrives to a
+second thread, which publishes. Publishing a burst of telemetry after a stall can then
+never hold back a heartbeat, and the executor (commands, status timers) shares neither.
+Frames waiting longer than MAX_EVENT_AGE_S for the publisher are dropped and counted.
 """
 
 from __future__ import annotations
 
 import io
 import math
+import queue
 import select
 import statistics
 import sys
@@ -22,11 +28,15 @@ import time
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from geometry_msgs.msg import Twist, TwistStamped
 from rclpy.node import Node
 
 from mmir_common.node_runner import declare_parameters, run_node
-from mmir_msgs.msg import GaitCommand, LinkStatus
+from mmir_msgs.msg import LinkStatus
+from mmir_robot.command_input import CommandInput
+from mmir_robot.commanding import CommandMapper
+from mmir_robot.curves import CurvesError, load_command_curves
+from mmir_robot.odometry import CrankOdometry
+from mmir_robot.topics import ImuNoise, RobotFrames, RobotTopics
 
 from .driver_settings import PARAMETERS, SettingsError, validate
 from .keys import (
@@ -40,11 +50,11 @@ from .keys import (
 )
 from .link import DriverLink, LinkChange, LinkEvent, StillEvent, TelemetryEvent
 from .protocol import ImageEncoding, Reason
-from .timebase import McuClock, RateDivider
+from .telemetry import TelemetryPublisher
 from .transport import SerialTransport, UdpTransport
 
-TWO_PI = 2.0 * math.pi
 MAX_WAIT_S = 0.05  # the link thread wakes at least this often
+MAX_EVENT_AGE_S = 1.0  # telemetry and stills older than this are not published
 
 
 class DriverNode(Node):
@@ -52,62 +62,58 @@ class DriverNode(Node):
 
     def __init__(self):
         super().__init__('driver_node')
-        from mmir_description.params import load_robot
-        from mmir_sim.commanding import CommandMapper
-        from mmir_sim.model import ModelParameters
-        from mmir_sim.robot_topics import CrankOdometry, ImuNoise, RobotFrames, RobotTopics
-        from mmir_sim.sensors import rotation_from_rpy
-
-        v = validate(declare_parameters(self, PARAMETERS))
+        settings = validate(declare_parameters(self, PARAMETERS))
+        v = settings.values
         self.values = v
-        robot = load_robot(v['robot'])
-        model = ModelParameters.load(v['robot'], v['surface'])
-        self.crank_radius_m = model.crank_radius_m
-        self.coupler_length_m = model.coupler_length_m
+        robot = settings.loaded.robot
+        try:
+            curves = load_command_curves(v['robot'], v['surface'], v['command_curves'])
+        except CurvesError as error:
+            raise SettingsError(f'parameter command_curves: {error}') from None
+        crank = robot.slider_crank
+        self.mapper = CommandMapper(curves, crank.max_crank_hz, robot.max_theta_rad,
+                                    self._report_command)
         self.camera_fov_rad = math.radians(robot.camera.horizontal_fov_deg)
-        self.mapper = CommandMapper(model, (), self._report_command)
-        self.frames = RobotFrames(
+        frames = RobotFrames(
             v['odom_frame_id'], v['base_frame_id'], v['imu_frame_id'], v['camera_frame_id']
         )
         rate = float(v['telemetry_rate_hz'])
         gyro_variance = v['gyro_noise_density'] ** 2 * rate
         noise = ImuNoise(v['accel_noise_density'] ** 2 * rate, gyro_variance, v['mag_noise'] ** 2)
-        self.topics = RobotTopics(self, self.frames, noise, publish_tf=v['publish_tf'])
-        self.odometry = CrankOdometry(
-            self.mapper.speed_map.frequencies_hz,
-            self.mapper.speed_map.speeds_m_s,
-            v['odom_distance_stddev_fraction'],
-            gyro_variance,
-        )
-        self._imu_to_body = rotation_from_rpy(*robot.imu.rpy_rad)
+        self.topics = RobotTopics(self, frames, noise, publish_tf=v['publish_tf'])
+        odometry = CrankOdometry(curves.speed.frequencies_hz, curves.speed.speeds_m_s,
+                                 v['odom_distance_stddev_fraction'], gyro_variance)
+        self.telemetry = TelemetryPublisher(
+            self.topics, odometry, crank_radius_m=crank.crank_radius_m,
+            coupler_length_m=crank.coupler_length_m, imu_rpy_rad=robot.imu.rpy_rad,
+            telemetry_rate_hz=rate, mag_rate_hz=v['mag_rate_hz'],
+            state_rate_hz=v['state_rate_hz'], theta_cmd=self._held_theta)
         self.status_pub = self.create_publisher(LinkStatus, 'link_status', 10)
         self.diagnostics_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
 
         self.transport = self._open_transport(v)
         psk = self._load_key(v, self._is_loopback(v))
-        self.link = DriverLink(psk, v['link_config'], command_timeout_s=v['command_timeout_s'])
-        self.clock_sync = McuClock()
-        self._mag_divider = RateDivider(v['mag_rate_hz'])
-        self._state_divider = RateDivider(v['state_rate_hz'])
-        self._last_mcu_s: float | None = None  # MCU time of the last telemetry, s
-        self._sample_period_s = 1.0 / rate
-        self._state_crank: tuple[float, float] | None = None  # (mcu time s, crank angle)
-        self._crank_rate = 0.0
-        self._lock = threading.Lock()
+        self.link = DriverLink(psk, settings.link_config,
+                               command_timeout_s=v['command_timeout_s'])
+        self._lock = threading.Lock()  # the link and the transport's sending side
+        self._events: queue.SimpleQueue = queue.SimpleQueue()  # (event, arrival ns), None
+        self.stale_dropped = 0  # telemetry frames and stills too old to publish
         self._running = True
 
-        self.create_subscription(GaitCommand, 'gait_command', self._on_gait_command, 10)
-        twist_type = TwistStamped if v['cmd_vel_stamped'] else Twist
-        self.create_subscription(twist_type, 'cmd_vel', self._on_cmd_vel, 10)
+        CommandInput(self, self.mapper, v['cmd_vel_stamped'], self._command, self._held_theta)
         self.create_timer(1.0 / v['status_rate_hz'], self._publish_status)
         self.create_timer(1.0, self._publish_diagnostics)
-        self._thread = threading.Thread(target=self._run_link, name='mcu_link', daemon=True)
-        self._thread.start()
+        self._link_thread = threading.Thread(target=self._run_link, name='mcu_link',
+                                             daemon=True)
+        self._publish_thread = threading.Thread(target=self._run_publisher, name='mcu_topics',
+                                                daemon=True)
+        self._publish_thread.start()
+        self._link_thread.start()
         local = getattr(self.transport, 'local_address', None)
         self.get_logger().info(
             f'ready: {self.transport.description}'
             + (f' from local port {local[1]}' if local else '')
-            + f', robot {robot.name} on {model.surface}, telemetry {rate:g} Hz'
+            + f', robot {robot.name} on {settings.loaded.surface.name}, telemetry {rate:g} Hz'
         )
 
     # ------------------------------------------------------------------ set-up
@@ -157,16 +163,14 @@ class DriverNode(Node):
         command = self.link.active_command
         return command.theta_rad if command is not None else 0.0
 
-    def _command(self, command: tuple[float, float] | None, enable: bool):
-        if command is None:
-            return
-        crank_hz, theta_rad = command
+    def _command(self, crank_hz: float, theta_rad: float, enable: bool, topic: str):
         with self._lock:
             now = time.monotonic()
             try:
                 frames = self.link.send_command(crank_hz, theta_rad, enable, now)
             except ValueError as err:  # beyond the protocol's limits (a robot file beyond 6 Hz)
-                self.get_logger().warning(f'command not sent: {err}', throttle_duration_sec=2.0)
+                self.get_logger().warning(f'{topic}: command not sent: {err}',
+                                          throttle_duration_sec=2.0)
                 return
             dropped = not frames
             for frame in frames:
@@ -178,18 +182,10 @@ class DriverNode(Node):
                 throttle_duration_sec=2.0,
             )
 
-    def _on_gait_command(self, msg: GaitCommand):
-        command = self.mapper.gait(msg.crank_hz, msg.theta_rad, msg.enable, self._held_theta())
-        self._command(command, bool(msg.enable))
-
-    def _on_cmd_vel(self, msg):
-        twist = msg.twist if isinstance(msg, TwistStamped) else msg
-        command = self.mapper.velocity(twist.linear.x, twist.angular.z)
-        self._command(command, command is not None and command[0] > 0.0)
-
     # ------------------------------------------------------------------ the link thread
 
     def _run_link(self):
+        """Wait on the transport until a frame arrives or the link has something to send."""
         transport = self.transport
         while self._running:
             with self._lock:
@@ -208,31 +204,47 @@ class DriverNode(Node):
                 events.extend(link_events)
                 for frame in frames:
                     transport.send(frame)
-            for event in events:
-                self._handle(event)
+            if events:
+                arrival_ns = self._now_ns()
+                for event in events:
+                    self._events.put((event, arrival_ns))
 
-    def _handle(self, event):
-        try:
-            if isinstance(event, TelemetryEvent):
-                self._publish_telemetry(event)
-            elif isinstance(event, StillEvent):
-                self._publish_still(event)
-            elif isinstance(event, LinkEvent):
-                self._log_link_event(event)
-        except Exception as err:  # noqa: BLE001 - one bad frame must never stop the link
-            if not self.context.ok():  # shutting down: the publishers are gone
-                self._running = False
+    # ------------------------------------------------------------------ the publishing thread
+
+    def _run_publisher(self):
+        """Publish what the link thread received, in order, until None arrives."""
+        while True:
+            item = self._events.get()
+            if item is None:
                 return
-            self.get_logger().error(f'dropped a {type(event).__name__}: {err}')
+            event, arrival_ns = item
+            try:
+                self._handle(event, arrival_ns)
+            except Exception as err:  # noqa: BLE001 - one bad frame must never stop the node
+                if not self.context.ok():  # shutting down: the publishers are gone
+                    return
+                self.get_logger().error(f'dropped a {type(event).__name__}: {err}')
+
+    def _handle(self, event, arrival_ns: int):
+        if isinstance(event, LinkEvent):
+            self._log_link_event(event)
+            return
+        if time.monotonic() - event.received_s > MAX_EVENT_AGE_S:
+            self.stale_dropped += 1
+            return
+        if isinstance(event, TelemetryEvent):
+            self.telemetry.publish(event.header, event.telemetry, arrival_ns)
+        elif isinstance(event, StillEvent):
+            self._publish_still(event, arrival_ns)
 
     def _log_link_event(self, event: LinkEvent):
         log = self.get_logger()
         change = event.change
         if change is LinkChange.UP:
-            if event.detail.startswith('session'):
-                self.clock_sync.reset()
-            self._last_mcu_s = None  # a gap in the samples
-            self._state_crank = None
+            if event.new_session:
+                self.telemetry.new_session()
+            else:
+                self.telemetry.gap()
             log.info(f'link up: {event.detail}')
         elif change is LinkChange.LOST:
             log.warning(
@@ -241,6 +253,11 @@ class DriverNode(Node):
             )
         elif change is LinkChange.REFUSED:
             log.error(f'robot refused: {event.detail}')
+        elif change is LinkChange.WAITING:
+            check = ('robot_host and robot_port' if self.values['transport'] == 'udp'
+                     else 'serial_port and serial_baud')
+            log.warning(f'waiting for the MCU at {self.transport.description}: {event.detail}; '
+                        f'is the robot on, and are {check} right?')
         else:
             log.warning(event.detail)
         self._publish_status()
@@ -248,50 +265,9 @@ class DriverNode(Node):
     def _now_ns(self) -> int:
         return self.get_clock().now().nanoseconds
 
-    def _publish_telemetry(self, event: TelemetryEvent):
-        telemetry = event.telemetry
-        stamp = self.clock_sync.stamp_ns(event.header.timestamp_us, self._now_ns())
-        mcu_s = self.clock_sync.unwrap_us(event.header.timestamp_us) * 1e-6
-        topics = self.topics
-        gyro = telemetry.gyro_radps
-        topics.publish_imu(stamp, telemetry.accel_mps2, gyro)
-        gap = self._last_mcu_s is None or mcu_s <= self._last_mcu_s
-        if gap:  # first sample, or after a link loss / new session: crank counting restarts
-            self.odometry.skip_gap()
-        dt_s = self._sample_period_s if gap else mcu_s - self._last_mcu_s
-        yaw_rate = float((self._imu_to_body @ np.asarray(gyro))[2])
-        self.odometry.update(dt_s, telemetry.crank_angle_rad, yaw_rate)
-        self._last_mcu_s = mcu_s
-        if self._mag_divider.due(mcu_s):
-            topics.publish_mag(stamp, telemetry.mag_t)
-        if self._state_divider.due(mcu_s):
-            self._publish_state(stamp, mcu_s, telemetry)
-
-    def _publish_state(self, stamp: int, mcu_s: float, telemetry):
-        from mmir_sim.model.slider_crank import extension
-        from mmir_sim.robot_topics import wrap_angle
-
-        crank = telemetry.crank_angle_rad
-        if self._state_crank is not None and mcu_s > self._state_crank[0]:
-            previous_s, previous = self._state_crank
-            self._crank_rate = wrap_angle(crank - previous) / (mcu_s - previous_s)
-        self._state_crank = (mcu_s, crank)
-        slider = float(extension(crank, self.crank_radius_m, self.coupler_length_m))
-        servo = telemetry.servo_angle_rad
-        self.topics.publish_odometry(stamp, self.odometry.estimate())
-        self.topics.publish_joints(stamp, slider, servo, crank, self._crank_rate)
-        self.topics.publish_gait_state(
-            stamp,
-            crank_angle_rad=crank,
-            crank_hz=self._crank_rate / TWO_PI,
-            slider_extension_m=slider,
-            servo_angle_rad=servo,
-            theta_cmd_rad=self._held_theta(),
-        )
-
-    def _publish_still(self, event: StillEvent):
+    def _publish_still(self, event: StillEvent, arrival_ns: int):
         still = event.still
-        stamp = self.clock_sync.stamp_ns(still.timestamp_us, self._now_ns())
+        stamp = self.telemetry.clock.stamp_ns(still.timestamp_us, arrival_ns)
         if still.encoding is ImageEncoding.GRAY8:
             gray = np.frombuffer(still.data, np.uint8).reshape(still.height_px, still.width_px)
             rgb = np.repeat(gray[:, :, None], 3, axis=2)
@@ -356,6 +332,7 @@ class DriverNode(Node):
             'rtt median (ms)': f'{statistics.median(rtts) * 1e3:.2f}' if rtts else 'nan',
             'last packet age (s)': f'{status.last_packet_age_s:.3f}',
             'commands dropped while down': dropped,
+            'frames too old to publish': self.stale_dropped,
             'mcu faults': int(faults),
         }
         diag.values = [KeyValue(key=k, value=str(value)) for k, value in fields.items()]
@@ -365,9 +342,11 @@ class DriverNode(Node):
         self.diagnostics_pub.publish(array)
 
     def destroy_node(self):
-        """Stop the link thread and close the transport, then destroy the node."""
+        """Stop both threads and close the transport, then destroy the node."""
         self._running = False
-        self._thread.join(timeout=1.0)
+        self._link_thread.join(timeout=1.0)
+        self._events.put(None)
+        self._publish_thread.join(timeout=1.0)
         self.transport.close()
         super().destroy_node()
 

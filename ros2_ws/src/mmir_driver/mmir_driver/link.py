@@ -13,7 +13,8 @@ Safety: the latest command is repeated only while the link is up and fresh
 commands keep arriving (``command_timeout_s``); on link loss, on a command
 timeout and when the MCU reports its failsafe stop, the command is replaced
 by a stop that holds the servo angle, and only a new command moves the robot
-again.
+again. Only an authenticated HELLO_ACK ends or refuses a handshake: a forged
+or damaged one is counted and changes nothing (docs/protocol.md §6).
 """
 
 from __future__ import annotations
@@ -24,6 +25,8 @@ import os
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass
+
+from mmir_robot.commanding import CommandTimeout
 
 from .protocol import (
     CONFIG_REPEAT_S,
@@ -52,6 +55,7 @@ from .protocol import (
 
 DEFAULT_CONFIG = Config(telemetry_hz=200, failsafe_timeout_ms=250, camera_period_ms=0)
 MAX_PENDING_RTT = 256  # sent frames remembered for the round-trip time
+WAITING_REPORT_S = 5.0  # while no MCU answers, say so this often
 
 
 @dataclass(frozen=True)
@@ -79,14 +83,16 @@ class LinkChange(enum.Enum):
     REFUSED = 'refused'  # the firmware shares no protocol version with the driver
     FAILSAFE = 'failsafe'  # the MCU stopped the crank on its own failsafe
     COMMAND_TIMEOUT = 'command_timeout'  # no new command for command_timeout_s
+    WAITING = 'waiting'  # still no MCU frame (every WAITING_REPORT_S while down)
 
 
 @dataclass(frozen=True)
 class LinkEvent:
-    """A change of the link, with a line for the log."""
+    """A change of the link, with a line for the log; new_session: a handshake completed."""
 
     change: LinkChange
     detail: str
+    new_session: bool = False
 
 
 Event = TelemetryEvent | StillEvent | LinkEvent
@@ -112,12 +118,10 @@ class DriverLink:
         problem = config.problem()
         if problem:
             raise ValueError(f'link configuration: {problem}')
-        if not (math.isfinite(command_timeout_s) and command_timeout_s >= 0.0):
-            raise ValueError(f'command_timeout_s must be >= 0, got {command_timeout_s}')
+        self._timeout = CommandTimeout(command_timeout_s)
         kwargs = {'clock_us': clock_us} if clock_us else {}
         self.codec = Codec(psk, Role.PC, rng=rng, **kwargs)
         self.config = config
-        self.command_timeout_s = command_timeout_s
         self.stills = StillAssembler()
         self.connected = False
         self.refusal: str | None = None  # why the firmware was refused, while it is
@@ -131,7 +135,9 @@ class DriverLink:
         self._next_config_s = math.inf
         self._next_command_s = math.inf
         self._command: GaitCommand | None = None  # repeated while the link is up
-        self._command_received_s = -math.inf
+        self._down_since_s: float | None = None  # no MCU frame since (None: up or not polled)
+        self._next_waiting_s = math.inf
+        self.hellos_sent = 0
         self._theta_rad = 0.0  # last commanded servo angle, held by stops
         self._sent: deque[tuple[int, float]] = deque(maxlen=MAX_PENDING_RTT)
 
@@ -171,7 +177,7 @@ class DriverLink:
             return []
         self._theta_rad = command.theta_rad
         self._command = command
-        self._command_received_s = now_s
+        self._timeout.restart(now_s)
         return [self._send_command(now_s)]
 
     def receive(self, frame: bytes, now_s: float) -> list[Event]:
@@ -182,10 +188,12 @@ class DriverLink:
         message = result.message
         events: list[Event] = []
         self._last_rx_s = now_s
+        self._down_since_s = None
         if isinstance(message, HelloAck):
             self.refusal = None
             self._session_opened(now_s)
-            events.append(LinkEvent(LinkChange.UP, f'session v{message.version} opened'))
+            events.append(LinkEvent(LinkChange.UP, f'session v{message.version} opened',
+                                    new_session=True))
             self.connected = True
             return events
         if not self.connected:
@@ -210,17 +218,20 @@ class DriverLink:
             self.connected = False
             self._stop_commanding(now_s)
             events.append(LinkEvent(LinkChange.LOST, f'no valid MCU frame for {age * 1e3:.0f} ms'))
-        if self._command_expired(now_s):
+        if not self.connected:
+            events.extend(self._waiting(now_s))
+        if self._timeout.expired(now_s) and self._command is not None and self._command.enable:
             self._stop_commanding(now_s)
             events.append(
                 LinkEvent(
                     LinkChange.COMMAND_TIMEOUT,
-                    f'no command for {self.command_timeout_s:g} s: crank stopped',
+                    f'no command for {self._timeout.timeout_s:g} s: crank stopped',
                 )
             )
         handshaking = not self.session_open or (not self.connected and age > REHANDSHAKE_AFTER_S)
         if handshaking and now_s >= self._next_hello_s:
             frames.append(self.codec.hello())
+            self.hellos_sent += 1
             retry = REFUSED_HELLO_RETRY_S if self.refusal else HELLO_RETRY_S
             self._next_hello_s = now_s + retry
         if not self.session_open:
@@ -241,21 +252,25 @@ class DriverLink:
         if self._last_rx_s is not None and self.connected:
             deadlines.append(self._last_rx_s + LINK_TIMEOUT_S)
         if not self.session_open or not self.connected:
-            deadlines.append(self._next_hello_s)
-        if self._command is not None and self._command.enable and self.command_timeout_s:
-            deadlines.append(self._command_received_s + self.command_timeout_s)
+            deadlines += [self._next_hello_s, self._next_waiting_s]
+        if self._command is not None and self._command.enable:
+            deadlines.append(self._timeout.deadline_s())
         return min(deadlines)
 
     # ------------------------------------------------------------------ helpers
 
-    def _command_expired(self, now_s: float) -> bool:
-        command = self._command
-        return bool(
-            command is not None
-            and command.enable
-            and self.command_timeout_s
-            and now_s - self._command_received_s > self.command_timeout_s
-        )
+    def _waiting(self, now_s: float) -> list[Event]:
+        """A WAITING event every WAITING_REPORT_S while no MCU frame arrives."""
+        if self._down_since_s is None:
+            self._down_since_s = now_s if self._last_rx_s is None else self._last_rx_s
+            self._next_waiting_s = self._down_since_s + WAITING_REPORT_S
+        if now_s < self._next_waiting_s:
+            return []
+        self._next_waiting_s = now_s + WAITING_REPORT_S
+        waited = now_s - self._down_since_s
+        why = f'; {self.refusal}' if self.refusal else ''
+        return [LinkEvent(LinkChange.WAITING, f'no answer from the MCU for {waited:.0f} s '
+                          f'({self.hellos_sent} HELLO sent so far{why})')]
 
     def _session_opened(self, now_s: float):
         self._command = None  # a new session never inherits motion
@@ -267,7 +282,8 @@ class DriverLink:
 
     def _rejected(self, frame: bytes, result: Rejected, now_s: float) -> list[Event]:
         is_ack = len(frame) > 2 and frame[2] == MsgType.HELLO_ACK
-        if is_ack and result.reason is Reason.VERSION and not self.session_open:
+        refused = is_ack and result.authenticated and result.reason is Reason.VERSION
+        if refused and not self.session_open:
             self.refusal = result.detail
             self._next_hello_s = now_s + REFUSED_HELLO_RETRY_S
             return [LinkEvent(LinkChange.REFUSED, result.detail)]

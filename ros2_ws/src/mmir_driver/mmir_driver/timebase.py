@@ -1,8 +1,6 @@
-"""MCU time to local time: unwrapping the 32-bit µs clock, stamping, and rate division."""
+"""MCU time to local time: unwrapping the 32-bit µs clock and stamping."""
 
 from __future__ import annotations
-
-import math
 
 WRAP_US = 1 << 32
 SYNC_WINDOW_S = 2.0
@@ -49,20 +47,3 @@ class McuClock:
             self._window_min_ns = None
             self._window_end_ns = arrival_ns + int(SYNC_WINDOW_S * 1e9)
         return mcu_ns + self._offset_ns
-
-
-class RateDivider:
-    """Says which samples fall due for a slower topic (the sim node's rule)."""
-
-    def __init__(self, rate_hz: float):
-        self.period_s = 1.0 / rate_hz if rate_hz > 0.0 else math.inf
-        self._next = -math.inf
-
-    def due(self, t_s: float) -> bool:
-        """True at the first sample at or after each period boundary."""
-        if t_s + 1e-9 < self._next:
-            return False
-        if self._next == -math.inf:  # the first sample starts the period grid
-            self._next = t_s
-        self._next = max(self._next + self.period_s, t_s)
-        return True

@@ -1,67 +1,17 @@
-"""Fault channel rules, key files, MCU clock mapping and driver parameter validation."""
+"""Key files, MCU clock mapping, driver parameter validation, telemetry to topics (no ROS)."""
 
 import itertools
-import random
+import math
 
 import pytest
 
 from mmir_driver.driver_settings import PARAMETERS, SettingsError, validate
-from mmir_driver.faults import REORDER_HOLD_S, FaultChannel, FaultSettings
 from mmir_driver.keys import PskError, key_id, load_psk
-from mmir_driver.protocol import MsgType
-from mmir_driver.timebase import WRAP_US, McuClock, RateDivider
-
-
-def frame(seq, msg_type=MsgType.TELEMETRY):
-    return bytes([0xA5, 1, msg_type, 0]) + seq.to_bytes(4, 'little') + bytes(20)
-
-
-def test_reordered_frame_follows_the_next_intact_one():
-    channel = FaultChannel(FaultSettings(reorder_pct=100.0), random.Random(0))
-    channel.push(frame(1), 0.0)
-    channel.push(frame(2), 0.001)
-    assert [f for f, _ in channel.due(0.001)] == [frame(2), frame(1)]
-    assert channel.counts.reordered == 1
-
-
-def test_held_frame_goes_out_in_order_after_the_hold_time():
-    channel = FaultChannel(FaultSettings(reorder_pct=100.0), random.Random(0))
-    channel.push(frame(1), 0.0)
-    assert channel.due(REORDER_HOLD_S / 2) == []
-    assert [f for f, _ in channel.due(REORDER_HOLD_S * 1.5)] == [frame(1)]
-    assert channel.counts.reordered == 0
-
-
-def test_handshake_frames_pass_untouched_and_blackout_drops_the_rest():
-    settings = FaultSettings(loss_pct=100.0, blackout_at_s=1.0, blackout_s=1.0)
-    channel = FaultChannel(settings, random.Random(0))
-    channel.push(frame(0, MsgType.HELLO_ACK), 0.0)
-    channel.push(frame(1), 0.0)
-    channel.push(frame(2), 1.5)
-    assert [f for f, _ in channel.due(2.0)] == [frame(0, MsgType.HELLO_ACK)]
-    assert (channel.counts.dropped, channel.counts.blackout_dropped) == (1, 1)
-
-
-def test_corruption_changes_one_byte_after_the_header():
-    channel = FaultChannel(FaultSettings(corrupt_pct=100.0), random.Random(5))
-    original = frame(7)
-    channel.push(original, 0.0)
-    (damaged, _), = channel.due(0.0)
-    diff = [i for i, (a, b) in enumerate(zip(original, damaged, strict=True)) if a != b]
-    assert len(diff) == 1 and 14 <= diff[0] < len(original) - 2
-
-
-def test_delay_keeps_order():
-    channel = FaultChannel(FaultSettings(delay_ms=10.0), random.Random(0))
-    channel.push(frame(1), 0.0)
-    channel.push(frame(2), 0.005)
-    assert channel.due(0.009) == []
-    assert [f for f, _ in channel.due(0.015)] == [frame(1), frame(2)]
-
-
-def test_bad_fault_settings_are_refused():
-    with pytest.raises(ValueError, match='loss_pct'):
-        FaultChannel(FaultSettings(loss_pct=120.0), random.Random(0))
+from mmir_driver.protocol import Header, Telemetry
+from mmir_driver.telemetry import TelemetryPublisher
+from mmir_driver.timebase import WRAP_US, McuClock
+from mmir_robot.curves import load_command_curves
+from mmir_robot.odometry import CrankOdometry
 
 
 def test_key_file(tmp_path):
@@ -91,33 +41,94 @@ def test_mcu_clock_unwraps_and_removes_network_jitter():
     assert stamps[0] == base_ns  # the least delayed frame defines the offset
 
 
-def test_rate_divider_halves_the_sample_rate():
-    divider = RateDivider(64.0)
-    assert sum(divider.due(k / 128.0) for k in range(256)) == 128
-
-
 def defaults():
     return {spec.name: spec.default for spec in PARAMETERS}
 
 
 def test_driver_parameters_defaults_valid_and_config_derived():
-    values = validate(defaults())
-    assert values['link_config'].camera_period_ms == 1000
-    assert values['link_config'].telemetry_hz == 200
+    settings = validate(defaults())
+    assert settings.link_config.camera_period_ms == 1000
+    assert settings.link_config.telemetry_hz == 200
+    assert settings.loaded.robot.name == 'mmir_v2' and settings.loaded.surface.name == 'carpet'
 
 
 @pytest.mark.parametrize('name, value, message', [
     ('transport', 'can', 'transport'),
-    ('robot_port', 0, 'robot_port'),
-    ('telemetry_rate_hz', 400, 'telemetry_rate_hz'),
+    ('robot_port', 0, 'robot_port: 0 outside >= 1, <= 65535'),
+    ('telemetry_rate_hz', 400, 'telemetry_rate_hz: 400 outside >= 1, <= 200'),
     ('failsafe_timeout_ms', 500, 'failsafe_timeout_ms'),
-    ('camera_rate_hz', 50.0, 'camera_rate_hz'),
-    ('mag_rate_hz', 300.0, 'mag_rate_hz'),
-    ('command_timeout_s', float('nan'), 'command_timeout_s'),
+    ('camera_rate_hz', 50.0, 'camera_rate_hz: 50 outside >= 0, <= 10'),
+    ('camera_rate_hz', 0.001, 'camera_rate_hz: 0.001 Hz outside'),
+    ('mag_rate_hz', 300.0, 'mag_rate_hz: 300 Hz exceeds telemetry_rate_hz'),
+    ('status_rate_hz', 1e9, r'status_rate_hz: 1e\+09 outside > 0, <= 50'),
+    ('command_timeout_s', float('nan'), 'command_timeout_s: must be finite'),
     ('imu_frame_id', ' ', 'imu_frame_id'),
+    ('robot', 'nope', "parameter robot: .*unknown robot 'nope'"),
+    ('surface', 'nope', "parameter surface: .*unknown surface 'nope'"),
+    ('robot_host', '127.0.0.300', "robot_host: '127.0.0.300' is not an IPv4 address"),
+    ('robot_host', '10.0.0', "robot_host: '10.0.0' is not an IPv4 address"),
 ])
 def test_bad_driver_parameters_name_themselves(name, value, message):
     values = defaults()
     values[name] = value
-    with pytest.raises(SettingsError, match=message):
+    with pytest.raises(SettingsError, match=message) as error:
         validate(values)
+    assert '\n' not in str(error.value)
+
+
+def test_a_host_name_is_accepted_when_it_resolves():
+    values = defaults()
+    values['robot_host'] = 'localhost'
+    assert validate(values).values['robot_host'] == 'localhost'
+
+
+class FakeTopics:
+    """Counts what TelemetryPublisher publishes, by topic, with the stamps."""
+
+    def __init__(self):
+        self.published = {}
+
+    def __getattr__(self, name):
+        topic = name.removeprefix('publish_')
+        return lambda stamp, *args, **kwargs: self.published.setdefault(topic, []).append(stamp)
+
+
+def telemetry_frame(mcu_s, crank_rad=0.0):
+    header = Header(1, 0x90, 0, 1, round(mcu_s * 1e6) % WRAP_US, 0)
+    telemetry = Telemetry((0.0, 0.0, 9.8), (0.0, 0.0, 0.0), (0.0, 2e-5, -4e-5), crank_rad, 0.0,
+                          7.4, 0, 0)
+    return header, telemetry
+
+
+@pytest.fixture
+def publisher():
+    curves = load_command_curves('mmir_v2', 'carpet')
+    odometry = CrankOdometry(curves.speed.frequencies_hz, curves.speed.speeds_m_s)
+    return TelemetryPublisher(FakeTopics(), odometry, crank_radius_m=0.012,
+                              coupler_length_m=0.044, imu_rpy_rad=(0.0, 0.0, 0.0),
+                              telemetry_rate_hz=200.0, mag_rate_hz=100.0, state_rate_hz=50.0)
+
+
+def feed(publisher, start_s, seconds, arrival0_ns):
+    for k in range(round(seconds * 200)):
+        t = start_s + k * 0.005
+        header, telemetry = telemetry_frame(t, (2 * math.pi * 2.0 * t) % (2 * math.pi))
+        publisher.publish(header, telemetry, arrival0_ns + round(k * 5e6))
+
+
+def test_rates_divide_the_telemetry(publisher):
+    feed(publisher, 1.0, 2.0, 10**18)
+    counts = {topic: len(stamps) for topic, stamps in publisher.topics.published.items()}
+    assert counts == {'imu': 400, 'mag': 200, 'odometry': 100, 'joints': 100, 'gait_state': 100}
+
+
+def test_a_new_session_after_a_reboot_publishes_every_topic_at_once(publisher):
+    """The MCU's clock restarts from 0: mag and state topics must not wait for the old time."""
+    feed(publisher, 0.0, 30.0, 10**18)  # a session 30 s long
+    published = publisher.topics.published
+    before = {topic: len(stamps) for topic, stamps in published.items()}
+    publisher.new_session()
+    feed(publisher, 0.0, 1.0, 10**18 + 31 * 10**9)  # the rebooted MCU counts from 0
+    after = {topic: len(stamps) - before[topic] for topic, stamps in published.items()}
+    assert after == {'imu': 200, 'mag': 100, 'odometry': 50, 'joints': 50, 'gait_state': 50}
+    assert published['odometry'][-1] > 10**18 + 31 * 10**9

@@ -19,8 +19,9 @@ def test_wrap_angle_on_floats_and_arrays():
 def test_yaw_round_trip_and_rotation():
     for yaw in (-3.0, -0.5, 0.0, 1.0, 3.1):
         assert yaw_from_quaternion(*yaw_quaternion(yaw)) == pytest.approx(yaw)
-    assert rotation_from_rpy(0.0, 0.0, math.pi / 2) @ np.array([1.0, 0.0, 0.0]) == \
-        pytest.approx([0.0, 1.0, 0.0])
+    assert rotation_from_rpy(0.0, 0.0, math.pi / 2) @ np.array([1.0, 0.0, 0.0]) == pytest.approx(
+        [0.0, 1.0, 0.0]
+    )
 
 
 def test_slider_crank_extension_and_its_derivative():

@@ -12,8 +12,11 @@ from mmir_robot.trajectory import (
     write_trajectory_csv,
 )
 
-HEADER = ('# format: mmir-trajectory-v1\n# robot: mmir_v2\n# surface: carpet\n'
-          + ','.join(COLUMNS) + '\n')
+HEADER = (
+    '# format: mmir-trajectory-v1\n# robot: mmir_v2\n# surface: carpet\n'
+    + ','.join(COLUMNS)
+    + '\n'
+)
 ROWS = ['0,0.056,0,0,0,0,0,6,0', '0.005,0.0561,0,0,0,0,0,6,0', '0.01,0.0562,0,0,0,0,0,6,0']
 
 
@@ -27,13 +30,15 @@ def test_a_utf8_byte_order_mark_is_not_part_of_the_first_column(tmp_path):
 def test_a_file_without_metadata_but_with_a_bom_names_the_real_problem(tmp_path):
     path = tmp_path / 'bom.csv'
     path.write_bytes(('\ufeff' + ','.join(COLUMNS) + '\n' + '\n'.join(ROWS) + '\n').encode())
-    with pytest.raises(TrajectoryError, match="format is None") as error:
+    with pytest.raises(TrajectoryError, match='format is None') as error:
         read_trajectory_csv(path)
     assert 'missing column' not in str(error.value)
 
 
-@pytest.mark.parametrize('column, value', [('x1', '1e308'), ('crank_hz', '1e9'),
-                                           ('theta_cmd', '-7'), ('phi2', '-1e300')])
+@pytest.mark.parametrize(
+    'column, value',
+    [('x1', '1e308'), ('crank_hz', '1e9'), ('theta_cmd', '-7'), ('phi2', '-1e300')],
+)
 def test_values_beyond_the_limits_are_refused_by_column_and_sample(tmp_path, column, value):
     cells = ROWS[1].split(',')
     cells[COLUMNS.index(column)] = value
@@ -43,15 +48,26 @@ def test_values_beyond_the_limits_are_refused_by_column_and_sample(tmp_path, col
         read_trajectory_csv(path)
     text = str(error.value)
     low, high = LIMITS[column]
-    assert text == (f'{path}: column {column}, sample 2: {float(value):g} outside '
-                    f'[{low:g}, {high:g}]')
+    assert text == (
+        f'{path}: column {column}, sample 2: {float(value):g} outside [{low:g}, {high:g}]'
+    )
 
 
 def test_written_and_read_back(tmp_path):
     t = np.arange(4) * 0.005
     zeros = np.zeros(4)
-    run = Trajectory(t, zeros + 0.056, zeros, zeros, zeros, zeros, zeros, zeros + 6.0, zeros,
-                     metadata={'robot': 'mmir_v2', 'surface': 'carpet'})
+    run = Trajectory(
+        t,
+        zeros + 0.056,
+        zeros,
+        zeros,
+        zeros,
+        zeros,
+        zeros,
+        zeros + 6.0,
+        zeros,
+        metadata={'robot': 'mmir_v2', 'surface': 'carpet'},
+    )
     write_trajectory_csv(run, tmp_path / 'run.csv')
     back = read_trajectory_csv(tmp_path / 'run.csv')
     assert np.array_equal(back.t, t) and back.metadata['surface'] == 'carpet'

@@ -4,7 +4,8 @@ r"""mmir-model: the dynamic model from the command line.
         --theta-deg 0 --duration 10 --out run.csv
 
 writes the model's trajectory as mmir-trajectory-v1; compare, diagnose, fit
-and report set the model against a measured run. Every error is one line on
+and report set the model against a measured run; curves writes (or checks) a
+robot's command curve table for mmir_description. Every error is one line on
 stderr and exit status 2.
 """
 
@@ -16,7 +17,8 @@ import sys
 
 import numpy as np
 
-from mmir_description.params import ParameterError
+from mmir_description.params import ParameterError, surface_names
+from mmir_robot.curves import CommandCurves, CurvesError, curves_text, read_curves_file
 
 from .analysis import commands as analysis
 from .analysis.runs import RunError
@@ -27,16 +29,20 @@ from .model import (
     ModelParameters,
     TrajectoryError,
     average_forward_velocity,
+    command_curves,
     simulate,
     write_trajectory_csv,
 )
 from .model.effects import create_effect, effect_names, load_effect_file, parse_assignments
+from .model.gait_map import HOW
 from .model.trajectory import add_tracking_noise
 
 EXPECTED_ERRORS = (ParameterError, CommandError, EffectError, TrajectoryError, RunError,
-                   ValueError, OSError)
+                   CurvesError, ValueError, OSError)
 MAX_SAMPLES = 1_000_000  # rows simulate writes at most (about 90 MB of CSV)
 MAX_STEPS = 50_000_000  # integrator steps a run may take (about a minute on one core)
+CURVES_RTOL = 1e-3  # --check: a table value may differ from the model's by this fraction...
+CURVES_ATOL = 1e-6  # ... plus this (m/s, rad/s): rounding and floating-point noise, not a change
 
 
 def _add_model_options(parser: argparse.ArgumentParser) -> None:
@@ -76,6 +82,18 @@ def build_parser() -> argparse.ArgumentParser:
     _add_model_options(sim)
 
     commands.add_parser('effects', help='list the effects and their parameters')
+
+    curves = commands.add_parser(
+        'curves', help="a robot's command curves (speed; yaw rate) on each surface, as the "
+        "table mmir_description ships (config/command_curves/ROBOT.yaml)")
+    curves.add_argument('--robot', default='mmir_v2', help='robot name in mmir_description')
+    curves.add_argument('--surface', action='append', default=[], metavar='NAME',
+                        help='only this surface (repeatable; default: every surface)')
+    target = curves.add_mutually_exclusive_group(required=True)
+    target.add_argument('--out', metavar='FILE', help='write the table')
+    target.add_argument('--check', metavar='FILE',
+                        help="exit 1 if FILE's numbers differ from the model's by more than "
+                             f'{CURVES_RTOL:g} relative + {CURVES_ATOL:g}')
     analysis.add_parsers(commands, _add_model_options)
     return parser
 
@@ -160,6 +178,47 @@ def run_effects() -> int:
     return 0
 
 
+def _curves_difference(table: CommandCurves, model: CommandCurves) -> str | None:
+    """The first value of table that differs from the model's beyond the tolerance, or None."""
+    pairs = (('speed.crank_hz', table.speed.frequencies_hz, model.speed.frequencies_hz),
+             ('speed.speed_m_s', table.speed.speeds_m_s, model.speed.speeds_m_s),
+             ('turn.crank_hz', table.turn.frequencies_hz, model.turn.frequencies_hz),
+             ('turn.theta_rad', table.turn.thetas_rad, model.turn.thetas_rad),
+             ('turn.yaw_rate_left_rad_s', table.turn.left, model.turn.left),
+             ('turn.yaw_rate_right_rad_s', table.turn.right, model.turn.right))
+    for name, ours, theirs in pairs:
+        if ours.shape != theirs.shape:
+            return f'{name} has shape {ours.shape}, the model gives {theirs.shape}'
+        bad = np.flatnonzero(np.abs(ours - theirs) > CURVES_ATOL + CURVES_RTOL * np.abs(theirs))
+        if bad.size:
+            k = int(bad[0])
+            return (f'{name}[{k}] is {ours.ravel()[k]:.6g}, the model gives '
+                    f'{theirs.ravel()[k]:.6g}')
+    return None
+
+
+def run_curves(args: argparse.Namespace) -> int:
+    """The curves subcommand."""
+    surfaces = args.surface or surface_names()
+    computed = [command_curves(ModelParameters.load(args.robot, s)) for s in surfaces]
+    if args.out:
+        with open(args.out, 'w', encoding='utf-8') as stream:
+            stream.write(curves_text(computed, HOW))
+        print(f'{args.out}: command curves of {args.robot} on {", ".join(surfaces)}')
+        return 0
+    table = read_curves_file(args.check)
+    for model in computed:
+        ours = table.surfaces.get(model.surface)
+        problem = ('missing' if ours is None else _curves_difference(ours, model))
+        if problem:
+            print(f'mmir-model: {args.check}: surfaces.{model.surface}: {problem}; regenerate '
+                  f'with mmir-model curves --robot {args.robot} --out {args.check}',
+                  file=sys.stderr)
+            return 1
+    print(f'{args.check}: matches the model on {", ".join(surfaces)}')
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of mmir-model."""
     args = build_parser().parse_args(argv)
@@ -168,6 +227,8 @@ def main(argv: list[str] | None = None) -> int:
             return run_simulate(args)
         if args.command == 'effects':
             return run_effects()
+        if args.command == 'curves':
+            return run_curves(args)
         return analysis.dispatch(args, effects_from_args)
     except EXPECTED_ERRORS as error:
         print(f'mmir-model: error: {error}', file=sys.stderr)

@@ -1,10 +1,10 @@
 """The MMIR simulator node: the dynamic model in real time, publishing what the sensors would.
 
-Subscribes gait_command (mmir_msgs/GaitCommand) and cmd_vel (geometry_msgs/Twist, or
-TwistStamped with cmd_vel_stamped); publishes the standard backend topics through
-:class:`mmir_sim.robot_topics.RobotTopics` (the hardware driver publishes the same),
-plus ground_truth/module_poses and, with use_sim_time, /clock. Parameters:
-:mod:`mmir_sim.sim_settings` and README.md.
+Built on the backend contract (:mod:`mmir_robot`), as the hardware driver is: the command
+topics (``CommandInput``, mapped by ``CommandMapper`` from the model's own command curves for
+the robot, surface and effects, computed at start-up), the command timeout, the topic set
+(``RobotTopics``), odometry and rate division; plus ground_truth/module_poses and, with
+use_sim_time, /clock. Parameters: :mod:`mmir_sim.sim_settings` and README.md.
 
 Timing: the model runs in a thread of its own (the executor only serves commands and
 diagnostics: a 200 Hz rclpy timer costs far more CPU and jitter than a sleep), and
@@ -25,38 +25,24 @@ import time
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from geometry_msgs.msg import Twist, TwistStamped
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock as ClockMsg
 
 from mmir_common.node_runner import RCLError, declare_parameters, run_node
-from mmir_msgs.msg import GaitCommand, GaitState, ModulePoses
+from mmir_msgs.msg import GaitState, ModulePoses
+from mmir_robot.command_input import CommandInput
+from mmir_robot.commanding import CommandMapper, CommandTimeout
+from mmir_robot.geometry import rotation_from_rpy
+from mmir_robot.odometry import CrankOdometry
+from mmir_robot.rates import RateSchedule
+from mmir_robot.slider_crank import extension
+from mmir_robot.topics import ImuNoise, RobotFrames, RobotTopics, time_from_ns
 
 from .camera_stub import FloorCamera
-from .commanding import CommandMapper
-from .model import ModelStepper, layout
-from .model.slider_crank import extension
-from .robot_topics import CrankOdometry, ImuNoise, RobotFrames, RobotTopics, time_from_ns
-from .sensors import ImuNoiseSpec, InertialSensor, Magnetometer, rotation_from_rpy
+from .model import ModelStepper, command_curves, layout
+from .sensors import ImuNoiseSpec, InertialSensor, Magnetometer
 from .sim_settings import PARAMETERS, SettingsError, validate
-
-
-class RateDivider:
-    """Says which samples fall due for a slower topic (rate_hz <= the sample rate)."""
-
-    def __init__(self, rate_hz: float):
-        self.period_s = 1.0 / rate_hz if rate_hz > 0.0 else math.inf
-        self._next = 0.0
-
-    def due(self, t_s: float) -> bool:
-        """True at the first sample at or after each period boundary."""
-        if t_s + 1e-9 < self._next:
-            return False
-        self._next += self.period_s
-        if self._next <= t_s:  # fell behind: restart the grid from this sample
-            self._next = t_s + self.period_s
-        return True
 
 
 def contact_state(modes: np.ndarray, module: int) -> int:
@@ -86,7 +72,10 @@ class SimNode(Node):
         self.frames = RobotFrames(v['odom_frame_id'], v['base_frame_id'], v['imu_frame_id'],
                                   v['camera_frame_id'])
 
-        self.mapper = CommandMapper(settings.model, settings.effects, self._report_command)
+        model = settings.model
+        self.curves = command_curves(model, settings.effects)
+        self.mapper = CommandMapper(self.curves, model.max_crank_hz, model.max_theta_rad,
+                                    self._report_command)
         yaw0 = v['initial_yaw_rad']
         ext0 = float(extension(0.0, settings.model.crank_radius_m,
                                settings.model.coupler_length_m))
@@ -106,8 +95,8 @@ class SimNode(Node):
         self._imu_to_body = rotation_from_rpy(*mount)
         noise = ImuNoise(self.accel.variance, self.gyro.variance, self.mag.variance)
         self.topics = RobotTopics(self, self.frames, noise, publish_tf=v['publish_tf'])
-        self.odometry = CrankOdometry(self.mapper.speed_map.frequencies_hz,
-                                      self.mapper.speed_map.speeds_m_s,
+        self.odometry = CrankOdometry(self.curves.speed.frequencies_hz,
+                                      self.curves.speed.speeds_m_s,
                                       v['odom_distance_stddev_fraction'], self.gyro.variance,
                                       (v['initial_x_m'], v['initial_y_m'], yaw0))
         self.camera = FloorCamera(robot.camera.width_px, robot.camera.height_px,
@@ -117,17 +106,16 @@ class SimNode(Node):
         self.ground_truth = self.create_publisher(ModulePoses, 'ground_truth/module_poses', 50)
         self.clock_pub = self.create_publisher(ClockMsg, '/clock', 10) if self.use_sim_time \
             else None
-        self._dividers = {name: RateDivider(v[f'{name}_rate_hz'])
-                          for name in ('mag', 'state', 'ground_truth', 'camera')}
+        self._schedule = RateSchedule({name: v[f'{name}_rate_hz']
+                                       for name in ('mag', 'state', 'ground_truth', 'camera')})
 
         self.crank_hz = 0.0
         self.theta_cmd = 0.0
-        self._last_command = None  # monotonic time of the last valid command
-        self._timed_out = True
+        self._timeout = CommandTimeout(v['command_timeout_s'])
         self._skipped_s = 0.0
-        self.create_subscription(GaitCommand, 'gait_command', self._on_gait_command, 10)
-        twist_type = TwistStamped if v['cmd_vel_stamped'] else Twist
-        self.create_subscription(twist_type, 'cmd_vel', self._on_cmd_vel, 10)
+        self._command_source = 'none'
+        CommandInput(self, self.mapper, v['cmd_vel_stamped'], self._accept,
+                     lambda: self.theta_cmd)
 
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._mono0 = time.monotonic()
@@ -135,7 +123,6 @@ class SimNode(Node):
         self._wall_origin = None
         self._sim_origin = 0.0
         self.diagnostics = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
-        self._command_source = 'none'
         self._skipped_reported = 0.0
         self.create_timer(1.0, self._publish_diagnostics, clock=steady)
         self.failed = False
@@ -152,22 +139,10 @@ class SimNode(Node):
     def _report_command(self, key: str, text: str) -> None:
         self.get_logger().warning(text)
 
-    def _accept(self, command: tuple[float, float] | None) -> None:
-        if command is None:
-            return
-        self.crank_hz, self.theta_cmd = command
-        self._last_command = time.monotonic()
-        if self._timed_out:
-            self._timed_out = False
-
-    def _on_gait_command(self, msg: GaitCommand) -> None:
-        self._command_source = 'gait_command'
-        self._accept(self.mapper.gait(msg.crank_hz, msg.theta_rad, msg.enable, self.theta_cmd))
-
-    def _on_cmd_vel(self, msg) -> None:
-        self._command_source = 'cmd_vel'
-        twist = msg.twist if isinstance(msg, TwistStamped) else msg
-        self._accept(self.mapper.velocity(twist.linear.x, twist.angular.z))
+    def _accept(self, crank_hz: float, theta_rad: float, enable: bool, topic: str) -> None:
+        self.crank_hz, self.theta_cmd = crank_hz, theta_rad
+        self._command_source = topic
+        self._timeout.restart(time.monotonic())
 
     def _publish_diagnostics(self) -> None:
         """/diagnostics, 1 Hz (wall): WARN while stalls were skipped in the last second."""
@@ -181,7 +156,7 @@ class SimNode(Node):
                   'real_time_factor': f'{self.rtf:g}',
                   'skipped_total_s': f'{self._skipped_s:.3f}',
                   'last_command_topic': self._command_source,
-                  'command_timed_out': str(self._timed_out).lower(),
+                  'command_timed_out': str(self._timeout.timed_out).lower(),
                   'crank_hz': f'{self.crank_hz:.3f}', 'theta_cmd_rad': f'{self.theta_cmd:.4f}'}
         status.values = [KeyValue(key=k, value=v) for k, v in values.items()]
         msg = DiagnosticArray(status=[status])
@@ -190,15 +165,12 @@ class SimNode(Node):
         self.diagnostics.publish(msg)
 
     def _check_timeout(self, now: float) -> None:
-        if self._timed_out or self._last_command is None:
+        if not self._timeout.expired(now):
             return
-        if now - self._last_command > self.settings.values['command_timeout_s']:
-            self._timed_out = True
-            if self.crank_hz > 0.0:
-                self.get_logger().warning(
-                    f"no command for {self.settings.values['command_timeout_s']:g} s: crank "
-                    'stopped, servo holding')
-            self.crank_hz = 0.0
+        if self.crank_hz > 0.0:
+            self.get_logger().warning(
+                f'no command for {self._timeout.timeout_s:g} s: crank stopped, servo holding')
+        self.crank_hz = 0.0
 
     # ------------------------------------------------------------------ time stepping
 
@@ -265,9 +237,10 @@ class SimNode(Node):
         self.topics.publish_imu(stamp, self.accel.measure(sample.specific_force), gyro)
         self.odometry.update(self.dt, sample.crank_angle, float((self._imu_to_body @ gyro)[2]))
         poses = sample.poses
-        if self._dividers['mag'].due(t):
+        due = self._schedule.due(t)
+        if 'mag' in due:
             self.topics.publish_mag(stamp, self.mag.measure(poses[2]))
-        if self._dividers['state'].due(t):
+        if 'state' in due:
             self.topics.publish_odometry(stamp, self.odometry.estimate())
             self.topics.publish_joints(stamp, sample.slider_extension_m, sample.theta,
                                        sample.crank_angle, sample.crank_rate)
@@ -279,7 +252,7 @@ class SimNode(Node):
                 contacts=(contact_state(sample.modes, 0), contact_state(sample.modes, 1)),
                 friction_force_n=(sample.friction_n[layout.CONTACT_1L],
                                   sample.friction_n[layout.CONTACT_2L]))
-        if self._dividers['ground_truth'].due(t):
+        if 'ground_truth' in due:
             msg = ModulePoses()
             msg.header.stamp = time_from_ns(stamp)
             msg.header.frame_id = self.frames.odom
@@ -287,7 +260,7 @@ class SimNode(Node):
             msg.crank_hz = float(self.crank_hz)
             msg.theta_cmd_rad = float(self.theta_cmd)
             self.ground_truth.publish(msg)
-        if self._dividers['camera'].due(t):
+        if 'camera' in due:
             self.topics.publish_camera(stamp, self.camera.render(poses[0], poses[1], poses[2]),
                                        self.camera_fov)
 

@@ -13,7 +13,7 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, Image, Imu, JointState, MagneticField
 
 from mmir_msgs.msg import GaitCommand, GaitState, ModulePoses
-from mmir_sim.model import CommandSchedule, ModelParameters, SpeedFrequencyMap, simulate
+from mmir_sim.model import CommandSchedule, ModelParameters, simulate, speed_curve
 from mmir_testing import spin_until
 
 pytestmark = pytest.mark.ros
@@ -203,7 +203,7 @@ def test_cmd_vel_twist_steers_and_clamps(ros_run, ros_node):
 
     drive(ros_node, lambda: pub.publish(twist(0.06, 0.2)), 3.0)
     params = ModelParameters.load('mmir_v2', 'carpet')
-    expected_hz = SpeedFrequencyMap(params).frequency_for(0.06)
+    expected_hz = speed_curve(params).frequency_for(0.06)
     state = rec.messages['gait_state'][-1]
     assert state.crank_hz == pytest.approx(expected_hz, rel=1e-3)
     assert 0.0 < state.theta_cmd_rad < params.max_theta_rad
@@ -237,7 +237,7 @@ def test_cmd_vel_twist_stamped_with_sim_time(ros_run, ros_node):
     msg = TwistStamped()
     msg.twist.linear.x = 0.05
     drive(ros_node, lambda: pub.publish(msg), 1.5)
-    expected_hz = SpeedFrequencyMap(ModelParameters.load('mmir_v2', 'carpet')).frequency_for(0.05)
+    expected_hz = speed_curve(ModelParameters.load('mmir_v2', 'carpet')).frequency_for(0.05)
     assert rec.messages['gait_state'][-1].crank_hz == pytest.approx(expected_hz, rel=1e-3)
     # Stamps are simulated time, from 0, the same as /clock. The two topics arrive
     # separately: wait for /clock to reach the last IMU stamp before comparing.

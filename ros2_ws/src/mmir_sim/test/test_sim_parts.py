@@ -1,22 +1,16 @@
-"""The simulator node's plain-Python parts: odometry, sensors, camera, commands, settings."""
+"""The simulator node's plain-Python parts: sensors, camera, contact codes, curves, settings."""
 
 import math
 
 import numpy as np
 import pytest
 
+from mmir_robot.commanding import CommandMapper
+from mmir_robot.topics import ImuNoise, imu_message
 from mmir_sim.camera_stub import FloorCamera
-from mmir_sim.commanding import CommandMapper
-from mmir_sim.model import CommandSchedule, ModelParameters, SpeedFrequencyMap, simulate
-from mmir_sim.robot_topics import (
-    CrankOdometry,
-    ImuNoise,
-    RobotFrames,
-    imu_message,
-    odometry_message,
-)
+from mmir_sim.model import CommandSchedule, ModelParameters, command_curves, simulate
 from mmir_sim.sensors import ImuNoiseSpec, InertialSensor, Magnetometer
-from mmir_sim.sim_node import RateDivider, contact_state
+from mmir_sim.sim_node import contact_state
 from mmir_sim.sim_settings import PARAMETERS, SettingsError, validate
 
 
@@ -27,44 +21,13 @@ def params():
 
 @pytest.fixture(scope='module')
 def mapper(params):
-    reports = []
-    mapper = CommandMapper(params, report=lambda key, text: reports.append(key))
-    mapper.reports = reports
-    return mapper
+    return CommandMapper(command_curves(params), params.max_crank_hz, params.max_theta_rad)
 
 
 def defaults(**changes):
     values = {p.name: p.value_when_unset for p in PARAMETERS}
     values.update(changes)
     return values
-
-
-def test_crank_odometry_straight_run_matches_the_curve(params):
-    curve = SpeedFrequencyMap(params)
-    odom = CrankOdometry(curve.frequencies_hz, curve.speeds_m_s, initial_pose=(1.0, 2.0, 0.5))
-    dt, crank_hz = 0.005, 4.0
-    for k in range(2001):  # 10 s, crank angle wrapped as telemetry would send it
-        odom.update(dt, (2 * math.pi * crank_hz * k * dt) % (2 * math.pi), 0.0)
-    est = odom.estimate()
-    distance = curve.speed_for(crank_hz) * 10.0
-    assert math.hypot(est.x_m - 1.0, est.y_m - 2.0) == pytest.approx(distance, rel=1e-6)
-    assert math.atan2(est.y_m - 2.0, est.x_m - 1.0) == pytest.approx(0.5)
-    assert est.speed_m_s == pytest.approx(curve.speed_for(crank_hz), rel=1e-6)
-    assert est.pose_covariance[0, 0] + est.pose_covariance[1, 1] > 0.0
-
-
-def test_crank_odometry_heading_integrates_gyro(params):
-    curve = SpeedFrequencyMap(params)
-    odom = CrankOdometry(curve.frequencies_hz, curve.speeds_m_s, gyro_variance_rad2_s2=1e-6)
-    for _ in range(201):
-        odom.update(0.005, 0.0, 0.5)
-    est = odom.estimate()
-    assert est.yaw_rad == pytest.approx(0.5, rel=1e-9)
-    assert (est.x_m, est.y_m) == (0.0, 0.0)
-    assert est.pose_covariance[2, 2] > 0.0
-    msg = odometry_message(123, RobotFrames(), est)
-    assert (msg.header.frame_id, msg.child_frame_id) == ('odom', 'base_link')
-    assert msg.pose.pose.orientation.z == pytest.approx(math.sin(0.25))
 
 
 def test_imu_noise_matches_density_and_seed():
@@ -97,47 +60,39 @@ def test_camera_image_is_vga_rgb_and_changes_with_the_pose():
     assert np.array_equal(a, camera.render(0.0, 0.0, 0.0))
 
 
-def test_rate_divider_and_contact_codes():
-    divider = RateDivider(50.0)
-    due = [k for k in range(1, 41) if divider.due(k * 0.005)]
-    assert due[0] == 1 and np.all(np.diff(due[1:]) == 4) and len(due) == 11
+def test_contact_codes():
     assert contact_state(np.array([0, 0, 1, 0]), 1) == 1   # motor slides forward
     assert contact_state(np.array([2, 0, 0, 0]), 0) == 2
     assert contact_state(np.array([0, 1, 0, 0]), 0) == 3
     assert contact_state(np.array([0, 0, 0, 0]), 0) == 0
 
 
-def test_gait_commands_are_clamped_and_reported_once(mapper, params):
-    assert mapper.gait(10.0, 2.0, True, 0.0) == (params.max_crank_hz, params.max_theta_rad)
-    assert mapper.gait(11.0, -2.0, True, 0.0) == (params.max_crank_hz, -params.max_theta_rad)
-    assert mapper.reports.count('gait_hz') == 1 and mapper.reports.count('gait_theta') == 1
-    assert mapper.gait(math.nan, 0.0, True, 0.0) is None
-    assert mapper.gait(3.0, 0.2, False, 0.1) == (0.0, 0.1)
-
-
-def test_cmd_vel_follows_the_model_curves(mapper, params):
-    curve = SpeedFrequencyMap(params)
-    crank_hz, theta = mapper.velocity(0.05, 0.0)
-    assert crank_hz == pytest.approx(curve.frequency_for(0.05)) and theta == 0.0
+def test_cmd_vel_through_the_live_curves_moves_the_model_as_asked(mapper, params):
     hz, left = mapper.velocity(0.08, 0.3)
-    assert hz > crank_hz and 0.0 < left < params.max_theta_rad
-    # The chosen angle turns the model at the asked rate (within the curve's resolution).
+    assert 0.0 < hz <= params.max_crank_hz and 0.0 < left < params.max_theta_rad
     run = simulate(params, CommandSchedule.constant(hz, left), 4.0)
     yaw_rate = (run.poses[-1, 2] - np.interp(1.0, run.t, run.poses[:, 2])) / 3.0
     assert yaw_rate == pytest.approx(0.3, rel=0.1)
-    assert mapper.velocity(0.08, -0.3)[1] == pytest.approx(-left, rel=0.05)
-    assert mapper.velocity(1.0, 0.0)[0] == params.max_crank_hz
-    assert mapper.velocity(-1.0, 0.0) == (0.0, 0.0)
-    assert mapper.velocity(0.0, 0.3) == (0.0, params.max_theta_rad)
-    assert mapper.velocity(math.inf, 0.0) is None
-    for key in ('vel_fast', 'vel_reverse', 'vel_turn', 'vel_nan'):
-        assert mapper.reports.count(key) == 1, key
+    straight = simulate(params, CommandSchedule.constant(mapper.velocity(0.05, 0.0)[0]), 6.0)
+    speed = (straight.poses[-1, 0] - np.interp(2.0, straight.t, straight.poses[:, 0])) / 4.0
+    assert speed == pytest.approx(0.05, rel=0.05)
+
+
+def test_the_shipped_table_is_the_model_without_effects(params):
+    from mmir_robot.curves import load_command_curves
+
+    live, table = command_curves(params), load_command_curves('mmir_v2', 'carpet')
+    assert table.speed.speeds_m_s == pytest.approx(live.speed.speeds_m_s, rel=1e-3, abs=1e-6)
+    assert table.turn.left == pytest.approx(live.turn.left, rel=1e-3, abs=1e-6)
 
 
 @pytest.mark.parametrize(('change', 'words'), [
     ({'surface': 'ice'}, ['surface', "'ice'", 'carpet']),
     ({'robot': 'mmir_v9'}, ['robot', 'mmir_v9']),
     ({'imu_rate_hz': -5.0}, ['imu_rate_hz', '> 0']),
+    ({'imu_rate_hz': 1e9}, ['imu_rate_hz', '<= 1000']),
+    ({'imu_seed': -1}, ['imu_seed', '>= 0']),
+    ({'camera_rate_hz': 1e6}, ['camera_rate_hz', '<= 10']),
     ({'real_time_factor': math.nan}, ['real_time_factor', 'finite']),
     ({'state_rate_hz': 400.0}, ['state_rate_hz', 'exceeds']),
     ({'gyro_bias': [0.0, 0.1]}, ['gyro_bias', '3 numbers']),
@@ -159,18 +114,6 @@ def test_effects_are_applied():
                                  effect_params=['mass_split.front_fraction=0.45']))
     assert [e.name for e in settings.effects] == ['mass_split']
     assert settings.effects[0].values['front_fraction'] == 0.45
-
-
-def test_joint_names_are_the_urdf_movable_joints():
-    import xml.etree.ElementTree as ET
-
-    from mmir_description.params import load_robot
-    from mmir_description.urdf import robot_urdf
-    from mmir_sim.robot_topics import JOINT_NAMES
-
-    root = ET.fromstring(robot_urdf(load_robot('mmir_v2')))
-    movable = {j.get('name') for j in root.iter('joint') if j.get('type') != 'fixed'}
-    assert set(JOINT_NAMES) == movable
 
 
 def test_every_parameter_is_documented_in_the_readme():

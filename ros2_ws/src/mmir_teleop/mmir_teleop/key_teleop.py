@@ -30,10 +30,12 @@ from sensor_msgs.msg import Imu
 from mmir_common.node_runner import RosArgumentsError, init_rclpy
 from mmir_description.params import ParameterError, load_robot
 from mmir_msgs.msg import GaitCommand, GaitState, Heading, LinkStatus
+from mmir_robot.curves import CurvesError, load_command_curves
 from mmir_robot.geometry import yaw_from_quaternion
 
 from .command import Action, Command, CommandLimits, HeldCommand
 from .screen import HeadingReading, LinkSummary, RobotObservations, TeleopView, screen_lines
+from .twist_map import TwistMap
 
 # Key polling rate, Hz (independent of the publish rate).
 UI_POLL_HZ = 25.0
@@ -118,15 +120,19 @@ class KeyTeleopNode(Node):
             name, default, ParameterDescriptor(description=description)).value
 
     def _setup_cmd_vel(self, robot_name: str) -> None:
-        from .twist_map import TwistMap  # builds the model's curves: only when asked for
-
         surface = self._param('surface', 'carpet',
-                              "surface (mmir_description) for the model's speed curve")
+                              'surface (mmir_description) whose command curves give the twist')
+        table = self._param('command_curves', '',
+                            "command curve table; empty = mmir_description's for robot")
+        try:
+            curves = load_command_curves(robot_name, surface, table)
+        except CurvesError as error:
+            raise ValueError(f'command_curves: {error}') from None
         stamped = self._param('cmd_vel_stamped', False,
                               'publish geometry_msgs/TwistStamped instead of Twist')
         self._cmd_vel_frame = self._param('cmd_vel_frame_id', 'base_link',
                                           'header.frame_id of TwistStamped')
-        self._twist_map = TwistMap(robot_name, surface)
+        self._twist_map = TwistMap(curves)
         msg_type = TwistStamped if stamped else Twist
         self._cmd_vel_type = msg_type.__name__
         self._cmd_vel_pub = self.create_publisher(msg_type, 'cmd_vel', 10)

@@ -160,7 +160,7 @@ def test_unknown_robot(make_teleop):
 
 
 def test_cmd_vel_twist_stamped(ros_node, make_teleop):
-    from mmir_sim.model import ModelParameters, SpeedFrequencyMap
+    from mmir_robot.curves import load_command_curves
 
     got = []
     ros_node.create_subscription(TwistStamped, 'cmd_vel', got.append, 10)
@@ -169,7 +169,7 @@ def test_cmd_vel_twist_stamped(ros_node, make_teleop):
     teleop.poll_ui()
     teleop.publish_command()
     assert spin_until(ros_node, lambda: got, timeout=5.0)
-    expected = SpeedFrequencyMap(ModelParameters.load('mmir_v2', 'carpet')).speed_for(2.0)
+    expected = load_command_curves('mmir_v2', 'carpet').speed.speed_for(2.0)
     assert got[-1].header.frame_id == 'base_link'
     assert got[-1].twist.linear.x == pytest.approx(expected) and expected > 0.0
     assert got[-1].twist.angular.z > 0.0  # left turn

@@ -305,12 +305,13 @@ class Codec:
             return Rejected(Reason.AUTH, 'HELLO_ACK does not answer the pending HELLO')
         problem = ack.problem()
         if problem:
-            return Rejected(Reason.RANGE, f'HelloAck: {problem}')
+            return Rejected(Reason.RANGE, f'HelloAck: {problem}', authenticated=True)
         self._pending_nonce = None
         firmware = VersionRange(ack.min_version, ack.max_version)
         if ack.version not in self.versions or ack.version not in firmware:
             self._session = None
-            return Rejected(Reason.VERSION, version_refusal(self.versions, firmware))
+            return Rejected(Reason.VERSION, version_refusal(self.versions, firmware),
+                            authenticated=True)
         tx = Signer(derive_key(self._key, PC_TO_MCU, pc_nonce, ack.nonce))
         self._session = _Session(ack.version, pc_nonce, tx, rx, rx_seq=header.seq)
         return Received(header, ack)
@@ -345,7 +346,8 @@ def _size_problem(cls: type[Message], size: int) -> Rejected | None:
 
 
 def _checked(header: Header, message: Message) -> Received | Rejected:
+    """The message of an authenticated frame, or its range rejection."""
     problem = message.problem()
     if problem:
-        return Rejected(Reason.RANGE, f'{type(message).__name__}: {problem}')
+        return Rejected(Reason.RANGE, f'{type(message).__name__}: {problem}', authenticated=True)
     return Received(header, message)

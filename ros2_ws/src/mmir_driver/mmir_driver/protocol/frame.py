@@ -47,10 +47,15 @@ class Reason(enum.Enum):
 
 @dataclass(frozen=True)
 class Rejected:
-    """A frame that was dropped, with the reason and a human-readable detail."""
+    """A frame that was dropped, with the reason and a human-readable detail.
+
+    ``authenticated``: its tag verified (it failed a later check), so it comes from the
+    key's holder; only such a frame may change the receiver's state (a refused handshake).
+    """
 
     reason: Reason
     detail: str
+    authenticated: bool = False
 
 
 @dataclass(frozen=True)

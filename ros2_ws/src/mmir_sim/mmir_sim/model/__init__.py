@@ -9,7 +9,7 @@ Plain numpy/numba, no ROS. Typical use::
 
 from .commands import CommandError, CommandSchedule
 from .effects import Effect, EffectError, EffectParameter, create_effect, effect_names
-from .gait_map import SpeedFrequencyMap
+from .gait_map import command_curves, speed_curve, turn_curves
 from .imu import imu_signals
 from .metrics import average_forward_velocity, peak_module_speed
 from .parameters import STANDARD_GRAVITY, ModelParameters
@@ -35,17 +35,19 @@ __all__ = [
                          'ModelSample',
                          'ModelStepper',
                          'Simulation',
-                         'SpeedFrequencyMap',
                          'StepWork',
                          'Trajectory',
                          'TrajectoryError',
                          'apply_effects',
                          'average_forward_velocity',
+                         'command_curves',
                          'create_effect',
                          'effect_names',
                          'imu_signals',
                          'peak_module_speed',
                          'read_trajectory_csv',
                          'simulate',
+                         'speed_curve',
+                         'turn_curves',
                          'write_trajectory_csv',
 ]

@@ -1,8 +1,18 @@
-"""The model's own speed-frequency curve, to turn a speed request into a crank frequency."""
+"""The model's command curves: speed against crank frequency, yaw rate against frequency and angle.
+
+Computed by simulating the robot (with any effects) and returned as the data types of
+:mod:`mmir_robot.curves`, which the command mapping and odometry of both backends use.
+``mmir-model curves`` writes them as mmir_description's tables; the simulator node
+computes them live for its robot, surface and effects.
+"""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
+
+from mmir_robot.curves import CommandCurves, SpeedCurve, TurnCurves
 
 from .commands import CommandSchedule
 from .effects import Effect
@@ -10,36 +20,74 @@ from .metrics import average_forward_velocity
 from .parameters import ModelParameters
 from .simulate import simulate
 
+SPEED_POINTS = 13  # frequencies from 0 to the maximum
+SPEED_RUN_S = 4.0
+TURN_FREQUENCIES = 7
+TURN_ANGLES = 7  # per side, from 0 to the servo's limit
+TURN_RUN_S = 3.0
+TURN_SKIP_S = 1.0  # start-up left out of the yaw rate
+HOW = (
+    f'Speed: straight runs of {SPEED_RUN_S:g} s from rest at {SPEED_POINTS} frequencies. '
+    f'Yaw rate: straight-start runs of {TURN_RUN_S:g} s at {TURN_FREQUENCIES} frequencies x '
+    f'{TURN_ANGLES} angles per side, heading change over whole cycles after '
+    f'{TURN_SKIP_S:g} s.'
+)
 
-class SpeedFrequencyMap:
-    """Average forward speed (m/s) against crank frequency (Hz), and its inverse.
 
-    Built by simulating straight runs at n_points frequencies from 0 to the
-    robot's maximum; the inverse is the lowest frequency reaching the speed
-    (the curve can flatten or fall at high frequency, where slip grows).
+def speed_curve(params: ModelParameters, effects: tuple[Effect, ...] | list = ()) -> SpeedCurve:
+    """Average forward speed at SPEED_POINTS frequencies from 0 to the robot's maximum."""
+    frequencies = np.linspace(0.0, params.max_crank_hz, SPEED_POINTS)
+    speeds = [0.0]
+    for f in frequencies[1:]:
+        run = simulate(params, CommandSchedule.constant(float(f)), SPEED_RUN_S, effects=effects)
+        speeds.append(
+            average_forward_velocity(
+                run.t, run.poses[:, 0], run.poses[:, 3], np.full(run.t.size, f)
+            )
+        )
+    return SpeedCurve(frequencies, np.maximum.accumulate(np.maximum(np.array(speeds), 0.0)))
+
+
+def _yaw_rate(params, effects, crank_hz: float, theta_rad: float) -> float:
+    """Average yaw rate (rad/s) of the electronics module over whole cycles after start-up."""
+    run = simulate(
+        params,
+        CommandSchedule.constant(crank_hz, theta_rad),
+        TURN_RUN_S,
+        effects=effects,
+        sample_hz=100.0,
+    )
+    span = math.floor((TURN_RUN_S - TURN_SKIP_S) * crank_hz) / crank_hz
+    yaw = np.unwrap(run.poses[:, 2])
+    return float(
+        (np.interp(TURN_SKIP_S + span, run.t, yaw) - np.interp(TURN_SKIP_S, run.t, yaw)) / span
+    )
+
+
+def turn_curves(params: ModelParameters, effects: tuple[Effect, ...] | list = ()) -> TurnCurves:
+    """Yaw rate at TURN_FREQUENCIES frequencies x TURN_ANGLES angles to each side.
+
+    A robot without a servo (max_theta_rad 0) gets one angle, 0, and no runs.
     """
+    frequencies = np.linspace(0.0, params.max_crank_hz, TURN_FREQUENCIES)
+    angles = (
+        np.linspace(0.0, params.max_theta_rad, TURN_ANGLES)
+        if params.max_theta_rad > 0.0
+        else np.zeros(1)
+    )
+    left = np.zeros((frequencies.size, angles.size))
+    right = np.zeros_like(left)
+    for i, f in enumerate(frequencies[1:], start=1):
+        for j, theta in enumerate(angles[1:], start=1):
+            left[i, j] = _yaw_rate(params, effects, float(f), float(theta))
+            right[i, j] = -_yaw_rate(params, effects, float(f), -float(theta))
+    return TurnCurves(frequencies, angles, left, right)
 
-    def __init__(self, params: ModelParameters, effects: tuple[Effect, ...] | list = (),
-                 n_points: int = 13, run_s: float = 4.0):
-        self.frequencies_hz = np.linspace(0.0, params.max_crank_hz, n_points)
-        speeds = [0.0]
-        for f in self.frequencies_hz[1:]:
-            run = simulate(params, CommandSchedule.constant(float(f)), run_s, effects=effects)
-            speeds.append(average_forward_velocity(run.t, run.poses[:, 0], run.poses[:, 3],
-                                                   np.full(run.t.size, f)))
-        self.speeds_m_s = np.maximum.accumulate(np.maximum(np.array(speeds), 0.0))
 
-    @property
-    def max_speed_m_s(self) -> float:
-        """Fastest average speed the robot reaches on this surface (m/s)."""
-        return float(self.speeds_m_s[-1])
-
-    def frequency_for(self, speed_m_s: float) -> float:
-        """Crank frequency (Hz) giving this average forward speed; clamped to the range."""
-        speed = min(max(speed_m_s, 0.0), self.max_speed_m_s)
-        rising = np.concatenate([[True], np.diff(self.speeds_m_s) > 0.0])
-        return float(np.interp(speed, self.speeds_m_s[rising], self.frequencies_hz[rising]))
-
-    def speed_for(self, crank_hz: float) -> float:
-        """Average forward speed (m/s) at a crank frequency."""
-        return float(np.interp(crank_hz, self.frequencies_hz, self.speeds_m_s))
+def command_curves(
+    params: ModelParameters, effects: tuple[Effect, ...] | list = ()
+) -> CommandCurves:
+    """Both curves of the robot on the surface of params, with effects."""
+    return CommandCurves(
+        params.robot, params.surface, speed_curve(params, effects), turn_curves(params, effects)
+    )

@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .protocol import (
+from mmir_driver.protocol import (
     FAILSAFE_TIMEOUT_S,
     Codec,
     Config,
@@ -31,7 +31,7 @@ from .protocol import (
     Telemetry,
     split_still,
 )
-from .protocol.messages import MAX_CRANK_ANGLE_RAD
+from mmir_driver.protocol.messages import MAX_CRANK_ANGLE_RAD
 
 IMU_RATE_HZ = 200
 IMU_PERIOD_S = 1.0 / IMU_RATE_HZ

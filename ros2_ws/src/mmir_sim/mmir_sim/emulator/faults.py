@@ -23,8 +23,8 @@ import random
 from collections import deque
 from dataclasses import asdict, dataclass
 
-from .protocol import MsgType
-from .protocol.frame import HEADER_SIZE
+from mmir_driver.protocol import MsgType
+from mmir_driver.protocol.frame import HEADER_SIZE
 
 REORDER_HOLD_S = 0.1
 _HANDSHAKE = (MsgType.HELLO, MsgType.HELLO_ACK)

@@ -5,8 +5,8 @@ speaks the link protocol to a driver, and injects faults on request. What it
 injected and what its codec counted are written as JSON to ``--report``
 (rewritten every 0.2 s and at exit) and printed at exit, for tests.
 
-    ros2 run mmir_driver mcu_emulator --udp-port 47600 --loss-pct 10 --report faults.json
-    ros2 run mmir_driver mcu_emulator --pty          # prints the serial device to open
+    ros2 run mmir_sim mcu_emulator --udp-port 47600 --loss-pct 10 --report faults.json
+    ros2 run mmir_sim mcu_emulator --pty          # prints the serial device to open
 
 SIGUSR1 cuts the link both ways for ``--blackout-s`` from that moment.
 
@@ -35,15 +35,23 @@ from pathlib import Path
 
 import numpy as np
 
+from mmir_driver.keys import (
+    TEST_KEY,
+    TEST_KEY_WARNING,
+    PskError,
+    is_loopback_host,
+    key_id,
+    load_psk,
+)
+from mmir_driver.protocol import ImageEncoding, Reason, StreamParser
+from mmir_driver.transport import RECEIVE_BUFFER_SIZE
+from mmir_robot.earth import DEFAULT_MAG_FIELD_T
+
 from .faults import FaultChannel, FaultSettings
 from .firmware import EmulatedFirmware, GrayCamera
-from .keys import TEST_KEY, TEST_KEY_WARNING, PskError, is_loopback_host, key_id, load_psk
-from .protocol import ImageEncoding, Reason, StreamParser
-from .transport import RECEIVE_BUFFER_SIZE
 
 REPORT_PERIOD_S = 0.2
 DEFAULT_MCU_PORT = 47600
-DEFAULT_MAG_FIELD_T = (0.0, 2.2e-5, -4.2e-5)  # the sim's default mag_field
 JPEG_QUALITY = 80
 
 
@@ -315,7 +323,7 @@ class JpegFloorCamera:
     """VGA JPEG stills of the sim's checkered floor as seen from the robot's camera mount."""
 
     def __init__(self, camera_spec):
-        from mmir_sim.camera_stub import FloorCamera
+        from ..camera_stub import FloorCamera
 
         self.width_px, self.height_px = camera_spec.width_px, camera_spec.height_px
         self._floor = FloorCamera(
@@ -359,8 +367,9 @@ class BackgroundCamera:
 def _robot(args):
     """The model stepper, camera and magnetometer of the emulated robot."""
     from mmir_description.params import load_robot
-    from mmir_sim.model import ModelParameters, ModelStepper
-    from mmir_sim.sensors import Magnetometer
+
+    from ..model import ModelParameters, ModelStepper
+    from ..sensors import Magnetometer
 
     robot = load_robot(args.robot)
     params = ModelParameters.load(args.robot, args.surface)

@@ -9,8 +9,6 @@ import random
 
 import pytest
 
-from mmir_driver.faults import FaultChannel, FaultSettings
-from mmir_driver.firmware import MAX_CATCH_UP_SLOTS, EmulatedFirmware, GrayCamera
 from mmir_driver.keys import TEST_KEY
 from mmir_driver.link import DriverLink, LinkChange, LinkEvent, StillEvent, TelemetryEvent
 from mmir_driver.protocol import (
@@ -25,6 +23,9 @@ from mmir_driver.protocol import (
 )
 from mmir_driver.protocol.auth import Signer
 from mmir_driver.protocol.frame import seal
+from mmir_robot.earth import DEFAULT_MAG_FIELD_T
+from mmir_sim.emulator.faults import FaultChannel, FaultSettings
+from mmir_sim.emulator.firmware import MAX_CATCH_UP_SLOTS, EmulatedFirmware, GrayCamera
 from mmir_sim.model import ModelParameters, ModelStepper
 from mmir_sim.sensors import Magnetometer
 
@@ -51,7 +52,7 @@ class Bench:
                                **link_kwargs)
         self.mcu = EmulatedFirmware(
             TEST_KEY, ModelStepper(params), now_s=self.t,
-            magnetometer=Magnetometer((0.0, 2.2e-5, -4.2e-5)), camera=GrayCamera())
+            magnetometer=Magnetometer(DEFAULT_MAG_FIELD_T), camera=GrayCamera())
         if layouts is not None:
             self.mcu.codec = Codec(TEST_KEY, Role.MCU, layouts=layouts)
         self.events = []

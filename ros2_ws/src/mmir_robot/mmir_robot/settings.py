@@ -1,0 +1,154 @@
+"""The parameters both backends declare, as data, and their shared checks (no ROS).
+
+:data:`BACKEND_PARAMETERS` are declared by ``sim_node`` and ``driver_node`` alike (each
+adds its own); :func:`validate_backend` checks them and loads the robot and surface,
+raising :class:`SettingsError` with one line naming the parameter and the problem.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from mmir_common.parameter_spec import ParameterSpec, first_problem
+from mmir_description.params import (
+    ParameterError,
+    RobotSpec,
+    SurfaceSpec,
+    load_robot,
+    load_surface,
+)
+
+MAX_CAMERA_RATE_HZ = 10.0  # the protocol's shortest still period is 100 ms
+MAX_COMMAND_TIMEOUT_S = 3600.0
+
+
+class SettingsError(ValueError):
+    """A parameter of a backend node is invalid (one line, names the parameter)."""
+
+
+def rate(name: str, default: float, description: str, maximum: float) -> ParameterSpec:
+    """A rate parameter: Hz, > 0 and at most maximum."""
+    return ParameterSpec(
+        name, default, 'Hz', description, minimum=0.0, maximum=maximum, above_minimum=True
+    )
+
+
+def density(name: str, default: float, unit: str, description: str) -> ParameterSpec:
+    """A non-negative noise figure."""
+    return ParameterSpec(name, default, unit, description, minimum=0.0)
+
+
+BACKEND_PARAMETERS = (
+    ParameterSpec('robot', 'mmir_v2', '', 'robot name in mmir_description (or a YAML path)'),
+    ParameterSpec(
+        'surface',
+        'carpet',
+        '',
+        'surface name in mmir_description surfaces.yaml: the floor (simulator), '
+        'the cmd_vel mapping and the odometry curve (both)',
+    ),
+    ParameterSpec(
+        'command_timeout_s',
+        0.5,
+        's',
+        'no gait_command/cmd_vel for this long (wall clock) stops the crank; the servo holds',
+        minimum=0.0,
+        maximum=MAX_COMMAND_TIMEOUT_S,
+        above_minimum=True,
+    ),
+    ParameterSpec(
+        'cmd_vel_stamped', False, '', 'cmd_vel is geometry_msgs/TwistStamped instead of Twist'
+    ),
+    rate('mag_rate_hz', 100.0, 'imu/mag rate (<= the IMU rate)', 1000.0),
+    rate(
+        'state_rate_hz',
+        50.0,
+        'rate of odom, joint_states and gait_state (<= the IMU rate)',
+        1000.0,
+    ),
+    ParameterSpec(
+        'camera_rate_hz',
+        1.0,
+        'Hz',
+        'rate of camera/image_raw and camera/camera_info (0 = off)',
+        minimum=0.0,
+        maximum=MAX_CAMERA_RATE_HZ,
+    ),
+    density(
+        'accel_noise_density',
+        2.0e-3,
+        'm/s^2/sqrt(Hz)',
+        'accelerometer white noise density (the covariances; the simulator adds it)',
+    ),
+    density(
+        'gyro_noise_density',
+        2.5e-4,
+        'rad/s/sqrt(Hz)',
+        'gyro white noise density (the covariances; the simulator adds it)',
+    ),
+    density(
+        'mag_noise',
+        4.0e-7,
+        'T',
+        'magnetometer noise, standard deviation per axis (the covariance; the simulator adds it)',
+    ),
+    density(
+        'odom_distance_stddev_fraction',
+        0.1,
+        '',
+        'relative standard deviation of the distance per crank cycle (odom covariance)',
+    ),
+    ParameterSpec('odom_frame_id', 'odom', '', 'odometry / world frame'),
+    ParameterSpec('base_frame_id', 'base_link', '', 'robot body frame (electronics module)'),
+    ParameterSpec('imu_frame_id', 'imu_link', '', 'frame of imu/data_raw and imu/mag'),
+    ParameterSpec('camera_frame_id', 'camera_link', '', 'frame of the camera topics'),
+    ParameterSpec(
+        'publish_tf',
+        True,
+        '',
+        'publish odom -> base_link on /tf (only where tf2_msgs is installed)',
+    ),
+)
+
+FRAME_PARAMETERS = ('odom_frame_id', 'base_frame_id', 'imu_frame_id', 'camera_frame_id')
+
+
+@dataclass(frozen=True)
+class RobotOnSurface:
+    """The robot and the surface the parameters name, loaded and validated."""
+
+    robot: RobotSpec
+    surface: SurfaceSpec
+
+
+def check(specs, values: dict) -> None:
+    """SettingsError for the first value of specs that breaks its spec (bounds, finiteness)."""
+    problem = first_problem(specs, values)
+    if problem:
+        raise SettingsError(problem)
+
+
+def validate_backend(values: dict, sample_rate_hz: float, sample_rate_name: str) -> RobotOnSurface:
+    """Check BACKEND_PARAMETERS' values against the backend's sample (IMU) rate; load both.
+
+    sample_rate_name: the parameter setting that rate, named when a rate exceeds it.
+    """
+    check(BACKEND_PARAMETERS, values)
+    for name in ('mag_rate_hz', 'state_rate_hz'):
+        if values[name] > sample_rate_hz:
+            raise SettingsError(
+                f'parameter {name}: {values[name]:g} Hz exceeds '
+                f'{sample_rate_name} {sample_rate_hz:g} Hz'
+            )
+    for name in FRAME_PARAMETERS:
+        if not values[name].strip():
+            raise SettingsError(f'parameter {name}: must not be empty')
+    try:
+        robot = load_robot(values['robot'])
+    except ParameterError as error:
+        raise SettingsError(f'parameter robot: {error}') from None
+    try:
+        surface = load_surface(values['surface'])
+    except ParameterError as error:
+        raise SettingsError(f'parameter surface: {error}') from None
+    return RobotOnSurface(robot, surface)
