@@ -1,6 +1,11 @@
 """The MCU emulator's fault channel rules and its command line (no ROS)."""
 
+import json
 import random
+import signal
+import subprocess
+import sys
+import time
 
 import pytest
 
@@ -60,3 +65,63 @@ def test_bad_fault_settings_are_refused():
         FaultChannel(FaultSettings(loss_pct=120.0), random.Random(0))
 
 
+
+
+def test_a_datagram_too_short_to_corrupt_passes_untouched():
+    channel = FaultChannel(FaultSettings(corrupt_pct=100.0), random.Random(0))
+    for size in range(17):  # a frame is at least 24 bytes; this one has nothing to damage
+        junk = bytes(range(size))
+        channel.push(junk, 0.0)
+        assert [f for f, _ in channel.due(0.0)] == [junk]
+    assert channel.counts.corrupted == 0
+    channel.push(frame(3), 0.0)
+    assert channel.counts.corrupted == 1
+
+
+def test_faults_are_active_only_when_some_are_set():
+    assert not FaultSettings().active(1.0)
+    assert not FaultSettings(delay_ms=5.0).active(1.0)
+    assert FaultSettings(loss_pct=1.0).active(1.0)
+    assert not FaultSettings(loss_pct=1.0, start_s=2.0).active(1.0)
+
+
+@pytest.mark.parametrize('args, message', [
+    (['--battery-v', 'nan'], 'argument --battery-v: nan V outside 0..20 V'),
+    (['--battery-v', '-3'], 'argument --battery-v: -3.0 V outside 0..20 V'),
+    (['--battery-v', '25'], 'argument --battery-v: 25.0 V outside 0..20 V'),
+    (['--udp-port', '70000'], 'argument --udp-port: 70000 outside 0..65535'),
+    (['--mag-noise-t', 'nan'], 'argument --mag-noise-t: nan is not finite'),
+    (['--loss-pct', '120'], 'fault settings: loss_pct = 120.0 outside [0, 100]'),
+])
+def test_bad_options_are_one_line_and_exit_2(args, message, capsys):
+    from mmir_sim.emulator.mcu_emulator import main
+
+    with pytest.raises(SystemExit) as done:
+        main(['--udp-port', '0', '--camera', 'off', *args])
+        raise SystemExit(2)  # main returned instead of exiting from argparse
+    err = capsys.readouterr().err.strip()
+    assert done.value.code == 2 and err == f'mcu_emulator: error: {message}'
+
+
+@pytest.mark.parametrize('blackout, said', [
+    ([], 'SIGUSR1 ignored: give --blackout-s (the length of the cut) to use it'),
+    (['--blackout-s', '0.5'], 'SIGUSR1: link cut both ways for 0.5 s from now (no session yet)'),
+])
+def test_sigusr1_says_what_it_does(tmp_path, blackout, said):
+    report = tmp_path / 'report.json'
+    proc = subprocess.Popen([sys.executable, '-m', 'mmir_sim.emulator.mcu_emulator',
+                             '--udp-port', '0', '--camera', 'off', '--report', str(report),
+                             *blackout], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                            text=True)
+    try:
+        lines = iter(proc.stdout.readline, '')
+        assert any('listening on udp://' in line for line in lines)
+        proc.send_signal(signal.SIGUSR1)
+        assert next(lines).strip() == f'mcu_emulator: {said}'
+        deadline = time.monotonic() + 10.0
+        while not report.exists() and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert json.loads(report.read_text())['faults_active'] is False
+    finally:
+        proc.send_signal(signal.SIGINT)
+        proc.wait(20.0)

@@ -7,7 +7,8 @@ that comparison exact:
 - handshake frames (HELLO, HELLO_ACK) are never touched (except by a blackout);
 - a dropped frame is one sequence gap (one ``lost``) at the receiver;
 - a corrupted frame has one byte changed after the header (payload or tag),
-  so the receiver rejects it for its CRC, and it is one ``lost``;
+  so the receiver rejects it for its CRC, and it is one ``lost``; a datagram
+  too short to hold a byte there is no frame and passes untouched;
 - a reordered frame is held back and sent right after the next intact frame:
   one ``lost`` and one ``replay`` at the receiver (held longer than
   ``REORDER_HOLD_S`` it goes out in order and is not counted);
@@ -24,9 +25,10 @@ from collections import deque
 from dataclasses import asdict, dataclass
 
 from mmir_driver.protocol import MsgType
-from mmir_driver.protocol.frame import HEADER_SIZE
+from mmir_driver.protocol.frame import CRC, HEADER_SIZE
 
 REORDER_HOLD_S = 0.1
+CRC_SIZE = CRC.size
 _HANDSHAKE = (MsgType.HELLO, MsgType.HELLO_ACK)
 
 
@@ -56,7 +58,9 @@ class FaultSettings:
         return None
 
     def active(self, t_s: float) -> bool:
-        """True while loss, reordering and corruption apply."""
+        """True while loss, reordering or corruption apply (some set, and inside the window)."""
+        if not (self.loss_pct or self.reorder_pct or self.corrupt_pct):
+            return False
         return self.start_s <= t_s < self.start_s + self.duration_s
 
     def blacked_out(self, t_s: float) -> bool:
@@ -111,7 +115,7 @@ class FaultChannel:
             if self._chance(settings.loss_pct):
                 self.counts.dropped += 1
                 return
-            if self._chance(settings.corrupt_pct):
+            if len(frame) > HEADER_SIZE + CRC_SIZE and self._chance(settings.corrupt_pct):
                 self.counts.corrupted += 1
                 self._enqueue(self._corrupt(frame), item, t_s)
                 return

@@ -8,7 +8,8 @@ injected and what its codec counted are written as JSON to ``--report``
     ros2 run mmir_sim mcu_emulator --udp-port 47600 --loss-pct 10 --report faults.json
     ros2 run mmir_sim mcu_emulator --pty          # prints the serial device to open
 
-SIGUSR1 cuts the link both ways for ``--blackout-s`` from that moment.
+SIGUSR1 cuts the link both ways for ``--blackout-s`` from that moment (and says so; without
+``--blackout-s`` it says that it has nothing to do). A bad option is one line, exit 2.
 
 Without ``--psk-file`` it uses the public test key (with a loud warning), and
 only on loopback or a pseudo-terminal.
@@ -44,6 +45,7 @@ from mmir_driver.keys import (
     load_psk,
 )
 from mmir_driver.protocol import ImageEncoding, Reason, StreamParser
+from mmir_driver.protocol.messages import MAX_BATTERY_V
 from mmir_driver.transport import RECEIVE_BUFFER_SIZE
 from mmir_robot.earth import DEFAULT_MAG_FIELD_T
 
@@ -124,15 +126,54 @@ class PtyEndpoint:
         os.close(self._slave)
 
 
+class OneLineParser(argparse.ArgumentParser):
+    """An argument parser whose errors are one line (``mcu_emulator: error: ...``), exit 2."""
+
+    def error(self, message):
+        self.exit(2, f'{self.prog}: error: {message}\n')
+
+
+def udp_port(text: str) -> int:
+    """A UDP port number, 0..65535 (0 = any free one)."""
+    port = int(text)
+    if not 0 <= port <= 65535:
+        raise argparse.ArgumentTypeError(f'{port} outside 0..65535')
+    return port
+
+
+def finite(text: str) -> float:
+    """A finite number."""
+    value = float(text)
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f'{value} is not finite')
+    return value
+
+
+def nonnegative(text: str) -> float:
+    """A finite number >= 0."""
+    value = finite(text)
+    if value < 0.0:
+        raise argparse.ArgumentTypeError(f'{value} is negative')
+    return value
+
+
+def battery_voltage(text: str) -> float:
+    """A battery voltage the telemetry can carry, V."""
+    volts = float(text)
+    if not 0.0 <= volts <= MAX_BATTERY_V:  # also refuses NaN
+        raise argparse.ArgumentTypeError(f'{volts} V outside 0..{MAX_BATTERY_V:g} V')
+    return volts
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The command line of mcu_emulator."""
-    parser = argparse.ArgumentParser(
+    parser = OneLineParser(
         prog='mcu_emulator', description='Emulated MMIR robot firmware (see docs/protocol.md).'
     )
     link = parser.add_argument_group('link')
     link.add_argument('--udp-host', default='127.0.0.1', help='address to listen on')
     link.add_argument(
-        '--udp-port', type=int, default=DEFAULT_MCU_PORT, help='UDP port, 0 = any free one'
+        '--udp-port', type=udp_port, default=DEFAULT_MCU_PORT, help='UDP port, 0 = any free one'
     )
     link.add_argument('--pty', action='store_true', help='serial on a new pseudo-terminal')
     link.add_argument('--psk-file', default='', help='key file (hex); default: the test key')
@@ -141,20 +182,22 @@ def build_parser() -> argparse.ArgumentParser:
     robot.add_argument('--surface', default='carpet', help='surface name')
     robot.add_argument(
         '--mag-field-t',
-        type=float,
+        type=finite,
         nargs=3,
         default=DEFAULT_MAG_FIELD_T,
         metavar=('X', 'Y', 'Z'),
         help="Earth's field in odom (ENU: x east, y north, z up), T; as the sim's mag_field",
     )
-    robot.add_argument('--mag-noise-t', type=float, default=0.0, help='magnetometer noise, T')
+    robot.add_argument('--mag-noise-t', type=nonnegative, default=0.0,
+                       help='magnetometer noise, T')
     robot.add_argument(
         '--camera',
         choices=('jpeg', 'gray', 'off'),
         default='jpeg',
         help='stills: JPEG of the floor seen from the robot (VGA), a small GRAY8 test image',
     )
-    robot.add_argument('--battery-v', type=float, default=7.4, help='battery voltage, V')
+    robot.add_argument('--battery-v', type=battery_voltage, default=7.4,
+                       help=f'battery voltage, 0..{MAX_BATTERY_V:g} V')
     faults = parser.add_argument_group(
         'fault injection (both directions; times in s from the first session)'
     )
@@ -181,6 +224,20 @@ def strip_ros_args(argv: list[str]) -> list[str]:
     return argv[: argv.index('--ros-args')] if '--ros-args' in argv else argv
 
 
+def fault_settings(args) -> FaultSettings:
+    """The fault injection the command line asks for."""
+    return FaultSettings(
+        loss_pct=args.loss_pct,
+        reorder_pct=args.reorder_pct,
+        corrupt_pct=args.corrupt_pct,
+        delay_ms=args.delay_ms,
+        start_s=args.faults_start_s,
+        duration_s=args.faults_duration_s,
+        blackout_at_s=args.blackout_at_s,
+        blackout_s=args.blackout_s,
+    )
+
+
 class Emulator:
     """The emulator's loop: endpoint <-> fault channels <-> emulated firmware."""
 
@@ -188,16 +245,7 @@ class Emulator:
         self.args = args
         self.endpoint = endpoint
         self.start_s = time.monotonic()
-        settings = FaultSettings(
-            loss_pct=args.loss_pct,
-            reorder_pct=args.reorder_pct,
-            corrupt_pct=args.corrupt_pct,
-            delay_ms=args.delay_ms,
-            start_s=args.faults_start_s,
-            duration_s=args.faults_duration_s,
-            blackout_at_s=args.blackout_at_s,
-            blackout_s=args.blackout_s,
-        )
+        settings = fault_settings(args)
         rng = random.Random(args.seed)
         self.tx = FaultChannel(settings, rng)
         self.rx = FaultChannel(settings, rng)
@@ -212,6 +260,7 @@ class Emulator:
         )
         self.reboots = sorted(args.reboot_at_s)
         self.running = True
+        self.blackout_requested = False  # SIGUSR1 arrived; handled by the loop
         self._next_report_s = self.start_s
         self.origin_s: float | None = None  # fault times count from the first session
 
@@ -219,11 +268,16 @@ class Emulator:
         """Seconds since the first session opened (-1 before it)."""
         return -1.0 if self.origin_s is None else now - self.origin_s
 
-    def blackout_now(self):
-        """Cut the link both ways for --blackout-s from now (SIGUSR1)."""
-        t = self.fault_time_s(time.monotonic())
+    def blackout_now(self, now: float) -> str:
+        """Cut the link both ways for --blackout-s from now (SIGUSR1); the line saying so."""
+        if self.settings.blackout_s <= 0.0:
+            return 'SIGUSR1 ignored: give --blackout-s (the length of the cut) to use it'
+        t = self.fault_time_s(now)
         self.settings = dataclasses.replace(self.settings, blackout_at_s=t)
         self.tx.settings = self.rx.settings = self.settings
+        when = f't = {t:.3f} s' if self.origin_s is not None else 'now (no session yet)'
+        return f'SIGUSR1: link cut both ways for {self.settings.blackout_s:g} s from {when}'
+
 
     def run(self):
         while self.running:
@@ -241,6 +295,9 @@ class Emulator:
             self.step(now)
 
     def step(self, now: float):
+        if self.blackout_requested:
+            self.blackout_requested = False
+            print(f'mcu_emulator: {self.blackout_now(now)}', flush=True)
         t = self.fault_time_s(now)
         if self.reboots and t >= self.reboots[0]:
             self.reboots.pop(0)
@@ -390,27 +447,32 @@ def _robot(args):
 
 def main(argv: list[str] | None = None) -> int:
     """Run the emulator until SIGINT or SIGTERM; exit code 2 on a bad option or key."""
-    args = build_parser().parse_args(strip_ros_args(sys.argv[1:] if argv is None else argv))
+    parser = build_parser()
+    args = parser.parse_args(strip_ros_args(sys.argv[1:] if argv is None else argv))
+    problem = fault_settings(args).problem()
+    if problem:
+        parser.error(f'fault settings: {problem}')
     try:
         loopback = args.pty or is_loopback_host(args.udp_host)
         psk = _load_key(args, loopback)
         stepper, camera, magnetometer = _robot(args)
         endpoint = PtyEndpoint() if args.pty else UdpEndpoint(args.udp_host, args.udp_port)
         emulator = Emulator(args, psk, endpoint, stepper, camera, magnetometer)
-    except (ValueError, OSError) as err:  # PskError, ParameterError, bad fault settings
-        print(f'mcu_emulator: {err}', file=sys.stderr, flush=True)
+    except (ValueError, OSError) as err:  # PskError, ParameterError, a port in use
+        print(f'mcu_emulator: error: {err}', file=sys.stderr, flush=True)
         return 2
-    if args.pty:
-        print(f'mcu_emulator: serial on {endpoint.slave_path}', flush=True)
-    else:
-        print(f'mcu_emulator: listening on {endpoint.description}', flush=True)
-
     def stop(signum, frame):
         emulator.running = False
 
     signal.signal(signal.SIGINT, stop)
     signal.signal(signal.SIGTERM, stop)
-    signal.signal(signal.SIGUSR1, lambda signum, frame: emulator.blackout_now())
+    signal.signal(signal.SIGUSR1, lambda signum, frame: setattr(emulator, 'blackout_requested',
+                                                                  True))
+    # Announced once the signals are handled: a SIGUSR1 right after the line is not fatal.
+    if args.pty:
+        print(f'mcu_emulator: serial on {endpoint.slave_path}', flush=True)
+    else:
+        print(f'mcu_emulator: listening on {endpoint.description}', flush=True)
     try:
         emulator.run()
     finally:
