@@ -10,8 +10,11 @@
   <exec_depend>launch</exec_depend>
   <exec_depend>launch_ros</exec_depend>
   <exec_depend>mmir_description</exec_depend>
-  <exec_depend>mmir_sim</exec_depend>
   <exec_depend>mmir_driver</exec_depend>
+  <exec_depend>mmir_common</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+  <!-- Not mmir_sim: a computer that drives the robot installs no simulator. backend:=sim
+       runs it where it is installed and says so in one line where it is not. -->
   <exec_depend>mmir_teleop</exec_depend>
   <exec_depend>mmir_ahrs</exec_depend>
   <exec_depend>ament_index_python</exec_depend>

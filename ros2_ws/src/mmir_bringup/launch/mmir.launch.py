@@ -1,53 +1,58 @@
 """The MMIR stack on a full ROS 2 install: one backend, the heading estimator, the URDF frames.
 
-    ros2 launch mmir_bringup mmir.launch.py backend:=sim|hardware [robot:=mmir_v2]
-                                            [surface:=carpet] [use_sim_time:=false]
+    ros2 launch mmir_bringup mmir.launch.py backend:=sim|hardware [params_file:=FILE]
+                                            [use_sim_time:=true|false] [NAME:=VALUE ...]
 
-backend:=sim starts mmir_sim sim_node, backend:=hardware mmir_driver driver_node;
-every other node and topic is the same. In the default environment (no ros2 launch)
-``ros2 run mmir_bringup bringup backend:=sim`` does the same, without
-robot_state_publisher.
+The same arguments and the same plan as ``ros2 run mmir_bringup bringup`` (both run
+:mod:`mmir_bringup.stack`): backend:=sim starts mmir_sim sim_node, backend:=hardware
+mmir_driver driver_node, with every backend parameter given as NAME:=VALUE (robot,
+surface, robot_host, psk_file, ...) and the params file; then mmir_ahrs ahrs_node, and
+robot_state_publisher with the URDF of ``robot`` (mmir_v2 unless given).
+``ros2 launch ... --show-args`` lists them all.
 """
 
 import os
 
 from ament_index_python.packages import get_package_share_directory
 from launch import LaunchDescription
-from launch.actions import DeclareLaunchArgument, IncludeLaunchDescription
-from launch.conditions import IfCondition
+from launch.actions import DeclareLaunchArgument, IncludeLaunchDescription, OpaqueFunction
 from launch.launch_description_sources import PythonLaunchDescriptionSource
-from launch.substitutions import EqualsSubstitution, LaunchConfiguration
 from launch_ros.actions import Node
-from launch_ros.parameter_descriptions import ParameterValue
+
+from mmir_bringup.stack import STACK_ARGUMENTS, backend_parameters, parse_arguments, plan
+
+UNSET = ''  # a backend parameter left at the node's own default (or the params file's)
+
+
+def _stack(context):
+    """The nodes for the arguments given (launch configurations that are set)."""
+    names = set(STACK_ARGUMENTS) | {
+        spec.name for key in ('sim', 'hardware') for spec in backend_parameters(key) or ()}
+    given = {name: value for name, value in context.launch_configurations.items()
+             if name in names and value != UNSET}
+    args = parse_arguments([f'{name}:={value}' for name, value in given.items()])
+    nodes = [Node(package=child.package, executable=child.executable, output='screen',
+                  ros_arguments=list(child.ros_args)) for child in plan(args)]
+    description = os.path.join(get_package_share_directory('mmir_description'), 'launch',
+                               'description.launch.py')
+    urdf_args = {'robot': args.parameters.get('robot', 'mmir_v2'),
+                 'use_sim_time': args.use_sim_time or 'false'}
+    return [*nodes, IncludeLaunchDescription(PythonLaunchDescriptionSource(description),
+                                             launch_arguments=urdf_args.items())]
 
 
 def generate_launch_description():
-    """Arguments backend, robot, surface, use_sim_time; the backend, ahrs_node, URDF frames."""
-    backend = LaunchConfiguration('backend')
-    robot = LaunchConfiguration('robot')
-    use_sim_time = ParameterValue(LaunchConfiguration('use_sim_time'), value_type=bool)
-    description = os.path.join(get_package_share_directory('mmir_description'), 'launch',
-                               'description.launch.py')
-    return LaunchDescription([
-        DeclareLaunchArgument('backend', default_value='sim', choices=['sim', 'hardware'],
-                              description='sim: simulator node; hardware: robot driver'),
-        DeclareLaunchArgument('robot', default_value='mmir_v2', description='robot name'),
-        DeclareLaunchArgument('surface', default_value='carpet',
-                              description='surface the simulator runs on'),
-        DeclareLaunchArgument('use_sim_time', default_value='false',
-                              description='simulated time (/clock from the simulator)'),
-        Node(package='mmir_sim', executable='sim_node', output='screen',
-             parameters=[{'robot': robot, 'surface': LaunchConfiguration('surface'),
-                          'use_sim_time': use_sim_time}],
-             condition=IfCondition(EqualsSubstitution(backend, 'sim'))),
-        Node(package='mmir_driver', executable='driver_node', output='screen',
-             parameters=[{'robot': robot}],
-             condition=IfCondition(EqualsSubstitution(backend, 'hardware'))),
-        Node(package='mmir_ahrs', executable='ahrs_node', output='screen',
-             parameters=[{'use_sim_time': use_sim_time}]),
-        IncludeLaunchDescription(PythonLaunchDescriptionSource(description),
-                                 launch_arguments={'robot': robot,
-                                                   'use_sim_time':
-                                                       LaunchConfiguration('use_sim_time')
-                                                   }.items()),
-    ])
+    """Every stack argument and backend parameter as a launch argument; the nodes they ask for."""
+    declared = [DeclareLaunchArgument('backend', default_value='sim', choices=['sim', 'hardware'],
+                                      description=STACK_ARGUMENTS['backend'])]
+    declared += [DeclareLaunchArgument(name, default_value=UNSET, description=text)
+                 for name, text in STACK_ARGUMENTS.items() if name != 'backend']
+    seen = set(STACK_ARGUMENTS)
+    for key in ('sim', 'hardware'):
+        for spec in backend_parameters(key) or ():
+            if spec.name not in seen:
+                seen.add(spec.name)
+                declared.append(DeclareLaunchArgument(
+                    spec.name, default_value=UNSET,
+                    description=f'{spec.described} (default: {spec.default!r})'))
+    return LaunchDescription([*declared, OpaqueFunction(function=_stack)])

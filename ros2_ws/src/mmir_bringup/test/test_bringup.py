@@ -1,14 +1,17 @@
-"""The backend switch: the bringup command and the launch file."""
+"""The backend switch: the stack's plan, the bringup command and the launch file."""
 
-import ast
 import re
 import signal
+import sys
+import types
 from pathlib import Path
 
 import pytest
 from sensor_msgs.msg import Imu
 
-from mmir_bringup.bringup import BringupError, parse_arguments, plan
+from mmir_bringup.bringup import commands
+from mmir_bringup.stack import BACKENDS, BringupError, help_text, parse_arguments, plan
+from mmir_driver.driver_settings import PARAMETERS as DRIVER_PARAMETERS
 from mmir_testing import spin_until
 
 SRC = Path(__file__).resolve().parents[2]
@@ -20,47 +23,117 @@ def fake_find(installed):
                                         if (package, executable) in installed else None)
 
 
-def test_arguments_and_plan():
-    values = parse_arguments(['backend:=sim', 'surface:=floor_tiles'])
-    children, notes = plan(values, fake_find({('mmir_sim', 'sim_node'),
-                                              ('mmir_ahrs', 'ahrs_node')}))
-    assert [c.name for c in children] == ['mmir_sim/sim_node', 'mmir_ahrs/ahrs_node']
-    assert 'surface:=floor_tiles' in children[0].cmd and not notes
-    children, notes = plan(values, fake_find({('mmir_sim', 'sim_node')}))
-    assert len(children) == 1 and 'ahrs_node is not installed' in notes[0]
-    children, _ = plan(parse_arguments(['backend:=hardware']),
-                       fake_find({('mmir_driver', 'driver_node')}))
-    assert children[0].cmd[0] == '/opt/mmir_driver/driver_node'
+def test_sim_plan_passes_only_what_was_given():
+    backend, heading = plan(parse_arguments(['backend:=sim', 'surface:=floor_tiles']))
+    assert (backend.package, backend.executable) == ('mmir_sim', 'sim_node')
+    assert backend.ros_args == ('-p', 'surface:=floor_tiles')
+    assert (heading.name, heading.ros_args) == ('mmir_ahrs/ahrs_node', ())
+    cmds, notes = commands([backend, heading], fake_find({('mmir_sim', 'sim_node'),
+                                                          ('mmir_ahrs', 'ahrs_node')}))
+    assert cmds[0] == ['/opt/mmir_sim/sim_node', '--ros-args', '-p', 'surface:=floor_tiles']
+    assert not notes
+    cmds, notes = commands([backend, heading], fake_find({('mmir_sim', 'sim_node')}))
+    assert len(cmds) == 1 and 'ahrs_node is not installed' in notes[0]
 
 
-def test_hardware_without_driver_says_not_available():
-    with pytest.raises(BringupError, match='not available yet'):
-        plan(parse_arguments(['backend:=hardware']), fake_find(set()))
+def test_hardware_takes_robot_surface_and_every_driver_parameter(tmp_path):
+    params = tmp_path / 'stack.yaml'
+    params.write_text('driver_node:\n  ros__parameters:\n    robot_host: 192.168.4.1\n')
+    values = {'robot': 'mmir_v1', 'surface': 'floor_tiles', 'robot_host': '10.0.0.7',
+              'psk_file': '/etc/mmir/robot.psk', 'transport': 'serial',
+              'serial_port': '/dev/ttyACM0', 'status_rate_hz': '20', 'publish_tf': 'false'}
+    argv = ['backend:=hardware', f'params_file:={params}', 'use_sim_time:=false',
+            *(f'{k}:={v}' for k, v in values.items())]
+    backend, heading = plan(parse_arguments(argv))
+    assert (backend.package, backend.executable) == ('mmir_driver', 'driver_node')
+    expected = ['--params-file', str(params), '-p', 'use_sim_time:=false']
+    for name, value in values.items():  # a double given as an integer gets its decimal point
+        expected += ['-p', f"{name}:={'20.0' if name == 'status_rate_hz' else value}"]
+    assert list(backend.ros_args) == expected
+    assert heading.ros_args == ('--params-file', str(params), '-p', 'use_sim_time:=false')
+    every = parse_arguments(['backend:=hardware', *(f'{s.name}:={s.default}'.lower()
+                                                    for s in DRIVER_PARAMETERS
+                                                    if s.default not in ('',))])
+    assert set(every.parameters) == {s.name for s in DRIVER_PARAMETERS if s.default != ''}
 
 
-@pytest.mark.parametrize('argv', [['backend:=gazebo'], ['speed:=3'], ['use_sim_time:=yes']])
-def test_bad_arguments(argv):
-    with pytest.raises(BringupError):
+def test_hardware_without_the_driver_installed_is_one_line():
+    with pytest.raises(BringupError, match='mmir_driver is not installed'):
+        parse_arguments(['backend:=hardware'], parameters_of=lambda backend: None)
+
+
+@pytest.mark.parametrize('argv, message', [
+    (['backend:=gazebo'], 'backend:=gazebo: expected one of sim, hardware'),
+    (['speed:=3'], "unknown argument 'speed:=3': not a parameter of sim_node"),
+    (['backend:=hardware', 'effects:=[a]'], 'not a parameter of driver_node'),
+    (['use_sim_time:=yes'], 'use_sim_time:=yes: expected true or false'),
+    (['backend:=hardware', 'robot_port:=abc'], 'robot_port:=abc: expected an integer'),
+    (['backend:=hardware', 'publish_tf:=2'], 'publish_tf:=2: expected true or false'),
+    (['robot'], "'robot' is not name:=value"),
+    (['params_file:=/nonexistent/stack.yaml'], 'params_file:=/nonexistent/stack.yaml: cannot '
+                                               'read it'),
+])
+def test_bad_arguments(argv, message):
+    with pytest.raises(BringupError, match=re.escape(message)):
         parse_arguments(argv)
 
 
-def declared_executables(package):
-    text = (SRC / package / 'setup.py').read_text(encoding='utf-8')
-    return set(re.findall(r"'(\w+) = [\w.]+:\w+'", text))
+def test_help_lists_every_argument_and_backend_parameter():
+    text = help_text()
+    for name in ('backend:=', 'params_file:=', 'use_sim_time:='):
+        assert name in text
+    for spec in DRIVER_PARAMETERS:
+        assert f'  {spec.name} (default ' in text, spec.name
+    assert 'status_rate_hz (default 10.0, > 0, <= 50)' in text
+    assert '(mmir_sim is not installed)' in help_text(
+        lambda key: None if key == 'sim' else DRIVER_PARAMETERS)
 
 
-def test_launch_file_compiles_and_names_declared_executables():
-    tree = ast.parse(LAUNCH.read_text(encoding='utf-8'), str(LAUNCH))
-    compile(tree, str(LAUNCH), 'exec')
-    nodes = []
-    for call in ast.walk(tree):
-        if isinstance(call, ast.Call) and getattr(call.func, 'id', '') == 'Node':
-            kw = {k.arg: k.value.value for k in call.keywords
-                  if isinstance(k.value, ast.Constant)}
-            nodes.append((kw['package'], kw['executable']))
-    assert ('mmir_sim', 'sim_node') in nodes and ('mmir_driver', 'driver_node') in nodes
-    for package, executable in nodes:
-        assert executable in declared_executables(package), (package, executable)
+def load_launch_file(monkeypatch):
+    """Run mmir.launch.py against stand-ins of launch and launch_ros that record the actions."""
+
+    class Action:
+        def __init__(self, *args, **kwargs):
+            self.args, self.kwargs = args, kwargs
+
+    fakes = {
+        'launch': {'LaunchDescription': lambda actions: actions},
+        'launch.actions': {name: type(name, (Action,), {}) for name in
+                           ('DeclareLaunchArgument', 'IncludeLaunchDescription',
+                            'OpaqueFunction')},
+        'launch.launch_description_sources': {'PythonLaunchDescriptionSource': Action},
+        'launch_ros': {},
+        'launch_ros.actions': {'Node': type('Node', (Action,), {})},
+    }
+    for name, attributes in fakes.items():
+        module = types.ModuleType(name)
+        module.__dict__.update(attributes)
+        monkeypatch.setitem(sys.modules, name, module)
+    namespace = {'__file__': str(LAUNCH), '__name__': 'mmir_launch'}
+    exec(compile(LAUNCH.read_text(encoding='utf-8'), str(LAUNCH), 'exec'), namespace)
+    return namespace['generate_launch_description']()
+
+
+def test_launch_file_declares_every_parameter_and_runs_the_same_plan(monkeypatch):
+    actions = load_launch_file(monkeypatch)
+    declared = {a.args[0] for a in actions if type(a).__name__ == 'DeclareLaunchArgument'}
+    assert {'backend', 'params_file', 'use_sim_time'} <= declared
+    assert {s.name for s in DRIVER_PARAMETERS} <= declared
+    opaque, = [a for a in actions if type(a).__name__ == 'OpaqueFunction']
+    given = {'backend': 'hardware', 'robot': 'mmir_v1', 'robot_host': '10.0.0.7',
+             'psk_file': '/etc/robot.psk', 'surface': '', 'params_file': ''}
+    context = types.SimpleNamespace(launch_configurations=given)
+    nodes = opaque.kwargs['function'](context)
+    started = [(n.kwargs['package'], n.kwargs['executable'], n.kwargs['ros_arguments'])
+               for n in nodes if type(n).__name__ == 'Node']
+    expected = plan(parse_arguments(['backend:=hardware', 'robot:=mmir_v1',
+                                     'robot_host:=10.0.0.7', 'psk_file:=/etc/robot.psk']))
+    assert started == [(c.package, c.executable, list(c.ros_args)) for c in expected]
+    include, = [n for n in nodes if type(n).__name__ == 'IncludeLaunchDescription']
+    assert dict(include.kwargs['launch_arguments'])['robot'] == 'mmir_v1'
+    for backend in BACKENDS.values():
+        text = (SRC / backend.package / 'setup.py').read_text(encoding='utf-8')
+        assert f"'{backend.executable} = " in text
 
 
 @pytest.mark.ros
@@ -77,7 +150,25 @@ def test_bringup_sim_runs_the_simulator_and_stops_on_sigterm(ros_run, ros_node):
 
 
 @pytest.mark.ros
-def test_bringup_bad_argument_is_one_line(ros_run):
-    stack = ros_run('mmir_bringup', 'bringup', 'backend:=gazebo')
-    assert stack.wait(15.0) == 2
-    assert stack.output.strip().count('\n') == 0 and 'backend:=gazebo' in stack.output
+def test_bringup_hardware_passes_robot_surface_and_link_parameters(ros_run, tmp_path):
+    """The driver gets every argument: here it reports the robot and surface it was given."""
+    params = tmp_path / 'stack.yaml'
+    params.write_text('driver_node:\n  ros__parameters:\n    telemetry_rate_hz: 100\n')
+    stack = ros_run('mmir_bringup', 'bringup', 'backend:=hardware', 'robot:=mmir_v1',
+                    'surface:=floor_tiles', 'robot_port:=9', 'local_port:=0',
+                    f'params_file:={params}')
+    stack.wait_for_output(r'\[driver_node\]: ready: udp://127\.0\.0\.1:9 .*robot mmir_v1 on '
+                          r'floor_tiles, telemetry 100 Hz', timeout=60.0)
+    stack.send_signal(signal.SIGINT)
+    assert stack.wait(15.0) == 0, stack.tail()
+
+
+@pytest.mark.ros
+@pytest.mark.parametrize('argv, exit_code', [(['backend:=gazebo'], 2), (['--help'], 0)])
+def test_bringup_bad_argument_is_one_line_and_help_lists(ros_run, argv, exit_code):
+    stack = ros_run('mmir_bringup', 'bringup', *argv)
+    assert stack.wait(15.0) == exit_code
+    if exit_code:
+        assert stack.output.strip().count('\n') == 0 and argv[0] in stack.output
+    else:
+        assert 'robot_host (default ' in stack.output and 'usage:' in stack.output
