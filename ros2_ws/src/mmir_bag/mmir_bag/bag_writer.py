@@ -69,10 +69,15 @@ class BagWriter:
             raise RecordError(f'{parent}: not a folder, cannot create the bag in it')
         try:
             parent.mkdir(parents=True, exist_ok=True)
+            read_only = os.statvfs(parent).f_flag & os.ST_RDONLY
             free = shutil.disk_usage(parent).free
         except OSError as error:
             raise RecordError(f'{parent}: cannot create the output folder: '
                               f'{error.strerror}') from None
+        if read_only:
+            raise RecordError(f'{parent}: read-only file system, cannot create the bag in it')
+        if not os.access(parent, os.W_OK):
+            raise RecordError(f'{parent}: folder is not writable, cannot create the bag in it')
         if free < MIN_FREE_BYTES:
             raise RecordError(f'{parent}: only {free / 2**20:.1f} MiB free, need at least '
                               f'{MIN_FREE_BYTES / 2**20:.0f} MiB')

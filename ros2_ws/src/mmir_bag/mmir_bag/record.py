@@ -15,6 +15,7 @@ from __future__ import annotations
 import argparse
 import datetime
 import importlib
+import math
 import re
 import sys
 
@@ -24,6 +25,7 @@ from rclpy.node import Node
 from mmir_bag.bag_writer import BagWriter, RecordError
 from mmir_bag.topics import TopicSelection, bag_qos, subscription_qos
 from mmir_bag.types import UnknownTypeError, ensure_type, make_typestore
+from mmir_common.cli import OneLineArgumentParser
 from mmir_common.node_runner import run_node
 
 DISCOVERY_PERIOD_S = 0.5  # how often new topics are looked for, s
@@ -118,10 +120,18 @@ def format_counts(bag: BagWriter) -> str:
     return '\n'.join(lines)
 
 
+def stats_period(text: str) -> float:
+    """--stats-period: a finite number of seconds >= 0 (0 = only at the end)."""
+    value = float(text)
+    if not (math.isfinite(value) and value >= 0.0):
+        raise argparse.ArgumentTypeError(f'must be a finite number of seconds >= 0, got {text}')
+    return value
+
+
 def parse_args(argv: list[str]) -> argparse.Namespace:
     """The command line options (without ROS arguments)."""
-    parser = argparse.ArgumentParser(
-        prog='ros2 run mmir_bag record',
+    parser = OneLineArgumentParser(
+        prog='record',
         description='Record topics into a rosbag2 bag (MCAP storage).')
     parser.add_argument('-o', '--output', help='bag folder to create (default: '
                         'rosbag2_YYYY_MM_DD-HH_MM_SS in the current folder)')
@@ -132,7 +142,7 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
                         '(except /rosout, /parameter_events and hidden ones)')
     parser.add_argument('--robot', help='robot name stored in the bag (custom_data robot)')
     parser.add_argument('--surface', help='surface name stored in the bag (custom_data surface)')
-    parser.add_argument('--stats-period', type=float, default=0.0, metavar='S',
+    parser.add_argument('--stats-period', type=stats_period, default=0.0, metavar='S',
                         help='print the counts every S seconds (default 0: only at the end)')
     return parser.parse_args(argv)
 

@@ -6,13 +6,17 @@ file with the mcap library's streaming reader (which stops at the first incomple
 writes them into a new complete bag, keeps the cut file as ``<name>.mcap.cut`` and puts the
 new .mcap and metadata.yaml into the bag folder, with the custom_data (robot, surface) the
 recorder left in ``recording.yaml``. ``ros2 bag reindex`` does the same job on a full ROS
-install (without the custom_data).
+install (without the custom_data). The new bag is written in ``BAG/.repair/`` first: a repair
+that fails (a full disk) removes it and leaves the bag as it was, and one left behind by a
+killed repair is removed by the next.
 """
 
 from __future__ import annotations
 
 import argparse
+import errno
 import os
+import shutil
 import struct
 import sys
 from pathlib import Path
@@ -21,7 +25,7 @@ import yaml
 from mcap.exceptions import McapError
 from mcap.records import Channel, Message, Schema
 from mcap.stream_reader import StreamReader
-from rosbags.rosbag2 import StoragePlugin, Writer
+from rosbags.rosbag2 import StoragePlugin, Writer, WriterError
 from rosbags.rosbag2.metadata import parse_qos
 from rosbags.typesys import Stores, get_types_from_idl, get_types_from_msg, get_typestore
 
@@ -93,12 +97,32 @@ def repair_bag(path: str | Path, custom_data: dict | None = None) -> dict[str, i
         store.register(get_types_from_idl(text) if schema.encoding == 'ros2idl'
                        else get_types_from_msg(text, schema.name))
     staging = path / REPAIR_FOLDER / path.name
-    if staging.parent.exists():
-        raise BagError(f'{staging.parent}: left from an earlier repair; remove it first')
-    counts: dict[str, int] = {}
+    shutil.rmtree(staging.parent, ignore_errors=True)  # only ever our own unfinished output
     recording = path / RECORDING_FILE
     custom = _recorded_custom_data(recording)
     custom.update(custom_data or {})
+    try:
+        counts = _write_bag(staging, custom, store, schemas, channels, messages)
+    except (OSError, WriterError) as error:
+        shutil.rmtree(staging.parent, ignore_errors=True)
+        code = getattr(error, 'errno', None)
+        full = ' (disk full?)' if code in (errno.ENOSPC, errno.EDQUOT, errno.EFBIG) else ''
+        detail = getattr(error, 'strerror', None) or error
+        raise BagError(f'{path}: cannot write the repaired bag: {detail}{full}; the bag is '
+                       'unchanged') from None
+    os.replace(source, source.with_name(source.name + '.cut'))
+    os.replace(staging / f'{path.name}.mcap', path / f'{path.name}.mcap')
+    os.replace(staging / 'metadata.yaml', path / 'metadata.yaml')
+    staging.rmdir()
+    staging.parent.rmdir()
+    recording.unlink(missing_ok=True)
+    return counts
+
+
+def _write_bag(staging: Path, custom: dict, store, schemas: dict, channels: dict,
+               messages: list[Message]) -> dict[str, int]:
+    """Write the recovered records as a complete bag at staging; messages per topic."""
+    counts: dict[str, int] = {}
     with Writer(staging, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
         for key, value in custom.items():
             writer.set_custom_data(key, str(value))
@@ -114,12 +138,6 @@ def repair_bag(path: str | Path, custom_data: dict | None = None) -> dict[str, i
             if message.channel_id in connections:
                 writer.write(connections[message.channel_id], message.log_time, message.data)
                 counts[channels[message.channel_id].topic] += 1
-    os.replace(source, source.with_name(source.name + '.cut'))
-    os.replace(staging / f'{path.name}.mcap', path / f'{path.name}.mcap')
-    os.replace(staging / 'metadata.yaml', path / 'metadata.yaml')
-    staging.rmdir()
-    staging.parent.rmdir()
-    recording.unlink(missing_ok=True)
     return counts
 
 

@@ -54,3 +54,35 @@ def test_existing_bag_is_not_overwritten(tmp_path):
     (tmp_path / 'bag').mkdir()
     with pytest.raises(RecordError, match='exists already'):
         BagWriter(tmp_path / 'bag', make_typestore())
+
+
+def test_a_read_only_file_system_is_named_as_such(tmp_path, monkeypatch):
+    """statvfs of a read-only mount reports little free space: the problem is the mount."""
+    import os
+
+    real_statvfs = os.statvfs
+
+    def read_only(path):
+        stats = real_statvfs(path)
+        return os.statvfs_result((stats.f_bsize, stats.f_frsize, 256, 0, 0, stats.f_files, 0, 0,
+                                  stats.f_flag | os.ST_RDONLY, stats.f_namemax))
+
+    monkeypatch.setattr(os, 'statvfs', read_only)
+    with pytest.raises(RecordError) as error:
+        BagWriter(tmp_path / 'bag', make_typestore())
+    assert str(error.value) == (f'{tmp_path}: read-only file system, cannot create the bag '
+                                'in it')
+    assert not (tmp_path / 'bag').exists()
+
+
+@pytest.mark.parametrize('value', ['-1', 'nan', 'inf'])
+def test_stats_period_must_be_a_time(value, capsys):
+    from mmir_bag.record import parse_args
+
+    with pytest.raises(SystemExit) as done:
+        parse_args(['--stats-period', value])
+    err = capsys.readouterr().err.strip()
+    assert done.value.code == 2
+    assert err == ('record: error: argument --stats-period: must be a finite number of seconds '
+                   f'>= 0, got {value}')
+    assert parse_args(['--stats-period', '2.5']).stats_period == 2.5

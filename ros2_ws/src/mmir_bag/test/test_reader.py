@@ -199,16 +199,7 @@ def test_truncated_bag(tmp_path):
 def test_cut_off_recording_is_repaired(tmp_path):
     # As the recorder writes: flushed chunks, then the process dies mid-chunk.
     source = read_trajectory(write_bag(tmp_path / 'source'))
-    bag = tmp_path / 'bag'
-    writer = BagWriter(bag, STORE)
-    writer.add_topic('/ground_truth/module_poses', 'mmir_msgs/msg/ModulePoses', [])
-    for k in range(N):
-        t_ns = T0_NS + round(source.t[k] * 1e9)
-        data = STORE.serialize_cdr(_module_poses(t_ns, k), 'mmir_msgs/msg/ModulePoses')
-        writer.write('/ground_truth/module_poses', t_ns, data)
-        if k % 100 == 99:
-            writer.flush()
-    writer.mcap_path.write_bytes(writer.mcap_path.read_bytes()[:-10])  # the cut
+    bag = cut_bag(tmp_path / 'bag', source)
     with pytest.raises(BagError, match='repair') as info:
         read_trajectory(bag)
     assert str(bag) in _error_line(info)
@@ -293,3 +284,41 @@ def test_bag_to_csv_prints_one_line_without_traceback(tmp_path):
     assert 'Traceback' not in result.stderr
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith('bag_to_csv: error: ') and str(bag) in lines[0]
+
+
+def cut_bag(path, source):
+    """A recording cut off mid-chunk, as a SIGKILL or a full disk leaves it."""
+    writer = BagWriter(path, STORE)
+    writer.add_topic('/ground_truth/module_poses', 'mmir_msgs/msg/ModulePoses', [])
+    for k in range(N):
+        t_ns = T0_NS + round(source.t[k] * 1e9)
+        data = STORE.serialize_cdr(_module_poses(t_ns, k), 'mmir_msgs/msg/ModulePoses')
+        writer.write('/ground_truth/module_poses', t_ns, data)
+        if k % 100 == 99:
+            writer.flush()
+    writer.mcap_path.write_bytes(writer.mcap_path.read_bytes()[:-10])
+    return path
+
+
+def test_a_repair_on_a_full_disk_leaves_the_bag_as_it_was_and_can_run_again(tmp_path,
+                                                                            monkeypatch):
+    import errno
+
+    source = read_trajectory(write_bag(tmp_path / 'source'))
+    bag = cut_bag(tmp_path / 'bag', source)
+    before = sorted(p.name for p in bag.iterdir())
+    real_write = Writer.write
+
+    def full_disk(self, *args, **kwargs):
+        raise OSError(errno.ENOSPC, 'No space left on device')
+
+    monkeypatch.setattr(Writer, 'write', full_disk)
+    with pytest.raises(BagError) as info:
+        repair_bag(bag)
+    assert _error_line(info) == (f'{bag}: cannot write the repaired bag: No space left on '
+                                 'device (disk full?); the bag is unchanged')
+    assert sorted(p.name for p in bag.iterdir()) == before  # no .repair/ left behind
+    monkeypatch.setattr(Writer, 'write', real_write)
+    (bag / '.repair' / 'bag').mkdir(parents=True)  # as a killed repair would leave it
+    assert repair_bag(bag)['/ground_truth/module_poses'] == N
+    assert not (bag / '.repair').exists()

@@ -36,6 +36,7 @@ from pathlib import Path
 
 import numpy as np
 
+from mmir_common.cli import OneLineArgumentParser
 from mmir_driver.keys import (
     TEST_KEY,
     TEST_KEY_WARNING,
@@ -126,13 +127,6 @@ class PtyEndpoint:
         os.close(self._slave)
 
 
-class OneLineParser(argparse.ArgumentParser):
-    """An argument parser whose errors are one line (``mcu_emulator: error: ...``), exit 2."""
-
-    def error(self, message):
-        self.exit(2, f'{self.prog}: error: {message}\n')
-
-
 def udp_port(text: str) -> int:
     """A UDP port number, 0..65535 (0 = any free one)."""
     port = int(text)
@@ -167,7 +161,7 @@ def battery_voltage(text: str) -> float:
 
 def build_parser() -> argparse.ArgumentParser:
     """The command line of mcu_emulator."""
-    parser = OneLineParser(
+    parser = OneLineArgumentParser(
         prog='mcu_emulator', description='Emulated MMIR robot firmware (see docs/protocol.md).'
     )
     link = parser.add_argument_group('link')
