@@ -25,8 +25,8 @@ from rclpy.node import Node
 from mmir_bag.bag_writer import BagWriter, RecordError
 from mmir_bag.topics import TopicSelection, bag_qos, subscription_qos
 from mmir_bag.types import UnknownTypeError, ensure_type, make_typestore
-from mmir_common.cli import OneLineArgumentParser
-from mmir_common.node_runner import run_node
+from mmir_common.cli import OneLineArgumentParser, without_ros_args
+from mmir_common.node_runner import RosArgumentsError, init_rclpy, run_node
 
 DISCOVERY_PERIOD_S = 0.5  # how often new topics are looked for, s
 FLUSH_PERIOD_S = 0.5  # how often the pending chunk goes to the file (SIGKILL loss bound), s
@@ -149,7 +149,7 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
 
 def main(args=None):
     """Record until Ctrl-C or SIGTERM; exit status 1 with one error line if writing fails."""
-    argv = rclpy.utilities.remove_ros_args(args if args is not None else sys.argv)[1:]
+    argv = without_ros_args(args if args is not None else sys.argv)[1:]
     options = parse_args(argv)
     custom = {k: v for k, v in (('robot', options.robot), ('surface', options.surface)) if v}
     custom['recorder'] = 'mmir_bag record'
@@ -160,9 +160,15 @@ def main(args=None):
             print(f'record: error: --regex {options.regex!r}: {error}', file=sys.stderr)
             return 1
     try:
+        init_rclpy(args)  # malformed ROS arguments: one line, before any bag is created
+    except RosArgumentsError as error:
+        print(f'record: error: {error}', file=sys.stderr)
+        return 2
+    try:
         bag = BagWriter(options.output or default_bag_name(), make_typestore(), custom)
     except RecordError as error:
         print(f'record: error: {error}', file=sys.stderr)
+        rclpy.try_shutdown()
         return 1
 
     def start_recording() -> RecorderNode:

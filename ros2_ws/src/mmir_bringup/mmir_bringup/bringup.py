@@ -25,6 +25,8 @@ import sys
 import time
 from pathlib import Path
 
+from mmir_common.cli import without_ros_args
+
 from .stack import BringupError, Child, help_text, parse_arguments, plan
 
 STOP_GRACE_S = 10.0
@@ -127,9 +129,7 @@ def _stop(procs: list[subprocess.Popen], signum: int) -> None:
 
 def main(argv=None) -> int:
     """Entry point of ``ros2 run mmir_bringup bringup``."""
-    argv = sys.argv[1:] if argv is None else argv
-    if '--ros-args' in argv:
-        argv = argv[:argv.index('--ros-args')]
+    argv = without_ros_args(sys.argv[1:] if argv is None else argv)
     if any(arg in ('-h', '--help') for arg in argv):
         print(help_text(), end='')
         return 0

@@ -83,7 +83,7 @@ def run_node(
     args=None,
     bad_parameter_errors: tuple[type[Exception], ...] = (ValueError,),
 ) -> int:
-    """Init rclpy, create the node, spin it until shutdown; return the exit status.
+    """Init rclpy (unless done), create the node, spin it until shutdown; return the exit status.
 
     Malformed ROS arguments, or ``create`` raising one of bad_parameter_errors (or rclpy's
     ParameterException), print ``NAME: error: ...`` and return 2. A node whose ``failed``
@@ -93,7 +93,8 @@ def run_node(
     node = None
     try:
         try:
-            init_rclpy(args)
+            if not rclpy.ok():  # a caller may have initialised it to check the arguments first
+                init_rclpy(args)
             node = create()
         except (RosArgumentsError, *bad_parameter_errors, ParameterException) as error:
             print(f'{name}: error: {error}', file=sys.stderr)

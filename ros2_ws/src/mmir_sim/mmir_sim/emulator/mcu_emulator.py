@@ -36,7 +36,7 @@ from pathlib import Path
 
 import numpy as np
 
-from mmir_common.cli import OneLineArgumentParser
+from mmir_common.cli import OneLineArgumentParser, without_ros_args
 from mmir_driver.keys import (
     TEST_KEY,
     TEST_KEY_WARNING,
@@ -211,11 +211,6 @@ def build_parser() -> argparse.ArgumentParser:
     faults.add_argument('--seed', type=int, default=1, help='seed of the fault decisions')
     parser.add_argument('--report', default='', help='JSON file of counters, for tests')
     return parser
-
-
-def strip_ros_args(argv: list[str]) -> list[str]:
-    """Arguments before ``--ros-args`` (so ``ros2 run`` with ROS arguments works)."""
-    return argv[: argv.index('--ros-args')] if '--ros-args' in argv else argv
 
 
 def fault_settings(args) -> FaultSettings:
@@ -442,7 +437,7 @@ def _robot(args):
 def main(argv: list[str] | None = None) -> int:
     """Run the emulator until SIGINT or SIGTERM; exit code 2 on a bad option or key."""
     parser = build_parser()
-    args = parser.parse_args(strip_ros_args(sys.argv[1:] if argv is None else argv))
+    args = parser.parse_args(without_ros_args(sys.argv[1:] if argv is None else argv))
     problem = fault_settings(args).problem()
     if problem:
         parser.error(f'fault settings: {problem}')
