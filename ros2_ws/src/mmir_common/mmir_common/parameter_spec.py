@@ -42,9 +42,9 @@ class ParameterSpec:
         """The allowed range as text ('> 0, <= 100'), '' when unbounded."""
         parts = []
         if self.minimum is not None:
-            parts.append(f'{">" if self.above_minimum else ">="} {self.minimum:g}')
+            parts.append(f'{">" if self.above_minimum else ">="} {_number(self.minimum)}')
         if self.maximum is not None:
-            parts.append(f'<= {self.maximum:g}')
+            parts.append(f'<= {_number(self.maximum)}')
         return ', '.join(parts)
 
     def problem(self, value: object) -> str | None:
@@ -59,6 +59,13 @@ class ParameterSpec:
             if below or (high is not None and number > high):
                 return f'parameter {self.name}: {number:g} outside {self.range_text}'
         return None
+
+
+def _number(value: float) -> str:
+    """A bound as text: whole numbers in full (12,000,000), others as %g."""
+    if float(value).is_integer() and abs(value) < 1e15:
+        return f'{int(value):,}'
+    return f'{value:g}'
 
 
 def first_problem(specs: Iterable[ParameterSpec], values: Mapping[str, object]) -> str | None:

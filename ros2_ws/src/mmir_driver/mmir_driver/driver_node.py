@@ -8,11 +8,13 @@ camera/camera_info, /tf), odometry and rate division (:class:`TelemetryPublisher
 link_status (mmir_msgs/LinkStatus) and /diagnostics. Parameters:
 :mod:`mmir_driver.driver_settings` and README.md.
 
-Threads: the link itself (:class:`mmir_driver.link.DriverLink`: handshake, heartbeats,
-command repeats) runs in a thread that only moves bytes and hands what arrives to a
-second thread, which publishes. Publishing a burst of telemetry after a stall can then
-never hold back a heartbeat, and the executor (commands, status timers) shares neither.
-Frames waiting longer than MAX_EVENT_AGE_S for the publisher are dropped and counted.
+Threads: the link itself (:class:`mmir_driver.link.DriverLink`) has two, which only move
+bytes: one sends what falls due (handshake, heartbeats, command repeats) at the link's
+deadlines, one decodes what arrives, a few frames at a time, and hands it to a third
+thread, which publishes. Decoding or publishing a burst of telemetry after a stall can
+then never hold back a heartbeat for long, and the executor (commands, status timers)
+shares none of them. Frames waiting longer than MAX_EVENT_AGE_S for the publisher are
+dropped and counted. ``bench/bench_heartbeat.py`` measures the gaps under CPU starvation.
 """
 
 from __future__ import annotations
@@ -53,7 +55,11 @@ from .protocol import ImageEncoding, Reason
 from .telemetry import TelemetryPublisher
 from .transport import SerialTransport, UdpTransport
 
-MAX_WAIT_S = 0.05  # the link thread wakes at least this often
+MAX_WAIT_S = 0.05  # the link threads wake at least this often
+RECEIVE_BATCH = 8  # frames decoded per hold of the link's lock
+GIL_SWITCH_S = 0.0005  # a thread waiting for the GIL gets it after this much CPU time of
+# another (Python's default is 5 ms: in a process starved to a few % of a core, 5 ms of CPU
+# is over 100 ms of wall time, and a heartbeat waiting for it would pass the failsafe)
 MAX_EVENT_AGE_S = 1.0  # telemetry and stills older than this are not published
 
 
@@ -103,12 +109,16 @@ class DriverNode(Node):
         CommandInput(self, self.mapper, v['cmd_vel_stamped'], self._command, self._held_theta)
         self.create_timer(1.0 / v['status_rate_hz'], self._publish_status)
         self.create_timer(1.0, self._publish_diagnostics)
-        self._link_thread = threading.Thread(target=self._run_link, name='mcu_link',
-                                             daemon=True)
+        self._wake = threading.Event()  # the receiver tells the sender to look again
+        self._link_threads = [
+            threading.Thread(target=target, name=name, daemon=True)
+            for target, name in ((self._run_sender, 'mcu_send'),
+                                 (self._run_receiver, 'mcu_receive'))]
         self._publish_thread = threading.Thread(target=self._run_publisher, name='mcu_topics',
                                                 daemon=True)
         self._publish_thread.start()
-        self._link_thread.start()
+        for thread in self._link_threads:
+            thread.start()
         local = getattr(self.transport, 'local_address', None)
         self.get_logger().info(
             f'ready: {self.transport.description}'
@@ -182,32 +192,51 @@ class DriverNode(Node):
                 throttle_duration_sec=2.0,
             )
 
-    # ------------------------------------------------------------------ the link thread
+    # ------------------------------------------------------------------ the link threads
 
-    def _run_link(self):
-        """Wait on the transport until a frame arrives or the link has something to send."""
-        transport = self.transport
+    def _run_sender(self):
+        """Send what the link has due (heartbeats, repeats, handshake) at its deadlines."""
         while self._running:
-            with self._lock:
-                wait = self.link.next_deadline_s() - time.monotonic()
-            try:
-                ready, _, _ = select.select([transport], [], [], min(max(wait, 0.0), MAX_WAIT_S))
+            self._wake.clear()  # a wake-up from here on ends the wait below at once
+            try:  # frames the receiving thread has not taken yet: the MCU is talking
+                waiting = bool(select.select([self.transport], [], [], 0.0)[0])
             except (OSError, ValueError):  # closed at shutdown
                 return
-            events = []
             with self._lock:
                 now = time.monotonic()
-                if ready:
-                    for frame in transport.receive():
-                        events.extend(self.link.receive(frame, now))
-                frames, link_events = self.link.poll(now)
-                events.extend(link_events)
+                frames, events = self.link.poll(now, frames_waiting=waiting)
                 for frame in frames:
-                    transport.send(frame)
-            if events:
-                arrival_ns = self._now_ns()
-                for event in events:
-                    self._events.put((event, arrival_ns))
+                    self.transport.send(frame)
+                wait = self.link.next_deadline_s() - time.monotonic()
+            self._queue(events)
+            self._wake.wait(min(max(wait, 0.0), MAX_WAIT_S))
+
+    def _run_receiver(self):
+        """Decode what arrives, a few frames per hold of the lock, so sending never waits long."""
+        transport = self.transport
+        while self._running:
+            try:
+                ready, _, _ = select.select([transport], [], [], MAX_WAIT_S)
+            except (OSError, ValueError):  # closed at shutdown
+                return
+            if not ready:
+                continue
+            frames = transport.receive()
+            for start in range(0, len(frames), RECEIVE_BATCH):
+                events = []
+                with self._lock:
+                    now = time.monotonic()
+                    for frame in frames[start:start + RECEIVE_BATCH]:
+                        events.extend(self.link.receive(frame, now))
+                self._queue(events)
+            self._wake.set()  # a handshake or a failsafe report may have made frames due
+
+    def _queue(self, events):
+        """Hand events to the publishing thread, with their arrival time (ns, ROS clock)."""
+        if events:
+            arrival_ns = self._now_ns()
+            for event in events:
+                self._events.put((event, arrival_ns))
 
     # ------------------------------------------------------------------ the publishing thread
 
@@ -344,7 +373,9 @@ class DriverNode(Node):
     def destroy_node(self):
         """Stop both threads and close the transport, then destroy the node."""
         self._running = False
-        self._link_thread.join(timeout=1.0)
+        self._wake.set()
+        for thread in self._link_threads:
+            thread.join(timeout=1.0)
         self._events.put(None)
         self._publish_thread.join(timeout=1.0)
         self.transport.close()
@@ -353,6 +384,7 @@ class DriverNode(Node):
 
 def main(args=None) -> int:
     """Run the driver node; a bad parameter or key exits 2 after one line on stderr."""
+    sys.setswitchinterval(GIL_SWITCH_S)
     return run_node('driver_node', DriverNode, args, bad_parameter_errors=(SettingsError,))
 
 

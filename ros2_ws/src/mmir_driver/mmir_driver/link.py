@@ -209,11 +209,16 @@ class DriverLink:
                 events.append(StillEvent(still, now_s))
         return events
 
-    def poll(self, now_s: float) -> tuple[list[bytes], list[Event]]:
-        """Frames due at ``now_s`` (handshake, heartbeat, config, command) and link events."""
+    def poll(self, now_s: float, frames_waiting: bool = False) -> tuple[list[bytes], list[Event]]:
+        """Frames due at ``now_s`` (handshake, heartbeat, config, command) and link events.
+
+        frames_waiting: frames have arrived that the caller has not decoded yet (its
+        receiving side is behind, e.g. starved of CPU): the link is not judged lost, nor
+        a new handshake started, while they wait.
+        """
         frames: list[bytes] = []
         events: list[Event] = []
-        age = self.last_packet_age_s(now_s)
+        age = 0.0 if frames_waiting and self.connected else self.last_packet_age_s(now_s)
         if self.connected and age > LINK_TIMEOUT_S:
             self.connected = False
             self._stop_commanding(now_s)

@@ -54,7 +54,7 @@ def test_driver_parameters_defaults_valid_and_config_derived():
 
 @pytest.mark.parametrize('name, value, message', [
     ('transport', 'can', 'transport'),
-    ('robot_port', 0, 'robot_port: 0 outside >= 1, <= 65535'),
+    ('robot_port', 0, 'robot_port: 0 outside >= 1, <= 65,535'),
     ('telemetry_rate_hz', 400, 'telemetry_rate_hz: 400 outside >= 1, <= 200'),
     ('failsafe_timeout_ms', 500, 'failsafe_timeout_ms'),
     ('camera_rate_hz', 50.0, 'camera_rate_hz: 50 outside >= 0, <= 10'),

@@ -48,3 +48,16 @@ def test_the_wait_for_an_mcu_that_never_answers_is_reported_every_few_seconds():
     assert len(waits) == 3
     assert waits[0].startswith(f'no answer from the MCU for {WAITING_REPORT_S:.0f} s')
     assert f'({round(WAITING_REPORT_S / HELLO_RETRY_S)} HELLO sent so far)' in waits[0]
+
+
+def test_frames_waiting_to_be_decoded_keep_the_link_from_being_judged_lost():
+    """A driver starved of CPU is behind the MCU, not cut off from it."""
+    link = DriverLink(TEST_KEY)
+    frames, _ = link.poll(0.0)
+    mcu = Codec(TEST_KEY, Role.MCU)
+    link.receive(mcu.answer_hello(mcu.decode(frames[0]).message), 0.01)
+    assert link.connected
+    _, events = link.poll(0.5, frames_waiting=True)  # nothing decoded for 490 ms
+    assert link.connected and not events
+    _, events = link.poll(0.6)
+    assert [e.change for e in events] == [LinkChange.LOST]

@@ -20,7 +20,7 @@ from mmir_robot.settings import BACKEND_PARAMETERS, SettingsError, check, rate, 
 MAX_IMU_RATE_HZ = 1000.0
 MAX_REAL_TIME_FACTOR = 100.0
 MAX_CATCH_UP_S = 60.0
-MAX_SEED = 2**63 - 1
+MAX_SEED = 2**32 - 1
 VECTORS = ('accel_bias', 'gyro_bias', 'mag_field', 'mag_hard_iron')
 
 SIM_PARAMETERS = (

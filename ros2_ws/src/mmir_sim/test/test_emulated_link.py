@@ -275,3 +275,18 @@ def test_version_refusal_is_reported_and_retried_slowly(params):
     assert sum(1 for f in bench.sniffed if f[2] == MsgType.HELLO) == hellos  # no 0.5 s retry
     bench.run(1.0)
     assert sum(1 for f in bench.sniffed if f[2] == MsgType.HELLO) == hellos + 1  # 5 s retry
+
+
+def test_the_firmware_counts_the_gaps_between_the_drivers_frames(params):
+    bench = Bench(params)
+    bench.run(1.0)
+    counters = bench.mcu.counters
+    assert counters.pc_frames > 20  # heartbeats at 20 Hz, CONFIG once a second
+    assert counters.pc_gap_max_s == pytest.approx(0.05, abs=0.002)
+    assert sum(counters.pc_gaps_over_ms.values()) == 0
+    bench.cut = True
+    bench.run(0.3)
+    bench.cut = False
+    bench.run(0.5)
+    assert counters.pc_gap_max_s > 0.3
+    assert counters.pc_gaps_over_ms['250'] == 1 and counters.pc_gaps_over_ms['60'] == 1

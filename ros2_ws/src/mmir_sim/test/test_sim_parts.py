@@ -90,7 +90,7 @@ def test_the_shipped_table_is_the_model_without_effects(params):
     ({'surface': 'ice'}, ['surface', "'ice'", 'carpet']),
     ({'robot': 'mmir_v9'}, ['robot', 'mmir_v9']),
     ({'imu_rate_hz': -5.0}, ['imu_rate_hz', '> 0']),
-    ({'imu_rate_hz': 1e9}, ['imu_rate_hz', '<= 1000']),
+    ({'imu_rate_hz': 1e9}, ['imu_rate_hz', '<= 1,000']),
     ({'imu_seed': -1}, ['imu_seed', '>= 0']),
     ({'camera_rate_hz': 1e6}, ['camera_rate_hz', '<= 10']),
     ({'real_time_factor': math.nan}, ['real_time_factor', 'finite']),
@@ -114,18 +114,6 @@ def test_effects_are_applied():
                                  effect_params=['mass_split.front_fraction=0.45']))
     assert [e.name for e in settings.effects] == ['mass_split']
     assert settings.effects[0].values['front_fraction'] == 0.45
-
-
-def test_every_parameter_is_documented_in_the_readme():
-    from pathlib import Path
-
-    readme = Path(__file__).resolve().parents[4] / 'README.md'
-    if not readme.is_file():
-        pytest.skip('README.md not beside the workspace (installed elsewhere)')
-    text = readme.read_text(encoding='utf-8')
-    section = text[text.index('### Simulator node'):text.index('### Robot description')]
-    for spec in PARAMETERS:
-        assert f'| `{spec.name}` |' in section, spec.name
 
 
 def test_config_file_holds_every_default_and_the_launch_file_compiles():

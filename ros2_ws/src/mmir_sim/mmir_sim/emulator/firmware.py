@@ -39,6 +39,7 @@ MAX_CATCH_UP_SLOTS = 200  # 1 s, as the simulator node's max_catch_up_s
 BATTERY_LOW_V = 6.8
 BATTERY_CRITICAL_V = 6.4
 TWO_PI = 2.0 * math.pi
+PC_GAP_BINS_MS = (60, 100, 150, 200, 250)  # heartbeat every 50 ms, failsafe after 250 ms
 
 
 @dataclass
@@ -55,6 +56,21 @@ class FirmwareCounters:
     reboots: int = 0
     failsafe_delays_s: list[float] = field(default_factory=list)
     # time from the last accepted PC frame to each failsafe stop, s
+    pc_frames: int = 0  # frames accepted from the PC
+    pc_gap_max_s: float = 0.0  # longest time between two accepted PC frames, s
+    pc_gaps_over_ms: dict[str, int] = field(
+        default_factory=lambda: dict.fromkeys(map(str, PC_GAP_BINS_MS), 0))
+    # gaps between accepted PC frames longer than each bin (ms): what the failsafe sees
+
+    def pc_frame(self, gap_s: float | None) -> None:
+        """Count an accepted PC frame, gap_s after the previous one (None: the first)."""
+        self.pc_frames += 1
+        if gap_s is None:
+            return
+        self.pc_gap_max_s = max(self.pc_gap_max_s, gap_s)
+        for limit in PC_GAP_BINS_MS:
+            if gap_s * 1e3 > limit:
+                self.pc_gaps_over_ms[str(limit)] += 1
 
 
 class GrayCamera:
@@ -109,6 +125,7 @@ class EmulatedFirmware:
         self.chunks_per_slot = chunks_per_slot
         self.counters = FirmwareCounters()
         self.sample = None  # the latest ModelSample
+        self._last_pc_frame_s: float | None = None
         self._psk = psk
         self._rng = rng
         self._boot(now_s)
@@ -151,6 +168,8 @@ class EmulatedFirmware:
             return [], False
         message = result.message
         self._ack_seq = result.header.seq
+        last, self._last_pc_frame_s = self._last_pc_frame_s, now_s
+        self.counters.pc_frame(None if last is None else now_s - last)
         if isinstance(message, Hello):
             self._stop()
             answer = self.codec.answer_hello(message)
