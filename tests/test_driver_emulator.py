@@ -396,3 +396,20 @@ def test_after_an_mcu_reboot_every_topic_comes_back_at_once(ros_run, ros_node, t
     for name, rate in RATES_HZ.items():  # the 4 s the old session lasted are not waited for
         assert len(recorder.messages[name]) >= 0.8 * imu * rate / 200.0, name
     assert emulator.report()['firmware']['reboots'] == 1
+
+
+def test_a_silent_mcu_is_reported_every_few_seconds(ros_run):
+    """No answer to HELLO: the driver says where it is waiting and what to check."""
+    silent = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    silent.bind(('127.0.0.1', 0))  # receives the HELLOs, never answers
+    try:
+        driver = ros_run('mmir_driver', 'driver_node',
+                         params={'local_port': 0, 'robot_port': silent.getsockname()[1]})
+        line = driver.wait_for_output(r'waiting for the MCU at udp://127\.0\.0\.1:\d+: no answer '
+                                      r'from the MCU for (\d+) s \((\d+) HELLO sent so far\); '
+                                      r'is the robot on, and are robot_host and robot_port '
+                                      r'right\?', timeout=20.0)
+        assert int(line[1]) >= 5 and int(line[2]) >= 9
+        assert driver.stop() == 0
+    finally:
+        silent.close()
