@@ -29,7 +29,7 @@ from rosbags.rosbag2 import StoragePlugin, Writer, WriterError
 from rosbags.rosbag2.metadata import parse_qos
 from rosbags.typesys import Stores, get_types_from_idl, get_types_from_msg, get_typestore
 
-from mmir_bag.bag_writer import RECORDING_FILE
+from mmir_bag.bag_writer import RECORDING_FILE, mark_ros_distro
 from mmir_bag.reader import BagError
 
 REPAIR_FOLDER = '.repair'
@@ -121,7 +121,7 @@ def repair_bag(path: str | Path, custom_data: dict | None = None) -> dict[str, i
 
 def _write_bag(staging: Path, custom: dict, store, schemas: dict, channels: dict,
                messages: list[Message]) -> dict[str, int]:
-    """Write the recovered records as a complete bag at staging; messages per topic."""
+    """Write the recovered records as a complete bag at staging (ros_distro marked); counts."""
     counts: dict[str, int] = {}
     with Writer(staging, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
         for key, value in custom.items():
@@ -138,6 +138,7 @@ def _write_bag(staging: Path, custom: dict, store, schemas: dict, channels: dict
             if message.channel_id in connections:
                 writer.write(connections[message.channel_id], message.log_time, message.data)
                 counts[channels[message.channel_id].topic] += 1
+    mark_ros_distro(staging)
     return counts
 
 

@@ -1,4 +1,4 @@
-"""Which topics the recorder takes, and with which QoS (plain Python, no node needed)."""
+"""Which topics the recorder takes, and the QoS of recording and playback (no node needed)."""
 
 from __future__ import annotations
 
@@ -15,16 +15,19 @@ from rosbags.interfaces import (
     QosTime,
 )
 
-# The stack's topics (team topic table) except the camera images: recorded when no topic
+# The stack's topics (team topic table) except the camera images, plus the frames and the
+# robot description (so a bag opens in Foxglove's or RViz's 3D view): recorded when no topic
 # selection is given. Relative names, resolved in the recorder's namespace.
 DEFAULT_TOPICS = (
     'imu/data_raw', 'imu/mag', 'imu/data', 'heading', 'odom', 'joint_states',
     'gait_command', 'gait_state', 'cmd_vel', 'ground_truth/module_poses', 'link_status',
     'tracking/electronics/pose', 'tracking/motor/pose', '/diagnostics',
+    '/tf', '/tf_static', 'robot_description',
 )
 # Never taken by --all (infrastructure topics); a list or regex can still name them.
 INFRASTRUCTURE_TOPICS = ('/rosout', '/parameter_events')
 SUBSCRIPTION_DEPTH = 1000  # messages queued per topic before DDS drops, enough for stalls
+PLAYBACK_DEPTH = 10  # keep-last depth of a played topic whose bag has no recorded QoS
 
 
 def resolve(name: str, namespace: str) -> str:
@@ -60,7 +63,8 @@ class TopicSelection:
         return self.take_all and not hidden and topic not in INFRASTRUCTURE_TOPICS
 
 
-def subscription_qos(publisher_profiles: list[QoSProfile]) -> QoSProfile:
+def subscription_qos(publisher_profiles: list[QoSProfile],
+                     depth: int = SUBSCRIPTION_DEPTH) -> QoSProfile:
     """A subscription QoS compatible with every publisher that loses as little as possible.
 
     Reliable only if all publishers are reliable (a reliable reader does not match a
@@ -73,7 +77,27 @@ def subscription_qos(publisher_profiles: list[QoSProfile]) -> QoSProfile:
         p.durability == DurabilityPolicy.TRANSIENT_LOCAL for p in publisher_profiles)
     return QoSProfile(
         history=HistoryPolicy.KEEP_LAST,
-        depth=SUBSCRIPTION_DEPTH,
+        depth=depth,
+        reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE,
+    )
+
+
+def playback_qos(offered: list[Qos]) -> QoSProfile:
+    """The publisher QoS that replays a topic as its recorded publishers offered it.
+
+    Reliable if every recorded publisher was (else best effort, which every subscriber
+    matches); transient local if every one was (latched topics such as /tf_static stay
+    latched); the deepest recorded keep-last depth. Without recorded profiles: reliable,
+    volatile, depth PLAYBACK_DEPTH (rosbag2's default).
+    """
+    if not offered:
+        return QoSProfile(depth=PLAYBACK_DEPTH, reliability=ReliabilityPolicy.RELIABLE)
+    reliable = all(q.reliability == QosReliability.RELIABLE for q in offered)
+    latched = all(q.durability == QosDurability.TRANSIENT_LOCAL for q in offered)
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST,
+        depth=max([q.depth for q in offered if q.depth > 0] or [PLAYBACK_DEPTH]),
         reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
         durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE,
     )
