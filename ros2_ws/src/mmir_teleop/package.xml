@@ -8,10 +8,11 @@
   <license>Apache-2.0</license>
 
   <exec_depend>rclpy</exec_depend>
+  <exec_depend>mmir_robot</exec_depend>
+  <exec_depend>mmir_common</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>mmir_msgs</exec_depend>
   <exec_depend>mmir_description</exec_depend>
-  <exec_depend>mmir_sim</exec_depend>
   <exec_depend>nav_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>

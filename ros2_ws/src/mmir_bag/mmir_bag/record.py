@@ -15,6 +15,7 @@ from __future__ import annotations
 import argparse
 import datetime
 import importlib
+import math
 import re
 import sys
 
@@ -24,7 +25,8 @@ from rclpy.node import Node
 from mmir_bag.bag_writer import BagWriter, RecordError
 from mmir_bag.topics import TopicSelection, bag_qos, subscription_qos
 from mmir_bag.types import UnknownTypeError, ensure_type, make_typestore
-from mmir_common.node_runner import run_node
+from mmir_common.cli import OneLineArgumentParser, without_ros_args
+from mmir_common.node_runner import RosArgumentsError, init_rclpy, run_node
 
 DISCOVERY_PERIOD_S = 0.5  # how often new topics are looked for, s
 FLUSH_PERIOD_S = 0.5  # how often the pending chunk goes to the file (SIGKILL loss bound), s
@@ -118,10 +120,18 @@ def format_counts(bag: BagWriter) -> str:
     return '\n'.join(lines)
 
 
+def stats_period(text: str) -> float:
+    """--stats-period: a finite number of seconds >= 0 (0 = only at the end)."""
+    value = float(text)
+    if not (math.isfinite(value) and value >= 0.0):
+        raise argparse.ArgumentTypeError(f'must be a finite number of seconds >= 0, got {text}')
+    return value
+
+
 def parse_args(argv: list[str]) -> argparse.Namespace:
     """The command line options (without ROS arguments)."""
-    parser = argparse.ArgumentParser(
-        prog='ros2 run mmir_bag record',
+    parser = OneLineArgumentParser(
+        prog='record',
         description='Record topics into a rosbag2 bag (MCAP storage).')
     parser.add_argument('-o', '--output', help='bag folder to create (default: '
                         'rosbag2_YYYY_MM_DD-HH_MM_SS in the current folder)')
@@ -132,14 +142,14 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
                         '(except /rosout, /parameter_events and hidden ones)')
     parser.add_argument('--robot', help='robot name stored in the bag (custom_data robot)')
     parser.add_argument('--surface', help='surface name stored in the bag (custom_data surface)')
-    parser.add_argument('--stats-period', type=float, default=0.0, metavar='S',
+    parser.add_argument('--stats-period', type=stats_period, default=0.0, metavar='S',
                         help='print the counts every S seconds (default 0: only at the end)')
     return parser.parse_args(argv)
 
 
 def main(args=None):
     """Record until Ctrl-C or SIGTERM; exit status 1 with one error line if writing fails."""
-    argv = rclpy.utilities.remove_ros_args(args if args is not None else sys.argv)[1:]
+    argv = without_ros_args(args if args is not None else sys.argv)[1:]
     options = parse_args(argv)
     custom = {k: v for k, v in (('robot', options.robot), ('surface', options.surface)) if v}
     custom['recorder'] = 'mmir_bag record'
@@ -150,9 +160,15 @@ def main(args=None):
             print(f'record: error: --regex {options.regex!r}: {error}', file=sys.stderr)
             return 1
     try:
+        init_rclpy(args)  # malformed ROS arguments: one line, before any bag is created
+    except RosArgumentsError as error:
+        print(f'record: error: {error}', file=sys.stderr)
+        return 2
+    try:
         bag = BagWriter(options.output or default_bag_name(), make_typestore(), custom)
     except RecordError as error:
         print(f'record: error: {error}', file=sys.stderr)
+        rclpy.try_shutdown()
         return 1
 
     def start_recording() -> RecorderNode:

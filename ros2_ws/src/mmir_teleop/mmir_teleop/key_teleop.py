@@ -27,11 +27,15 @@ from rclpy.qos import qos_profile_sensor_data
 from rclpy.signals import SignalHandlerOptions
 from sensor_msgs.msg import Imu
 
+from mmir_common.node_runner import RosArgumentsError, init_rclpy
 from mmir_description.params import ParameterError, load_robot
 from mmir_msgs.msg import GaitCommand, GaitState, Heading, LinkStatus
+from mmir_robot.curves import CurvesError, load_command_curves
+from mmir_robot.geometry import yaw_from_quaternion
 
 from .command import Action, Command, CommandLimits, HeldCommand
 from .screen import HeadingReading, LinkSummary, RobotObservations, TeleopView, screen_lines
+from .twist_map import TwistMap
 
 # Key polling rate, Hz (independent of the publish rate).
 UI_POLL_HZ = 25.0
@@ -45,11 +49,6 @@ STOP_ACK_TIMEOUT_S = 1.0
 EXIT_OK = 0
 EXIT_NO_TERMINAL = 1  # no terminal at start, or the terminal was lost while running
 EXIT_BAD_PARAMETER = 2
-
-
-def yaw_from_quaternion(x: float, y: float, z: float, w: float) -> float:
-    """Rotation about z (rad, CCW, in (-pi, pi]) of a unit quaternion."""
-    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
 
 
 class KeyTeleopNode(Node):
@@ -121,15 +120,19 @@ class KeyTeleopNode(Node):
             name, default, ParameterDescriptor(description=description)).value
 
     def _setup_cmd_vel(self, robot_name: str) -> None:
-        from .twist_map import TwistMap  # builds the model's curves: only when asked for
-
         surface = self._param('surface', 'carpet',
-                              "surface (mmir_description) for the model's speed curve")
+                              'surface (mmir_description) whose command curves give the twist')
+        table = self._param('command_curves', '',
+                            "command curve table; empty = mmir_description's for robot")
+        try:
+            curves = load_command_curves(robot_name, surface, table)
+        except CurvesError as error:
+            raise ValueError(f'command_curves: {error}') from None
         stamped = self._param('cmd_vel_stamped', False,
                               'publish geometry_msgs/TwistStamped instead of Twist')
         self._cmd_vel_frame = self._param('cmd_vel_frame_id', 'base_link',
                                           'header.frame_id of TwistStamped')
-        self._twist_map = TwistMap(robot_name, surface)
+        self._twist_map = TwistMap(curves)
         msg_type = TwistStamped if stamped else Twist
         self._cmd_vel_type = msg_type.__name__
         self._cmd_vel_pub = self.create_publisher(msg_type, 'cmd_vel', 10)
@@ -287,7 +290,11 @@ def main(args=None) -> int:
               'interactive terminal (not under a launch file, a pipe or a redirect)',
               file=sys.stderr)
         return EXIT_NO_TERMINAL
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    try:
+        init_rclpy(args, signal_handler_options=SignalHandlerOptions.NO)
+    except RosArgumentsError as err:
+        print(f'key_teleop: error: {err}', file=sys.stderr)
+        return EXIT_BAD_PARAMETER
     node = None
     try:
         terminal = CursesTerminal()

@@ -9,8 +9,6 @@ import random
 
 import pytest
 
-from mmir_driver.faults import FaultChannel, FaultSettings
-from mmir_driver.firmware import MAX_CATCH_UP_SLOTS, EmulatedFirmware, GrayCamera
 from mmir_driver.keys import TEST_KEY
 from mmir_driver.link import DriverLink, LinkChange, LinkEvent, StillEvent, TelemetryEvent
 from mmir_driver.protocol import (
@@ -25,6 +23,9 @@ from mmir_driver.protocol import (
 )
 from mmir_driver.protocol.auth import Signer
 from mmir_driver.protocol.frame import seal
+from mmir_robot.earth import DEFAULT_MAG_FIELD_T
+from mmir_sim.emulator.faults import FaultChannel, FaultSettings
+from mmir_sim.emulator.firmware import MAX_CATCH_UP_SLOTS, EmulatedFirmware, GrayCamera
 from mmir_sim.model import ModelParameters, ModelStepper
 from mmir_sim.sensors import Magnetometer
 
@@ -51,7 +52,7 @@ class Bench:
                                **link_kwargs)
         self.mcu = EmulatedFirmware(
             TEST_KEY, ModelStepper(params), now_s=self.t,
-            magnetometer=Magnetometer((0.0, 2.2e-5, -4.2e-5)), camera=GrayCamera())
+            magnetometer=Magnetometer(DEFAULT_MAG_FIELD_T), camera=GrayCamera())
         if layouts is not None:
             self.mcu.codec = Codec(TEST_KEY, Role.MCU, layouts=layouts)
         self.events = []
@@ -274,3 +275,18 @@ def test_version_refusal_is_reported_and_retried_slowly(params):
     assert sum(1 for f in bench.sniffed if f[2] == MsgType.HELLO) == hellos  # no 0.5 s retry
     bench.run(1.0)
     assert sum(1 for f in bench.sniffed if f[2] == MsgType.HELLO) == hellos + 1  # 5 s retry
+
+
+def test_the_firmware_counts_the_gaps_between_the_drivers_frames(params):
+    bench = Bench(params)
+    bench.run(1.0)
+    counters = bench.mcu.counters
+    assert counters.pc_frames > 20  # heartbeats at 20 Hz, CONFIG once a second
+    assert counters.pc_gap_max_s == pytest.approx(0.05, abs=0.002)
+    assert sum(counters.pc_gaps_over_ms.values()) == 0
+    bench.cut = True
+    bench.run(0.3)
+    bench.cut = False
+    bench.run(0.5)
+    assert counters.pc_gap_max_s > 0.3
+    assert counters.pc_gaps_over_ms['250'] == 1 and counters.pc_gaps_over_ms['60'] == 1
