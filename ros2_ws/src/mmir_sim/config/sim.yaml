@@ -7,6 +7,8 @@ sim_node:
     robot: mmir_v2
     # surface name in mmir_description surfaces.yaml
     surface: carpet
+    # Python files of effects to load before effects are switched on (as --effect-file)
+    effect_files: []
     # model effects to switch on, by name (mmir-model effects lists them)
     effects: []
     # effect parameter values, 'EFFECT.NAME=VALUE' (or 'NAME=VALUE')

@@ -25,6 +25,12 @@ VECTORS = ('accel_bias', 'gyro_bias', 'mag_field', 'mag_hard_iron')
 
 SIM_PARAMETERS = (
     ParameterSpec(
+        'effect_files',
+        STRING_ARRAY,
+        '',
+        'Python files of effects to load before effects are switched on (as --effect-file)',
+    ),
+    ParameterSpec(
         'effects',
         STRING_ARRAY,
         '',
@@ -121,10 +127,10 @@ class SimSettings:
 def validate(values: dict) -> SimSettings:
     """Check every value and load robot, surface and effects; SettingsError on the first fault."""
     from .model import EffectError, ModelParameters, create_effect
-    from .model.effects import parse_assignments
+    from .model.effects import load_effect_file, parse_assignments
 
     values = dict(values)
-    for name in ('effects', 'effect_params'):
+    for name in ('effect_files', 'effects', 'effect_params'):
         values[name] = list(values.get(name) or [])
     check(SIM_PARAMETERS, values)
     if values['ground_truth_rate_hz'] > values['imu_rate_hz']:
@@ -143,8 +149,10 @@ def validate(values: dict) -> SimSettings:
     except ParameterError as error:
         raise SettingsError(f'parameter surface: {error}') from None
     try:
+        for path in values['effect_files']:
+            load_effect_file(path)
         assigned = parse_assignments(values['effect_params'], values['effects'])
         effects = tuple(create_effect(name, **assigned[name]) for name in values['effects'])
     except EffectError as error:
-        raise SettingsError(f'parameter effects/effect_params: {error}') from None
+        raise SettingsError(f'parameter effect_files/effects/effect_params: {error}') from None
     return SimSettings(values=values, robot=loaded.robot, model=model, effects=effects)

@@ -103,6 +103,32 @@ def test_bad_options_are_one_line_and_exit_2(args, message, capsys):
     assert done.value.code == 2 and err == f'mcu_emulator: error: {message}'
 
 
+def test_the_emulated_robot_carries_the_effects_given(tmp_path):
+    from pathlib import Path
+
+    from mmir_sim.emulator.mcu_emulator import _robot, build_parser
+
+    kinds = Path(__file__).parent / 'data' / 'per_step_effects.py'
+    args = build_parser().parse_args(['--camera', 'off', '--effect-file', str(kinds),
+                                      '--effect', 'slope', '--param', 'angle_deg=3',
+                                      '--param', 'downhill_deg=180'])
+    stepper, _, _ = _robot(args)
+    plain, _, _ = _robot(build_parser().parse_args(['--camera', 'off']))
+    for robot in (stepper, plain):
+        for _ in range(400):
+            sample = robot.advance(0.005, 6.0, 0.0)
+        robot.final_x = sample.poses[3]
+    assert stepper.final_x < 0.95 * plain.final_x      # uphill: slower
+
+
+def test_an_unknown_effect_is_one_line_and_exit_2(capsys):
+    from mmir_sim.emulator.mcu_emulator import main
+
+    assert main(['--udp-port', '0', '--camera', 'off', '--effect', 'no_such_effect']) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err[-1].startswith("mcu_emulator: error: unknown effect 'no_such_effect'")
+
+
 @pytest.mark.parametrize('blackout, said', [
     ([], 'SIGUSR1 ignored: give --blackout-s (the length of the cut) to use it'),
     (['--blackout-s', '0.5'], 'SIGUSR1: link cut both ways for 0.5 s from now (no session yet)'),

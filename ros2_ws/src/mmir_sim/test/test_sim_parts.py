@@ -1,6 +1,7 @@
 """The simulator node's plain-Python parts: sensors, camera, contact codes, curves, settings."""
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -114,6 +115,22 @@ def test_effects_are_applied():
                                  effect_params=['mass_split.front_fraction=0.45']))
     assert [e.name for e in settings.effects] == ['mass_split']
     assert settings.effects[0].values['front_fraction'] == 0.45
+
+
+PER_STEP = str(Path(__file__).parent / 'data' / 'per_step_effects.py')
+
+
+def test_effect_files_are_loaded_before_effects():
+    settings = validate(defaults(effect_files=[PER_STEP], effects=['pitch'],
+                                 effect_params=['pitch.transfer=0.2']))
+    assert [e.name for e in settings.effects] == ['pitch']
+    assert settings.effects[0].values['transfer'] == 0.2
+
+
+def test_a_missing_effect_file_names_the_parameter_and_the_file():
+    with pytest.raises(SettingsError, match='parameter effect_files/effects/effect_params: '
+                                            '/nonexistent/effects.py: no such Python file'):
+        validate(defaults(effect_files=['/nonexistent/effects.py']))
 
 
 def test_config_file_holds_every_default_and_the_launch_file_compiles():

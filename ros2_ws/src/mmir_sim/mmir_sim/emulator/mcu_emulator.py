@@ -192,6 +192,13 @@ def build_parser() -> argparse.ArgumentParser:
     )
     robot.add_argument('--battery-v', type=battery_voltage, default=7.4,
                        help=f'battery voltage, 0..{MAX_BATTERY_V:g} V')
+    robot.add_argument('--effect', action='append', default=[], metavar='NAME',
+                       help='model effect hidden in the emulated robot (repeatable; '
+                            'mmir-model effects lists them)')
+    robot.add_argument('--param', action='append', default=[], metavar='[EFFECT.]NAME=VALUE',
+                       help="an effect's parameter (repeatable)")
+    robot.add_argument('--effect-file', action='append', default=[], metavar='FILE.py',
+                       help='load effects defined in a Python file (repeatable)')
     faults = parser.add_argument_group(
         'fault injection (both directions; times in s from the first session)'
     )
@@ -414,12 +421,17 @@ def _robot(args):
     """The model stepper, camera and magnetometer of the emulated robot."""
     from mmir_description.params import load_robot
 
-    from ..model import ModelParameters, ModelStepper
+    from ..model import ModelParameters, ModelStepper, create_effect
+    from ..model.effects import load_effect_file, parse_assignments
     from ..sensors import Magnetometer
 
     robot = load_robot(args.robot)
     params = ModelParameters.load(args.robot, args.surface)
-    stepper = ModelStepper(params, imu_lever_arm_m=tuple(robot.imu.xyz_m[:2]))
+    for path in args.effect_file:
+        load_effect_file(path)
+    values = parse_assignments(args.param, args.effect)
+    effects = [create_effect(name, **values[name]) for name in args.effect]
+    stepper = ModelStepper(params, effects=effects, imu_lever_arm_m=tuple(robot.imu.xyz_m[:2]))
     camera = {
         'jpeg': lambda: BackgroundCamera(JpegFloorCamera(robot.camera)),
         'gray': GrayCamera,
@@ -462,8 +474,14 @@ def main(argv: list[str] | None = None) -> int:
         print(f'mcu_emulator: serial on {endpoint.slave_path}', flush=True)
     else:
         print(f'mcu_emulator: listening on {endpoint.description}', flush=True)
+    from ..model import EffectError
+
+    status = 0
     try:
         emulator.run()
+    except EffectError as err:    # an effect's per-step function failed mid-run
+        print(f'mcu_emulator: error: {err}', file=sys.stderr, flush=True)
+        status = 1
     finally:
         now = time.monotonic()
         emulator.write_report(now)
@@ -476,7 +494,7 @@ def main(argv: list[str] | None = None) -> int:
             flush=True,
         )
         endpoint.close()
-    return 0
+    return status
 
 
 if __name__ == '__main__':
