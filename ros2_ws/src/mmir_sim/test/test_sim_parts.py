@@ -1,6 +1,7 @@
 """The simulator node's plain-Python parts: sensors, camera, contact codes, curves, settings."""
 
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -128,8 +129,9 @@ def test_effect_files_are_loaded_before_effects():
 
 
 def test_a_missing_effect_file_names_the_parameter_and_the_file():
-    with pytest.raises(SettingsError, match='parameter effect_files/effects/effect_params: '
-                                            '/nonexistent/effects.py: no such Python file'):
+    message = ('parameter effect_files/effects/effect_params: /nonexistent/effects.py: no such '
+               'Python file')
+    with pytest.raises(SettingsError, match=re.escape(message)):
         validate(defaults(effect_files=['/nonexistent/effects.py']))
 
 
