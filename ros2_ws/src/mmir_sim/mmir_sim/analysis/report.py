@@ -32,13 +32,15 @@ from __future__ import annotations
 
 import html
 import math
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 from matplotlib.figure import Figure
 from scipy.signal import savgol_filter
 
+from ..html_page import CSS, Plot
+from ..html_page import figure as _figure
+from ..html_page import table as _table
 from .campaign import effects_on, model_name
 from .compare import Comparison, compare
 from .localize import DIRECTIONS, MODULES, STROKES, Localization, StrokeResidual
@@ -51,15 +53,6 @@ MODULE_COLOURS = ('tab:blue', 'tab:orange')
 MODEL_STYLES = {'measured': '-', 'base': '--', 'final': ':'}
 CONTRACTION_SHADE = '#e8e8f4'
 LOG_SCALE_RATIO = 10.0      # bar charts switch to a log axis when values span this much
-
-
-@dataclass
-class Plot:
-    """One PNG of the report and what it shows."""
-
-    file: str
-    title: str
-    caption: str
 
 
 def _model_label(effects) -> str:
@@ -352,15 +345,6 @@ def _params_text(values: dict) -> str:
     return ', '.join(f'{k}={v:.4g}' for k, v in values.items())
 
 
-def _table(header: list[str], rows: list[list[str]], classes: list[str] | None = None) -> str:
-    head = ''.join(f'<th>{html.escape(h)}</th>' for h in header)
-    body = []
-    for number, row in enumerate(rows):
-        css = f' class="{classes[number]}"' if classes and classes[number] else ''
-        body.append(f'<tr{css}>' + ''.join(f'<td>{html.escape(c)}</td>' for c in row) + '</tr>')
-    return f'<table><thead><tr>{head}</tr></thead><tbody>{"".join(body)}</tbody></table>'
-
-
 def _stroke_value(s: StrokeResidual) -> tuple[str, str]:
     if s.direction == 'yaw':
         return f'{math.degrees(s.mean):+.3f}', f'{math.degrees(s.standard_error):.3f}'
@@ -392,20 +376,6 @@ def _stroke_table(before: Localization, after: Localization | None) -> str:
     return _table(header, rows, classes)
 
 
-CSS = """
-body { font-family: sans-serif; max-width: 1200px; margin: 1em auto; padding: 0 1em;
-       color: #222; line-height: 1.4; }
-h1 { font-size: 1.5em; } h2 { font-size: 1.2em; margin-top: 1.6em;
-     border-bottom: 1px solid #ccc; }
-table { border-collapse: collapse; margin: 0.5em 0 1em; font-size: 0.9em; }
-th, td { border: 1px solid #ccc; padding: 0.25em 0.6em; text-align: left; }
-th { background: #f0f0f0; }
-tr.accepted td { background: #e6f4e6; } tr.largest td { background: #fff4d6; }
-figure { margin: 1em 0; } figure img { max-width: 100%; border: 1px solid #ddd; }
-figcaption { font-size: 0.9em; color: #555; }
-.summary li { margin: 0.3em 0; }
-.meta { color: #555; font-size: 0.9em; }
-"""
 
 
 def _params_of(params: dict) -> str:
@@ -583,12 +553,6 @@ def _page(diagnosis, run_models: list[dict], figures: list[dict], shared: dict) 
         parts += _run_section(diagnosis, index, models, figures[index])
     parts.append('</body></html>')
     return '\n'.join(parts)
-
-
-def _figure(plot: Plot) -> str:
-    return (f'<figure><img src="{plot.file}" alt="{html.escape(plot.title)}">'
-            f'<figcaption><strong>{html.escape(plot.title)}.</strong> '
-            f'{html.escape(plot.caption)}</figcaption></figure>')
 
 
 def _run_plots(diagnosis, index: int, out: Path, suffix: str) -> tuple[dict, dict]:

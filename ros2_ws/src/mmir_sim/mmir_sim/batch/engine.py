@@ -1,0 +1,176 @@
+"""Map pure functions over items, serially or as Dask tasks, results in the items' order.
+
+A task is ``function(item, *shared)``: a module-level function of plain data
+(so that it pickles by name), whose result depends on its arguments only.
+``shared`` values (a campaign's runs, say) are sent to each worker once
+(``Client.scatter(..., broadcast=True)``), not with every task; tasks must
+not change them. Items are grouped into chunks, a few per worker, so that
+Dask's per-task cost (about 2 ms here, docs/scaling.md) stays small beside
+model runs of a few milliseconds. Results are those of a serial run to the
+last digit: the same functions on the same data in the same compiled code.
+
+Workers load the user's effect files (paths sent with every task, loaded
+once per worker process) and the model's compiled kernel from numba's
+cache, which is filled in this process before any worker starts (numba's
+cache is not safe against processes compiling at once, docs/model.md).
+Only the cluster and the task plumbing are Dask's; this module adds the
+chunking, the effect files and the progress line, which Dask has no notion of.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import time
+from pathlib import Path
+from typing import Protocol
+
+from . import worker
+
+CHUNKS_PER_WORKER = 4       # chunks per worker: load balance against per-task cost
+PROGRESS_PERIOD_S = 1.0     # at most one progress line per this many seconds (and the last)
+
+
+class Batch(Protocol):
+    """What the analysis and the sweeps need of a batch."""
+
+    workers: int
+
+    def share(self, value): ...
+
+    def map(self, function, items, *shared, progress=None, chunk: int | None = None
+            ) -> list: ...
+
+    def close(self) -> None: ...
+
+
+def default_workers() -> int:
+    """One worker per core this process may use."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:      # not Linux
+        return os.cpu_count() or 1
+
+
+def _chunks(items: list, workers: int, chunk: int | None) -> list[list]:
+    size = chunk or max(1, math.ceil(len(items) / (CHUNKS_PER_WORKER * workers)))
+    return [items[i:i + size] for i in range(0, len(items), size)]
+
+
+class _Reporter:
+    """Calls progress(done, total) at most once per PROGRESS_PERIOD_S, and at the end."""
+
+    def __init__(self, progress, total: int, clock=time.monotonic):
+        self.progress, self.total, self.clock = progress, total, clock
+        self.last = -math.inf
+        self.done = 0
+
+    def add(self, count: int) -> None:
+        self.done += count
+        now = self.clock()
+        if self.progress and (self.done == self.total or now - self.last >= PROGRESS_PERIOD_S):
+            self.last = now
+            self.progress(self.done, self.total)
+
+
+class SerialBatch:
+    """Every task here, one after another: --workers 1, and the library's default."""
+
+    workers = 1
+
+    def share(self, value):
+        """The value itself (nothing to send)."""
+        return value
+
+    def map(self, function, items, *shared, progress=None, chunk: int | None = None) -> list:
+        """[function(item, *shared) for item in items]; progress(done, total) as it goes."""
+        reporter = _Reporter(progress, len(items))
+        out = []
+        for item in items:
+            out.append(function(item, *shared))
+            reporter.add(1)
+        return out
+
+    def close(self) -> None:
+        """Nothing to stop."""
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+
+class DaskBatch:
+    """Tasks on a Dask cluster: a local one this batch started, or an existing scheduler's."""
+
+    def __init__(self, client, cluster=None, effect_files=()):
+        self.client = client
+        self.cluster = cluster
+        self.effect_files = tuple(str(Path(p).resolve()) for p in effect_files)
+        self.workers = max(1, sum(w['nthreads'] for w in
+                                  client.scheduler_info()['workers'].values()))
+
+    def share(self, value):
+        """A future of value, held by every worker (sent once to each)."""
+        return self.client.scatter(value, broadcast=True, hash=False)
+
+    def map(self, function, items, *shared, progress=None, chunk: int | None = None) -> list:
+        """[function(item, *shared) for item in items], computed by the workers."""
+        from distributed import as_completed
+
+        items = list(items)
+        chunks = _chunks(items, self.workers, chunk)
+        futures = [self.client.submit(worker.run_chunk, function, self.effect_files, part,
+                                      *shared, pure=False) for part in chunks]
+        reporter = _Reporter(progress, len(items))
+        sizes = {future.key: len(part) for future, part in zip(futures, chunks, strict=True)}
+        for future in as_completed(futures):
+            if future.status == 'error':
+                future.result()         # raises the task's own exception here
+            reporter.add(sizes[future.key])
+        return [result for part in self.client.gather(futures) for result in part]
+
+    def close(self) -> None:
+        """Disconnect; stop the local cluster if this batch started it."""
+        self.client.close()
+        if self.cluster is not None:
+            self.cluster.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+
+def open_batch(workers: int | None = None, scheduler: str | None = None,
+               effect_files=()) -> SerialBatch | DaskBatch:
+    """A batch: serial, a local cluster, or the Dask cluster of an existing scheduler.
+
+    Serial for one worker; else a local cluster of `workers` processes
+    (default one per core), or the cluster whose scheduler is at `scheduler`.
+    ValueError for a worker count below 1 or a scheduler that cannot be reached.
+    """
+    if workers is not None and workers < 1:
+        raise ValueError(f'--workers must be >= 1, got {workers}')
+    if scheduler is None and (workers or default_workers()) == 1:
+        return SerialBatch()
+    worker.warm_kernel()            # fill numba's cache before any worker process starts
+    import logging
+    import warnings
+
+    from distributed import Client, LocalCluster
+
+    if scheduler is not None:
+        try:
+            client = Client(scheduler, timeout=10)
+        except OSError as error:
+            raise ValueError(f'--scheduler {scheduler}: cannot reach it ({error})') from None
+        return DaskBatch(client, effect_files=effect_files)
+    with warnings.catch_warnings():
+        warnings.simplefilter('ignore')     # "port in use" for dashboards we do not start
+        cluster = LocalCluster(n_workers=workers or default_workers(), threads_per_worker=1,
+                               processes=True, host='127.0.0.1', dashboard_address=None,
+                               worker_dashboard_address=None, silence_logs=logging.ERROR)
+    return DaskBatch(Client(cluster), cluster, effect_files)

@@ -1,0 +1,1 @@
+"""Design sweeps: the model at every combination of parameter values (mmir-model sweep)."""
