@@ -13,6 +13,7 @@ import math
 
 import numpy as np
 
+from ..batch.options import batch_from_args
 from ..model.effects import effect_class, effect_names, load_effect_file
 from .campaign import load_campaign, model_name
 from .compare import compare
@@ -119,12 +120,23 @@ def _print_diagnosis(result) -> None:
     print(f'{result.model_runs} model runs in {result.seconds:.1f} s')
 
 
-def _planner(args, progress):
+def _planner(args, progress, batch):
     def planner(campaign, rivals):
         return plan(campaign, [c.effects for c in rivals], [model_name(c.effects) for c in rivals],
                     surfaces=getattr(args, 'surfaces', None), max_hz=getattr(args, 'max_hz', None),
-                    progress=progress)
+                    progress=progress, batch=batch)
     return planner
+
+
+def _diagnose(args, campaign):
+    """diagnose() with the command's candidates, progress, planner and batch."""
+    candidates = _candidates(args)
+    _check_plan_options(args, campaign)
+    progress = _progress(args)
+    with batch_from_args(args, args.effect_file) as batch:
+        return diagnose(campaign, candidates, progress=progress,
+                        planner=_planner(args, progress, batch),
+                        direct_checks=not args.no_direct_checks, batch=batch)
 
 
 def _check_plan_options(args, campaign) -> None:
@@ -137,12 +149,7 @@ def _check_plan_options(args, campaign) -> None:
 def run_diagnose(args) -> int:
     """mmir-model diagnose."""
     campaign = _campaign(args)
-    candidates = _candidates(args)
-    _check_plan_options(args, campaign)
-    progress = _progress(args)
-    result = diagnose(campaign, candidates, progress=progress,
-                      planner=_planner(args, progress),
-                      direct_checks=not args.no_direct_checks)
+    result = _diagnose(args, campaign)
     _print_diagnosis(result)
     _write_json(args.json, result.as_dict())
     return 0
@@ -206,12 +213,7 @@ def run_report(args) -> int:
     from .report import write_report
 
     campaign = _campaign(args)
-    candidates = _candidates(args)
-    _check_plan_options(args, campaign)
-    progress = _progress(args)
-    result = diagnose(campaign, candidates, progress=progress,
-                      planner=_planner(args, progress),
-                      direct_checks=not args.no_direct_checks)
+    result = _diagnose(args, campaign)
     page = write_report(result, args.out)
     print('\n'.join(result.summary_lines()))
     print(f'report: {page}')
@@ -222,12 +224,7 @@ def run_report(args) -> int:
 def run_plan(args) -> int:
     """mmir-model plan: diagnose, then rank feasible runs by how they separate the rivals."""
     campaign = _campaign(args)
-    candidates = _candidates(args)
-    _check_plan_options(args, campaign)
-    progress = _progress(args)
-    result = diagnose(campaign, candidates, progress=progress,
-                      planner=_planner(args, progress),
-                      direct_checks=not args.no_direct_checks)
+    result = _diagnose(args, campaign)
     floor = result.noise_floor_m
     if result.identified:
         what = model_name(result.selected) if result.selected else 'no effect'

@@ -41,13 +41,15 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..batch import SerialBatch
 from ..model.effects import effect_class, effect_names
 from ..model.effects.base import format_value
 from .campaign import Campaign, EffectFit, effects_on, model_name
 from .compare import compare
 from .direct_checks import DirectChecks, check_runs
-from .fitting import Coordinates, Evaluator, Score, fit_effect, refit_jointly, split_campaign
-from .intervals import Uncertainty, parameter_uncertainty
+from .fit_tasks import FitJob, Fitted, run_fit_job
+from .fitting import Coordinates, Evaluator, Score, split_campaign
+from .intervals import Uncertainty
 from .localize import REPLAYS as LOCALIZE_REPLAYS
 from .localize import Localization, localize, pool
 from .rivals import MISMATCH_SHARE, paired_test
@@ -408,14 +410,28 @@ def _at_bound(fit_values: list[EffectFit]) -> dict:
 
 
 class _Search:
-    """The state of one diagnosis: the evaluator, the base score, the noise floor."""
+    """The state of one diagnosis: the evaluator, the base score, the noise floor, the batch."""
 
-    def __init__(self, campaign: Campaign, progress):
+    def __init__(self, campaign: Campaign, progress, batch=None):
         self.campaign = campaign
         self.evaluator = Evaluator(campaign, split_campaign(campaign))
         self.baseline = self.evaluator.score([])
         self.floor = campaign.noise_floor_m
         self.progress = progress
+        self.batch = batch or SerialBatch()
+        self.data = self.batch.share((campaign, self.evaluator.splits))
+        self.task_replays = 0
+
+    def fit_all(self, jobs: list[FitJob], report=None) -> list[Fitted]:
+        """Every job fitted (independent tasks of the batch), in order."""
+        fitted = self.batch.map(run_fit_job, jobs, self.data, chunk=1, progress=report)
+        self.task_replays += sum(f.replays for f in fitted)
+        return fitted
+
+    @property
+    def replays(self) -> int:
+        """Model runs so far, here and in the batch's tasks."""
+        return self.evaluator.replays + self.task_replays
 
     def room_left(self, score: Score) -> bool:
         """Whether a model leaves enough error above the noise for another effect to show.
@@ -431,10 +447,10 @@ class _Search:
         """Whether the held-out cycles say `other` forecasts worse than `better`."""
         return paired_test(better.heldout, other.heldout, self.floor).worse
 
-    def judge(self, score: Score, over: Score, also_over: Score | None = None) -> Candidate:
+    def judge(self, fitted: Fitted, over: Score, also_over: Score | None = None) -> Candidate:
         """A fitted model as a candidate: intervals, flags, and whether it beats `over`."""
+        score, uncertainty = fitted.score, fitted.uncertainty
         candidate = Candidate(score, score.bic - self.baseline.bic, False)
-        uncertainty = parameter_uncertainty(self.evaluator, score)
         candidate.intervals = uncertainty.intervals
         candidate.at_bound = _at_bound(score.effects)
         gain = 1.0 - score.heldout_rmse_m / over.heldout_rmse_m
@@ -471,27 +487,28 @@ def _rivals(search: _Search, models: list[Candidate]) -> list[Candidate]:
 
 
 def diagnose(campaign: Campaign, candidates: list[str] | None = None, max_effects: int = 3,
-             progress=None, planner=None, direct_checks: bool = True) -> Diagnosis:
+             progress=None, planner=None, direct_checks: bool = True, batch=None) -> Diagnosis:
     """Check, fit, rank and select effects for a campaign; progress(message, done, total).
 
     planner(campaign, rivals) -> list of experiments, best first, is called
     when the runs do not identify the effect. direct_checks=False fits every
     candidate, also those the direct checks rule out (they are still reported).
+    batch: where the independent fits run (mmir_sim.batch; default: here,
+    one after another); the results are the same either way.
     """
     started = time.perf_counter()
     report = progress or (lambda *args: None)
     candidates = candidates or effect_names()
-    search = _Search(campaign, report)
+    search = _Search(campaign, report, batch)
     checks = check_runs(campaign.runs)
     ruled_out = {name: line for name, line in checks.ruled_out.items()
                  if name in candidates and direct_checks}
     to_fit = [name for name in candidates if name not in ruled_out]
     total = len(to_fit) + PAIR_BASES * PAIR_PARTNERS / 2 + 1
-    ranking = []
-    for number, name in enumerate(to_fit):
-        report(f'fitting {name} ({number + 1}/{len(to_fit)})', number, total)
-        score = fit_effect(search.evaluator, [], name)
-        ranking.append(search.judge(score, search.baseline))
+    report(f'fitting {len(to_fit)} candidates on {search.batch.workers} worker(s)', 0, total)
+    fitted = search.fit_all([FitJob([], name) for name in to_fit], lambda done, n: report(
+        f'fitted {done} of {n} candidates', done, total))
+    ranking = [search.judge(f, search.baseline) for f in fitted]
     ranking.sort(key=lambda c: (c.score.heldout_rmse_m, c.delta_bic))
     accepted = [c for c in ranking if c.accepted]
     pairs = []
@@ -499,19 +516,22 @@ def diagnose(campaign: Campaign, candidates: list[str] | None = None, max_effect
         best = accepted[0]
         bases = [c for c in accepted if c is best or not search.worse(best.score, c.score)]
         tried = set()
-        done = len(to_fit)
+        trials = []
         for base in [b for b in bases[:PAIR_BASES] if search.room_left(b.score)]:
             for partner in [c for c in ranking if c is not base][:PAIR_PARTNERS]:
                 key = frozenset((base.effect, partner.effect))
                 if key in tried:
                     continue
                 tried.add(key)
-                report(f'fitting {partner.effect} on top of {base.effect}', done, total)
-                done += 0.5
-                score = fit_effect(search.evaluator, base.effects, partner.effect)
-                if score.heldout_rmse_m < base.score.heldout_rmse_m:
-                    score = refit_jointly(search.evaluator, score.effects)
-                pairs.append(search.judge(score, base.score, partner.score))
+                trials.append((base, partner))
+        done = len(to_fit)
+        fitted = search.fit_all(
+            [FitJob(base.effects, partner.effect, base.score.heldout_rmse_m)
+             for base, partner in trials],
+            lambda finished, n: report(f'fitted {finished} of {n} pairs',
+                                       done + 0.5 * finished, total))
+        pairs = [search.judge(f, base.score, partner.score)
+                 for (base, partner), f in zip(trials, fitted, strict=True)]
         pairs.sort(key=lambda c: c.score.heldout_rmse_m)
     rivals = _rivals(search, accepted + [c for c in pairs if c.accepted])
     ladder = [search.baseline]
@@ -544,7 +564,7 @@ def diagnose(campaign: Campaign, candidates: list[str] | None = None, max_effect
         ladder=ladder, run_localizations=run_localizations,
         localization_before=pool([b for b, _ in run_localizations], noise),
         localization_after=pool([a for _, a in run_localizations], noise),
-        model_runs=search.evaluator.replays + len(campaign.runs) * (1 + 2 * LOCALIZE_REPLAYS),
+        model_runs=search.replays + len(campaign.runs) * (1 + 2 * LOCALIZE_REPLAYS),
         seconds=0.0)
     if len(rivals) > 1 and planner is not None:
         report('planning the run that would tell the rivals apart', total - 0.5, total)
@@ -561,11 +581,13 @@ def _extend(search: _Search, ranking: list[Candidate], chosen: Candidate, max_ef
     current = chosen
     while len(current.effects) < max_effects and search.room_left(current.score):
         best = None
-        for other in [c for c in ranking if c.effect not in current.names][:PAIR_PARTNERS]:
-            report(f'fitting {other.effect} on top of {model_name(current.effects)}')
-            score = fit_effect(search.evaluator, current.effects, other.effect)
-            candidate = search.judge(score, current.score, other.score)
-            if candidate.accepted and (best is None or score.heldout_rmse_m
+        others = [c for c in ranking if c.effect not in current.names][:PAIR_PARTNERS]
+        report(f'fitting {", ".join(o.effect for o in others)} on top of '
+               f'{model_name(current.effects)}')
+        fitted = search.fit_all([FitJob(current.effects, other.effect) for other in others])
+        for other, f in zip(others, fitted, strict=True):
+            candidate = search.judge(f, current.score, other.score)
+            if candidate.accepted and (best is None or f.score.heldout_rmse_m
                                        < best.score.heldout_rmse_m):
                 best = candidate
         if best is None:

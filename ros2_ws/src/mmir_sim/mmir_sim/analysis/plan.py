@@ -30,6 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..batch import SerialBatch
 from ..model import CommandSchedule, ModelParameters, simulate
 from ..model.effects import effect_class
 from .campaign import Campaign, EffectFit
@@ -120,39 +121,51 @@ def grid(campaign: Campaign, surfaces: list[str] | None = None, max_hz: float | 
     return list(itertools.product(frequencies, thetas, chosen, durations_s))
 
 
+def _experiment(run: tuple, data: tuple) -> Experiment:
+    """One feasible run (crank_hz, theta_deg, surface, duration_s) scored: a task of plan.
+
+    data: (the campaign's first run's parameters, the rivals, their names).
+    """
+    base, rivals, names = data
+    crank_hz, theta_deg, surface, duration_s = run
+    params = ModelParameters.load(base.robot, surface)
+    params.crank_radius_m, params.coupler_length_m = (base.crank_radius_m,
+                                                      base.coupler_length_m)
+    params.set_module_masses(base.mass1_kg, base.mass2_kg)
+    theta = math.radians(theta_deg)
+    predictions = [_predict(params, crank_hz, theta, duration_s, _on_surface(model, surface))
+                   for model in rivals]
+    reference = _predict(params, crank_hz, theta, duration_s, [])
+    k = len(rivals)
+    apart = np.full((k, k), np.inf)
+    for i, j in itertools.combinations(range(k), 2):
+        apart[i, j] = apart[j, i] = _distance(predictions[i], predictions[j])
+    nearest = apart.min(axis=1)
+    from_base = [_distance(p, reference) for p in predictions]
+    favoured = max(range(k), key=lambda i: (round(nearest[i], 9), from_base[i]))
+    return Experiment(crank_hz, theta_deg, surface, duration_s, float(nearest.min()),
+                      names[favoured])
+
+
 def plan(campaign: Campaign, rivals: list[list[EffectFit]], names: list[str],
          surfaces: list[str] | None = None, max_hz: float | None = None,
-         progress=None) -> list[Experiment]:
+         progress=None, batch=None) -> list[Experiment]:
     """Every feasible run with its separation of the rivals, best first.
 
     rivals: the rival models (two or more), names: a label for each.
-    progress(message, done, total) reports as it goes.
+    progress(message, done, total) reports as it goes; batch: where the
+    runs' simulations run (mmir_sim.batch; default here, one after another).
     """
     if len(rivals) < 2:
         return []
     runs = grid(campaign, surfaces, max_hz)
-    base = campaign.runs[0].params
-    out = []
-    for number, (crank_hz, theta_deg, surface, duration_s) in enumerate(runs):
-        if progress and number % 10 == 0:
-            progress(f'simulating the rivals on run {number + 1} of {len(runs)}', number,
-                     len(runs))
-        params = ModelParameters.load(base.robot, surface)
-        params.crank_radius_m, params.coupler_length_m = (base.crank_radius_m,
-                                                          base.coupler_length_m)
-        params.set_module_masses(base.mass1_kg, base.mass2_kg)
-        theta = math.radians(theta_deg)
-        predictions = [_predict(params, crank_hz, theta, duration_s, _on_surface(model, surface))
-                       for model in rivals]
-        reference = _predict(params, crank_hz, theta, duration_s, [])
-        k = len(rivals)
-        apart = np.full((k, k), np.inf)
-        for i, j in itertools.combinations(range(k), 2):
-            apart[i, j] = apart[j, i] = _distance(predictions[i], predictions[j])
-        nearest = apart.min(axis=1)
-        from_base = [_distance(p, reference) for p in predictions]
-        favoured = max(range(k), key=lambda i: (round(nearest[i], 9), from_base[i]))
-        out.append(Experiment(crank_hz, theta_deg, surface, duration_s, float(nearest.min()),
-                              names[favoured]))
+    batch = batch or SerialBatch()
+
+    def report(done, total):
+        if progress:
+            progress(f'simulated the rivals on {done} of {total} runs', done, total)
+
+    out = batch.map(_experiment, runs, batch.share((campaign.runs[0].params, rivals, names)),
+                    progress=report)
     out.sort(key=lambda e: (-e.separation_m, e.duration_s))
     return out

@@ -13,6 +13,9 @@ Workers load the user's effect files (paths sent with every task, loaded
 once per worker process) and the model's compiled kernel from numba's
 cache, which is filled in this process before any worker starts (numba's
 cache is not safe against processes compiling at once, docs/model.md).
+Local workers are forked from this process once it has loaded the kernel,
+so they start with it in memory: two start in 0.3-0.6 s, against 1.5 s
+for Dask's default of starting fresh interpreters that import everything again.
 Only the cluster and the task plumbing are Dask's; this module adds the
 chunking, the effect files and the progress line, which Dask has no notion of.
 """
@@ -160,6 +163,7 @@ def open_batch(workers: int | None = None, scheduler: str | None = None,
     import logging
     import warnings
 
+    import dask
     from distributed import Client, LocalCluster
 
     if scheduler is not None:
@@ -168,7 +172,9 @@ def open_batch(workers: int | None = None, scheduler: str | None = None,
         except OSError as error:
             raise ValueError(f'--scheduler {scheduler}: cannot reach it ({error})') from None
         return DaskBatch(client, effect_files=effect_files)
-    with warnings.catch_warnings():
+    method = 'fork' if hasattr(os, 'fork') else 'spawn'
+    with warnings.catch_warnings(), dask.config.set(
+            {'distributed.worker.multiprocessing-method': method}):
         warnings.simplefilter('ignore')     # "port in use" for dashboards we do not start
         cluster = LocalCluster(n_workers=workers or default_workers(), threads_per_worker=1,
                                processes=True, host='127.0.0.1', dashboard_address=None,
