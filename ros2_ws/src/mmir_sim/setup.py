@@ -36,8 +36,8 @@ setup(
     entry_points={
         'console_scripts': [
             'mmir-model = mmir_sim.cli:main',
-            'paper_check = mmir_sim.paper_check:main',
-            'paper_effects = mmir_sim.paper_effects:main',
+            'paper_check = mmir_sim.paper.check:main',
+            'paper_effects = mmir_sim.paper.effects_page:main',
             'make_synthetic_run = mmir_sim.analysis.synthetic:main',
             'sim_node = mmir_sim.sim_node:main',
             'mcu_emulator = mmir_sim.emulator.mcu_emulator:main',

@@ -88,7 +88,7 @@ def _worker_pid(item):
 
 
 def test_an_unreachable_scheduler_is_one_clear_error():
-    with pytest.raises(ValueError, match='--scheduler tcp://127.0.0.1:9: cannot reach it'):
+    with pytest.raises(ValueError, match=r'--scheduler tcp://127\.0\.0\.1:9: cannot reach it'):
         open_batch(scheduler='tcp://127.0.0.1:9')
 
 

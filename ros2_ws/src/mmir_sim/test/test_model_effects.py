@@ -5,7 +5,6 @@ import textwrap
 
 import pytest
 
-from mmir_sim import paper_check
 from mmir_sim.model import (
     CommandSchedule,
     EffectError,
@@ -17,6 +16,7 @@ from mmir_sim.model import (
 )
 from mmir_sim.model import layout as L
 from mmir_sim.model.effects import effect_class, load_effect_file, parse_assignments
+from mmir_sim.paper import check as paper_check
 
 
 def test_mass_split_keeps_total_and_moves_load():

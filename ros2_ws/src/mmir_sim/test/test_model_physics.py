@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 
 from mmir_description.params import surface_names
-from mmir_sim import paper_check
 from mmir_sim.model import (
     CommandSchedule,
     ModelParameters,
@@ -17,6 +16,7 @@ from mmir_sim.model import (
 )
 from mmir_sim.model import layout as L
 from mmir_sim.model.slider_crank import extension, extension_rate
+from mmir_sim.paper import check as paper_check
 
 
 def test_slider_crank_matches_eq1():

@@ -1,5 +1,6 @@
-"""paper_effects: accuracy as the paper scores it, LOSO fits that exclude the held-out surface,
-a fitted effect lowering the error, and the generated page matching the current code."""
+"""The paper's effect fits: accuracy as the paper scores it, LOSO fits that exclude the held-out
+surface, a fitted effect lowering the error, the same fits serially and on two workers, and the
+generated page matching the current code."""
 
 import re
 from pathlib import Path
@@ -7,8 +8,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from mmir_sim import paper_effects as pe
-from mmir_sim.paper_check import SURFACES, TABLE_II_MM_S
+from mmir_sim.batch import open_batch
+from mmir_sim.paper import numbers
+from mmir_sim.paper import speed_fit as pe
+from mmir_sim.paper.numbers import EXP_V2, SURFACES, TABLE_II_MM_S
 
 IDEAL = dict(zip(SURFACES, (0.2, 0.3, 0.4, 0.5, 0.6, 0.9), strict=True))
 DOC = Path(__file__).resolve().parents[4] / 'docs' / 'effects_vs_paper.md'
@@ -27,14 +30,14 @@ class LinearSpeeds(pe.SpeedModel):
         self.cache, self.runs = {}, 0
 
     def speed(self, candidate, unit_x, surface):
-        measured = TABLE_II_MM_S[surface][pe.EXP_V2]
-        scale = measured or pe.zero_speed_scale_mm_s()
+        measured = TABLE_II_MM_S[surface][EXP_V2]
+        scale = measured or numbers.zero_speed_scale_mm_s()
         return measured + scale * (float(unit_x[0]) - IDEAL[surface])
 
 
 def test_paper_accuracy_is_computed_from_table_ii_and_matches_its_quoted_range():
-    v2 = pe.paper_accuracy(pe.SIM_V2, pe.EXP_V2)
-    v1 = pe.paper_accuracy(pe.SIM_V1, pe.EXP_V1)
+    v2 = numbers.paper_accuracy(numbers.SIM_V2, EXP_V2)
+    v1 = numbers.paper_accuracy(numbers.SIM_V1, numbers.EXP_V1)
     assert 'anodized_aluminum' not in v2                     # 0 measured: no accuracy
     assert v2['polished_wood'] == pytest.approx(100 - 100 * (86.9 - 69.5) / 86.9)
     both = list(v1.values()) + list(v2.values())
@@ -43,9 +46,9 @@ def test_paper_accuracy_is_computed_from_table_ii_and_matches_its_quoted_range()
 
 
 def test_relative_errors_scale_aluminium_by_the_slowest_moving_surface():
-    speeds = pe.experimental_mm_s() + np.array([4.12, 0, 0, 0, 0, 13.79])
-    errors = pe.relative_errors(speeds)
-    assert pe.zero_speed_scale_mm_s() == pytest.approx(41.2)
+    speeds = numbers.experimental_mm_s() + np.array([4.12, 0, 0, 0, 0, 13.79])
+    errors = numbers.relative_errors(speeds)
+    assert numbers.zero_speed_scale_mm_s() == pytest.approx(41.2)
     assert errors[0] == pytest.approx(0.1) and errors[-1] == pytest.approx(0.1)
     assert errors[1:5] == pytest.approx(0.0)
 
@@ -73,25 +76,46 @@ def test_a_pair_starts_from_its_members_and_does_no_worse_than_either():
     assert pair.cost <= single.full.cost + 1e-12
 
 
-def test_parameter_coordinates_round_trip_and_stay_in_bounds():
-    for name in pe.effect_names():
-        for _, p in pe.Candidate((name,)).parameters:
-            for u in (0.0, 0.37, 1.0):
-                value = pe.to_physical(p, u)
-                assert p.lower <= value <= p.upper
-                assert pe.to_unit(p, value) == pytest.approx(u, abs=1e-9)
+def test_candidates_use_the_analysis_coordinates_and_stay_in_bounds():
+    from mmir_sim.analysis.fitting import Coordinates
+    from mmir_sim.model import effect_names
+
+    for name in effect_names():
+        candidate = pe.Candidate((name,))
+        specs = [p for _, p in candidate.parameters]
+        for u in (0.0, 0.37, 1.0):
+            z = np.full(len(specs), u)
+            values = candidate.values(z)[name]
+            expected = Coordinates(specs).to_values(z)
+            assert list(values.values()) == pytest.approx(list(expected))
+            assert all(p.lower <= values[p.name] <= p.upper for p in specs)
+        neutral = candidate.values(candidate.neutral_unit())[name]
+        assert neutral == pytest.approx({p.name: p.neutral for p in specs}, abs=1e-9)
+
+
+def test_the_catalogue_fits_are_the_same_serially_and_on_two_workers():
+    names = ['mass_split', 'crank_backlash']
+    serial = pe.evaluate_catalogue(names=names, duration_s=2.0)
+    with open_batch(workers=2) as batch:
+        remote = pe.evaluate_catalogue(batch, names=names, duration_s=2.0)
+    for ours, theirs in zip(serial, remote, strict=True):
+        assert [r.candidate for r in ours] == [r.candidate for r in theirs]
+        for a, b in zip(ours, theirs, strict=True):
+            assert a.full.unit_x.tolist() == b.full.unit_x.tolist()
+            assert a.loso_mm_s == b.loso_mm_s and a.runs == b.runs > 0
+    assert [r.candidate.label for r in serial[1]] == ['mass_split + crank_backlash']
 
 
 def test_fitted_mass_split_lowers_the_in_sample_error_of_the_real_model():
     model = pe.SpeedModel(duration_s=3.0)
-    base_cost = 0.5 * float(np.sum(pe.relative_errors(model.base()) ** 2))
+    base_cost = 0.5 * float(np.sum(numbers.relative_errors(model.base()) ** 2))
     fitted = pe.fit(model, pe.Candidate(('mass_split',)))
     assert fitted.cost < base_cost
     assert fitted.values['mass_split']['front_fraction'] != pytest.approx(0.5, abs=1e-3)
 
 
 def test_path_speed_is_the_forward_speed_on_a_straight_run():
-    from mmir_sim.paper_check import forward_speed
+    from mmir_sim.paper.check import forward_speed
     model = pe.SpeedModel(duration_s=3.0)
     for surface in ('floor_tiles', 'carpet'):
         along_x = forward_speed(model.params[surface], pe.CRANK_HZ, 3.0)
@@ -102,7 +126,7 @@ def test_the_page_is_the_generators_output_for_the_current_code():
     text = DOC.read_text(encoding='utf-8')
     assert 'paper_effects --out docs/effects_vs_paper.md' in text
     # The paper's accuracy table and the base model's speeds, recomputed now.
-    v2 = pe.paper_accuracy(pe.SIM_V2, pe.EXP_V2)
+    v2 = numbers.paper_accuracy(numbers.SIM_V2, EXP_V2)
     for surface, accuracy in v2.items():
         assert re.search(rf'\| {surface} \| [\d.]+ \| [\d.]+ \| {accuracy:.1f} \|', text)
     model = pe.SpeedModel()
@@ -112,8 +136,8 @@ def test_the_page_is_the_generators_output_for_the_current_code():
     assert summary, 'mass_split missing from the ranking'
     fraction = float(summary.group(1))
     candidate = pe.Candidate(('mass_split',))
-    unit = pe.to_unit(candidate.parameters[0][1], fraction)
-    speeds = model.speeds(candidate, [unit])
+    unit = candidate.coordinates.to_z(np.array([fraction]))
+    speeds = model.speeds(candidate, unit)
     assert _row_speeds(text, 'mass_split, fitted') == pytest.approx(speeds, abs=0.15)
 
 

@@ -11,7 +11,7 @@ from .commands import CommandError, CommandSchedule
 from .effects import Effect, EffectError, EffectParameter, create_effect, effect_names
 from .gait_map import command_curves, speed_curve, turn_curves
 from .imu import imu_signals
-from .metrics import average_forward_velocity, peak_module_speed
+from .metrics import average_forward_velocity, back_slip_percent, peak_module_speed
 from .parameters import STANDARD_GRAVITY, ModelParameters
 from .simulate import Simulation, StepWork, apply_effects, simulate
 from .stepper import ModelSample, ModelStepper
@@ -40,6 +40,7 @@ __all__ = [
                          'TrajectoryError',
                          'apply_effects',
                          'average_forward_velocity',
+                         'back_slip_percent',
                          'command_curves',
                          'create_effect',
                          'effect_names',

@@ -1,6 +1,8 @@
-"""Summary numbers of a run: average forward velocity, peak module speeds."""
+"""Summary numbers of a run: average forward velocity, peak module speeds, backward slip."""
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
@@ -32,3 +34,19 @@ def peak_module_speed(velocities: np.ndarray, t: np.ndarray, skip_s: float = 1.0
     """Largest forward speed of either module after start-up (m/s)."""
     keep = t >= min(skip_s, 0.5 * t[-1])
     return float(max(velocities[keep, 0].max(), velocities[keep, 3].max()))
+
+
+def back_slip_percent(velocities: np.ndarray, t: np.ndarray, skip_s: float = 1.0
+                      ) -> tuple[float, float]:
+    """Each module's backward speed peak as % of its forward peak after start-up.
+
+    (electronics, motor): the paper's slip measure (Section 7.2.1.1), from the
+    modules' x velocities; NaN for a module that never moves forward.
+    """
+    keep = t >= min(skip_s, 0.5 * t[-1])
+    out = []
+    for column in (0, 3):
+        v = velocities[keep, column]
+        forward = float(v.max())
+        out.append(100.0 * max(-float(v.min()), 0.0) / forward if forward > 0.0 else math.nan)
+    return out[0], out[1]

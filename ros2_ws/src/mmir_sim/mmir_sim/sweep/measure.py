@@ -30,6 +30,7 @@ from ..model import (
     CommandSchedule,
     ModelParameters,
     average_forward_velocity,
+    back_slip_percent,
     peak_module_speed,
     simulate,
 )
@@ -82,11 +83,6 @@ def _whole_cycles(t: np.ndarray, crank_hz: float, duration_s: float) -> tuple[fl
     return start, start + span
 
 
-def _back_slip_percent(v: np.ndarray) -> float:
-    forward = float(v.max())
-    return 100.0 * max(-float(v.min()), 0.0) / forward if forward > 0.0 else math.nan
-
-
 def measure_point(point: dict, setup: SweepSetup) -> dict:
     """Simulate one point ({'surface', 'crank_hz', 'theta_deg', names...}) and measure it."""
     params = design_params(setup.base[point['surface']], point)
@@ -103,8 +99,9 @@ def measure_point(point: dict, setup: SweepSetup) -> dict:
         modes = run.modes[keep, contact]
         out[f'slip_forward_share_{module}'] = float(np.mean(modes == L.SLIDE_POS))
         out[f'slip_back_share_{module}'] = float(np.mean(modes == L.SLIDE_NEG))
-    for module, column in zip(MODULES, (0, 3), strict=True):
-        out[f'back_slip_percent_{module}'] = _back_slip_percent(run.velocities[keep, column])
+    for module, percent in zip(MODULES, back_slip_percent(run.velocities, run.t, SKIP_S),
+                               strict=True):
+        out[f'back_slip_percent_{module}'] = percent
     out['peak_module_speed_m_s'] = peak_module_speed(run.velocities, run.t, SKIP_S)
     start, end = _whole_cycles(run.t, crank_hz, setup.duration_s)
     yaw = np.unwrap(run.poses[:, 2])

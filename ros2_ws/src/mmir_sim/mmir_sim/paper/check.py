@@ -3,8 +3,7 @@
     ros2 run mmir_sim paper_check --out docs/model_vs_paper.md
 
 Every number in the written page is computed here from the model and from
-the paper's tables (../shared/paper/tables.yaml is mirrored in
-mmir_description's data); nothing is typed in by hand.
+the paper's tables (numbers); nothing is typed in by hand.
 """
 
 from __future__ import annotations
@@ -19,31 +18,24 @@ from scipy.optimize import brentq
 
 from mmir_description.params import load_surface
 
-from .model import (
+from ..model import (
     CommandSchedule,
     ModelParameters,
     average_forward_velocity,
+    back_slip_percent,
     peak_module_speed,
     simulate,
 )
-from .model import layout as L
-
-SURFACES = ('anodized_aluminum', 'floor_tiles', 'polished_wood', 'composite_wood',
-            'concrete_brick', 'carpet')
-
-# Table II of the paper (Section 7.2.2), mm/s: simulated V1, V2, experimental V1, V2.
-TABLE_II_MM_S = {
-    'anodized_aluminum': (0.0, 0.0, 0.0, 0.0),
-    'floor_tiles': (7.5, 38.7, 10.3, 41.2),
-    'polished_wood': (9.2, 69.5, 11.1, 86.9),
-    'composite_wood': (11.1, 123.1, 11.7, 106.5),
-    'concrete_brick': (10.3, 107.8, 11.1, 103.9),
-    'carpet': (12.5, 140.1, 12.7, 137.9),
-}
-PAPER_PEAK_SPEED_MM_S = {2.0: 210.0, 6.0: 470.0}       # Section 7.2.1.1, carpet
-PAPER_SLIP_PERCENT = {2.0: (7.77, 0.04), 6.0: (9.4, 5.0)}  # electronics, motor
-ROBOT_HZ = {'mmir_v1': 1.0, 'mmir_v2': 6.0}
-ROBOT_COLUMN = {'mmir_v1': 0, 'mmir_v2': 1}
+from ..model import layout as L
+from .numbers import (
+    PAPER_PEAK_SPEED_MM_S,
+    PAPER_SLIP_PERCENT,
+    ROBOT_COLUMN,
+    ROBOT_HZ,
+    SIM_V2,
+    SURFACES,
+    TABLE_II_MM_S,
+)
 
 
 def forward_speed(params: ModelParameters, crank_hz: float, duration_s: float = 10.0,
@@ -189,12 +181,9 @@ def slip_figures(crank_hz: float, surface: str = 'carpet', duration_s: float = 6
     """Peak module speed and each module's backward slip peak (% of its forward peak)."""
     params = ModelParameters.load('mmir_v2', surface)
     run = simulate(params, CommandSchedule.constant(crank_hz), duration_s)
-    keep = run.t >= skip_s
-    result = {'peak_speed_m_s': peak_module_speed(run.velocities, run.t, skip_s)}
-    for name, column in (('electronics', 0), ('motor', 3)):
-        v = run.velocities[keep, column]
-        result[f'{name}_slip_percent'] = float(100.0 * max(-v.min(), 0.0) / v.max())
-    return result
+    electronics, motor = back_slip_percent(run.velocities, run.t, skip_s)
+    return {'peak_speed_m_s': peak_module_speed(run.velocities, run.t, skip_s),
+            'electronics_slip_percent': electronics, 'motor_slip_percent': motor}
 
 
 def convergence(surfaces=SURFACES, steps=(1, 2, 4, 8, 16), duration_s: float = 6.0
@@ -249,7 +238,7 @@ def build_report(duration_s: float = 10.0) -> str:
         out.append(f'| {name} | ' + ' | '.join(f'{r.model_mm_s:.1f}' for r in rows)
                    + f' | {max(errors):.1f} % |')
     out.append('| paper, simulated | ' + ' | '.join(
-        f'{TABLE_II_MM_S[s][1]:.1f}' for s in SURFACES) + ' | |')
+        f'{TABLE_II_MM_S[s][SIM_V2]:.1f}' for s in SURFACES) + ' | |')
     out += ['', '## Coupler length (V2, 6 Hz, base model)', '',
             '| coupler (mm) | ' + ' | '.join(SURFACES) + ' | within 10 % | largest error |',
             '|---|' + '---|' * (len(SURFACES) + 2)]
