@@ -147,6 +147,25 @@ class DaskBatch:
         self.close()
 
 
+def local_cluster(workers: int, effect_files=()) -> DaskBatch:
+    """A batch on a new local cluster of `workers` processes, one thread each, on loopback."""
+    import logging
+    import warnings
+
+    import dask
+    from distributed import Client, LocalCluster
+
+    worker.warm_kernel()            # fill numba's cache before any worker process starts
+    method = 'fork' if hasattr(os, 'fork') else 'spawn'
+    with warnings.catch_warnings(), dask.config.set(
+            {'distributed.worker.multiprocessing-method': method}):
+        warnings.simplefilter('ignore')     # "port in use" for dashboards we do not start
+        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                               host='127.0.0.1', dashboard_address=None,
+                               worker_dashboard_address=None, silence_logs=logging.ERROR)
+    return DaskBatch(Client(cluster), cluster, effect_files)
+
+
 def open_batch(workers: int | None = None, scheduler: str | None = None,
                effect_files=()) -> SerialBatch | DaskBatch:
     """A batch: serial, a local cluster, or the Dask cluster of an existing scheduler.
@@ -159,24 +178,13 @@ def open_batch(workers: int | None = None, scheduler: str | None = None,
         raise ValueError(f'--workers must be >= 1, got {workers}')
     if scheduler is None and (workers or default_workers()) == 1:
         return SerialBatch()
-    worker.warm_kernel()            # fill numba's cache before any worker process starts
-    import logging
-    import warnings
+    if scheduler is None:
+        return local_cluster(workers or default_workers(), effect_files)
+    from distributed import Client
 
-    import dask
-    from distributed import Client, LocalCluster
-
-    if scheduler is not None:
-        try:
-            client = Client(scheduler, timeout=10)
-        except OSError as error:
-            raise ValueError(f'--scheduler {scheduler}: cannot reach it ({error})') from None
-        return DaskBatch(client, effect_files=effect_files)
-    method = 'fork' if hasattr(os, 'fork') else 'spawn'
-    with warnings.catch_warnings(), dask.config.set(
-            {'distributed.worker.multiprocessing-method': method}):
-        warnings.simplefilter('ignore')     # "port in use" for dashboards we do not start
-        cluster = LocalCluster(n_workers=workers or default_workers(), threads_per_worker=1,
-                               processes=True, host='127.0.0.1', dashboard_address=None,
-                               worker_dashboard_address=None, silence_logs=logging.ERROR)
-    return DaskBatch(Client(cluster), cluster, effect_files)
+    worker.warm_kernel()
+    try:
+        client = Client(scheduler, timeout=10)
+    except OSError as error:
+        raise ValueError(f'--scheduler {scheduler}: cannot reach it ({error})') from None
+    return DaskBatch(client, effect_files=effect_files)

@@ -43,9 +43,12 @@ def _describe(row: dict, inputs: list[str]) -> str:
             f'{row["distance_per_cycle_m"] * 1000:.2f} mm per cycle)')
 
 
-def _summary(rows, inputs, args, workers, seconds) -> list[str]:
-    lines = [f'{len(rows)} runs of {args.duration:g} s, {args.robot}, varied: '
-             + '; '.join(inputs) + f'; {workers} worker(s), {seconds:.1f} s',
+def _summary(rows, axes, args, workers, seconds) -> list[str]:
+    surfaces = list(dict.fromkeys(r['surface'] for r in rows))
+    inputs = (['surface'] if len(surfaces) > 1 else []) + [a.name for a in axes]
+    lines = [f'{len(rows)} runs of {args.duration:g} s, {args.robot} on {", ".join(surfaces)}, '
+             'varied: ' + ', '.join(f'{a.name} ({len(a.values)} values)' for a in axes)
+             + f'; {workers} worker(s), {seconds:.1f} s',
              'fastest: ' + _describe(_best(rows), inputs)]
     for what, keep in (('the electronics (front) module',
                         lambda r: r['slip_back_share_electronics'] == 0.0),
@@ -119,7 +122,7 @@ def run_sweep(args: argparse.Namespace) -> int:
     parquet = write_parquet(rows, out / 'sweep.parquet')
     files += [parquet] if parquet else []
     plots = _plots(rows, inputs, out)
-    summary = _summary(rows, inputs, args, workers, time.perf_counter() - started)
+    summary = _summary(rows, axes, args, workers, time.perf_counter() - started)
     page = write_page(out, f'Sweep: {args.robot}, ' + ', '.join(a.name for a in axes), summary,
                       rows, inputs, plots, files)
     print('\n'.join(summary))
