@@ -87,6 +87,50 @@ def _worker_pid(item):
     return os.getpid()
 
 
+@pytest.fixture
+def scheduler(tmp_path):
+    """An existing cluster: `dask scheduler` and `dask worker` (2 processes) on loopback."""
+    import json as json_module
+    import time
+
+    file = tmp_path / 'scheduler.json'
+    processes = [subprocess.Popen(['dask', 'scheduler', '--host', '127.0.0.1', '--port', '0',
+                                   '--no-dashboard', '--scheduler-file', str(file)],
+                                  stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
+    processes.append(subprocess.Popen(
+        ['dask', 'worker', '--scheduler-file', str(file), '--host', '127.0.0.1',
+         '--nworkers', '2', '--nthreads', '1', '--no-dashboard'],
+        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
+    deadline = time.monotonic() + 120
+    while not file.exists() and time.monotonic() < deadline:
+        time.sleep(0.2)
+    address = json_module.loads(file.read_text())['address']
+    from distributed import Client
+
+    with Client(address, timeout=30) as client:
+        client.wait_for_workers(2, timeout=120)
+    yield address
+    for process in reversed(processes):
+        process.terminate()
+        process.wait(timeout=60)
+
+
+def test_an_existing_cluster_gives_the_serial_results(scheduler, tmp_path):
+    tables = []
+    for where in (['--workers', '1'], ['--scheduler', scheduler]):
+        out = tmp_path / where[0]
+        done = subprocess.run(
+            [sys.executable, '-m', 'mmir_sim.cli', 'sweep', '--effect-file', str(EFFECTS),
+             '--vary', 'slope.angle_deg=0,4', '--vary', 'crank_hz=3,6', '--duration', '2',
+             '--out', str(out), '--quiet', *where], capture_output=True, text=True, timeout=300)
+        assert done.returncode == 0, done.stderr
+        tables.append((out / 'sweep.csv').read_text())
+    assert '2 worker(s)' in done.stdout
+    assert tables[0] == tables[1]
+    speeds = [line.split(',')[3] for line in tables[0].splitlines()[1:]]
+    assert len(set(speeds)) == 4        # the user's slope acted on the cluster's workers
+
+
 def test_an_unreachable_scheduler_is_one_clear_error():
     with pytest.raises(ValueError, match=r'--scheduler tcp://127\.0\.0\.1:9: cannot reach it'):
         open_batch(scheduler='tcp://127.0.0.1:9')
