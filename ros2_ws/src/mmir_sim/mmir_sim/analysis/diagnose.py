@@ -44,14 +44,13 @@ import numpy as np
 from ..batch import SerialBatch
 from ..model.effects import effect_class, effect_names
 from ..model.effects.base import format_value
-from .campaign import Campaign, EffectFit, effects_on, model_name
-from .compare import compare
+from .campaign import Campaign, EffectFit, model_name
 from .direct_checks import DirectChecks, check_runs
-from .fit_tasks import FitJob, Fitted, run_fit_job
+from .fit_tasks import FitJob, Fitted, run_fit_job, run_residual_task
 from .fitting import Coordinates, Evaluator, Score, split_campaign
 from .intervals import Uncertainty
 from .localize import REPLAYS as LOCALIZE_REPLAYS
-from .localize import Localization, localize, pool
+from .localize import Localization, pool
 from .rivals import MISMATCH_SHARE, paired_test
 
 MIN_HELDOUT_GAIN = 0.15     # relative drop of the held-out RMSE an effect must bring
@@ -423,8 +422,14 @@ class _Search:
         self.task_replays = 0
 
     def fit_all(self, jobs: list[FitJob], report=None) -> list[Fitted]:
-        """Every job fitted (independent tasks of the batch), in order."""
-        fitted = self.batch.map(run_fit_job, jobs, self.data, chunk=1, progress=report)
+        """Every job fitted (independent tasks of the batch), in order.
+
+        Sent costliest first, so that the last task to finish is a short one.
+        """
+        order = sorted(range(len(jobs)), key=lambda i: -jobs[i].expected_cost())
+        done = self.batch.map(run_fit_job, [jobs[i] for i in order], self.data, chunk=1,
+                              progress=report)
+        fitted = [done[order.index(i)] for i in range(len(jobs))]
         self.task_replays += sum(f.replays for f in fitted)
         return fitted
 
@@ -547,13 +552,15 @@ def diagnose(campaign: Campaign, candidates: list[str] | None = None, max_effect
             rivals = extension[-1:] or rivals
     report('localising the residual', total - 1, total)
     explaining = ladder[-1].effects
-    run_localizations = []
-    for run in campaign.runs:
-        before = localize(run, run.params)
-        after = localize(run, run.params, effects_on(explaining, run.params.surface)) \
-            if explaining else before
-        run_localizations.append((before, after))
-    comparisons = [compare(run, run.params) for run in campaign.runs]
+    runs = range(len(campaign.runs))
+    items = ([('localize', i, []) for i in runs]
+             + [('localize', i, explaining) for i in runs if explaining]
+             + [('compare', i) for i in runs])
+    results = search.batch.map(run_residual_task, items, search.data, chunk=1)
+    before = results[:len(runs)]
+    after = results[len(runs):2 * len(runs)] if explaining else before
+    run_localizations = list(zip(before, after, strict=True))
+    comparisons = results[-len(runs):]
     baseline_rmse = math.sqrt(sum(c.rmse_position_m ** 2 * run.t.size for c, run in
                                   zip(comparisons, campaign.runs, strict=True))
                               / sum(run.t.size for run in campaign.runs))

@@ -1,4 +1,4 @@
-"""One candidate of a diagnosis fitted as an independent task: the fit and its intervals.
+"""The independent tasks of a diagnosis: a candidate's fit with its intervals, a localisation.
 
 A diagnosis fits every candidate effect alone, then pairs, then extensions
 of an identified model; within each stage the fits do not depend on each
@@ -8,15 +8,20 @@ fitted Score, its Uncertainty and the model runs it took. Each task
 replays with an Evaluator of its own: the evaluator's memory only lasts
 one fit (fitting.fit_effect forgets it at the start and the end), so the
 numbers are those of one evaluator doing the fits one after another.
+The localisation of the residual, before and after the selection, and the
+plain comparison are tasks of a run each.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-from .campaign import EffectFit
+from ..model.effects import effect_class
+from .campaign import EffectFit, effects_on
+from .compare import compare
 from .fitting import Evaluator, Score, fit_effect, refit_jointly
 from .intervals import Uncertainty, parameter_uncertainty
+from .localize import localize
 
 
 @dataclass
@@ -29,6 +34,12 @@ class FitJob:
     fixed: list[EffectFit]
     name: str
     refit_below_m: float | None = None
+
+
+    def expected_cost(self) -> int:
+        """A rank of the work (free parameters): the costliest jobs go to the workers first."""
+        return len(effect_class(self.name).parameters) + sum(
+            len(effect_class(f.name).parameters) for f in self.fixed)
 
 
 @dataclass
@@ -48,3 +59,16 @@ def run_fit_job(job: FitJob, data: tuple) -> Fitted:
         score = refit_jointly(evaluator, score.effects)
     uncertainty = parameter_uncertainty(evaluator, score)
     return Fitted(score, uncertainty, evaluator.replays)
+
+
+def run_residual_task(item: tuple, data: tuple):
+    """A task: ('localize', run index, model) is a Localization, ('compare', index) a Comparison.
+
+    data is (campaign, splits); model a list of EffectFit.
+    """
+    campaign = data[0]
+    kind, index, *model = item
+    run = campaign.runs[index]
+    if kind == 'compare':
+        return compare(run, run.params)
+    return localize(run, run.params, effects_on(model[0], run.params.surface))

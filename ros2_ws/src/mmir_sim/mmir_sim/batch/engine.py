@@ -127,12 +127,11 @@ class DaskBatch:
         futures = [self.client.submit(worker.run_chunk, function, self.effect_files, part,
                                       *shared, pure=False) for part in chunks]
         reporter = _Reporter(progress, len(items))
-        sizes = {future.key: len(part) for future, part in zip(futures, chunks, strict=True)}
-        for future in as_completed(futures):
-            if future.status == 'error':
-                future.result()         # raises the task's own exception here
-            reporter.add(sizes[future.key])
-        return [result for part in self.client.gather(futures) for result in part]
+        results = {}
+        for future, part in as_completed(futures, with_results=True):   # raises a task's error
+            results[future.key] = part
+            reporter.add(len(part))
+        return [result for future in futures for result in results[future.key]]
 
     def close(self) -> None:
         """Disconnect; stop the local cluster if this batch started it."""
