@@ -15,12 +15,13 @@ shared, so every timing is repeated and the best and the median are given):
    of 2 (clusters started before the timing; their start-up is given apart),
    and the speed-up of 2 workers over 1 (target: at least 1.7);
 4. `mmir-model diagnose` of a 12 s run, the whole command, with --workers 1
-   and 2 (targets: at most 20 s and 10 s);
-5. the forecast for 16, 64 and 256 workers from these figures (docs/scaling.md).
+   and 2 (targets: at most 20 s and 10 s), and each candidate's fit alone;
+5. the forecast for 16, 64 and 256 workers from these figures (docs/scaling.md):
+   a sweep of N runs, and that diagnosis (its candidates' fits spread over
+   the workers costliest first, the rest of the command as measured).
 """
 
 import argparse
-import math
 import os
 import statistics
 import subprocess
@@ -29,7 +30,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from mmir_sim.batch import local_cluster, open_batch
+from mmir_sim.batch import chunk_size, local_cluster, open_batch
 from mmir_sim.batch.worker import warm_kernel
 from mmir_sim.sweep.grid import combinations, parse_axis
 from mmir_sim.sweep.measure import SweepSetup, measure_point
@@ -92,6 +93,33 @@ def diagnose_wall(run: Path, workers: int, repeats: int) -> list[float]:
     return timed(lambda: subprocess.run(command, check=True, capture_output=True), repeats)
 
 
+def candidate_fits(path: Path) -> list[tuple[str, float]]:
+    """Seconds of each candidate's fit (with its intervals) on the run, in this process."""
+    from mmir_sim.analysis.campaign import load_campaign
+    from mmir_sim.analysis.direct_checks import check_runs
+    from mmir_sim.analysis.fit_tasks import FitJob, run_fit_job
+    from mmir_sim.analysis.fitting import split_campaign
+    from mmir_sim.model import effect_names
+
+    campaign = load_campaign([str(path)])
+    data = (campaign, split_campaign(campaign))
+    ruled_out = check_runs(campaign.runs).ruled_out
+    out = []
+    for name in [n for n in effect_names() if n not in ruled_out]:
+        start = time.perf_counter()
+        run_fit_job(FitJob([], name), data)
+        out.append((name, time.perf_counter() - start))
+    return out
+
+
+def makespan(seconds: list[float], workers: int) -> float:
+    """Wall time of independent tasks handed out costliest first to `workers` workers."""
+    finish = [0.0] * workers
+    for t in sorted(seconds, reverse=True):
+        finish[finish.index(min(finish))] += t
+    return max(finish)
+
+
 def main():
     """Measure, then forecast."""
     parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
@@ -121,7 +149,8 @@ def main():
             started = time.perf_counter() - start
             shared = b.share(setup)
             b.map(measure_point, points[:4], shared)            # workers warm
-            times = timed(lambda b=b, s=shared: b.map(measure_point, points, s), args.repeats)
+            times = timed(lambda b=b, s=shared: b.map(measure_point, points, s,
+                                                      item_seconds=run_s), args.repeats)
         results[workers] = times
         print(f'   local cluster of {workers} worker(s): {spread(times)} s (started in '
               f'{started:.2f} s); {load()}')
@@ -131,6 +160,8 @@ def main():
           f'target 1.7x: {"met" if ratio >= 1.7 else "not met"}; against serial '
           f'{min(serial) / min(results[2]):.2f}x')
 
+    fits = []
+    diagnose_1 = None
     if not args.skip_diagnose:
         with tempfile.TemporaryDirectory() as folder:
             run = Path(folder) / 'run12.csv'
@@ -141,19 +172,30 @@ def main():
                             str(run)], check=True, capture_output=True)
             for workers, target in ((1, 20.0), (2, 10.0)):
                 times = diagnose_wall(run, workers, args.repeats)
+                diagnose_1 = diagnose_1 or min(times)
                 print(f'4. diagnose of a 12 s run, --workers {workers}: {spread(times, 1, 1)} s '
                       f'wall; target {target:g} s: '
                       f'{"met" if min(times) <= target else "not met"}; {load()}')
+            fits = candidate_fits(run)
+            print('   each candidate fitted alone: ' + ', '.join(
+                f'{name} {seconds:.2f} s' for name, seconds in fits) + f'; {load()}')
 
     print('5. forecast (docs/scaling.md): a sweep of N runs in chunks of k on W workers takes '
-          'N c / W + (N / k) o, c the run, o the scheduler\'s per-task cost')
+          'N c / W + (N / k) o, c the run, o the scheduler\'s per-task cost, k from '
+          'mmir_sim.batch.chunk_size')
     for n in (64, 1024, 16384):
         cells = []
         for w in FORECAST_WORKERS:
-            k = max(1, math.ceil(n / (4 * w)))
+            k = chunk_size(n, w, run_s)
             wall = n * run_s / w + (n / k) * per_scheduled
             cells.append(f'{w} workers {wall:.3f} s ({n * 10.0 / wall:,.0f} simulated s/s)')
         print(f'   {n:6d} runs: ' + '; '.join(cells))
+    if fits:
+        rest = diagnose_1 - sum(t for _, t in fits)
+        cells = [f'{w} workers {rest + makespan([t for _, t in fits], w):.1f} s'
+                 for w in (1, 2, *FORECAST_WORKERS)]
+        print(f'   diagnose of the 12 s run ({rest:.1f} s outside the candidates\' fits): '
+              + '; '.join(cells))
 
 
 if __name__ == '__main__':

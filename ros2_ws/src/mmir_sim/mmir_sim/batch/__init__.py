@@ -8,7 +8,15 @@ The same code runs serially (one worker, or a library call without a batch),
 on a local cluster of worker processes, or on an existing Dask cluster.
 """
 
-from .engine import Batch, DaskBatch, SerialBatch, default_workers, local_cluster, open_batch
+from .engine import (
+    Batch,
+    DaskBatch,
+    SerialBatch,
+    chunk_size,
+    default_workers,
+    local_cluster,
+    open_batch,
+)
 
-__all__ = ['Batch', 'DaskBatch', 'SerialBatch', 'default_workers', 'local_cluster',
-           'open_batch']
+__all__ = ['Batch', 'DaskBatch', 'SerialBatch', 'chunk_size', 'default_workers',
+           'local_cluster', 'open_batch']

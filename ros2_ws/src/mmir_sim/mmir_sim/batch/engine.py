@@ -31,6 +31,7 @@ from typing import Protocol
 from . import worker
 
 CHUNKS_PER_WORKER = 4       # chunks per worker: load balance against per-task cost
+MIN_TASK_S = 0.05           # work a chunk should carry, where an item's cost is known (s)
 PROGRESS_PERIOD_S = 1.0     # at most one progress line per this many seconds (and the last)
 
 
@@ -41,8 +42,8 @@ class Batch(Protocol):
 
     def share(self, value): ...
 
-    def map(self, function, items, *shared, progress=None, chunk: int | None = None
-            ) -> list: ...
+    def map(self, function, items, *shared, progress=None, chunk: int | None = None,
+            item_seconds: float | None = None) -> list: ...
 
     def close(self) -> None: ...
 
@@ -55,8 +56,18 @@ def default_workers() -> int:
         return os.cpu_count() or 1
 
 
-def _chunks(items: list, workers: int, chunk: int | None) -> list[list]:
-    size = chunk or max(1, math.ceil(len(items) / (CHUNKS_PER_WORKER * workers)))
+def chunk_size(count: int, workers: int, item_seconds: float | None = None) -> int:
+    """Items per task: CHUNKS_PER_WORKER tasks per worker, each at least MIN_TASK_S of work.
+
+    item_seconds: the estimated cost of one item, if known.
+    """
+    size = math.ceil(count / (CHUNKS_PER_WORKER * workers))
+    if item_seconds:
+        size = max(size, math.ceil(MIN_TASK_S / item_seconds))
+    return max(1, min(size, count))
+
+
+def _chunks(items: list, size: int) -> list[list]:
     return [items[i:i + size] for i in range(0, len(items), size)]
 
 
@@ -85,7 +96,8 @@ class SerialBatch:
         """The value itself (nothing to send)."""
         return value
 
-    def map(self, function, items, *shared, progress=None, chunk: int | None = None) -> list:
+    def map(self, function, items, *shared, progress=None, chunk: int | None = None,
+            item_seconds: float | None = None) -> list:
         """[function(item, *shared) for item in items]; progress(done, total) as it goes."""
         reporter = _Reporter(progress, len(items))
         out = []
@@ -118,12 +130,16 @@ class DaskBatch:
         """A future of value, held by every worker (sent once to each)."""
         return self.client.scatter(value, broadcast=True, hash=False)
 
-    def map(self, function, items, *shared, progress=None, chunk: int | None = None) -> list:
-        """[function(item, *shared) for item in items], computed by the workers."""
+    def map(self, function, items, *shared, progress=None, chunk: int | None = None,
+            item_seconds: float | None = None) -> list:
+        """[function(item, *shared) for item in items], computed by the workers.
+
+        chunk: items per task (default chunk_size's, from item_seconds if given).
+        """
         from distributed import as_completed
 
         items = list(items)
-        chunks = _chunks(items, self.workers, chunk)
+        chunks = _chunks(items, chunk or chunk_size(len(items), self.workers, item_seconds))
         futures = [self.client.submit(worker.run_chunk, function, self.effect_files, part,
                                       *shared, pure=False) for part in chunks]
         reporter = _Reporter(progress, len(items))

@@ -105,11 +105,14 @@ def run_sweep(args: argparse.Namespace) -> int:
     for point in points:        # a bad value fails in one line before anything runs
         design_params(setup.base[point['surface']], point)
         design_effects(setup.fixed_effects, point)
+    start = time.perf_counter()
+    measure_point(points[0], setup)     # and a run that fails, before the batch starts
+    item_seconds = time.perf_counter() - start
     progress = Progress('sweep', quiet=args.quiet)
     with batch_from_args(args, args.effect_file) as batch:
         workers = batch.workers
         results = batch.map(measure_point, points, batch.share(setup),
-                            progress=lambda done, total: progress(
+                            item_seconds=item_seconds, progress=lambda done, total: progress(
                                 f'{done} of {total} runs', done, total))
     inputs = ['surface'] + [a.name for a in axes]
     steered = any(p['theta_deg'] != 0.0 for p in points)
