@@ -78,18 +78,31 @@ def task_overhead(repeats: int) -> tuple[float, float]:
     with open_batch(workers=2) as batch:
         batch.map(no_op, range(100), chunk=1)
         cluster_times = timed(lambda: batch.map(no_op, range(1000), chunk=1), repeats)
-    with LocalCluster(n_workers=1, threads_per_worker=64, processes=False,
-                      dashboard_address=None) as cluster, Client(cluster) as client:
+    with (
+        LocalCluster(
+            n_workers=1, threads_per_worker=64, processes=False, dashboard_address=None
+        ) as cluster,
+        Client(cluster) as client,
+    ):
         client.gather(client.map(no_op, range(100), pure=False))
         scheduler_times = timed(
-            lambda: client.gather(client.map(no_op, range(5000), pure=False)), repeats)
+            lambda: client.gather(client.map(no_op, range(5000), pure=False)), repeats
+        )
     return min(cluster_times) / 1000, min(scheduler_times) / 5000
 
 
 def diagnose_wall(run: Path, workers: int, repeats: int) -> list[float]:
     """Wall times (s) of the whole mmir-model diagnose command."""
-    command = [sys.executable, '-m', 'mmir_sim.cli', 'diagnose', str(run), '--workers',
-               str(workers), '--quiet']
+    command = [
+        sys.executable,
+        '-m',
+        'mmir_sim.cli',
+        'diagnose',
+        str(run),
+        '--workers',
+        str(workers),
+        '--quiet',
+    ]
     return timed(lambda: subprocess.run(command, check=True, capture_output=True), repeats)
 
 
@@ -132,12 +145,16 @@ def main():
 
     run_times = timed(lambda: measure_point(points[-1], setup), 5 * args.repeats)
     run_s = min(run_times)
-    print(f'1. one model run (10 s at 6 Hz, carpet, measured): {spread(run_times, 1e-3, 1)} '
-          f'ms; {load()}')
+    print(
+        f'1. one model run (10 s at 6 Hz, carpet, measured): {spread(run_times, 1e-3, 1)} '
+        f'ms; {load()}'
+    )
 
     per_task, per_scheduled = task_overhead(args.repeats)
-    print(f'2. per task beyond its work: {per_task * 1000:.2f} ms through 2 worker processes, '
-          f'{per_scheduled * 1000:.3f} ms through the scheduler alone (64 threads); {load()}')
+    print(
+        f'2. per task beyond its work: {per_task * 1000:.2f} ms through 2 worker processes, '
+        f'{per_scheduled * 1000:.3f} ms through the scheduler alone (64 threads); {load()}'
+    )
 
     results = {}
     serial = timed(lambda: [measure_point(p, setup) for p in points], args.repeats)
@@ -148,41 +165,76 @@ def main():
         with local_cluster(workers) as b:
             started = time.perf_counter() - start
             shared = b.share(setup)
-            b.map(measure_point, points[:4], shared)            # workers warm
-            times = timed(lambda b=b, s=shared: b.map(measure_point, points, s,
-                                                      item_seconds=run_s), args.repeats)
+            b.map(measure_point, points[:4], shared)  # workers warm
+            times = timed(
+                lambda b=b, s=shared: b.map(measure_point, points, s, item_seconds=run_s),
+                args.repeats,
+            )
         results[workers] = times
-        print(f'   local cluster of {workers} worker(s): {spread(times)} s (started in '
-              f'{started:.2f} s); {load()}')
+        print(
+            f'   local cluster of {workers} worker(s): {spread(times)} s (started in '
+            f'{started:.2f} s); {load()}'
+        )
     ratio = min(results[1]) / min(results[2])
     median_ratio = statistics.median(results[1]) / statistics.median(results[2])
-    print(f'   2 workers against 1: {ratio:.2f}x (best), {median_ratio:.2f}x (median); '
-          f'target 1.7x: {"met" if ratio >= 1.7 else "not met"}; against serial '
-          f'{min(serial) / min(results[2]):.2f}x')
+    print(
+        f'   2 workers against 1: {ratio:.2f}x (best), {median_ratio:.2f}x (median); '
+        f'target 1.7x: {"met" if ratio >= 1.7 else "not met"}; against serial '
+        f'{min(serial) / min(results[2]):.2f}x'
+    )
 
     fits = []
     diagnose_1 = None
     if not args.skip_diagnose:
         with tempfile.TemporaryDirectory() as folder:
             run = Path(folder) / 'run12.csv'
-            subprocess.run([sys.executable, '-m', 'mmir_sim.analysis.synthetic', '--robot',
-                            'mmir_v2', '--surface', 'carpet', '--crank-hz', '6',
-                            '--theta-deg', '10', '--duration', '12', '--effect', 'mass_split',
-                            '--param', 'front_fraction=0.45', '--seed', '7', '--out',
-                            str(run)], check=True, capture_output=True)
+            subprocess.run(
+                [
+                    sys.executable,
+                    '-m',
+                    'mmir_sim.analysis.synthetic',
+                    '--robot',
+                    'mmir_v2',
+                    '--surface',
+                    'carpet',
+                    '--crank-hz',
+                    '6',
+                    '--theta-deg',
+                    '10',
+                    '--duration',
+                    '12',
+                    '--effect',
+                    'mass_split',
+                    '--param',
+                    'front_fraction=0.45',
+                    '--seed',
+                    '7',
+                    '--out',
+                    str(run),
+                ],
+                check=True,
+                capture_output=True,
+            )
             for workers, target in ((1, 20.0), (2, 10.0)):
                 times = diagnose_wall(run, workers, args.repeats)
                 diagnose_1 = diagnose_1 or min(times)
-                print(f'4. diagnose of a 12 s run, --workers {workers}: {spread(times, 1, 1)} s '
-                      f'wall; target {target:g} s: '
-                      f'{"met" if min(times) <= target else "not met"}; {load()}')
+                print(
+                    f'4. diagnose of a 12 s run, --workers {workers}: {spread(times, 1, 1)} s '
+                    f'wall; target {target:g} s: '
+                    f'{"met" if min(times) <= target else "not met"}; {load()}'
+                )
             fits = candidate_fits(run)
-            print('   each candidate fitted alone: ' + ', '.join(
-                f'{name} {seconds:.2f} s' for name, seconds in fits) + f'; {load()}')
+            print(
+                '   each candidate fitted alone: '
+                + ', '.join(f'{name} {seconds:.2f} s' for name, seconds in fits)
+                + f'; {load()}'
+            )
 
-    print('5. forecast (docs/scaling.md): a sweep of N runs in chunks of k on W workers takes '
-          'N c / W + (N / k) o, c the run, o the scheduler\'s per-task cost, k from '
-          'mmir_sim.batch.chunk_size')
+    print(
+        '5. forecast (docs/scaling.md): a sweep of N runs in chunks of k on W workers takes '
+        "N c / W + (N / k) o, c the run, o the scheduler's per-task cost, k from "
+        'mmir_sim.batch.chunk_size'
+    )
     for n in (64, 1024, 16384):
         cells = []
         for w in FORECAST_WORKERS:
@@ -192,10 +244,14 @@ def main():
         print(f'   {n:6d} runs: ' + '; '.join(cells))
     if fits:
         rest = diagnose_1 - sum(t for _, t in fits)
-        cells = [f'{w} workers {rest + makespan([t for _, t in fits], w):.1f} s'
-                 for w in (1, 2, *FORECAST_WORKERS)]
-        print(f'   diagnose of the 12 s run ({rest:.1f} s outside the candidates\' fits): '
-              + '; '.join(cells))
+        cells = [
+            f'{w} workers {rest + makespan([t for _, t in fits], w):.1f} s'
+            for w in (1, 2, *FORECAST_WORKERS)
+        ]
+        print(
+            f"   diagnose of the 12 s run ({rest:.1f} s outside the candidates' fits): "
+            + '; '.join(cells)
+        )
 
 
 if __name__ == '__main__':

@@ -43,25 +43,38 @@ def main():
     parser.add_argument('--repeats', type=int, default=10)
     args = parser.parse_args()
     mmir_model = command()
-    print(f'{" ".join(mmir_model)}; {os.cpu_count()} cores, load '
-          f'{os.getloadavg()[0]:.1f} at the start')
+    print(
+        f'{" ".join(mmir_model)}; {os.cpu_count()} cores, load '
+        f'{os.getloadavg()[0]:.1f} at the start'
+    )
     with tempfile.TemporaryDirectory() as folder:
-        cases = (('--help', ['--help'], 0.5),
-                 ('simulate --duration 1', ['simulate', '--duration', '1', '--out',
-                                            os.path.join(folder, 'run.csv')], 1.0))
+        cases = (
+            ('--help', ['--help'], 0.5),
+            (
+                'simulate --duration 1',
+                ['simulate', '--duration', '1', '--out', os.path.join(folder, 'run.csv')],
+                1.0,
+            ),
+        )
         for label, extra, target in cases:
             times = wall_times(mmir_model + extra, args.repeats)
             best, median = min(times), statistics.median(times)
-            verdict = 'met' if median <= target else ('met at best' if best <= target
-                                                       else 'not met')
-            print(f'mmir-model {label}: best {best:.2f} s, median {median:.2f} s, worst '
-                  f'{max(times):.2f} s ({len(times)} runs, load {os.getloadavg()[0]:.1f}); '
-                  f'target {target:g} s: {verdict}')
-    probe = ('import sys\nfrom mmir_sim.cli import build_parser\nbuild_parser()\n'
-             "print(' '.join(m for m in ('numpy', 'numba', 'scipy', 'matplotlib', 'dask') "
-             'if m in sys.modules) or "none of numpy, numba, scipy, matplotlib, dask")')
-    done = subprocess.run([sys.executable, '-c', probe], check=True, capture_output=True,
-                          text=True)
+            verdict = (
+                'met' if median <= target else ('met at best' if best <= target else 'not met')
+            )
+            print(
+                f'mmir-model {label}: best {best:.2f} s, median {median:.2f} s, worst '
+                f'{max(times):.2f} s ({len(times)} runs, load {os.getloadavg()[0]:.1f}); '
+                f'target {target:g} s: {verdict}'
+            )
+    probe = (
+        'import sys\nfrom mmir_sim.cli import build_parser\nbuild_parser()\n'
+        "print(' '.join(m for m in ('numpy', 'numba', 'scipy', 'matplotlib', 'dask') "
+        'if m in sys.modules) or "none of numpy, numba, scipy, matplotlib, dask")'
+    )
+    done = subprocess.run(
+        [sys.executable, '-c', probe], check=True, capture_output=True, text=True
+    )
     print(f'the parser imports: {done.stdout.strip()}')
 
 

@@ -42,6 +42,8 @@ def table(header: list[str], rows: list[list[str]], classes: list[str] | None = 
 
 def figure(plot: Plot) -> str:
     """A PNG with its title and caption."""
-    return (f'<figure><img src="{plot.file}" alt="{html.escape(plot.title)}">'
-            f'<figcaption><strong>{html.escape(plot.title)}.</strong> '
-            f'{html.escape(plot.caption)}</figcaption></figure>')
+    return (
+        f'<figure><img src="{plot.file}" alt="{html.escape(plot.title)}">'
+        f'<figcaption><strong>{html.escape(plot.title)}.</strong> '
+        f'{html.escape(plot.caption)}</figcaption></figure>'
+    )

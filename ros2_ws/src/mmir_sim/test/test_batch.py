@@ -43,16 +43,20 @@ def cluster():
     batch.close()
 
 
-ITEMS = [(f, effect, values) for f in (2.0, 4.0, 6.0)
-         for effect, values in ((None, {}), ('slope', {'angle_deg': 5.0}))]
+ITEMS = [
+    (f, effect, values)
+    for f in (2.0, 4.0, 6.0)
+    for effect, values in ((None, {}), ('slope', {'angle_deg': 5.0}))
+]
 
 
 def test_one_worker_is_serial_and_keeps_order():
     batch = open_batch(workers=1)
     assert isinstance(batch, SerialBatch) and batch.workers == 1
     seen = []
-    assert batch.map(pow, [1, 2, 3], 2, progress=lambda done, total: seen.append((done, total))
-                     ) == [1, 4, 9]
+    assert batch.map(
+        pow, [1, 2, 3], 2, progress=lambda done, total: seen.append((done, total))
+    ) == [1, 4, 9]
     assert seen[-1] == (3, 3)
 
 
@@ -62,11 +66,16 @@ def test_dask_batch_gives_the_serial_results_to_the_last_digit(cluster):
     serial = SerialBatch().map(_end_x, ITEMS, params)
     assert isinstance(cluster, DaskBatch) and cluster.workers == 2
     seen = []
-    remote = cluster.map(_end_x, ITEMS, cluster.share(params), chunk=1,
-                         progress=lambda done, total: seen.append(done))
-    assert remote == serial                     # exact equality, every float
+    remote = cluster.map(
+        _end_x,
+        ITEMS,
+        cluster.share(params),
+        chunk=1,
+        progress=lambda done, total: seen.append(done),
+    )
+    assert remote == serial  # exact equality, every float
     assert seen[-1] == len(ITEMS)
-    assert serial[1] != serial[0]               # the user's effect did act on the workers
+    assert serial[1] != serial[0]  # the user's effect did act on the workers
 
 
 def test_a_task_error_reaches_the_caller_as_itself(cluster):
@@ -94,13 +103,42 @@ def scheduler(tmp_path):
     import time
 
     file = tmp_path / 'scheduler.json'
-    processes = [subprocess.Popen(['dask', 'scheduler', '--host', '127.0.0.1', '--port', '0',
-                                   '--no-dashboard', '--scheduler-file', str(file)],
-                                  stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
-    processes.append(subprocess.Popen(
-        ['dask', 'worker', '--scheduler-file', str(file), '--host', '127.0.0.1',
-         '--nworkers', '2', '--nthreads', '1', '--no-dashboard'],
-        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
+    processes = [
+        subprocess.Popen(
+            [
+                'dask',
+                'scheduler',
+                '--host',
+                '127.0.0.1',
+                '--port',
+                '0',
+                '--no-dashboard',
+                '--scheduler-file',
+                str(file),
+            ],
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+        )
+    ]
+    processes.append(
+        subprocess.Popen(
+            [
+                'dask',
+                'worker',
+                '--scheduler-file',
+                str(file),
+                '--host',
+                '127.0.0.1',
+                '--nworkers',
+                '2',
+                '--nthreads',
+                '1',
+                '--no-dashboard',
+            ],
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+        )
+    )
     deadline = time.monotonic() + 120
     while not file.exists() and time.monotonic() < deadline:
         time.sleep(0.2)
@@ -120,15 +158,34 @@ def test_an_existing_cluster_gives_the_serial_results(scheduler, tmp_path):
     for where in (['--workers', '1'], ['--scheduler', scheduler]):
         out = tmp_path / where[0]
         done = subprocess.run(
-            [sys.executable, '-m', 'mmir_sim.cli', 'sweep', '--effect-file', str(EFFECTS),
-             '--vary', 'slope.angle_deg=0,4', '--vary', 'crank_hz=3,6', '--duration', '2',
-             '--out', str(out), '--quiet', *where], capture_output=True, text=True, timeout=300)
+            [
+                sys.executable,
+                '-m',
+                'mmir_sim.cli',
+                'sweep',
+                '--effect-file',
+                str(EFFECTS),
+                '--vary',
+                'slope.angle_deg=0,4',
+                '--vary',
+                'crank_hz=3,6',
+                '--duration',
+                '2',
+                '--out',
+                str(out),
+                '--quiet',
+                *where,
+            ],
+            capture_output=True,
+            text=True,
+            timeout=300,
+        )
         assert done.returncode == 0, done.stderr
         tables.append((out / 'sweep.csv').read_text())
     assert '2 worker(s)' in done.stdout
     assert tables[0] == tables[1]
     speeds = [line.split(',')[3] for line in tables[0].splitlines()[1:]]
-    assert len(set(speeds)) == 4        # the user's slope acted on the cluster's workers
+    assert len(set(speeds)) == 4  # the user's slope acted on the cluster's workers
 
 
 def test_an_unreachable_scheduler_is_one_clear_error():
@@ -142,33 +199,60 @@ def test_zero_workers_are_refused():
 
 
 def test_mmir_model_parses_without_loading_the_model():
-    code = ('import sys\nfrom mmir_sim.cli import build_parser\n'
-            "build_parser().parse_args(['sweep', '--vary', 'crank_hz=1:2:1', '--out', 'x'])\n"
-            "print(sorted(m for m in ('numpy', 'numba', 'scipy', 'matplotlib', 'dask') "
-            'if m in sys.modules))')
-    done = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
-                          timeout=60, check=True)
+    code = (
+        'import sys\nfrom mmir_sim.cli import build_parser\n'
+        "build_parser().parse_args(['sweep', '--vary', 'crank_hz=1:2:1', '--out', 'x'])\n"
+        "print(sorted(m for m in ('numpy', 'numba', 'scipy', 'matplotlib', 'dask') "
+        'if m in sys.modules))'
+    )
+    done = subprocess.run(
+        [sys.executable, '-c', code], capture_output=True, text=True, timeout=60, check=True
+    )
     assert done.stdout.strip() == '[]'
 
 
 def test_diagnose_json_is_the_same_on_one_and_two_workers(tmp_path):
     run = tmp_path / 'split.csv'
-    write_trajectory_csv(synthetic_run('mmir_v2', 'carpet', 6.0, math.radians(10.0), 6.0,
-                                       [create_effect('mass_split', front_fraction=0.45),
-                                        create_effect('viscous_friction',
-                                                      mu_per_speed_s_per_m=1.0)],
-                                       seed=3), run)
+    write_trajectory_csv(
+        synthetic_run(
+            'mmir_v2',
+            'carpet',
+            6.0,
+            math.radians(10.0),
+            6.0,
+            [
+                create_effect('mass_split', front_fraction=0.45),
+                create_effect('viscous_friction', mu_per_speed_s_per_m=1.0),
+            ],
+            seed=3,
+        ),
+        run,
+    )
     results = []
     for workers in ('1', '2'):
         out = tmp_path / f'diagnosis_{workers}.json'
         done = subprocess.run(
-            [sys.executable, '-m', 'mmir_sim.cli', 'diagnose', str(run), '--candidates',
-             'mass_split,stribeck,viscous_friction', '--workers', workers, '--json', str(out)],
-            capture_output=True, text=True, timeout=600)
+            [
+                sys.executable,
+                '-m',
+                'mmir_sim.cli',
+                'diagnose',
+                str(run),
+                '--candidates',
+                'mass_split,stribeck,viscous_friction',
+                '--workers',
+                workers,
+                '--json',
+                str(out),
+            ],
+            capture_output=True,
+            text=True,
+            timeout=600,
+        )
         assert done.returncode == 0, done.stderr
         assert f'on {workers} worker(s)' in done.stderr
         data = json.loads(out.read_text())
         data.pop('seconds')
-        results.append((data, done.stdout.splitlines()[:-2]))   # last lines: time, file
+        results.append((data, done.stdout.splitlines()[:-2]))  # last lines: time, file
     assert results[0] == results[1]
-    assert results[0][0]['pairs']               # pairs were fitted as tasks too
+    assert results[0][0]['pairs']  # pairs were fitted as tasks too

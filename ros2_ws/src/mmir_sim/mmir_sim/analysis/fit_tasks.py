@@ -35,11 +35,11 @@ class FitJob:
     name: str
     refit_below_m: float | None = None
 
-
     def expected_cost(self) -> int:
         """A rank of the work (free parameters): the costliest jobs go to the workers first."""
         return len(effect_class(self.name).parameters) + sum(
-            len(effect_class(f.name).parameters) for f in self.fixed)
+            len(effect_class(f.name).parameters) for f in self.fixed
+        )
 
 
 @dataclass

@@ -18,5 +18,12 @@ from .engine import (
     open_batch,
 )
 
-__all__ = ['Batch', 'DaskBatch', 'SerialBatch', 'chunk_size', 'default_workers',
-           'local_cluster', 'open_batch']
+__all__ = [
+    'Batch',
+    'DaskBatch',
+    'SerialBatch',
+    'chunk_size',
+    'default_workers',
+    'local_cluster',
+    'open_batch',
+]

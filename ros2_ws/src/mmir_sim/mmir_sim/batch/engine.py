@@ -30,9 +30,9 @@ from typing import Protocol
 
 from . import worker
 
-CHUNKS_PER_WORKER = 4       # chunks per worker: load balance against per-task cost
-MIN_TASK_S = 0.05           # work a chunk should carry, where an item's cost is known (s)
-PROGRESS_PERIOD_S = 1.0     # at most one progress line per this many seconds (and the last)
+CHUNKS_PER_WORKER = 4  # chunks per worker: load balance against per-task cost
+MIN_TASK_S = 0.05  # work a chunk should carry, where an item's cost is known (s)
+PROGRESS_PERIOD_S = 1.0  # at most one progress line per this many seconds (and the last)
 
 
 class Batch(Protocol):
@@ -42,8 +42,15 @@ class Batch(Protocol):
 
     def share(self, value): ...
 
-    def map(self, function, items, *shared, progress=None, chunk: int | None = None,
-            item_seconds: float | None = None) -> list: ...
+    def map(
+        self,
+        function,
+        items,
+        *shared,
+        progress=None,
+        chunk: int | None = None,
+        item_seconds: float | None = None,
+    ) -> list: ...
 
     def close(self) -> None: ...
 
@@ -52,7 +59,7 @@ def default_workers() -> int:
     """One worker per core this process may use."""
     try:
         return len(os.sched_getaffinity(0))
-    except AttributeError:      # not Linux
+    except AttributeError:  # not Linux
         return os.cpu_count() or 1
 
 
@@ -68,7 +75,7 @@ def chunk_size(count: int, workers: int, item_seconds: float | None = None) -> i
 
 
 def _chunks(items: list, size: int) -> list[list]:
-    return [items[i:i + size] for i in range(0, len(items), size)]
+    return [items[i : i + size] for i in range(0, len(items), size)]
 
 
 class _Reporter:
@@ -96,8 +103,15 @@ class SerialBatch:
         """The value itself (nothing to send)."""
         return value
 
-    def map(self, function, items, *shared, progress=None, chunk: int | None = None,
-            item_seconds: float | None = None) -> list:
+    def map(
+        self,
+        function,
+        items,
+        *shared,
+        progress=None,
+        chunk: int | None = None,
+        item_seconds: float | None = None,
+    ) -> list:
         """[function(item, *shared) for item in items]; progress(done, total) as it goes."""
         reporter = _Reporter(progress, len(items))
         out = []
@@ -123,15 +137,23 @@ class DaskBatch:
         self.client = client
         self.cluster = cluster
         self.effect_files = tuple(str(Path(p).resolve()) for p in effect_files)
-        self.workers = max(1, sum(w['nthreads'] for w in
-                                  client.scheduler_info()['workers'].values()))
+        self.workers = max(
+            1, sum(w['nthreads'] for w in client.scheduler_info()['workers'].values())
+        )
 
     def share(self, value):
         """A future of value, held by every worker (sent once to each)."""
         return self.client.scatter(value, broadcast=True, hash=False)
 
-    def map(self, function, items, *shared, progress=None, chunk: int | None = None,
-            item_seconds: float | None = None) -> list:
+    def map(
+        self,
+        function,
+        items,
+        *shared,
+        progress=None,
+        chunk: int | None = None,
+        item_seconds: float | None = None,
+    ) -> list:
         """[function(item, *shared) for item in items], computed by the workers.
 
         chunk: items per task (default chunk_size's, from item_seconds if given).
@@ -140,11 +162,15 @@ class DaskBatch:
 
         items = list(items)
         chunks = _chunks(items, chunk or chunk_size(len(items), self.workers, item_seconds))
-        futures = [self.client.submit(worker.run_chunk, function, self.effect_files, part,
-                                      *shared, pure=False) for part in chunks]
+        futures = [
+            self.client.submit(
+                worker.run_chunk, function, self.effect_files, part, *shared, pure=False
+            )
+            for part in chunks
+        ]
         reporter = _Reporter(progress, len(items))
         results = {}
-        for future, part in as_completed(futures, with_results=True):   # raises a task's error
+        for future, part in as_completed(futures, with_results=True):  # raises a task's error
             results[future.key] = part
             reporter.add(len(part))
         return [result for future in futures for result in results[future.key]]
@@ -170,19 +196,28 @@ def local_cluster(workers: int, effect_files=()) -> DaskBatch:
     import dask
     from distributed import Client, LocalCluster
 
-    worker.warm_kernel()            # fill numba's cache before any worker process starts
+    worker.warm_kernel()  # fill numba's cache before any worker process starts
     method = 'fork' if hasattr(os, 'fork') else 'spawn'
-    with warnings.catch_warnings(), dask.config.set(
-            {'distributed.worker.multiprocessing-method': method}):
-        warnings.simplefilter('ignore')     # "port in use" for dashboards we do not start
-        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                               host='127.0.0.1', dashboard_address=None,
-                               worker_dashboard_address=None, silence_logs=logging.ERROR)
+    with (
+        warnings.catch_warnings(),
+        dask.config.set({'distributed.worker.multiprocessing-method': method}),
+    ):
+        warnings.simplefilter('ignore')  # "port in use" for dashboards we do not start
+        cluster = LocalCluster(
+            n_workers=workers,
+            threads_per_worker=1,
+            processes=True,
+            host='127.0.0.1',
+            dashboard_address=None,
+            worker_dashboard_address=None,
+            silence_logs=logging.ERROR,
+        )
     return DaskBatch(Client(cluster), cluster, effect_files)
 
 
-def open_batch(workers: int | None = None, scheduler: str | None = None,
-               effect_files=()) -> SerialBatch | DaskBatch:
+def open_batch(
+    workers: int | None = None, scheduler: str | None = None, effect_files=()
+) -> SerialBatch | DaskBatch:
     """A batch: serial, a local cluster, or the Dask cluster of an existing scheduler.
 
     Serial for one worker; else a local cluster of `workers` processes

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-_LOADED: set[str] = set()       # effect files this process has loaded
+_LOADED: set[str] = set()  # effect files this process has loaded
 _WARM = False
 
 

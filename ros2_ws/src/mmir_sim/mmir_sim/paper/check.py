@@ -306,14 +306,18 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--out', help='markdown file to write (default: print)')
     parser.add_argument('--duration', type=float, default=10.0, help='run length (s)')
     args = parser.parse_args(argv)
-    report = build_report(args.duration)
-    if args.out:
-        with open(args.out, 'w', encoding='utf-8') as stream:
-            stream.write(report)
-        print(f'wrote {args.out}')
-    else:
-        sys.stdout.write(report)
+    write_page(build_report(args.duration), args.out)
     return 0
+
+
+def write_page(text: str, out: str | None) -> None:
+    """Write a generated page to out and say so, or print it when out is None."""
+    if out:
+        with open(out, 'w', encoding='utf-8') as stream:
+            stream.write(text)
+        print(f'wrote {out}')
+    else:
+        sys.stdout.write(text)
 
 
 if __name__ == '__main__':

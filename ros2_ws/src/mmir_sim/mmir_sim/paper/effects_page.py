@@ -24,7 +24,7 @@ from ..batch import SerialBatch
 from ..batch.options import add_batch_options, batch_from_args
 from ..model import ModelParameters
 from ..model.effects import effect_class
-from .check import forward_speed
+from .check import forward_speed, write_page
 from .numbers import (
     EXP_V1,
     EXP_V2,
@@ -392,12 +392,7 @@ def main(argv: list[str] | None = None) -> int:
     except ValueError as error:
         print(f'paper_effects: error: {error}', file=sys.stderr)
         return 2
-    if args.out:
-        with open(args.out, 'w', encoding='utf-8') as stream:
-            stream.write(report)
-        print(f'wrote {args.out}')
-    else:
-        sys.stdout.write(report)
+    write_page(report, args.out)
     return 0
 
 

@@ -12,8 +12,14 @@ import math
 
 import numpy as np
 
-SURFACES = ('anodized_aluminum', 'floor_tiles', 'polished_wood', 'composite_wood',
-            'concrete_brick', 'carpet')
+SURFACES = (
+    'anodized_aluminum',
+    'floor_tiles',
+    'polished_wood',
+    'composite_wood',
+    'concrete_brick',
+    'carpet',
+)
 
 # Table II of the paper (Section 7.2.2), mm/s: simulated V1, V2, experimental V1, V2.
 TABLE_II_MM_S = {
@@ -24,17 +30,19 @@ TABLE_II_MM_S = {
     'concrete_brick': (10.3, 107.8, 11.1, 103.9),
     'carpet': (12.5, 140.1, 12.7, 137.9),
 }
-SIM_V1, SIM_V2, EXP_V1, EXP_V2 = range(4)   # Table II columns
-ROBOT_HZ = {'mmir_v1': 1.0, 'mmir_v2': 6.0}     # crank frequency of each robot's column
+SIM_V1, SIM_V2, EXP_V1, EXP_V2 = range(4)  # Table II columns
+ROBOT_HZ = {'mmir_v1': 1.0, 'mmir_v2': 6.0}  # crank frequency of each robot's column
 ROBOT_COLUMN = {'mmir_v1': SIM_V1, 'mmir_v2': SIM_V2}
 
 # Section 7.2.1.1, V2 on carpet, by crank frequency (Hz).
 PAPER_PEAK_SPEED_MM_S = {2.0: 210.0, 6.0: 470.0}
-PAPER_SLIP_PERCENT = {2.0: (7.77, 0.04), 6.0: (9.4, 5.0)}   # electronics, motor
+PAPER_SLIP_PERCENT = {2.0: (7.77, 0.04), 6.0: (9.4, 5.0)}  # electronics, motor
 # (mean, std) of the tracking errors (Figs. 7, 8), mm and mm/s.
-PAPER_TRACKING = {2.0: {'position_mm': (13.2, 4.4), 'velocity_mm_s': (-2.6, 28.0)},
-                  6.0: {'position_mm': (3.8, 19.8), 'velocity_mm_s': (-42.2, 73.1)}}
-MASS_SPLIT_PAPER = 0.45     # 45 % of the mass on the front (electronics) module
+PAPER_TRACKING = {
+    2.0: {'position_mm': (13.2, 4.4), 'velocity_mm_s': (-2.6, 28.0)},
+    6.0: {'position_mm': (3.8, 19.8), 'velocity_mm_s': (-42.2, 73.1)},
+}
+MASS_SPLIT_PAPER = 0.45  # 45 % of the mass on the front (electronics) module
 
 
 def experimental_mm_s(surfaces=SURFACES) -> np.ndarray:
@@ -67,11 +75,17 @@ def accuracy_percent(model_mm_s: float, measured_mm_s: float) -> float:
 
 def paper_accuracy(column_sim: int, column_exp: int) -> dict[str, float]:
     """The paper's model against its experiment, per moving surface (%)."""
-    return {s: accuracy_percent(TABLE_II_MM_S[s][column_sim], TABLE_II_MM_S[s][column_exp])
-            for s in SURFACES if TABLE_II_MM_S[s][column_exp] > 0.0}
+    return {
+        s: accuracy_percent(TABLE_II_MM_S[s][column_sim], TABLE_II_MM_S[s][column_exp])
+        for s in SURFACES
+        if TABLE_II_MM_S[s][column_exp] > 0.0
+    }
 
 
 def accuracies(speeds: dict[str, float]) -> dict[str, float]:
     """Accuracy (%) of model speeds {surface: mm/s} against the experiment, moving surfaces."""
-    return {s: accuracy_percent(v, TABLE_II_MM_S[s][EXP_V2]) for s, v in speeds.items()
-            if TABLE_II_MM_S[s][EXP_V2] > 0.0}
+    return {
+        s: accuracy_percent(v, TABLE_II_MM_S[s][EXP_V2])
+        for s, v in speeds.items()
+        if TABLE_II_MM_S[s][EXP_V2] > 0.0
+    }

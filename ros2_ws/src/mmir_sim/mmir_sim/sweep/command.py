@@ -28,8 +28,10 @@ def _points(args, axes) -> list[dict]:
     for name, value in fixed.items():
         if not math.isfinite(value):
             raise ValueError(f'--{name.replace("_", "-")} must be finite, got {value}')
-    return [{**{k: v for k, v in fixed.items() if k not in point}, **point}
-            for point in combinations(axes, args.surface or ['carpet'])]
+    return [
+        {**{k: v for k, v in fixed.items() if k not in point}, **point}
+        for point in combinations(axes, args.surface or ['carpet'])
+    ]
 
 
 def _best(rows: list[dict], keep=lambda r: True) -> dict | None:
@@ -38,26 +40,38 @@ def _best(rows: list[dict], keep=lambda r: True) -> dict | None:
 
 
 def _describe(row: dict, inputs: list[str]) -> str:
-    return (', '.join(f'{k} {cell(row[k])}' for k in inputs) + f': {row["speed_m_s"] * 1000:.1f}'
-            f' mm/s ({row["body_lengths_per_s"]:.3f} body lengths/s, '
-            f'{row["distance_per_cycle_m"] * 1000:.2f} mm per cycle)')
+    return (
+        ', '.join(f'{k} {cell(row[k])}' for k in inputs) + f': {row["speed_m_s"] * 1000:.1f}'
+        f' mm/s ({row["body_lengths_per_s"]:.3f} body lengths/s, '
+        f'{row["distance_per_cycle_m"] * 1000:.2f} mm per cycle)'
+    )
 
 
 def _summary(rows, axes, args, workers, seconds) -> list[str]:
     surfaces = list(dict.fromkeys(r['surface'] for r in rows))
     inputs = (['surface'] if len(surfaces) > 1 else []) + [a.name for a in axes]
-    lines = [f'{len(rows)} runs of {args.duration:g} s, {args.robot} on {", ".join(surfaces)}, '
-             'varied: ' + ', '.join(f'{a.name} ({len(a.values)} values)' for a in axes)
-             + f'; {workers} worker(s), {seconds:.1f} s',
-             'fastest: ' + _describe(_best(rows), inputs)]
-    for what, keep in (('the electronics (front) module',
-                        lambda r: r['slip_back_share_electronics'] == 0.0),
-                       ('the motor module', lambda r: r['slip_back_share_motor'] == 0.0),
-                       ('either module', lambda r: r['slip_back_share_electronics'] == 0.0
-                        and r['slip_back_share_motor'] == 0.0)):
+    lines = [
+        f'{len(rows)} runs of {args.duration:g} s, {args.robot} on {", ".join(surfaces)}, '
+        'varied: '
+        + ', '.join(f'{a.name} ({len(a.values)} values)' for a in axes)
+        + f'; {workers} worker(s), {seconds:.1f} s',
+        'fastest: ' + _describe(_best(rows), inputs),
+    ]
+    for what, keep in (
+        ('the electronics (front) module', lambda r: r['slip_back_share_electronics'] == 0.0),
+        ('the motor module', lambda r: r['slip_back_share_motor'] == 0.0),
+        (
+            'either module',
+            lambda r: (
+                r['slip_back_share_electronics'] == 0.0 and r['slip_back_share_motor'] == 0.0
+            ),
+        ),
+    ):
         best = _best(rows, keep)
-        lines.append(f'fastest without backward slip of {what}: '
-                     + (_describe(best, inputs) if best else 'none'))
+        lines.append(
+            f'fastest without backward slip of {what}: '
+            + (_describe(best, inputs) if best else 'none')
+        )
     return lines
 
 
@@ -73,21 +87,32 @@ def _plots(rows, inputs, out: Path) -> list[Plot]:
             x, y = numeric[:2]
             file = heatmaps(here, best, x, y, PLOTTED, out / f'heatmap{suffix}.png').name
             held = ', '.join(numeric[2:])
-            plots.append(Plot(file, f'{x} against {y} on {surface}',
-                              'Each measure over the two first varied values'
-                              + (f' ({held} at the fastest point\'s values)' if held else '')
-                              + '; the star marks the fastest point.'))
+            plots.append(
+                Plot(
+                    file,
+                    f'{x} against {y} on {surface}',
+                    'Each measure over the two first varied values'
+                    + (f" ({held} at the fastest point's values)" if held else '')
+                    + '; the star marks the fastest point.',
+                )
+            )
     best = _best(rows)
     for x in numeric:
         others = [k for k in inputs if k != x]
         series = others[0] if others else None
         file = lines(rows, best, x, series, PLOTTED, out / f'lines_{x}.png').name
         held = [k for k in others if k != series]
-        plots.append(Plot(file, f'Against {x}',
-                          'Each measure against ' + x
-                          + (f', one line per {series}' if series else '')
-                          + (f' ({", ".join(held)} at the fastest point\'s values)' if held
-                             else '') + '.'))
+        plots.append(
+            Plot(
+                file,
+                f'Against {x}',
+                'Each measure against '
+                + x
+                + (f', one line per {series}' if series else '')
+                + (f" ({', '.join(held)} at the fastest point's values)" if held else '')
+                + '.',
+            )
+        )
     return plots
 
 
@@ -100,25 +125,37 @@ def run_sweep(args: argparse.Namespace) -> int:
     axes = [parse_axis(text) for text in args.vary]
     points = _points(args, axes)
     values = parse_assignments(args.param, args.effect)
-    setup = SweepSetup.create(args.robot, list(dict.fromkeys(p['surface'] for p in points)),
-                              [(name, values[name]) for name in args.effect], args.duration)
-    for point in points:        # a bad value fails in one line before anything runs
+    setup = SweepSetup.create(
+        args.robot,
+        list(dict.fromkeys(p['surface'] for p in points)),
+        [(name, values[name]) for name in args.effect],
+        args.duration,
+    )
+    for point in points:  # a bad value fails in one line before anything runs
         design_params(setup.base[point['surface']], point)
         design_effects(setup.fixed_effects, point)
     start = time.perf_counter()
-    measure_point(points[0], setup)     # and a run that fails, before the batch starts
+    measure_point(points[0], setup)  # and a run that fails, before the batch starts
     item_seconds = time.perf_counter() - start
     progress = Progress('sweep', quiet=args.quiet)
     with batch_from_args(args, args.effect_file) as batch:
         workers = batch.workers
-        results = batch.map(measure_point, points, batch.share(setup),
-                            item_seconds=item_seconds, progress=lambda done, total: progress(
-                                f'{done} of {total} runs', done, total))
+        results = batch.map(
+            measure_point,
+            points,
+            batch.share(setup),
+            item_seconds=item_seconds,
+            progress=lambda done, total: progress(f'{done} of {total} runs', done, total),
+        )
     inputs = ['surface'] + [a.name for a in axes]
     steered = any(p['theta_deg'] != 0.0 for p in points)
-    rows = [{**{k: p[k] for k in inputs},
-             **{k: v for k, v in r.items() if steered or k != 'yaw_rate_deg_s'}}
-            for p, r in zip(points, results, strict=True)]
+    rows = [
+        {
+            **{k: p[k] for k in inputs},
+            **{k: v for k, v in r.items() if steered or k != 'yaw_rate_deg_s'},
+        }
+        for p, r in zip(points, results, strict=True)
+    ]
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     files = [write_csv(rows, out / 'sweep.csv')]
@@ -126,8 +163,15 @@ def run_sweep(args: argparse.Namespace) -> int:
     files += [parquet] if parquet else []
     plots = _plots(rows, inputs, out)
     summary = _summary(rows, axes, args, workers, time.perf_counter() - started)
-    page = write_page(out, f'Sweep: {args.robot}, ' + ', '.join(a.name for a in axes), summary,
-                      rows, inputs, plots, files)
+    page = write_page(
+        out,
+        f'Sweep: {args.robot}, ' + ', '.join(a.name for a in axes),
+        summary,
+        rows,
+        inputs,
+        plots,
+        files,
+    )
     print('\n'.join(summary))
     print('wrote ' + ', '.join(str(p) for p in files) + f' and {page}')
     return 0

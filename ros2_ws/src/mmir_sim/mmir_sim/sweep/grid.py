@@ -22,13 +22,23 @@ from ..model.effects import effect_class
 
 COMMAND_NAMES = {'crank_hz': 'Hz', 'theta_deg': 'deg'}
 MODEL_NAMES = {
-    'crank_radius_m': 'm', 'stroke_m': 'm', 'coupler_length_m': 'm',
-    'mass1_kg': 'kg', 'mass2_kg': 'kg', 'inertia1_kg_m2': 'kg m^2', 'inertia2_kg_m2': 'kg m^2',
-    'servo_rate_rad_s': 'rad/s', 'theta_offset_rad': 'rad', 'theta_gain_left': '1',
-    'theta_gain_right': '1', 'mu_F': '1', 'mu_B': '1', 'mu_T': '1',
+    'crank_radius_m': 'm',
+    'stroke_m': 'm',
+    'coupler_length_m': 'm',
+    'mass1_kg': 'kg',
+    'mass2_kg': 'kg',
+    'inertia1_kg_m2': 'kg m^2',
+    'inertia2_kg_m2': 'kg m^2',
+    'servo_rate_rad_s': 'rad/s',
+    'theta_offset_rad': 'rad',
+    'theta_gain_left': '1',
+    'theta_gain_right': '1',
+    'mu_F': '1',
+    'mu_B': '1',
+    'mu_T': '1',
 }
-MAX_POINTS = 100_000        # combinations a sweep may have
-SIGNIFICANT = 12            # grid values are rounded to this many digits (0.1 + 0.2 = 0.3)
+MAX_POINTS = 100_000  # combinations a sweep may have
+SIGNIFICANT = 12  # grid values are rounded to this many digits (0.1 + 0.2 = 0.3)
 
 
 @dataclass(frozen=True)
@@ -72,10 +82,13 @@ def check_name(name: str) -> None:
         names = [p.name for p in effect_class(effect).parameters]
         if parameter in names:
             return
-        raise ValueError(f"--vary {name}: {effect} has no parameter '{parameter}' "
-                         f'(it has {", ".join(names)})')
-    raise ValueError(f"--vary {name}: unknown name (known: {', '.join(COMMAND_NAMES)}, "
-                     f"{', '.join(MODEL_NAMES)}, or EFFECT.PARAM)")
+        raise ValueError(
+            f"--vary {name}: {effect} has no parameter '{parameter}' (it has {', '.join(names)})"
+        )
+    raise ValueError(
+        f'--vary {name}: unknown name (known: {", ".join(COMMAND_NAMES)}, '
+        f'{", ".join(MODEL_NAMES)}, or EFFECT.PARAM)'
+    )
 
 
 def parse_axis(text: str) -> Axis:
@@ -109,9 +122,11 @@ def combinations(axes: list[Axis], surfaces: list[str]) -> list[dict]:
     if count > MAX_POINTS:
         raise ValueError(f'the sweep has {count:,} combinations, more than {MAX_POINTS:,}')
     names = [a.name for a in axes]
-    return [{'surface': surface, **dict(zip(names, values, strict=True))}
-            for surface in surfaces
-            for values in itertools.product(*(a.values for a in axes))]
+    return [
+        {'surface': surface, **dict(zip(names, values, strict=True))}
+        for surface in surfaces
+        for values in itertools.product(*(a.values for a in axes))
+    ]
 
 
 def _set_skin(params: ModelParameters, name: str, value: float) -> None:
@@ -119,11 +134,15 @@ def _set_skin(params: ModelParameters, name: str, value: float) -> None:
     longitudinal = (L.CONTACT_1L, L.CONTACT_2L)
     if name == 'mu_T':
         for row in (L.CONTACT_1T, L.CONTACT_2T):
-            params.friction[row, [L.MU_STATIC_POS, L.MU_STATIC_NEG, L.MU_KINETIC_POS,
-                                  L.MU_KINETIC_NEG]] = value
+            params.friction[
+                row, [L.MU_STATIC_POS, L.MU_STATIC_NEG, L.MU_KINETIC_POS, L.MU_KINETIC_NEG]
+            ] = value
         return
-    columns = ([L.MU_STATIC_POS, L.MU_KINETIC_POS] if name == 'mu_F'
-               else [L.MU_STATIC_NEG, L.MU_KINETIC_NEG])
+    columns = (
+        [L.MU_STATIC_POS, L.MU_KINETIC_POS]
+        if name == 'mu_F'
+        else [L.MU_STATIC_NEG, L.MU_KINETIC_NEG]
+    )
     for row in longitudinal:
         params.friction[row, columns] = value
 

@@ -39,7 +39,7 @@ from .grid import design_effects, design_params
 
 SKIP_S = 1.0
 MODULES = ('electronics', 'motor')
-MEASURES = {        # column: (unit, what it is), in table order
+MEASURES = {  # column: (unit, what it is), in table order
     'speed_m_s': ('m/s', 'average forward speed'),
     'body_lengths_per_s': ('1/s', 'body lengths per second'),
     'distance_per_cycle_m': ('m', 'distance per crank cycle'),
@@ -59,19 +59,24 @@ class SweepSetup:
     """What every point of a sweep shares: the base models, fixed effects, run length."""
 
     robot: str
-    base: dict[str, ModelParameters]        # surface -> base-model parameters
-    fixed_effects: list[tuple[str, dict]]   # (effect, {parameter: value}) always on
+    base: dict[str, ModelParameters]  # surface -> base-model parameters
+    fixed_effects: list[tuple[str, dict]]  # (effect, {parameter: value}) always on
     duration_s: float
     body_length_m: float
 
     @classmethod
-    def create(cls, robot: str, surfaces: list[str], fixed_effects, duration_s: float
-               ) -> SweepSetup:
+    def create(
+        cls, robot: str, surfaces: list[str], fixed_effects, duration_s: float
+    ) -> SweepSetup:
         """Load the robot on each surface."""
         spec = load_robot(robot)
-        return cls(robot, {s: ModelParameters.load(robot, s) for s in surfaces},
-                   list(fixed_effects), duration_s,
-                   spec.electronics.length_m + spec.motor.length_m)
+        return cls(
+            robot,
+            {s: ModelParameters.load(robot, s) for s in surfaces},
+            list(fixed_effects),
+            duration_s,
+            spec.electronics.length_m + spec.motor.length_m,
+        )
 
 
 def _whole_cycles(t: np.ndarray, crank_hz: float, duration_s: float) -> tuple[float, float]:
@@ -88,23 +93,33 @@ def measure_point(point: dict, setup: SweepSetup) -> dict:
     params = design_params(setup.base[point['surface']], point)
     effects = design_effects(setup.fixed_effects, point)
     crank_hz = point['crank_hz']
-    run = simulate(params, CommandSchedule.constant(crank_hz, math.radians(point['theta_deg'])),
-                   setup.duration_s, effects=effects)
-    speed = average_forward_velocity(run.t, run.poses[:, 0], run.poses[:, 3],
-                                     np.full(run.t.size, crank_hz), SKIP_S)
+    run = simulate(
+        params,
+        CommandSchedule.constant(crank_hz, math.radians(point['theta_deg'])),
+        setup.duration_s,
+        effects=effects,
+    )
+    speed = average_forward_velocity(
+        run.t, run.poses[:, 0], run.poses[:, 3], np.full(run.t.size, crank_hz), SKIP_S
+    )
     keep = run.t >= min(SKIP_S, 0.5 * setup.duration_s)
-    out = {'speed_m_s': speed, 'body_lengths_per_s': speed / setup.body_length_m,
-           'distance_per_cycle_m': speed / crank_hz if crank_hz > 0.0 else 0.0}
+    out = {
+        'speed_m_s': speed,
+        'body_lengths_per_s': speed / setup.body_length_m,
+        'distance_per_cycle_m': speed / crank_hz if crank_hz > 0.0 else 0.0,
+    }
     for module, contact in zip(MODULES, (L.CONTACT_1L, L.CONTACT_2L), strict=True):
         modes = run.modes[keep, contact]
         out[f'slip_forward_share_{module}'] = float(np.mean(modes == L.SLIDE_POS))
         out[f'slip_back_share_{module}'] = float(np.mean(modes == L.SLIDE_NEG))
-    for module, percent in zip(MODULES, back_slip_percent(run.velocities, run.t, SKIP_S),
-                               strict=True):
+    for module, percent in zip(
+        MODULES, back_slip_percent(run.velocities, run.t, SKIP_S), strict=True
+    ):
         out[f'back_slip_percent_{module}'] = percent
     out['peak_module_speed_m_s'] = peak_module_speed(run.velocities, run.t, SKIP_S)
     start, end = _whole_cycles(run.t, crank_hz, setup.duration_s)
     yaw = np.unwrap(run.poses[:, 2])
     out['yaw_rate_deg_s'] = math.degrees(
-        (np.interp(end, run.t, yaw) - np.interp(start, run.t, yaw)) / (end - start))
+        (np.interp(end, run.t, yaw) - np.interp(start, run.t, yaw)) / (end - start)
+    )
     return out

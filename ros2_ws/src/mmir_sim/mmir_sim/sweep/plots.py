@@ -14,9 +14,15 @@ from matplotlib.figure import Figure
 from .measure import MEASURES
 
 DPI = 110
-PLOTTED = ('speed_m_s', 'body_lengths_per_s', 'distance_per_cycle_m',
-           'slip_back_share_electronics', 'slip_back_share_motor', 'peak_module_speed_m_s')
-MAX_LINES = 8               # lines per panel; more values: only the fastest point's
+PLOTTED = (
+    'speed_m_s',
+    'body_lengths_per_s',
+    'distance_per_cycle_m',
+    'slip_back_share_electronics',
+    'slip_back_share_motor',
+    'peak_module_speed_m_s',
+)
+MAX_LINES = 8  # lines per panel; more values: only the fastest point's
 
 
 def _label(column: str) -> str:
@@ -36,8 +42,9 @@ def heatmaps(rows: list[dict], best: dict, x: str, y: str, measures, path: Path)
     xs = sorted({r[x] for r in shown})
     ys = sorted({r[y] for r in shown})
     measures = list(measures)
-    fig = Figure(figsize=(4.6 * min(len(measures), 3), 3.8 * -(-len(measures) // 3)),
-                 layout='constrained')
+    fig = Figure(
+        figsize=(4.6 * min(len(measures), 3), 3.8 * -(-len(measures) // 3)), layout='constrained'
+    )
     for number, column in enumerate(measures, start=1):
         grid = np.full((len(ys), len(xs)), np.nan)
         for r in shown:
@@ -45,8 +52,9 @@ def heatmaps(rows: list[dict], best: dict, x: str, y: str, measures, path: Path)
         ax = fig.add_subplot(-(-len(measures) // 3), min(len(measures), 3), number)
         image = ax.pcolormesh(_edges(xs), _edges(ys), grid, shading='flat', cmap='viridis')
         fig.colorbar(image, ax=ax, label=_label(column))
-        ax.plot(best[x], best[y], marker='*', color='white', markersize=12,
-                markeredgecolor='black')
+        ax.plot(
+            best[x], best[y], marker='*', color='white', markersize=12, markeredgecolor='black'
+        )
         ax.set_xlabel(x)
         ax.set_ylabel(y)
     fig.savefig(path, dpi=DPI)
@@ -66,8 +74,7 @@ def _edges(values: list[float]) -> np.ndarray:
     return np.concatenate([[2 * v[0] - middle[0]], middle, [2 * v[-1] - middle[-1]]])
 
 
-def lines(rows: list[dict], best: dict, x: str, series: str | None, measures, path: Path
-          ) -> Path:
+def lines(rows: list[dict], best: dict, x: str, series: str | None, measures, path: Path) -> Path:
     """One panel per measure against x, a line per value of series (others at the best's)."""
     free = [x] + ([series] if series else [])
     shown = _holding(rows, best, free)
@@ -75,15 +82,21 @@ def lines(rows: list[dict], best: dict, x: str, series: str | None, measures, pa
     if len(groups) > MAX_LINES:
         groups = [best[series]]
     measures = list(measures)
-    fig = Figure(figsize=(4.6 * min(len(measures), 3), 3.4 * -(-len(measures) // 3)),
-                 layout='constrained')
+    fig = Figure(
+        figsize=(4.6 * min(len(measures), 3), 3.4 * -(-len(measures) // 3)), layout='constrained'
+    )
     for number, column in enumerate(measures, start=1):
         ax = fig.add_subplot(-(-len(measures) // 3), min(len(measures), 3), number)
         for group in groups:
-            part = sorted((r for r in shown if series is None or r[series] == group),
-                          key=lambda r: r[x])
-            ax.plot([r[x] for r in part], [r[column] for r in part], marker='.',
-                    label=None if series is None else f'{series} = {_text(group)}')
+            part = sorted(
+                (r for r in shown if series is None or r[series] == group), key=lambda r: r[x]
+            )
+            ax.plot(
+                [r[x] for r in part],
+                [r[column] for r in part],
+                marker='.',
+                label=None if series is None else f'{series} = {_text(group)}',
+            )
         ax.set_xlabel(x)
         ax.set_ylabel(_label(column))
         ax.grid(alpha=0.3)
