@@ -71,6 +71,26 @@ def no_op(item):
     return item
 
 
+def burn(seconds):
+    """A task that uses `seconds` of CPU time."""
+    start = time.process_time()
+    while time.process_time() - start < seconds:
+        pass
+    return seconds
+
+
+def free_cores(batch) -> float:
+    """How many cores the batch's workers got: CPU seconds of burn tasks done per wall second.
+
+    On a machine that others share, this is what bounds any speed-up.
+    """
+    tasks = [0.2] * (4 * batch.workers)
+    batch.map(burn, tasks[: batch.workers], chunk=1)
+    start = time.perf_counter()
+    batch.map(burn, tasks, chunk=1)
+    return sum(tasks) / (time.perf_counter() - start)
+
+
 def task_overhead(repeats: int) -> tuple[float, float]:
     """Seconds per no-op task: through 2 worker processes; through the scheduler alone."""
     from distributed import Client, LocalCluster
@@ -166,6 +186,7 @@ def main():
             started = time.perf_counter() - start
             shared = b.share(setup)
             b.map(measure_point, points[:4], shared)  # workers warm
+            cores = free_cores(b)
             times = timed(
                 lambda b=b, s=shared: b.map(measure_point, points, s, item_seconds=run_s),
                 args.repeats,
@@ -173,7 +194,7 @@ def main():
         results[workers] = times
         print(
             f'   local cluster of {workers} worker(s): {spread(times)} s (started in '
-            f'{started:.2f} s); {load()}'
+            f'{started:.2f} s); its workers got {cores:.2f} cores of CPU; {load()}'
         )
     ratio = min(results[1]) / min(results[2])
     median_ratio = statistics.median(results[1]) / statistics.median(results[2])
