@@ -3,10 +3,11 @@ r"""mmir-model: the dynamic model from the command line.
     mmir-model simulate --robot mmir_v2 --surface carpet --crank-hz 6 \\
         --theta-deg 0 --duration 10 --out run.csv
 
-writes the model's trajectory as mmir-trajectory-v1; compare, diagnose, fit
-and report set the model against a measured run; curves writes (or checks) a
-robot's command curve table for mmir_description. Every error is one line on
-stderr and exit status 2.
+writes the model's trajectory as mmir-trajectory-v1; sweep simulates every
+combination of design values; compare, diagnose, fit, report and plan set the
+model against measured runs; curves writes (or checks) a robot's command curve
+table for mmir_description. Every error is one line on stderr and exit status 2.
+The parser imports nothing heavy; each command imports what it needs.
 """
 
 from __future__ import annotations
@@ -106,6 +107,9 @@ def main(argv: list[str] | None = None) -> int:
     except EXPECTED_ERRORS as error:
         print(f'mmir-model: error: {error}', file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print('mmir-model: interrupted', file=sys.stderr)      # workers stopped on the way out
+        return 130
 
 
 if __name__ == '__main__':

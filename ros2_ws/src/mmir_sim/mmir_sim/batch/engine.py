@@ -5,8 +5,9 @@ A task is ``function(item, *shared)``: a module-level function of plain data
 ``shared`` values (a campaign's runs, say) are sent to each worker once
 (``Client.scatter(..., broadcast=True)``), not with every task; tasks must
 not change them. Items are grouped into chunks, a few per worker, so that
-Dask's per-task cost (about 2 ms here, docs/scaling.md) stays small beside
-model runs of a few milliseconds. Results are those of a serial run to the
+Dask's per-task cost (2-4 ms through two local workers, 0.7 ms at the
+scheduler itself, docs/scaling.md) stays small beside model runs of a few
+milliseconds. Results are those of a serial run to the
 last digit: the same functions on the same data in the same compiled code.
 
 Workers load the user's effect files (paths sent with every task, loaded
@@ -14,7 +15,7 @@ once per worker process) and the model's compiled kernel from numba's
 cache, which is filled in this process before any worker starts (numba's
 cache is not safe against processes compiling at once, docs/model.md).
 Local workers are forked from this process once it has loaded the kernel,
-so they start with it in memory: two start in 0.3-0.6 s, against 1.5 s
+so they start with it in memory: two start in 0.1-0.6 s, against 1.5 s
 for Dask's default of starting fresh interpreters that import everything again.
 Only the cluster and the task plumbing are Dask's; this module adds the
 chunking, the effect files and the progress line, which Dask has no notion of.
