@@ -170,15 +170,19 @@ def _check_plan_options(args, campaign) -> None:
     grid(campaign, args.surfaces, args.max_hz)
 
 
-def run_diagnose(args) -> int:
-    """mmir-model diagnose."""
+def _diagnosis(args):
+    """The diagnosis diagnose, report and plan share, from the command line's options."""
     campaign = _campaign(args)
     candidates = _candidates(args)
     _check_plan_options(args, campaign)
     progress = _progress(args)
-    result = diagnose(campaign, candidates, progress=progress,
-                      planner=_planner(args, progress),
-                      direct_checks=not args.no_direct_checks)
+    return diagnose(campaign, candidates, progress=progress, planner=_planner(args, progress),
+                    direct_checks=not args.no_direct_checks)
+
+
+def run_diagnose(args) -> int:
+    """mmir-model diagnose."""
+    result = _diagnosis(args)
     _print_diagnosis(result)
     _write_json(args.json, result.as_dict())
     return 0
@@ -241,13 +245,7 @@ def run_report(args) -> int:
     """mmir-model report."""
     from .report import write_report
 
-    campaign = _campaign(args)
-    candidates = _candidates(args)
-    _check_plan_options(args, campaign)
-    progress = _progress(args)
-    result = diagnose(campaign, candidates, progress=progress,
-                      planner=_planner(args, progress),
-                      direct_checks=not args.no_direct_checks)
+    result = _diagnosis(args)
     page = write_report(result, args.out)
     print('\n'.join(result.summary_lines()))
     print(f'report: {page}')
@@ -257,13 +255,7 @@ def run_report(args) -> int:
 
 def run_plan(args) -> int:
     """mmir-model plan: diagnose, then rank feasible runs by how they separate the rivals."""
-    campaign = _campaign(args)
-    candidates = _candidates(args)
-    _check_plan_options(args, campaign)
-    progress = _progress(args)
-    result = diagnose(campaign, candidates, progress=progress,
-                      planner=_planner(args, progress),
-                      direct_checks=not args.no_direct_checks)
+    result = _diagnosis(args)
     floor = result.noise_floor_m
     if result.identified:
         what = model_name(result.selected) if result.selected else 'no effect'
