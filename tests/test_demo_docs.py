@@ -17,9 +17,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-import numpy as np
-
-from mmir_sim.model import CommandSchedule, ModelParameters, apply_effects, simulate
+from mmir_sim.model import ModelParameters, apply_effects
 from mmir_sim.model import layout as L
 from mmir_sim.model.effects import CATALOGUE, effect_class, load_effect_file
 
@@ -138,9 +136,41 @@ def test_tutorial_effect_file_loads_and_changes_the_model(tmp_path):
     assert changed.sum() == 2 and changed[L.CONTACT_2L].sum() == 2
 
 
-def _per_step_run(effects, duration_s=8.0):
+# The examples define effects named as the test suite's own per-step effects do; each is
+# checked in a Python of its own, where its names are free.
+PATCH_CHECK = """
+import sys
+import numpy as np
+from mmir_sim.model import CommandSchedule, ModelParameters, simulate
+from mmir_sim.model.effects import effect_class, load_effect_file
+assert load_effect_file(sys.argv[1]) == ['dusty_patch']
+def run(effects):
     return simulate(ModelParameters.load('mmir_v2', 'carpet'), CommandSchedule.constant(6.0),
-                    duration_s, effects=effects)
+                    8.0, effects=effects)
+nominal = run([])
+patch = run([effect_class('dusty_patch')(start_m=0.5, hook=0.7)])
+before = nominal.poses[:, 3] < 0.45
+assert np.array_equal(patch.poses[before], nominal.poses[before])
+assert patch.poses[-1, 3] < nominal.poses[-1, 3] - 0.02
+"""
+SLOPE_CHECK = """
+import sys
+from mmir_sim.model import CommandSchedule, ModelParameters, simulate
+from mmir_sim.model.effects import effect_class, load_effect_file
+assert load_effect_file(sys.argv[1]) == ['slope']
+def run(effects):
+    return simulate(ModelParameters.load('mmir_v2', 'carpet'), CommandSchedule.constant(6.0),
+                    4.0, effects=effects)
+flat = run([])
+uphill = run([effect_class('slope')(angle_deg=3.0, downhill_deg=180.0)])
+assert uphill.poses[-1, 3] < 0.95 * flat.poses[-1, 3]
+"""
+
+
+def _check_in_own_python(script: str, effect_file: Path) -> None:
+    done = subprocess.run([sys.executable, '-c', script, str(effect_file)], capture_output=True,
+                          text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
 
 
 def test_tutorial_per_step_effect_is_short_and_acts_beyond_its_line(tmp_path):
@@ -148,12 +178,7 @@ def test_tutorial_per_step_effect_is_short_and_acts_beyond_its_line(tmp_path):
     assert len(code.strip().splitlines()) <= 30
     path = tmp_path / 'dusty_patch.py'
     path.write_text(code, encoding='utf-8')
-    assert load_effect_file(path) == ['dusty_patch']
-    nominal = _per_step_run([])
-    patch = _per_step_run([effect_class('dusty_patch')(start_m=0.5, hook=0.7)])
-    before = nominal.poses[:, 3] < 0.45
-    assert np.array_equal(patch.poses[before], nominal.poses[before])
-    assert patch.poses[-1, 3] < nominal.poses[-1, 3] - 0.02
+    _check_in_own_python(PATCH_CHECK, path)
 
 
 def test_effects_doc_slope_example_runs(tmp_path):
@@ -161,7 +186,4 @@ def test_effects_doc_slope_example_runs(tmp_path):
     path = tmp_path / 'slope_example.py'
     path.write_text(re.search(r'```python\n(.*?)```', text, flags=re.DOTALL).group(1),
                     encoding='utf-8')
-    load_effect_file(path)
-    flat = _per_step_run([], 4.0)
-    uphill = _per_step_run([effect_class('slope')(angle_deg=3.0, downhill_deg=180.0)], 4.0)
-    assert uphill.poses[-1, 3] < 0.95 * flat.poses[-1, 3]
+    _check_in_own_python(SLOPE_CHECK, path)
