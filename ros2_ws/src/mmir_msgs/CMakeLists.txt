@@ -11,6 +11,9 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/ModulePoses.msg"
   "msg/LinkStatus.msg"
   "msg/Heading.msg"
+  "msg/SlipEstimate.msg"
+  "msg/NavigatorState.msg"
+  "msg/GaitAdapterState.msg"
   DEPENDENCIES std_msgs
 )
 

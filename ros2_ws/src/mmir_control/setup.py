@@ -1,0 +1,38 @@
+import glob
+import os
+
+from setuptools import find_packages, setup
+
+PACKAGE = 'mmir_control'
+
+
+def share_files(folder):
+    """Install every file under folder/ (any depth) to share/PACKAGE/folder/, keeping the tree."""
+    entries = {}
+    for path in sorted(glob.glob(os.path.join(folder, '**', '*'), recursive=True)):
+        if os.path.isfile(path):
+            entries.setdefault(os.path.dirname(path), []).append(path)
+    return [(os.path.join('share', PACKAGE, d), files) for d, files in entries.items()]
+
+
+setup(
+    name=PACKAGE,
+    version='0.1.0',
+    packages=find_packages(exclude=['test']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + PACKAGE]),
+        ('share/' + PACKAGE, ['package.xml']),
+        *share_files('config'),
+    ],
+    install_requires=['setuptools'],
+    zip_safe=True,
+    maintainer='MMIR maintainers',
+    maintainer_email='maintainers@mmir-robot.org',
+    description='MMIR closed-loop control: slip estimation, gait adaptation, navigation.',
+    license='Apache-2.0',
+    extras_require={'test': ['pytest']},
+    entry_points={
+        'console_scripts': [
+        ],
+    },
+)

@@ -1,0 +1,145 @@
+"""The slip estimator on model runs (mmir_model_rig: the simulator's IMU, no ROS)."""
+
+import math
+
+import numpy as np
+import pytest
+
+from mmir_control.kinematics import SliderCrank
+from mmir_control.segmentation import SLIDE, STICK_1, STICK_2, locate_change, segment
+from mmir_control.slip import SlipConfig, SlipEstimator
+
+GYRO_BIAS = (0.0, 0.0, 0.01)
+
+
+def run_estimator(surface, crank_hz, duration_s, effects=None, drop=None, stop_at=None):
+    """Estimates and true cycles of a straight run; drop(t) True leaves IMU samples out."""
+    from mmir_model_rig import ModelRig
+
+    rig = ModelRig(surface, effects=effects, gyro_bias=GYRO_BIAS, seed=3)
+    estimator = SlipEstimator(SlipConfig())
+    truth, estimates = [], []
+    for _ in range(rig.samples(duration_s)):
+        running = stop_at is None or rig.t < stop_at
+        sample = rig.step(crank_hz if running else 0.0, 0.0)
+        truth += sample.cycles
+        if sample.crank:
+            estimator.add_crank(sample.t_s, *sample.crank)
+        if drop is None or not drop(sample.t_s):
+            estimates += estimator.add_imu(sample.t_s, float(sample.accel[0]),
+                                           rig.accel_variance)
+    return estimator, estimates, truth
+
+
+def paired(estimates, truth, after_s=1.0):
+    """(estimate, true cycle) pairs matched by their end times."""
+    pairs = []
+    for estimate in estimates:
+        match = [c for c in truth if abs(c.t_end_s - estimate.t_end_s) < 0.006]
+        if match and estimate.t_start_s > after_s:
+            pairs.append((estimate, match[0]))
+    return pairs
+
+
+@pytest.mark.parametrize('surface', ['carpet', 'polished_wood'])
+def test_slip_within_a_millimetre_at_6_hz(surface):
+    _, estimates, truth = run_estimator(surface, 6.0, 6.0)
+    pairs = paired(estimates, truth)
+    assert len(pairs) >= 25
+    assert all(e.valid for e, _ in pairs), [e.problem for e, _ in pairs if not e.valid]
+    errors = np.array([(e.module1_slip_m - c.module1_slip_m, e.module2_slip_m - c.module2_slip_m)
+                       for e, c in pairs])
+    true_slip = np.array([(c.module1_slip_m, c.module2_slip_m) for _, c in pairs])
+    # The slip is there to be found: more than the 1 mm target on at least one module ...
+    assert true_slip.mean(axis=0).max() > 1.0e-3
+    # ... and found to well within it.
+    assert np.sqrt(np.mean(errors ** 2)) < 0.3e-3
+    distance = np.array([e.distance_m - c.distance_m for e, c in pairs])
+    assert np.sqrt(np.mean(distance ** 2)) < 0.5e-3
+    assert all(e.stroke_m == pytest.approx(0.024) for e, _ in pairs)
+    assert all(0.0 < e.slip_stddev_m < 1e-3 for e, _ in pairs)
+
+
+def test_velocity_trace_follows_the_truth():
+    from mmir_model_rig import ModelRig
+
+    rig = ModelRig('polished_wood', seed=4)
+    estimator = SlipEstimator()
+    times, velocities, last = [], [], None
+    for _ in range(rig.samples(3.0)):
+        sample = rig.step(6.0, 0.0)
+        times.append(sample.t_s)
+        velocities.append(sample.velocities[0])
+        if sample.crank:
+            estimator.add_crank(sample.t_s, *sample.crank)
+        for estimate in estimator.add_imu(sample.t_s, float(sample.accel[0]),
+                                          rig.accel_variance):
+            last = estimate
+    true_v1 = np.interp(last.t_s, times, velocities)
+    assert np.max(np.abs(last.v1_m_s - true_v1)) < 3e-3
+    assert np.ptp(true_v1) > 0.3  # the module swings by more than 0.3 m/s within a cycle
+
+
+def test_mass_split_is_learned():
+    estimator, estimates, truth = run_estimator('carpet', 6.0, 5.0,
+                                                effects={'mass_split': {'front_fraction': 0.45}})
+    assert estimator.mass_ratio == pytest.approx(0.55, abs=0.01)
+    errors = [abs(e.module2_slip_m - c.module2_slip_m) for e, c in paired(estimates, truth, 3.0)]
+    assert max(errors) < 0.3e-3
+
+
+def test_low_frequency_has_no_slip():
+    _, estimates, truth = run_estimator('polished_wood', 1.0, 6.0)
+    pairs = paired(estimates, truth)
+    assert len(pairs) >= 3
+    for estimate, cycle in pairs:
+        assert cycle.module1_slip_m < 1e-4
+        assert estimate.module1_slip_m < 2e-4 and estimate.module2_slip_m < 2e-4
+        assert estimate.distance_m == pytest.approx(cycle.distance_m, abs=0.2e-3)
+
+
+def test_gap_in_the_imu_invalidates_only_its_cycle():
+    _, estimates, _ = run_estimator('carpet', 6.0, 4.0, drop=lambda t: 2.0 < t < 2.1)
+    spoiled = [e for e in estimates if e.t_start_s - 0.05 < 2.05 < e.t_end_s + 0.05]
+    assert spoiled and not any(e.valid for e in spoiled)
+    assert all(math.isnan(e.module1_slip_m) for e in spoiled)
+    assert 'gap' in spoiled[0].problem
+    later = [e for e in estimates if e.t_start_s > 2.3]
+    assert later and all(e.valid for e in later)
+    indices = [e.cycle for e in estimates]
+    assert indices == list(range(len(indices)))
+
+
+def test_stopped_crank_gives_no_cycles():
+    estimator, estimates, _ = run_estimator('carpet', 6.0, 6.0, stop_at=2.0)
+    assert all(e.t_end_s <= 2.05 for e in estimates)
+    assert len(estimator._imu_t) < 200 * (estimator.config.max_cycle_s * 1.5 + 1)
+
+
+def test_bad_configuration_names_the_setting():
+    with pytest.raises(ValueError, match='mass_ratio'):
+        SlipConfig(mass_ratio=1.5)
+    with pytest.raises(ValueError, match='crank radius'):
+        SlipConfig(crank_radius_m=0.05)
+
+
+def test_slider_crank():
+    crank = SliderCrank(0.012, 0.044)
+    assert crank.extension(0.0) == pytest.approx(0.056)
+    assert crank.extension(math.pi) == pytest.approx(0.032)
+    psi = np.linspace(0.0, 2 * math.pi, 50)
+    numeric = np.gradient(crank.extension(psi), psi)
+    assert np.allclose(crank.extension_rate(psi)[1:-1], numeric[1:-1], atol=2e-4)
+
+
+def test_segmentation_finds_the_laws():
+    rng = np.random.default_rng(0)
+    g = 10.0 * np.sin(np.linspace(0.0, 6.0, 60))
+    a = np.concatenate([np.zeros(15), g[15:30], 0.8 + 0.5 * g[30:45], -1.5 + 0.5 * g[45:]])
+    a += rng.normal(0.0, 0.02, a.size)
+    segments = segment(a, g, 0.5, penalty=25 * 0.02 ** 2, skip_penalty=4 * 0.02 ** 2)
+    assert [s.kind for s in segments] == [STICK_1, STICK_2, SLIDE, SLIDE]
+    assert [s.start for s in segments] == pytest.approx([0, 15, 30, 45], abs=1)
+    assert segments[2].beta == pytest.approx(0.8, abs=0.05)
+    assert segments[3].beta == pytest.approx(-1.5, abs=0.05)
+    assert locate_change(0.25, 0.0, 1.0) == pytest.approx(0.25)
