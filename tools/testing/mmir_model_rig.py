@@ -54,6 +54,7 @@ class RigSample:
     crank: tuple[float, float, float] | None   # crank angle (rad, wrapped), crank Hz, servo rad
     poses: np.ndarray                          # x1, y1, phi1, x2, y2, phi2 (truth)
     velocities: np.ndarray                     # their rates (m/s, rad/s; truth)
+    crank_angle_rad: float                     # at every sample, unwrapped (the MCU's encoder)
     cycles: list[TrueCycle] = field(default_factory=list)  # true cycles that ended here
 
 
@@ -119,7 +120,7 @@ class ModelRig:
         if self._count % STATE_EVERY == 0:
             crank = (end.crank_angle % TWO_PI, end.crank_rate / TWO_PI, end.theta)
         return RigSample(end.t, accel, gyro, mag, crank, end.poses.copy(), end.velocities.copy(),
-                         ended)
+                         float(end.crank_angle), ended)
 
     def _track_truth(self, after, h) -> list[TrueCycle]:
         """Integrate each module's backward motion per stroke; close cycles at full extension."""

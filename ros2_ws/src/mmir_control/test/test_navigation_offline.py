@@ -1,0 +1,184 @@
+"""The navigator: its rules on scripted inputs, and closed loop on the model (no ROS)."""
+
+import math
+
+import numpy as np
+import pytest
+
+from mmir_control.navigation import (
+    DRIVING,
+    FAILED,
+    HOLDING,
+    IDLE,
+    OVERRIDE,
+    REACHED,
+    STOPPED,
+    Command,
+    Navigator,
+    NavigatorConfig,
+)
+
+HIDDEN = {'servo_misalignment': {'offset_deg': 2.0}, 'mass_split': {'front_fraction': 0.45}}
+DRIVE = Command(True, 6.0, 0.0)
+
+
+def fed(nav, t, x=0.0, y=0.0, yaw=0.0):
+    """All sensors heard at t, the robot at (x, y, yaw)."""
+    nav.on_imu(t)
+    nav.on_heading(t, yaw)
+    nav.on_odom(t, x, y, yaw)
+    return nav
+
+
+def test_goal_straight_ahead_is_driven_to_and_reached():
+    nav = fed(Navigator(NavigatorConfig()), 0.0)
+    nav.set_goal(0.0, 0.5, 0.0)
+    command = nav.update(0.0)
+    assert nav.state == DRIVING and command.enable and command.crank_hz == 6.0
+    assert command.theta_rad == pytest.approx(0.0)
+    fed(nav, 0.1, 0.45, 0.0)
+    slow = nav.update(0.1)
+    assert 1.0 <= slow.crank_hz < 6.0  # slowing down within slow_radius_m
+    fed(nav, 0.2, 0.49, 0.0)
+    assert nav.update(0.2) == Command(False, 0.0, 0.0)
+    assert nav.state == REACHED and '0.010 m left' in nav.reason
+
+
+def test_goal_to_the_left_steers_left():
+    nav = fed(Navigator(NavigatorConfig()), 0.0)
+    nav.set_goal(0.0, 0.5, 0.5)
+    assert nav.update(0.0).theta_rad > 0.3
+
+
+def test_goal_inside_the_turning_circle_is_reported_not_looped():
+    nav = fed(Navigator(NavigatorConfig(turn_radius_m=0.12)), 0.0)
+    nav.set_goal(0.0, 0.0, 0.1)   # 10 cm to the left: inside the left circle
+    assert nav.update(0.0) == Command(False, 0.0, 0.0)
+    assert nav.state == FAILED and 'turning circle' in nav.reason
+
+
+def test_no_progress_and_timeout_are_reported():
+    nav = fed(Navigator(NavigatorConfig(progress_window_s=2.0)), 0.0)
+    nav.set_goal(0.0, 1.0, 0.0)
+    for k in range(40):
+        fed(nav, 0.1 * k)
+        nav.update(0.1 * k)
+    assert nav.state == FAILED and 'no progress' in nav.reason
+    nav = fed(Navigator(NavigatorConfig(goal_timeout_s=1.0)), 0.0)
+    nav.set_goal(0.0, 10.0, 0.0)
+    for k in range(20):
+        fed(nav, 0.1 * k, 0.02 * k)
+        nav.update(0.1 * k)
+    assert nav.state == FAILED and 'timed out' in nav.reason
+
+
+def test_operator_overrides_and_hands_back():
+    nav = fed(Navigator(NavigatorConfig()), 0.0)
+    nav.set_goal(0.0, 1.0, 0.0)
+    nav.update(0.0)
+    operator = Command(True, 2.0, -0.3)
+    nav.on_operator(0.05, operator)
+    assert nav.update(0.05) == operator
+    assert nav.state == OVERRIDE
+    nav.on_operator(0.1, Command(False, 0.0, -0.3))   # released (key_teleop's dead-man)
+    assert nav.update(0.1).crank_hz == 6.0
+    assert nav.state == DRIVING
+
+
+def test_stop_request_stops_until_the_operator_moves():
+    nav = fed(Navigator(NavigatorConfig()), 0.0)
+    nav.set_goal(0.0, 1.0, 0.0)
+    nav.update(0.0)
+    nav.stop(0.1)
+    assert nav.update(0.1) == Command(False, 0.0, 0.0) and nav.state == STOPPED
+    nav.on_operator(0.2, DRIVE)
+    assert nav.update(0.2) == DRIVE and nav.state == IDLE
+
+
+@pytest.mark.parametrize('lost', ['heading', 'imu', 'odom'])
+def test_losing_a_sensor_stops_and_says_which(lost):
+    nav = fed(Navigator(NavigatorConfig(sensor_timeout_s=0.5)), 0.0)
+    nav.set_goal(0.0, 1.0, 0.0)
+    for k in range(1, 10):
+        t = 0.1 * k
+        if lost != 'imu':
+            nav.on_imu(t)
+        if lost != 'heading':
+            nav.on_heading(t, 0.0)
+        if lost != 'odom':
+            nav.on_odom(t, 0.01 * k, 0.0, 0.0)
+        command = nav.update(t)
+    assert command == Command(False, 0.0, 0.0)
+    assert nav.state == FAILED and f'no {lost} for' in nav.reason
+    nav.on_operator(1.0, DRIVE)     # the same command keeps the robot stopped ...
+    nav.update(1.0)
+    nav.on_operator(1.1, DRIVE)
+    assert nav.update(1.1) == DRIVE  # ... a new one (after the failure) drives it
+
+
+def test_heading_hold_engages_when_the_steering_is_centred():
+    nav = fed(Navigator(NavigatorConfig(heading_hold=True)), 0.0, yaw=0.2)
+    nav.on_operator(0.0, Command(True, 4.0, 0.2))
+    assert nav.update(0.0) == Command(True, 4.0, 0.2) and nav.state == IDLE
+    nav.on_operator(0.1, Command(True, 4.0, 0.0))
+    nav.on_crank(0.08, 0.0, 0.2)
+    nav.on_crank(0.1, 0.0, 0.1)   # the servo centres and swings the module: the hold waits
+    fed(nav, 0.1, yaw=0.25)
+    nav.update(0.1)
+    nav.on_crank(0.2, 0.0, 0.0)
+    fed(nav, 0.2, yaw=0.3)
+    nav.update(0.2)
+    nav.on_crank(0.3, 0.0, 0.0)   # the servo stands: the heading held is the one it left
+    fed(nav, 0.3, yaw=0.31)
+    nav.update(0.3)
+    assert nav.state == HOLDING and nav.setpoint == pytest.approx(0.3, abs=0.005)
+    nav.on_operator(0.4, Command(True, 4.0, 0.0))
+    fed(nav, 0.5, 0.01, 0.0, yaw=0.4)   # turned left of the held heading: steer right
+    command = nav.update(0.5)
+    assert command.crank_hz == 4.0 and command.theta_rad < -0.05
+
+
+def test_bad_configuration_names_the_setting():
+    with pytest.raises(ValueError, match='goal_tolerance_m'):
+        NavigatorConfig(goal_tolerance_m=0.0)
+    with pytest.raises(ValueError, match='approach_crank_hz'):
+        NavigatorConfig(approach_crank_hz=8.0)
+
+
+def test_heading_hold_against_hidden_effects():
+    from mmir_closed_loop import run_navigator
+
+    run = run_navigator(NavigatorConfig(heading_hold=True), 20.0, operator=DRIVE,
+                        effects=HIDDEN)
+    truth = np.array(run.truth)[:, 1:]
+    heading_error = np.degrees(np.unwrap(truth[:, 2]) - truth[0, 2])
+    assert np.sqrt(np.mean(heading_error ** 2)) < 2.0
+    assert math.degrees(run.navigator.trim) == pytest.approx(-2.0, abs=0.5)  # learned the offset
+    held = truth[0, 2]   # the true heading when the hold began
+    dx, dy = truth[-1, 0] - truth[0, 0], truth[-1, 1] - truth[0, 1]
+    along = dx * math.cos(held) + dy * math.sin(held)
+    lateral = -dx * math.sin(held) + dy * math.cos(held)
+    assert along > 2.5
+    assert abs(lateral) / along < 0.02
+
+
+def test_goals_on_a_square_against_hidden_effects():
+    from mmir_closed_loop import run_navigator
+
+    side = 0.5
+    legs = [(side, 0.0), (0.0, side), (-side, 0.0), (0.0, -side)]
+    run = run_navigator(NavigatorConfig(align_heading=False), 40.0, legs=legs, effects=HIDDEN)
+    assert [state for state, _ in run.states] == ['reached'] * 4, run.states
+    assert max(error for error, _ in run.reached) < 0.03, run.reached
+
+
+def test_sensors_not_yet_heard_are_waited_for():
+    nav = Navigator(NavigatorConfig(heading_hold=True))
+    nav.on_operator(0.0, DRIVE)
+    assert nav.update(0.0) == DRIVE and 'waits for heading' in nav.reason
+    nav.on_operator(0.1, Command(False, 0.0, 0.0))
+    nav.set_goal(0.1, 1.0, 0.0)
+    assert nav.update(0.2) == Command(False, 0.0, 0.0)
+    assert nav.state == DRIVING and 'waiting for heading' in nav.reason
+    fed(nav, 0.3)
+    assert nav.update(0.3).crank_hz == 6.0
