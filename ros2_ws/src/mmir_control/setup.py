@@ -33,6 +33,9 @@ setup(
     extras_require={'test': ['pytest']},
     entry_points={
         'console_scripts': [
+            'slip_estimator = mmir_control.slip_estimator_node:main',
+            'gait_adapter = mmir_control.gait_adapter_node:main',
+            'navigator = mmir_control.navigator_node:main',
         ],
     },
 )

@@ -1,0 +1,50 @@
+# Parameters of navigator (mmir_control) at their defaults; README.md documents each.
+#   ros2 run mmir_control navigator --ros-args --params-file <this file>
+navigator:
+  ros__parameters:
+    # robot name in mmir_description (or a YAML path): slider-crank geometry
+    robot: 'mmir_v2'
+    # without a goal, keep the heading at which the operator centred the steering
+    heading_hold: false
+    # a goal closer than this is reached [m]
+    goal_tolerance_m: 0.02
+    # crank frequency to a goal [Hz]
+    cruise_crank_hz: 6.0
+    # lowest crank frequency when slowing down near a goal [Hz]
+    approach_crank_hz: 1.0
+    # closer to the goal than this the crank slows down in proportion [m]
+    slow_radius_m: 0.08
+    # relative angle commanded per radian of heading error [rad/rad]
+    steer_gain: 0.8
+    # trim learned per radian of heading error per metre travelled [1/m]
+    trim_gain: 3.0
+    # largest trim (servo offset, mass split) the navigator may learn [rad]
+    max_trim_rad: 0.15
+    # largest relative angle the navigator commands [rad]
+    max_steer_rad: 0.5
+    # operator's steering within this counts as centred (heading hold engages) [rad]
+    steer_deadband_rad: 0.01
+    # smallest turning radius: goals inside the turning circles are unreachable [m]
+    turn_radius_m: 0.12
+    # a goal not reached after this long driving is abandoned [s]
+    goal_timeout_s: 120.0
+    # a goal not progress_min_m closer within this is abandoned [s]
+    progress_window_s: 10.0
+    # see progress_window_s [m]
+    progress_min_m: 0.02
+    # heading, imu/data_raw or odom silent this long while steering: stop [s]
+    sensor_timeout_s: 1.0
+    # no teleop/gait_command for this long: the operator counts as stopped [s]
+    operator_timeout_s: 0.5
+    # turn heading's frame onto odom's by their difference at rest (false: the heading is already in odom's frame, as on the simulator)
+    align_heading: true
+    # scale odom's distance by slip_estimate's measured distance per cycle
+    calibrate_distance: true
+    # frame goals must be given in
+    goal_frame_id: 'odom'
+    # rate of gait_command (also sent at once on every operator command) [Hz]
+    command_rate_hz: 20.0
+    # rate of navigator/state (also sent on every change of state) [Hz]
+    state_rate_hz: 10.0
+    # queue depth of the subscriptions and publishers
+    qos_depth: 50

@@ -1,0 +1,156 @@
+"""The navigator node: :class:`mmir_control.navigation.Navigator` on the robot's topics.
+
+Subscribes goal_pose (geometry_msgs/PoseStamped, in goal_frame_id), teleop/gait_command (the
+operator), heading (mmir_msgs/Heading), imu/data_raw (its arrival), odom (nav_msgs/Odometry),
+gait_state (the crank angle) and slip_estimate (odometry's distance calibration); publishes
+gait_command (at command_rate_hz and at once on every operator command) and navigator/state
+(mmir_msgs/NavigatorState, at state_rate_hz and on every change of state, with the reason).
+Service navigator/stop (std_srvs/Trigger) drops the goal and stops the robot. Sensor
+timeouts run on the node's clock. Parameters: :mod:`mmir_control.settings`, README.md.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+
+from geometry_msgs.msg import PoseStamped
+from nav_msgs.msg import Odometry
+from rclpy.node import Node
+from rclpy.qos import qos_profile_sensor_data
+from sensor_msgs.msg import Imu
+from std_srvs.srv import Trigger
+
+from mmir_common.node_runner import declare_parameters, run_node
+from mmir_description.params import load_robot
+from mmir_msgs.msg import GaitCommand, GaitState, Heading, NavigatorState, SlipEstimate
+
+from .command_io import OPERATOR_TOPIC, CommandOutput, command_from_msg, stamp_s
+from .kinematics import SliderCrank
+from .navigation import STATE_NAMES, Navigator
+from .settings import NAVIGATOR_PARAMETERS, navigator_config
+
+
+def yaw_of(q) -> float:
+    """Yaw (rad) of a geometry_msgs quaternion."""
+    return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+
+
+class NavigatorNode(Node):
+    """Drives to goals and holds the heading; the operator's commands win."""
+
+    def __init__(self):
+        super().__init__('navigator')
+        values = declare_parameters(self, NAVIGATOR_PARAMETERS)
+        config = navigator_config(values)
+        robot = load_robot(values['robot'])
+        crank = SliderCrank(robot.slider_crank.crank_radius_m,
+                            robot.slider_crank.coupler_length_m)
+        self.navigator = Navigator(config, crank)
+        self.goal_frame = values['goal_frame_id']
+        depth = values['qos_depth']
+        self.output = CommandOutput(self, depth)
+        self.state_pub = self.create_publisher(NavigatorState, 'navigator/state', depth)
+        self.create_subscription(PoseStamped, 'goal_pose', self._on_goal, 10)
+        self.create_subscription(GaitCommand, OPERATOR_TOPIC, self._on_operator, depth)
+        self.create_subscription(Heading, 'heading', self._on_heading, depth)
+        self.create_subscription(Imu, 'imu/data_raw', self._on_imu, qos_profile_sensor_data)
+        self.create_subscription(Odometry, 'odom', self._on_odom, depth)
+        self.create_subscription(GaitState, 'gait_state', self._on_gait_state, depth)
+        self.create_subscription(SlipEstimate, 'slip_estimate', self._on_slip, depth)
+        self.create_service(Trigger, '~/stop', self._on_stop)
+        self.create_timer(1.0 / values['command_rate_hz'], self._tick)
+        self.create_timer(1.0 / values['state_rate_hz'], self._publish_state)
+        self._odom_stamps: list[tuple[float, float]] = []   # (stamp, node time) of odom
+        self._shown = None
+        self.get_logger().info(
+            f"ready: heading hold {'on' if config.heading_hold else 'off'}, goals in "
+            f"'{self.goal_frame}' within {config.goal_tolerance_m:g} m")
+
+    def _now(self) -> float:
+        return self.get_clock().now().nanoseconds * 1e-9
+
+    # ------------------------------------------------------------------ inputs
+
+    def _on_goal(self, msg: PoseStamped) -> None:
+        frame = msg.header.frame_id
+        p = msg.pose.position
+        if frame and frame != self.goal_frame:
+            self.navigator.stop(self._now(), f"goal ignored: frame '{frame}', expected "
+                                             f"'{self.goal_frame}'")
+        elif not (math.isfinite(p.x) and math.isfinite(p.y)):
+            self.navigator.stop(self._now(), 'goal ignored: NaN or inf position')
+        else:
+            self.navigator.set_goal(self._now(), p.x, p.y)
+        self.get_logger().info(self.navigator.reason)
+        self._tick()
+
+    def _on_operator(self, msg: GaitCommand) -> None:
+        self.navigator.on_operator(self._now(), command_from_msg(msg))
+        self._tick()
+
+    def _on_heading(self, msg: Heading) -> None:
+        self.navigator.on_heading(self._now(), msg.yaw_rad)
+
+    def _on_imu(self, msg: Imu) -> None:
+        self.navigator.on_imu(self._now())
+
+    def _on_odom(self, msg: Odometry) -> None:
+        now = self._now()
+        p = msg.pose.pose
+        self.navigator.on_odom(now, p.position.x, p.position.y, yaw_of(p.orientation))
+        self._odom_stamps = [*self._odom_stamps[-600:], (stamp_s(msg), now)]
+
+    def _on_gait_state(self, msg: GaitState) -> None:
+        self.navigator.on_crank(self._now(), msg.crank_angle_rad, msg.servo_angle_rad)
+
+    def _on_slip(self, msg: SlipEstimate) -> None:
+        if not msg.valid or len(self._odom_stamps) < 2:
+            return
+        # The estimate's times are stamps; the navigator's are this node's clock.
+        end = stamp_s(msg)
+        offset = self._odom_stamps[-1][1] - self._odom_stamps[-1][0]
+        self.navigator.on_cycle(end - msg.duration_s + offset, end + offset, msg.distance_m,
+                                msg.servo_angle_rad)
+
+    def _on_stop(self, request, response):
+        self.navigator.stop(self._now())
+        self._tick()
+        response.success = True
+        response.message = 'stopped'
+        return response
+
+    # ------------------------------------------------------------------ outputs
+
+    def _tick(self) -> None:
+        self.output.publish(self.navigator.update(self._now()))
+        status = self.navigator.status()
+        if (status.state, status.reason) != self._shown:
+            if self._shown is None or status.state != self._shown[0]:
+                self.get_logger().info(f'{STATE_NAMES[status.state]}: {status.reason}')
+            self._shown = (status.state, status.reason)
+            self._publish_state()
+
+    def _publish_state(self) -> None:
+        s = self.navigator.status()
+        msg = NavigatorState(state=s.state, reason=s.reason)
+        msg.header.stamp = self.get_clock().now().to_msg()
+        msg.header.frame_id = self.goal_frame
+        nan = math.nan
+        msg.goal_x_m, msg.goal_y_m = s.goal if s.goal else (nan, nan)
+        msg.x_m, msg.y_m = s.position if s.position else (nan, nan)
+        msg.remaining_distance_m = float(s.remaining_m)
+        msg.heading_setpoint_rad = float(s.setpoint_rad)
+        msg.heading_error_rad = float(s.error_rad)
+        msg.theta_cmd_rad = float(s.theta_cmd_rad)
+        msg.theta_trim_rad = float(s.trim_rad)
+        self.state_pub.publish(msg)
+
+
+def main(args=None) -> int:
+    """Run the navigator; a bad parameter exits 2 after one line on stderr."""
+    return run_node('navigator', NavigatorNode, args)
+
+
+if __name__ == '__main__':
+    sys.exit(main())
