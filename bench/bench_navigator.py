@@ -20,9 +20,9 @@ MMIR V2 on carpet with two effects the navigator is not told of: a 2 deg servo o
    new navigator, heading_hold true) with the operator driving 6 Hz, steering centred
    (heading error and drift against the true heading when the navigator took the heading to
    hold).
-3. ROS, MCU emulator with 5 % frame loss both ways (--loss-pct 5) and driver_node, the same
-   square three times; ground truth from the emulator's --report (its model's poses). The
-   emulator has no way to hide effects, so this run has none.
+3. ROS, MCU emulator with 5 % frame loss both ways (--loss-pct 5) and the same two effects
+   hidden in its model (--effect), and driver_node, the same square three times; ground truth
+   from the emulator's --report (its model's poses).
 
     source env.sh && python bench/bench_navigator.py [--skip-model] [--skip-sim] [--skip-emulator]
 """
@@ -52,6 +52,9 @@ HIDDEN = {'servo_misalignment': {'offset_deg': 2.0}, 'mass_split': {'front_fract
 SIM_EFFECTS = {'effects': ['servo_misalignment', 'mass_split'],
                'effect_params': ['servo_misalignment.offset_deg=2.0',
                                  'mass_split.front_fraction=0.45']}
+EMULATOR_EFFECTS = ['--effect', 'servo_misalignment', '--param',
+                    'servo_misalignment.offset_deg=2.0', '--effect', 'mass_split', '--param',
+                    'mass_split.front_fraction=0.45']
 SIDE_M = 0.5
 LEGS = [(SIDE_M, 0.0), (0.0, SIDE_M), (-SIDE_M, 0.0), (0.0, -SIDE_M)]
 SQUARES = 3               # driven one after the other (dead reckoning goes on)
@@ -317,13 +320,14 @@ def hold(bench: RosBench, pose, seconds: float = 60.0) -> None:
 
 def emulator_part() -> None:
     """The square on the MCU emulator with 5 % frame loss and the hardware driver."""
-    print('3. ROS, MCU emulator (--loss-pct 5, no hidden effects) and driver_node, '
+    print('3. ROS, MCU emulator (--loss-pct 5, the effects hidden in it) and driver_node, '
           'ahrs_node, slip_estimator, navigator')
     bench = RosBench('bench_navigator_emulator')
     report = LOG_DIR / f'bench_navigator-mcu-{os.getpid()}.json'
     try:
-        emulator = bench.start('mmir_driver', 'mcu_emulator', '--udp-port', '0',
-                               '--loss-pct', '5', '--report', str(report), '--seed', '3')
+        emulator = bench.start('mmir_sim', 'mcu_emulator', '--udp-port', '0',
+                               '--loss-pct', '5', '--report', str(report), '--seed', '3',
+                               *EMULATOR_EFFECTS)
         port = int(emulator.wait_for_output(r'listening on udp://127\.0\.0\.1:(\d+)',
                                             30.0)[1])
         driver = bench.start('mmir_driver', 'driver_node', params={

@@ -2,7 +2,7 @@
 
 :class:`RobotLoop` adds to :class:`mmir_model_rig.ModelRig` what the stack computes on the
 robot's side: the heading (mmir_ahrs.filter.AhrsFilter on the IMU and magnetometer, as
-ahrs_node), the odometry (mmir_sim.robot_topics.CrankOdometry on the crank and gyro, as the
+ahrs_node), the odometry (mmir_robot.odometry.CrankOdometry on the crank and gyro, as the
 simulator's and the driver's odom, with the model's speed-frequency curve for the surface and
 effects) and the gait state; each call advances one IMU period (5 ms) with the command held.
 The controller under test sees only these, never the model.
@@ -15,8 +15,8 @@ from dataclasses import dataclass
 
 from mmir_ahrs.filter import AhrsConfig, AhrsFilter
 from mmir_model_rig import ModelRig, RigSample
-from mmir_sim.model import SpeedFrequencyMap
-from mmir_sim.robot_topics import CrankOdometry
+from mmir_robot.odometry import CrankOdometry
+from mmir_sim.model.gait_map import speed_curve
 
 
 @dataclass
@@ -33,10 +33,10 @@ class RobotLoop:
 
     def __init__(self, surface: str = 'carpet', **rig_options):
         self.rig = ModelRig(surface, **rig_options)
-        speed_map = SpeedFrequencyMap(self.rig.params, self.rig.effects)
+        speed = speed_curve(self.rig.params, self.rig.effects)
         x, y, yaw = rig_options.get('initial_pose', (0.0, 0.0, 0.0))
         extension = self.rig.params.crank_radius_m + self.rig.params.coupler_length_m
-        self.odometry = CrankOdometry(speed_map.frequencies_hz, speed_map.speeds_m_s, 0.1,
+        self.odometry = CrankOdometry(speed.frequencies_hz, speed.speeds_m_s, 0.1,
                                       self.rig.gyro_variance,
                                       (x + extension * math.cos(yaw),
                                        y + extension * math.sin(yaw), yaw))
