@@ -71,6 +71,7 @@ class CrankOdometry:
         self._speed_variance = 0.0
         self.covariance = np.zeros((3, 3))
         self._last_crank = None
+        self._started = False
 
     def distance_per_cycle_m(self, crank_hz: float) -> float:
         """Forward distance of one crank cycle at this frequency (m)."""
@@ -79,8 +80,11 @@ class CrankOdometry:
     def update(self, dt_s: float, crank_angle_rad: float, yaw_rate_rad_s: float) -> None:
         """Advance by one sample: dt_s (s) since the last, crank angle (rad, any wrap), gyro z.
 
-        The first call only records the crank angle. Crank increments are taken modulo
-        2 pi into [-pi, pi), so samples must come faster than half a crank cycle.
+        The first call records the crank angle and turns by its gyro sample (a servo
+        setting its angle at the start turns the robot before the crank has moved); after a
+        gap (skip_gap) the first call only records the crank angle. Crank increments are
+        taken modulo 2 pi into [-pi, pi), so samples must come faster than half a crank
+        cycle.
         """
         if not (
             dt_s > 0.0
@@ -91,6 +95,10 @@ class CrankOdometry:
             return
         if self._last_crank is None:
             self._last_crank = crank_angle_rad
+            if not self._started:
+                self.yaw = wrap_angle(self.yaw + yaw_rate_rad_s * dt_s)
+                self.yaw_rate = yaw_rate_rad_s
+                self._started = True
             return
         cycles = wrap_angle(crank_angle_rad - self._last_crank) / (2.0 * math.pi)
         self._last_crank = crank_angle_rad

@@ -34,3 +34,14 @@ def test_a_table_that_differs_from_the_model_fails_the_check(tmp_path, capsys):
                  str(changed)]) == 1
     err = capsys.readouterr().err
     assert 'surfaces.carpet: speed.speed_m_s[1]' in err and '--out' in err
+
+
+def test_the_speed_curve_counts_progress_along_a_curving_straight_run():
+    from mmir_sim.model import ModelParameters, create_effect
+    from mmir_sim.model.gait_map import speed_curve
+
+    params = ModelParameters.load('mmir_v2', 'carpet')
+    straight = speed_curve(params).speed_for(6.0)
+    offset = speed_curve(params, [create_effect('servo_misalignment', offset_deg=2.0)])
+    # A 2 deg servo offset bends the "straight" run; along x the speed came out 4.5 % short.
+    assert offset.speed_for(6.0) == pytest.approx(straight, rel=0.01)

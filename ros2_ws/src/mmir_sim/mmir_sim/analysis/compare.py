@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..model import average_forward_velocity
+from ..model.metrics import average_path_velocity
 from .replay import STEPS_PER_SAMPLE, Replay, Replayer, whole_run_segment
 from .runs import Run
 
@@ -77,15 +77,6 @@ class Comparison:
         ]
 
 
-def _path_speed(t, x1, y1, x2, y2, crank_hz) -> float:
-    """Average forward velocity (m/s) along the robot's own heading, whole cycles."""
-    mid_x, mid_y = 0.5 * (x1 + x2), 0.5 * (y1 + y2)
-    heading = np.arctan2(y1 - y2, x1 - x2)
-    step = np.cos(heading[:-1]) * np.diff(mid_x) + np.sin(heading[:-1]) * np.diff(mid_y)
-    travelled = np.concatenate([[0.0], np.cumsum(step)])
-    return average_forward_velocity(t, travelled, travelled, crank_hz)
-
-
 def compare(run: Run, params, effects=(), steps_per_sample: int = STEPS_PER_SAMPLE) -> Comparison:
     """Replay the whole run through the model and measure the error."""
     replay = Replayer(run, whole_run_segment(run), steps_per_sample).replay(params, effects)
@@ -114,5 +105,5 @@ def compare(run: Run, params, effects=(), steps_per_sample: int = STEPS_PER_SAMP
     return Comparison(
         run=run, replay=replay, errors_m=errors, heading_error_rad=heading,
         cycle_times_s=np.asarray(starts[:-1]), cycle_displacement_m=np.array(displacement),
-        measured_speed_m_s=_path_speed(t, *measured[:, [0, 1, 3, 4]].T, crank),
-        model_speed_m_s=_path_speed(t, *model[:, [0, 1, 3, 4]].T, crank))
+        measured_speed_m_s=average_path_velocity(t, measured, crank),
+        model_speed_m_s=average_path_velocity(t, model, crank))

@@ -16,7 +16,7 @@ from mmir_robot.curves import CommandCurves, SpeedCurve, TurnCurves
 
 from .commands import CommandSchedule
 from .effects import Effect
-from .metrics import average_forward_velocity
+from .metrics import average_path_velocity
 from .parameters import ModelParameters
 from .simulate import simulate
 
@@ -40,11 +40,8 @@ def speed_curve(params: ModelParameters, effects: tuple[Effect, ...] | list = ()
     speeds = [0.0]
     for f in frequencies[1:]:
         run = simulate(params, CommandSchedule.constant(float(f)), SPEED_RUN_S, effects=effects)
-        speeds.append(
-            average_forward_velocity(
-                run.t, run.poses[:, 0], run.poses[:, 3], np.full(run.t.size, f)
-            )
-        )
+        # Along the robot's own heading: with a servo offset a "straight" run curves.
+        speeds.append(average_path_velocity(run.t, run.poses, np.full(run.t.size, f)))
     return SpeedCurve(frequencies, np.maximum.accumulate(np.maximum(np.array(speeds), 0.0)))
 
 

@@ -1,4 +1,4 @@
-"""Summary numbers of a run: average forward velocity, peak module speeds."""
+"""Summary numbers of a run: average forward velocity, along x or along the path; peak speeds."""
 
 from __future__ import annotations
 
@@ -26,6 +26,23 @@ def average_forward_velocity(t: np.ndarray, x1: np.ndarray, x2: np.ndarray,
         return 0.0
     end = start + span
     return float((np.interp(end, t, centre) - np.interp(start, t, centre)) / span)
+
+
+def average_path_velocity(t: np.ndarray, poses: np.ndarray, crank_hz: np.ndarray,
+                          skip_s: float = 1.0) -> float:
+    """Average forward velocity (m/s) along the robot's own heading, over whole crank cycles.
+
+    poses: (n, 6) x1, y1, phi1, x2, y2, phi2. The midpoint's motion is projected, step by
+    step, on the line from the motor to the electronics module, so a run that curves (a
+    servo offset, a turn) still counts its forward progress; on a straight run this is
+    average_forward_velocity.
+    """
+    x1, y1, x2, y2 = poses[:, 0], poses[:, 1], poses[:, 3], poses[:, 4]
+    mid_x, mid_y = 0.5 * (x1 + x2), 0.5 * (y1 + y2)
+    heading = np.arctan2(y1 - y2, x1 - x2)
+    step = np.cos(heading[:-1]) * np.diff(mid_x) + np.sin(heading[:-1]) * np.diff(mid_y)
+    travelled = np.concatenate([[0.0], np.cumsum(step)])
+    return average_forward_velocity(t, travelled, travelled, crank_hz, skip_s)
 
 
 def peak_module_speed(velocities: np.ndarray, t: np.ndarray, skip_s: float = 1.0) -> float:
