@@ -11,6 +11,7 @@ import pytest
 from mmir_description.params import ParameterError
 from mmir_sim.model import CommandSchedule, average_forward_velocity, simulate
 from mmir_sim.model import layout as L
+from mmir_sim.model.metrics import average_path_velocity
 from mmir_sim.sweep.grid import combinations, design_effects, design_params, parse_axis
 from mmir_sim.sweep.measure import SweepSetup, measure_point
 from mmir_sim.sweep.table import write_parquet
@@ -77,10 +78,12 @@ def test_the_measures_are_those_of_the_run():
     point = {'surface': 'carpet', 'crank_hz': 6.0, 'theta_deg': 0.0}
     row = measure_point(point, setup)
     run = simulate(setup.base['carpet'], CommandSchedule.constant(6.0), 4.0)
-    speed = average_forward_velocity(
+    speed = average_path_velocity(run.t, run.poses, np.full(run.t.size, 6.0))
+    assert row['speed_m_s'] == speed
+    along_x = average_forward_velocity(
         run.t, run.poses[:, 0], run.poses[:, 3], np.full(run.t.size, 6.0)
     )
-    assert row['speed_m_s'] == speed
+    assert speed == pytest.approx(along_x, rel=1e-6)  # straight: Table II's measure
     assert row['body_lengths_per_s'] == pytest.approx(speed / 0.2)
     assert row['distance_per_cycle_m'] == pytest.approx(speed / 6.0)
     assert row['slip_back_share_electronics'] > 0.0  # 6 Hz: the front slips back
@@ -89,6 +92,7 @@ def test_the_measures_are_those_of_the_run():
     assert slow['distance_per_cycle_m'] == pytest.approx(0.024, rel=0.01)  # the stroke
     turning = measure_point({**point, 'theta_deg': 20.0}, setup)
     assert turning['yaw_rate_deg_s'] > 5.0 and abs(row['yaw_rate_deg_s']) < 1e-6
+    assert turning['speed_m_s'] > 0.5 * row['speed_m_s']  # progress along the curved path
 
 
 def test_without_pyarrow_only_the_csv_is_written(tmp_path, monkeypatch):

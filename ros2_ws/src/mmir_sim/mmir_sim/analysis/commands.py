@@ -128,8 +128,9 @@ def _planner(args, progress, batch):
     return planner
 
 
-def _diagnose(args, campaign):
-    """diagnose() with the command's candidates, progress, planner and batch."""
+def _diagnosis(args):
+    """The diagnosis diagnose, report and plan share, from the command line's options."""
+    campaign = _campaign(args)
     candidates = _candidates(args)
     _check_plan_options(args, campaign)
     progress = _progress(args)
@@ -148,8 +149,7 @@ def _check_plan_options(args, campaign) -> None:
 
 def run_diagnose(args) -> int:
     """mmir-model diagnose."""
-    campaign = _campaign(args)
-    result = _diagnose(args, campaign)
+    result = _diagnosis(args)
     _print_diagnosis(result)
     _write_json(args.json, result.as_dict())
     return 0
@@ -212,8 +212,7 @@ def run_report(args) -> int:
     """mmir-model report."""
     from .report import write_report
 
-    campaign = _campaign(args)
-    result = _diagnose(args, campaign)
+    result = _diagnosis(args)
     page = write_report(result, args.out)
     print('\n'.join(result.summary_lines()))
     print(f'report: {page}')
@@ -223,8 +222,7 @@ def run_report(args) -> int:
 
 def run_plan(args) -> int:
     """mmir-model plan: diagnose, then rank feasible runs by how they separate the rivals."""
-    campaign = _campaign(args)
-    result = _diagnose(args, campaign)
+    result = _diagnosis(args)
     floor = result.noise_floor_m
     if result.identified:
         what = model_name(result.selected) if result.selected else 'no effect'

@@ -19,7 +19,7 @@ from mmir_robot.curves import CommandCurves, SpeedCurve, TurnCurves
 
 from .commands import CommandSchedule
 from .effects import Effect
-from .metrics import average_forward_velocity
+from .metrics import average_path_velocity
 from .parameters import ModelParameters
 from .simulate import simulate
 
@@ -61,10 +61,12 @@ def turn_points(params: ModelParameters) -> list[tuple[float, float]]:
 
 
 def forward_speed_at(params: ModelParameters, effects, crank_hz: float) -> float:
-    """Average forward speed (m/s) of a straight run of SPEED_RUN_S from rest."""
+    """Average forward speed (m/s) of a straight run of SPEED_RUN_S from rest.
+
+    Along the robot's own heading: with a servo offset a "straight" run curves.
+    """
     run = simulate(params, CommandSchedule.constant(crank_hz), SPEED_RUN_S, effects=effects)
-    return average_forward_velocity(run.t, run.poses[:, 0], run.poses[:, 3],
-                                    np.full(run.t.size, crank_hz))
+    return average_path_velocity(run.t, run.poses, np.full(run.t.size, crank_hz))
 
 
 def yaw_rate_at(params: ModelParameters, effects, crank_hz: float, theta_rad: float) -> float:

@@ -4,7 +4,8 @@ Every measure is taken after SKIP_S of start-up from rest, over whole crank
 cycles where it is an average:
 
 - speed_m_s: average forward velocity of the modules' midpoint along the
-  initial heading (Table II's measure); body_lengths_per_s: that over the
+  robot's own heading (Table II's measure on a straight run; on a turn, the
+  progress along the path); body_lengths_per_s: that over the
   robot's length, both modules end to end (Table III's measure: 0.689 1/s
   for MMIR V2's 137.9 mm/s over 200 mm); distance_per_cycle_m: speed over
   the crank frequency;
@@ -29,12 +30,12 @@ from mmir_description.params import load_robot
 from ..model import (
     CommandSchedule,
     ModelParameters,
-    average_forward_velocity,
     back_slip_percent,
     peak_module_speed,
     simulate,
 )
 from ..model import layout as L
+from ..model.metrics import average_path_velocity
 from .grid import design_effects, design_params
 
 SKIP_S = 1.0
@@ -99,9 +100,7 @@ def measure_point(point: dict, setup: SweepSetup) -> dict:
         setup.duration_s,
         effects=effects,
     )
-    speed = average_forward_velocity(
-        run.t, run.poses[:, 0], run.poses[:, 3], np.full(run.t.size, crank_hz), SKIP_S
-    )
+    speed = average_path_velocity(run.t, run.poses, np.full(run.t.size, crank_hz), SKIP_S)
     keep = run.t >= min(SKIP_S, 0.5 * setup.duration_s)
     out = {
         'speed_m_s': speed,
