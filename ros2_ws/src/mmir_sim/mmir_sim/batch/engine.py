@@ -17,6 +17,9 @@ cache is not safe against processes compiling at once, docs/model.md).
 Local workers are forked from this process once it has loaded the kernel,
 so they start with it in memory: two start in 0.1-0.6 s, against 1.5 s
 for Dask's default of starting fresh interpreters that import everything again.
+Forking is only safe while no other thread of this process can hold a lock
+(a process that had other threads, such as a test runner after earlier tests,
+hung starting its workers), so elsewhere the workers start fresh.
 Only the cluster and the task plumbing are Dask's; this module adds the
 chunking, the effect files and the progress line, which Dask has no notion of.
 """
@@ -25,6 +28,7 @@ from __future__ import annotations
 
 import math
 import os
+import threading
 import time
 from pathlib import Path
 from typing import Protocol
@@ -197,8 +201,8 @@ def local_cluster(workers: int, effect_files=()) -> DaskBatch:
     import dask
     from distributed import Client, LocalCluster
 
+    method = 'fork' if hasattr(os, 'fork') and threading.active_count() == 1 else 'spawn'
     worker.warm_kernel()  # fill numba's cache before any worker process starts
-    method = 'fork' if hasattr(os, 'fork') else 'spawn'
     with (
         warnings.catch_warnings(),
         dask.config.set({'distributed.worker.multiprocessing-method': method}),
