@@ -30,7 +30,7 @@ setup(
     maintainer_email='maintainers@mmir-robot.org',
     description='MMIR heading estimation: an AHRS filter for the 9-axis IMU and its node.',
     license='Apache-2.0',
-    tests_require=['pytest'],
+    extras_require={'test': ['pytest']},
     entry_points={
         'console_scripts': [
             'ahrs_node = mmir_ahrs.ahrs_node:main',

@@ -31,7 +31,7 @@ setup(
     maintainer_email='maintainers@mmir-robot.org',
     description='MMIR launch files and the sim/hardware backend switch.',
     license='Apache-2.0',
-    tests_require=['pytest'],
+    extras_require={'test': ['pytest']},
     entry_points={
         'console_scripts': [
             'bringup = mmir_bringup.bringup:main',

@@ -16,5 +16,5 @@ setup(
     maintainer_email='maintainers@mmir-robot.org',
     description='What the MMIR nodes share: parameter specs and the main loop of a node.',
     license='Apache-2.0',
-    tests_require=['pytest'],
+    extras_require={'test': ['pytest']},
 )

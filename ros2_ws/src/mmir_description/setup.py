@@ -32,7 +32,7 @@ setup(
     maintainer_email='maintainers@mmir-robot.org',
     description='MMIR robot description: physical parameters, URDF, frames.',
     license='Apache-2.0',
-    tests_require=['pytest'],
+    extras_require={'test': ['pytest']},
     entry_points={
         'console_scripts': [
             'generate_urdf = mmir_description.urdf:main',

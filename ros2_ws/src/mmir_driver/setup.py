@@ -16,7 +16,7 @@ setup(
     maintainer_email='maintainers@mmir-robot.org',
     description='MMIR hardware driver: the Cortex-M4 link over Wi-Fi/UDP or serial.',
     license='Apache-2.0',
-    tests_require=['pytest'],
+    extras_require={'test': ['pytest']},
     entry_points={
         'console_scripts': [
             'driver_node = mmir_driver.driver_node:main',

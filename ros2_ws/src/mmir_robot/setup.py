@@ -16,5 +16,5 @@ setup(
     maintainer_email='maintainers@mmir-robot.org',
     description='The contract both MMIR backends keep: topics, odometry, command mapping.',
     license='Apache-2.0',
-    tests_require=['pytest'],
+    extras_require={'test': ['pytest']},
 )

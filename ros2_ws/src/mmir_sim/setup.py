@@ -32,7 +32,7 @@ setup(
     maintainer_email='maintainers@mmir-robot.org',
     description='MMIR simulator: the dynamic model (mmir-model) and the simulator node.',
     license='Apache-2.0',
-    tests_require=['pytest'],
+    extras_require={'test': ['pytest']},
     entry_points={
         'console_scripts': [
             'mmir-model = mmir_sim.cli:main',

@@ -31,7 +31,7 @@ setup(
     maintainer_email='maintainers@mmir-robot.org',
     description='Keyboard teleoperation of the MMIR robot.',
     license='Apache-2.0',
-    tests_require=['pytest'],
+    extras_require={'test': ['pytest']},
     entry_points={
         'console_scripts': [
             'key_teleop = mmir_teleop.key_teleop:main',
