@@ -204,7 +204,7 @@ def test_driver_publishes_the_sim_topics_and_a_command_moves_the_robot(ros_run, 
     assert status.connected and status.transport == f'udp://127.0.0.1:{port}'
     assert status.packets_received > 800 and status.packets_lost == 0
     assert 0.0 < status.rtt_ms < 100.0
-    assert any(s.name == 'mmir_driver: MCU link' and s.level == s.OK
+    assert any(s.name == 'driver_node: MCU link' and s.level == s.OK
                for array in statuses.messages['/diagnostics'] for s in array.status)
 
     # a teleop-style command (10 Hz) moves the emulated robot; odom follows

@@ -13,6 +13,7 @@
   <exec_depend>python3-yaml</exec_depend>
   <!-- mmir_description.state_publisher (robot_state_publisher's topics from any node) -->
   <exec_depend>rclpy</exec_depend>
+  <exec_depend>mmir_common</exec_depend>
   <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>

@@ -2,10 +2,12 @@
 
 Subscribes imu/data_raw (sensor_msgs/Imu) and imu/mag (sensor_msgs/MagneticField); publishes
 imu/data (sensor_msgs/Imu with orientation and its covariance, as imu_filter_madgwick does),
-heading (mmir_msgs/Heading) and /diagnostics (diagnostic_msgs/DiagnosticArray). Time is the
-samples' header stamps. A sample that cannot be used (NaN/inf, out of order, before the
-first IMU sample) is dropped, counted in /diagnostics and named in a rate-limited log line;
-the node keeps running. Parameters: :mod:`mmir_ahrs.settings` and README.md.
+heading (mmir_msgs/Heading) and /diagnostics (diagnostic_msgs/DiagnosticArray). The IMU topics
+are subscribed with sensor-data QoS (best effort), so reliable and best-effort IMU drivers
+both feed it. Time is the samples' header stamps. A sample that cannot be used (NaN/inf,
+out of order, before the first IMU sample) is dropped, counted in /diagnostics and named in
+a rate-limited log line; the node keeps running. Parameters: :mod:`mmir_ahrs.settings` and
+README.md (read at start-up, declared read-only).
 """
 
 from __future__ import annotations
@@ -15,12 +17,14 @@ import sys
 import time
 from collections import Counter
 
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from sensor_msgs.msg import Imu, MagneticField
 
+from mmir_common.diagnostics import ERROR, OK, WARN, diagnostic_array, diagnostic_status
 from mmir_common.node_runner import declare_parameters, run_node
+from mmir_common.qos import OVERRIDABLE, sensor_data_qos
 from mmir_msgs.msg import Heading
 
 from .filter import HISTORY_S, MAG_TOO_OLD, REFERENCE_ENU, AhrsFilter
@@ -44,11 +48,13 @@ class AhrsNode(Node):
         self.values = v
         self.filter = AhrsFilter(settings.config, imu_rate_hz=v['imu_rate_hz'])
         depth = v['qos_depth']
-        self.imu_pub = self.create_publisher(Imu, 'imu/data', depth)
-        self.heading_pub = self.create_publisher(Heading, 'heading', depth)
-        self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
-        self.create_subscription(Imu, 'imu/data_raw', self._on_imu, depth)
-        self.create_subscription(MagneticField, 'imu/mag', self._on_mag, depth)
+        overridable = {'qos_overriding_options': OVERRIDABLE}
+        self.imu_pub = self.create_publisher(Imu, 'imu/data', depth, **overridable)
+        self.heading_pub = self.create_publisher(Heading, 'heading', depth, **overridable)
+        self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10, **overridable)
+        sensor = sensor_data_qos(depth)
+        self.create_subscription(Imu, 'imu/data_raw', self._on_imu, sensor, **overridable)
+        self.create_subscription(MagneticField, 'imu/mag', self._on_mag, sensor, **overridable)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(v['diagnostics_period_s'], self._publish_diagnostics, clock=steady)
         self.ignored = Counter()
@@ -141,10 +147,10 @@ class AhrsNode(Node):
 
     def _publish_diagnostics(self) -> None:
         now = time.monotonic()
-        level, problems = DiagnosticStatus.OK, []
+        level, problems = OK, []
         imu_age = now - (self._imu_wall if self._imu_wall is not None else self._start_wall)
         if imu_age > self.values['imu_timeout_s']:
-            level = DiagnosticStatus.ERROR
+            level = ERROR
             problems.append(f'no IMU sample for {imu_age:.1f} s')
         if self.values['use_mag']:
             if self.filter.mag_used_total > self._mag_used_seen:
@@ -152,17 +158,14 @@ class AhrsNode(Node):
                 self._mag_wall = now
             mag_age = now - (self._mag_wall if self._mag_wall is not None else self._start_wall)
             if mag_age > self.values['mag_timeout_s']:
-                level = max(level, DiagnosticStatus.WARN)
+                level = max(level, WARN)
                 problems.append(f'magnetometer silent for {mag_age:.1f} s: yaw from the gyro')
                 self.get_logger().warning(
                     f'no usable imu/mag sample for {mag_age:.1f} s: heading drifts with the '
                     'gyro bias', throttle_duration_sec=LOG_PERIOD_S)
         if self.ignored:
-            level = max(level, DiagnosticStatus.WARN)
+            level = max(level, WARN)
             problems.append(f'{sum(self.ignored.values())} samples ignored')
-        status = DiagnosticStatus(level=level, name=f'{self.get_name()}: heading',
-                                  hardware_id='imu',
-                                  message='; '.join(problems) if problems else 'ok')
         values = {'imu samples': self.imu_count, 'mag samples': self.mag_count,
                   'mag samples used': self.filter.mag_used_total,
                   'mag samples rejected (disturbance)': self.filter.mag_rejected_total,
@@ -182,10 +185,9 @@ class AhrsNode(Node):
                 'still': str(est.still),
             })
         values.update(self.ignored)
-        status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
-        array = DiagnosticArray(status=[status])
-        array.header.stamp = self.get_clock().now().to_msg()
-        self.diag_pub.publish(array)
+        status = diagnostic_status(self, 'heading', 'imu', level,
+                                   '; '.join(problems) if problems else 'ok', values)
+        self.diag_pub.publish(diagnostic_array(self.get_clock().now().to_msg(), status))
 
 
 def _reason_kind(reason: str) -> str:

@@ -14,38 +14,41 @@ import sys
 
 import numpy as np
 import rclpy
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from sensor_msgs.msg import MagneticField
 
-from mmir_common.node_runner import init_rclpy
+from mmir_common.node_runner import declare_parameters, init_rclpy
+from mmir_common.parameter_spec import ParameterSpec, first_problem
+from mmir_common.qos import OVERRIDABLE, sensor_data_qos
 
 from .calibration import CalibrationError, fit_hard_iron
 from .filter import AhrsConfig
 
+PARAMETERS = (
+    ParameterSpec('duration_s', 30.0, 's', 'seconds of samples to record (by stamp)',
+                  minimum=0.0, above_minimum=True),
+    ParameterSpec('mag_bias_t', list(AhrsConfig().mag_bias_t), 'T',
+                  'prior offset, kept along the turn axis of a planar turn (unobservable there)'),
+)
 
 class MagCalibrationNode(Node):
     """Collects finite imu/mag samples until duration_s of stamps has been covered."""
 
     def __init__(self):
         super().__init__('mag_calibration')
-        self.duration_s = self.declare_parameter(
-            'duration_s', 30.0,
-            ParameterDescriptor(description='seconds of samples to record (by stamp) [s]')).value
-        self.prior = self.declare_parameter(
-            'mag_bias_t', list(AhrsConfig().mag_bias_t),
-            ParameterDescriptor(description='prior offset, kept along the turn axis of a planar '
-                                'turn (unobservable there) [T]')).value
-        if not (math.isfinite(self.duration_s) and self.duration_s > 0.0):
-            raise ValueError(f'parameter duration_s: must be finite and > 0, got '
-                             f'{self.duration_s}')
+        values = declare_parameters(self, PARAMETERS)
+        problem = first_problem(PARAMETERS, values)
+        if problem:
+            raise ValueError(problem)
+        self.duration_s, self.prior = values['duration_s'], values['mag_bias_t']
         if len(self.prior) != 3:
             raise ValueError(f'parameter mag_bias_t: expected 3 numbers, got {self.prior}')
         self.samples: list[tuple[float, float, float]] = []
         self.t0: float | None = None
         self.done = False
-        self.create_subscription(MagneticField, 'imu/mag', self._on_mag, 100)
+        self.create_subscription(MagneticField, 'imu/mag', self._on_mag, sensor_data_qos(100),
+                                 qos_overriding_options=OVERRIDABLE)
         self.get_logger().info(f'recording imu/mag for {self.duration_s:g} s: turn the robot')
 
     def _on_mag(self, msg: MagneticField) -> None:

@@ -1,8 +1,14 @@
 """Declaring a node's parameters from specs, and the main loop of a node's executable.
 
+Parameters are declared with their unit in the description and, unless the spec says the
+node applies them while running, read-only: rclpy then refuses a ``ros2 param set`` with
+"Trying to set a read-only parameter" instead of accepting a value nobody reads. A
+parameter that may change is checked against its spec before it is accepted.
+
 Every MMIR node ends the same way: Ctrl-C or ``ros2 launch`` shutting the context down is
 a normal stop (exit 0); a bad parameter or malformed ROS arguments (``--ros-args -p foo``,
-a params file that does not parse) is one line on stderr and exit 2.
+a params file that does not parse, a QoS override that is no QoS policy value) is one line
+on stderr and exit 2.
 """
 
 from __future__ import annotations
@@ -14,35 +20,64 @@ import sys
 from collections.abc import Callable, Iterable
 
 import rclpy
-from rcl_interfaces.msg import ParameterDescriptor
+from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
 from rclpy.impl.implementation_singleton import rclpy_implementation
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.qos_overriding_options import InvalidQosOverridesError
 
 from .parameter_spec import STRING_ARRAY, ParameterSpec
 
 RCLError = rclpy_implementation.RCLError
 EXIT_BAD_PARAMETER = 2
+# rclpy raises a bare RuntimeError for a QoS override that names no policy value
+# (``qos_overrides./odom.publisher.reliability:=sometimes``); it starts with this.
+BAD_QOS_OVERRIDE = 'Unexpected QoS override'
 
 
 class RosArgumentsError(ValueError):
     """The command line's ROS arguments do not parse (one line)."""
 
 
-def declare_parameters(node: Node, specs: Iterable[ParameterSpec]) -> dict:
-    """Declare every spec on node (description with unit); return {name: value}.
+def declare_parameters(
+    node: Node,
+    specs: Iterable[ParameterSpec],
+    on_change: Callable[[str, object], None] | None = None,
+) -> dict:
+    """Declare every spec on node (description with unit, read-only as the spec says).
 
-    A string array left unset reads as [] (rclpy gives None for a parameter declared by
-    type alone).
+    Returns {name: value}. A string array left unset reads as [] (rclpy gives None for a
+    parameter declared by type alone). A new value for a spec that is not read-only is
+    refused when it breaks the spec's bounds, else handed to ``on_change(name, value)``
+    once it is set.
     """
+    specs = tuple(specs)
     values = {}
     for spec in specs:
         default = Parameter.Type.STRING_ARRAY if spec.default == STRING_ARRAY else spec.default
-        descriptor = ParameterDescriptor(description=spec.described)
+        descriptor = ParameterDescriptor(description=spec.described, read_only=spec.read_only)
         value = node.declare_parameter(spec.name, default, descriptor).value
         values[spec.name] = spec.value_when_unset if value is None else value
+    changeable = {spec.name: spec for spec in specs if not spec.read_only}
+    if changeable:
+        def check(parameters: list[Parameter]) -> SetParametersResult:
+            for parameter in parameters:
+                spec = changeable.get(parameter.name)
+                problem = spec.problem(parameter.value) if spec is not None else None
+                if problem:
+                    return SetParametersResult(successful=False, reason=problem)
+            return SetParametersResult(successful=True)
+
+        node.add_on_set_parameters_callback(check)
+        if on_change is not None:
+            def apply(parameters: list[Parameter]) -> None:
+                for parameter in parameters:
+                    if parameter.name in changeable:
+                        on_change(parameter.name, parameter.value)
+
+            node.add_post_set_parameters_callback(apply)
     return values
 
 
@@ -86,9 +121,9 @@ def run_node(
     """Init rclpy (unless done), create the node, spin it until shutdown; return the exit status.
 
     Malformed ROS arguments, or ``create`` raising one of bad_parameter_errors (or rclpy's
-    ParameterException), print ``NAME: error: ...`` and return 2. A node whose ``failed``
-    attribute is true at the end returns 1. ``destroy_node`` is always called, so a node
-    releases its own resources (threads, sockets) there.
+    ParameterException, or a bad QoS override), print ``NAME: error: ...`` and return 2. A
+    node whose ``failed`` attribute is true at the end returns 1. ``destroy_node`` is always
+    called, so a node releases its own resources (threads, sockets) there.
     """
     node = None
     try:
@@ -96,7 +131,10 @@ def run_node(
             if not rclpy.ok():  # a caller may have initialised it to check the arguments first
                 init_rclpy(args)
             node = create()
-        except (RosArgumentsError, *bad_parameter_errors, ParameterException) as error:
+        except (RosArgumentsError, *bad_parameter_errors, ParameterException,
+                InvalidQosOverridesError, RuntimeError) as error:
+            if type(error) is RuntimeError and not str(error).startswith(BAD_QOS_OVERRIDE):
+                raise
             print(f'{name}: error: {error}', file=sys.stderr)
             return EXIT_BAD_PARAMETER
         rclpy.spin(node)

@@ -16,7 +16,9 @@ class ParameterSpec:
 
     A number (or each number of a list) must be finite and within ``minimum`` ..
     ``maximum`` where they are given; ``above_minimum`` makes the lower bound exclusive
-    (a rate must be > 0).
+    (a rate must be > 0). ``read_only``: the node reads the value once, at start-up, so it
+    is declared read-only and a change at run time (``ros2 param set``) is refused; False
+    for a parameter the node applies while it runs.
     """
 
     name: str
@@ -26,6 +28,7 @@ class ParameterSpec:
     minimum: float | None = None
     maximum: float | None = None
     above_minimum: bool = False
+    read_only: bool = True
 
     @property
     def described(self) -> str:

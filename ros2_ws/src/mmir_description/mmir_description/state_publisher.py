@@ -8,8 +8,10 @@
 and ``publish_joint_state(msg)`` / ``publish_positions(stamp, positions)`` publish the moving
 joints' transforms on ``/tf`` (reliable, depth 100), stamped with the joint state's stamp.
 The transforms come from ``mmir_description.frames`` (no ROS there). The simulator and the
-driver can publish their frames with it; ``ros2 run mmir_viz state_publisher`` is a node
-around it that stands in for robot_state_publisher where that is not installed.
+driver publish their frames with it (``mmir_robot.topics``), and may share its ``tf``
+publisher for odom -> base_link; ``ros2 run mmir_viz state_publisher`` is a node around it
+that stands in for robot_state_publisher. Every publisher takes QoS overrides from
+parameters (``mmir_common.qos``).
 """
 
 from __future__ import annotations
@@ -25,11 +27,14 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 from tf2_msgs.msg import TFMessage
 
+from mmir_common.qos import OVERRIDABLE
+
 from .frames import JointTree, Transform
 
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
 TF_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+
 
 def transform_message(transform: Transform, stamp: Time) -> TransformStamped:
     """geometry_msgs/TransformStamped of a frames.Transform."""
@@ -49,9 +54,12 @@ class StatePublisher:
     def __init__(self, node: Node, urdf_text: str):
         self.node = node
         self.tree = JointTree.from_urdf(urdf_text)
-        self._description = node.create_publisher(String, 'robot_description', LATCHED)
-        self._static = node.create_publisher(TFMessage, '/tf_static', LATCHED)
-        self._tf = node.create_publisher(TFMessage, '/tf', TF_QOS)
+        self._description = node.create_publisher(String, 'robot_description', LATCHED,
+                                                  qos_overriding_options=OVERRIDABLE)
+        self._static = node.create_publisher(TFMessage, '/tf_static', LATCHED,
+                                             qos_overriding_options=OVERRIDABLE)
+        self.tf = node.create_publisher(TFMessage, '/tf', TF_QOS,
+                                        qos_overriding_options=OVERRIDABLE)
         self._description.publish(String(data=urdf_text))
         now = node.get_clock().now().to_msg()
         self._static.publish(TFMessage(transforms=[
@@ -62,7 +70,7 @@ class StatePublisher:
         finite = {name: value for name, value in positions.items() if math.isfinite(value)}
         transforms = self.tree.moving_transforms(finite)
         if transforms:
-            self._tf.publish(TFMessage(transforms=[
+            self.tf.publish(TFMessage(transforms=[
                 transform_message(t, stamp) for t in transforms]))
 
     def publish_joint_state(self, msg: JointState) -> None:

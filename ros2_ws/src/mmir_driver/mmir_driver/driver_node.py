@@ -4,9 +4,10 @@ Built on the backend contract (:mod:`mmir_robot`), as the simulator node is: the
 topics (``CommandInput``: gait_command, and cmd_vel mapped by ``CommandMapper`` from the
 robot's command curve table in mmir_description), the topic set (``RobotTopics``:
 imu/data_raw, imu/mag, odom, joint_states, gait_state, camera/image_raw,
-camera/camera_info, /tf), odometry and rate division (:class:`TelemetryPublisher`); plus
-link_status (mmir_msgs/LinkStatus) and /diagnostics. Parameters:
-:mod:`mmir_driver.driver_settings` and README.md.
+camera/camera_info, /tf, and robot_description and /tf_static unless publish_robot_state is
+false), odometry and rate division (:class:`TelemetryPublisher`); plus link_status
+(mmir_msgs/LinkStatus) and /diagnostics. Parameters: :mod:`mmir_driver.driver_settings` and
+README.md; all are read at start-up and declared read-only.
 
 Threads: the link itself (:class:`mmir_driver.link.DriverLink`) has two, which only move
 bytes: one sends what falls due (handshake, heartbeats, command repeats) at the link's
@@ -29,10 +30,12 @@ import threading
 import time
 
 import numpy as np
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.node import Node
 
+from mmir_common.diagnostics import ERROR, OK, WARN, diagnostic_array, diagnostic_status
 from mmir_common.node_runner import declare_parameters, run_node
+from mmir_common.qos import OVERRIDABLE
 from mmir_msgs.msg import LinkStatus
 from mmir_robot.command_input import CommandInput
 from mmir_robot.commanding import CommandMapper
@@ -86,7 +89,8 @@ class DriverNode(Node):
         rate = float(v['telemetry_rate_hz'])
         gyro_variance = v['gyro_noise_density'] ** 2 * rate
         noise = ImuNoise(v['accel_noise_density'] ** 2 * rate, gyro_variance, v['mag_noise'] ** 2)
-        self.topics = RobotTopics(self, frames, noise, publish_tf=v['publish_tf'])
+        self.topics = RobotTopics(self, frames, noise, publish_tf=v['publish_tf'],
+                                  urdf=settings.loaded.urdf if v['publish_robot_state'] else None)
         odometry = CrankOdometry(curves.speed.frequencies_hz, curves.speed.speeds_m_s,
                                  v['odom_distance_stddev_fraction'], gyro_variance)
         self.telemetry = TelemetryPublisher(
@@ -94,8 +98,10 @@ class DriverNode(Node):
             coupler_length_m=crank.coupler_length_m, imu_rpy_rad=robot.imu.rpy_rad,
             telemetry_rate_hz=rate, mag_rate_hz=v['mag_rate_hz'],
             state_rate_hz=v['state_rate_hz'], theta_cmd=self._held_theta)
-        self.status_pub = self.create_publisher(LinkStatus, 'link_status', 10)
-        self.diagnostics_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self.status_pub = self.create_publisher(LinkStatus, 'link_status', 10,
+                                                qos_overriding_options=OVERRIDABLE)
+        self.diagnostics_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10,
+                                                     qos_overriding_options=OVERRIDABLE)
 
         self.transport = self._open_transport(v)
         psk = self._load_key(v, self._is_loopback(v))
@@ -339,17 +345,14 @@ class DriverNode(Node):
             refusal = link.refusal
             faults = link.mcu_faults
             dropped = link.commands_dropped
-        diag = DiagnosticStatus()
-        diag.name = 'mmir_driver: MCU link'
-        diag.hardware_id = status.transport
         if refusal:
-            diag.level, diag.message = DiagnosticStatus.ERROR, refusal
+            level, message = ERROR, refusal
         elif not status.connected:
-            diag.level, diag.message = DiagnosticStatus.ERROR, 'link down'
+            level, message = ERROR, 'link down'
         elif faults:
-            diag.level, diag.message = DiagnosticStatus.WARN, f'MCU faults: {faults!r}'
+            level, message = WARN, f'MCU faults: {faults!r}'
         else:
-            diag.level, diag.message = DiagnosticStatus.OK, 'link up'
+            level, message = OK, 'link up'
         fields = {
             'packets received': status.packets_received,
             'packets lost': status.packets_lost,
@@ -364,11 +367,9 @@ class DriverNode(Node):
             'frames too old to publish': self.stale_dropped,
             'mcu faults': int(faults),
         }
-        diag.values = [KeyValue(key=k, value=str(value)) for k, value in fields.items()]
-        array = DiagnosticArray()
-        array.header.stamp = status.header.stamp
-        array.status = [diag]
-        self.diagnostics_pub.publish(array)
+        # Status '<node name>: MCU link', hardware id the link (udp://host:port, serial://...)
+        diag = diagnostic_status(self, 'MCU link', status.transport, level, message, fields)
+        self.diagnostics_pub.publish(diagnostic_array(status.header.stamp, diag))
 
     def destroy_node(self):
         """Stop both threads and close the transport, then destroy the node."""

@@ -13,6 +13,7 @@ from collections.abc import Callable
 
 from geometry_msgs.msg import Twist, TwistStamped
 
+from mmir_common.qos import OVERRIDABLE
 from mmir_msgs.msg import GaitCommand
 
 from .commanding import CommandMapper
@@ -33,9 +34,11 @@ class CommandInput:
         self.mapper = mapper
         self._apply = apply
         self._held_theta = held_theta
-        node.create_subscription(GaitCommand, 'gait_command', self._on_gait, COMMAND_QOS_DEPTH)
+        node.create_subscription(GaitCommand, 'gait_command', self._on_gait, COMMAND_QOS_DEPTH,
+                                 qos_overriding_options=OVERRIDABLE)
         twist_type = TwistStamped if stamped else Twist
-        node.create_subscription(twist_type, 'cmd_vel', self._on_twist, COMMAND_QOS_DEPTH)
+        node.create_subscription(twist_type, 'cmd_vel', self._on_twist, COMMAND_QOS_DEPTH,
+                                 qos_overriding_options=OVERRIDABLE)
 
     def _on_gait(self, msg: GaitCommand) -> None:
         command = self.mapper.gait(msg.crank_hz, msg.theta_rad, msg.enable, self._held_theta())

@@ -1,8 +1,9 @@
 """The parameters both backends declare, as data, and their shared checks (no ROS).
 
 :data:`BACKEND_PARAMETERS` are declared by ``sim_node`` and ``driver_node`` alike (each
-adds its own); :func:`validate_backend` checks them and loads the robot and surface,
-raising :class:`SettingsError` with one line naming the parameter and the problem.
+adds its own); :func:`validate_backend` checks them, loads the robot and surface and
+generates the robot's URDF, raising :class:`SettingsError` with one line naming the
+parameter and the problem. All are read once, at start-up (declared read-only).
 """
 
 from __future__ import annotations
@@ -10,6 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from mmir_common.parameter_spec import ParameterSpec, first_problem
+from mmir_description.frames import JointTree
 from mmir_description.params import (
     ParameterError,
     RobotSpec,
@@ -17,6 +19,7 @@ from mmir_description.params import (
     load_robot,
     load_surface,
 )
+from mmir_description.urdf import CAMERA_OPTICAL_FRAME, robot_urdf
 
 MAX_CAMERA_RATE_HZ = 10.0  # the protocol's shortest still period is 100 ms
 MAX_COMMAND_TIMEOUT_S = 3600.0
@@ -101,24 +104,33 @@ BACKEND_PARAMETERS = (
     ParameterSpec('odom_frame_id', 'odom', '', 'odometry / world frame'),
     ParameterSpec('base_frame_id', 'base_link', '', 'robot body frame (electronics module)'),
     ParameterSpec('imu_frame_id', 'imu_link', '', 'frame of imu/data_raw and imu/mag'),
-    ParameterSpec('camera_frame_id', 'camera_link', '', 'frame of the camera topics'),
     ParameterSpec(
-        'publish_tf',
+        'camera_frame_id',
+        CAMERA_OPTICAL_FRAME,
+        '',
+        'frame of the camera topics (REP-103 optical frame: z forward, x right, y down)',
+    ),
+    ParameterSpec('publish_tf', True, '', 'publish odom -> base_link on /tf'),
+    ParameterSpec(
+        'publish_robot_state',
         True,
         '',
-        'publish odom -> base_link on /tf (only where tf2_msgs is installed)',
+        'publish robot_description, /tf_static and the module frames on /tf from the joint '
+        'states and the URDF of robot, as robot_state_publisher does (false where it runs)',
     ),
 )
 
 FRAME_PARAMETERS = ('odom_frame_id', 'base_frame_id', 'imu_frame_id', 'camera_frame_id')
+URDF_FRAME_PARAMETERS = ('base_frame_id', 'imu_frame_id', 'camera_frame_id')
 
 
 @dataclass(frozen=True)
 class RobotOnSurface:
-    """The robot and the surface the parameters name, loaded and validated."""
+    """The robot and the surface the parameters name, loaded and validated; the URDF text."""
 
     robot: RobotSpec
     surface: SurfaceSpec
+    urdf: str
 
 
 def check(specs, values: dict) -> None:
@@ -151,4 +163,22 @@ def validate_backend(values: dict, sample_rate_hz: float, sample_rate_name: str)
         surface = load_surface(values['surface'])
     except ParameterError as error:
         raise SettingsError(f'parameter surface: {error}') from None
-    return RobotOnSurface(robot, surface)
+    urdf = robot_urdf(robot)
+    if values['publish_robot_state']:
+        check_urdf_frames(values, JointTree.from_urdf(urdf).frames())
+    return RobotOnSurface(robot, surface, urdf)
+
+
+def check_urdf_frames(values: dict, urdf_frames: list[str]) -> None:
+    """SettingsError unless the body and sensor frame ids are frames of the robot's URDF.
+
+    The published tree (odom -> base_link -> ... -> camera_optical_frame) is the URDF's, so
+    the topics' frame ids must be among its frames to be placed in it.
+    """
+    for name in URDF_FRAME_PARAMETERS:
+        if values[name] not in urdf_frames:
+            raise SettingsError(
+                f"parameter {name}: '{values[name]}' is not a frame of the robot's URDF "
+                f"({', '.join(urdf_frames)}); set publish_robot_state:=false to publish "
+                'another tree'
+            )

@@ -12,9 +12,16 @@ Typical use by a backend node::
     topics.publish_imu(stamp_ns, accel_m_s2, gyro_rad_s)
     topics.publish_odometry(stamp_ns, odometry.estimate())   # mmir_robot.odometry
 
+Frames: with the robot's URDF, ``publish_joints`` also publishes what robot_state_publisher
+would (``mmir_description.state_publisher``): robot_description and /tf_static at once, the
+module frames on /tf with the joint states' stamp; ``publish_odometry`` publishes
+odom -> base_link on /tf with the odometry's stamp (the same one).
+
 QoS: every topic is reliable, volatile, keep-last; SENSOR_QOS_DEPTH samples for the
 streams (a slow reader of a 200 Hz topic can catch up), CAMERA_QOS_DEPTH for the stills,
-COMMAND_QOS_DEPTH for the command subscriptions.
+COMMAND_QOS_DEPTH for the command subscriptions; the frames as robot_state_publisher's.
+Every publisher and subscription takes QoS overrides from parameters
+(``mmir_common.qos.OVERRIDABLE``).
 """
 
 from __future__ import annotations
@@ -27,16 +34,14 @@ from builtin_interfaces.msg import Time
 from geometry_msgs.msg import TransformStamped
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import CameraInfo, Image, Imu, JointState, MagneticField
+from tf2_msgs.msg import TFMessage
 
+from mmir_common.qos import OVERRIDABLE
+from mmir_description.state_publisher import TF_QOS, StatePublisher
 from mmir_msgs.msg import GaitState
 
 from .geometry import yaw_quaternion
 from .odometry import OdometryEstimate
-
-try:  # tf2_msgs is on a full ROS install, not among the PyPI wheels of the default environment
-    from tf2_msgs.msg import TFMessage
-except ImportError:  # pragma: no cover - depends on the install
-    TFMessage = None
 
 JOINT_NAMES = ('slider_joint', 'servo_joint', 'crank_joint')  # the URDF's movable joints
 SENSOR_QOS_DEPTH = 50
@@ -57,7 +62,7 @@ class RobotFrames:
     odom: str = 'odom'
     base: str = 'base_link'
     imu: str = 'imu_link'
-    camera: str = 'camera_link'
+    camera: str = 'camera_optical_frame'  # REP-103 optical frame: z forward, x right, y down
 
 
 @dataclass(frozen=True)
@@ -228,28 +233,34 @@ class RobotTopics:
     """Publishers of the standard backend topics on a node, fed with plain values.
 
     Topics (relative names): imu/data_raw, imu/mag, odom, joint_states, gait_state,
-    camera/image_raw, camera/camera_info; /tf (odom -> base_link) when tf2_msgs is
-    installed and publish_tf is true. Stamps are integer nanoseconds of the node's time base.
+    camera/image_raw, camera/camera_info; /tf (odom -> base_link) when publish_tf is true;
+    with ``urdf`` (the robot's URDF text) robot_description, /tf_static and the module
+    frames on /tf (see the module docstring). Stamps are integer nanoseconds of the node's
+    time base.
     """
 
-    def __init__(self, node, frames: RobotFrames, noise: ImuNoise, publish_tf: bool = True):
+    def __init__(self, node, frames: RobotFrames, noise: ImuNoise, publish_tf: bool = True,
+                 urdf: str | None = None):
         self.frames = frames
         self.noise = noise
         depth = SENSOR_QOS_DEPTH
-        self.imu = node.create_publisher(Imu, 'imu/data_raw', depth)
-        self.mag = node.create_publisher(MagneticField, 'imu/mag', depth)
-        self.odom = node.create_publisher(Odometry, 'odom', depth)
-        self.joints = node.create_publisher(JointState, 'joint_states', depth)
-        self.gait = node.create_publisher(GaitState, 'gait_state', depth)
-        self.image = node.create_publisher(Image, 'camera/image_raw', CAMERA_QOS_DEPTH)
-        self.camera_info = node.create_publisher(
-            CameraInfo, 'camera/camera_info', CAMERA_QOS_DEPTH
-        )
-        self.tf = (
-            node.create_publisher(TFMessage, '/tf', depth)
-            if publish_tf and TFMessage is not None
-            else None
-        )
+
+        def publisher(msg_type, topic, qos):
+            return node.create_publisher(msg_type, topic, qos,
+                                         qos_overriding_options=OVERRIDABLE)
+
+        self.imu = publisher(Imu, 'imu/data_raw', depth)
+        self.mag = publisher(MagneticField, 'imu/mag', depth)
+        self.odom = publisher(Odometry, 'odom', depth)
+        self.joints = publisher(JointState, 'joint_states', depth)
+        self.gait = publisher(GaitState, 'gait_state', depth)
+        self.image = publisher(Image, 'camera/image_raw', CAMERA_QOS_DEPTH)
+        self.camera_info = publisher(CameraInfo, 'camera/camera_info', CAMERA_QOS_DEPTH)
+        self.robot_state = StatePublisher(node, urdf) if urdf is not None else None
+        if self.robot_state is not None:
+            self.tf = self.robot_state.tf if publish_tf else None
+        else:
+            self.tf = publisher(TFMessage, '/tf', TF_QOS) if publish_tf else None
 
     def publish_imu(self, stamp_ns: int, accel_m_s2, gyro_rad_s) -> None:
         """imu/data_raw: specific force (m/s^2) and angular rate (rad/s) in the IMU frame."""
@@ -262,7 +273,7 @@ class RobotTopics:
         self.mag.publish(magnetic_field_message(stamp_ns, self.frames.imu, field_t, self.noise))
 
     def publish_odometry(self, stamp_ns: int, estimate: OdometryEstimate) -> None:
-        """Odom (and the odom -> base_link transform on /tf when available)."""
+        """Odom (and the odom -> base_link transform on /tf with publish_tf)."""
         self.odom.publish(odometry_message(stamp_ns, self.frames, estimate))
         if self.tf is not None:
             self.tf.publish(
@@ -277,12 +288,13 @@ class RobotTopics:
         crank_angle_rad: float,
         crank_rate_rad_s: float,
     ) -> None:
-        """joint_states (see joint_state_message)."""
-        self.joints.publish(
-            joint_state_message(
-                stamp_ns, slider_extension_m, servo_angle_rad, crank_angle_rad, crank_rate_rad_s
-            )
+        """joint_states (see joint_state_message); the module frames on /tf with a URDF."""
+        msg = joint_state_message(
+            stamp_ns, slider_extension_m, servo_angle_rad, crank_angle_rad, crank_rate_rad_s
         )
+        self.joints.publish(msg)
+        if self.robot_state is not None:
+            self.robot_state.publish_joint_state(msg)
 
     def publish_gait_state(self, stamp_ns: int, **values) -> None:
         """gait_state; keyword arguments as gait_state_message takes them."""

@@ -3,8 +3,10 @@
 Built on the backend contract (:mod:`mmir_robot`), as the hardware driver is: the command
 topics (``CommandInput``, mapped by ``CommandMapper`` from the model's own command curves for
 the robot, surface and effects, computed at start-up), the command timeout, the topic set
-(``RobotTopics``), odometry and rate division; plus ground_truth/module_poses and, with
-use_sim_time, /clock. Parameters: :mod:`mmir_sim.sim_settings` and README.md.
+(``RobotTopics``, with the frames robot_state_publisher would publish unless
+publish_robot_state is false), odometry and rate division; plus ground_truth/module_poses
+and, with use_sim_time, /clock. Parameters: :mod:`mmir_sim.sim_settings` and README.md;
+all are read at start-up and declared read-only.
 
 Timing: the model runs in a thread of its own (the executor only serves commands and
 diagnostics: a 200 Hz rclpy timer costs far more CPU and jitter than a sleep), and
@@ -24,12 +26,14 @@ import threading
 import time
 
 import numpy as np
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock as ClockMsg
 
+from mmir_common.diagnostics import OK, WARN, diagnostic_array, diagnostic_status
 from mmir_common.node_runner import RCLError, declare_parameters, run_node
+from mmir_common.qos import OVERRIDABLE
 from mmir_msgs.msg import GaitState, ModulePoses
 from mmir_robot.command_input import CommandInput
 from mmir_robot.commanding import CommandMapper, CommandTimeout
@@ -94,7 +98,8 @@ class SimNode(Node):
         self.mag = Magnetometer(v['mag_field'], v['mag_hard_iron'], v['mag_noise'], mount, rng)
         self._imu_to_body = rotation_from_rpy(*mount)
         noise = ImuNoise(self.accel.variance, self.gyro.variance, self.mag.variance)
-        self.topics = RobotTopics(self, self.frames, noise, publish_tf=v['publish_tf'])
+        self.topics = RobotTopics(self, self.frames, noise, publish_tf=v['publish_tf'],
+                                  urdf=settings.urdf if v['publish_robot_state'] else None)
         self.odometry = CrankOdometry(self.curves.speed.frequencies_hz,
                                       self.curves.speed.speeds_m_s,
                                       v['odom_distance_stddev_fraction'], self.gyro.variance,
@@ -103,9 +108,11 @@ class SimNode(Node):
                                   math.radians(robot.camera.horizontal_fov_deg),
                                   robot.camera.xyz_m, robot.camera.rpy_rad)
         self.camera_fov = math.radians(robot.camera.horizontal_fov_deg)
-        self.ground_truth = self.create_publisher(ModulePoses, 'ground_truth/module_poses', 50)
-        self.clock_pub = self.create_publisher(ClockMsg, '/clock', 10) if self.use_sim_time \
-            else None
+        self.ground_truth = self.create_publisher(ModulePoses, 'ground_truth/module_poses', 50,
+                                                  qos_overriding_options=OVERRIDABLE)
+        self.clock_pub = self.create_publisher(ClockMsg, '/clock', 10,
+                                               qos_overriding_options=OVERRIDABLE) \
+            if self.use_sim_time else None
         self._schedule = RateSchedule({name: v[f'{name}_rate_hz']
                                        for name in ('mag', 'state', 'ground_truth', 'camera')})
 
@@ -122,7 +129,8 @@ class SimNode(Node):
         self._system0_ns = time.time_ns()
         self._wall_origin = None
         self._sim_origin = 0.0
-        self.diagnostics = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self.diagnostics = self.create_publisher(DiagnosticArray, '/diagnostics', 10,
+                                                 qos_overriding_options=OVERRIDABLE)
         self._skipped_reported = 0.0
         self.create_timer(1.0, self._publish_diagnostics, clock=steady)
         self.failed = False
@@ -145,24 +153,26 @@ class SimNode(Node):
         self._timeout.restart(time.monotonic())
 
     def _publish_diagnostics(self) -> None:
-        """/diagnostics, 1 Hz (wall): WARN while stalls were skipped in the last second."""
-        status = DiagnosticStatus(name='sim_node: simulation', hardware_id='simulator')
+        """/diagnostics, 1 Hz (wall): WARN while stalls were skipped in the last second.
+
+        Status ``<node name>: simulation``, hardware id ``simulator/<robot>``.
+        """
         stalled = self._skipped_s > self._skipped_reported
         self._skipped_reported = self._skipped_s
-        status.level = DiagnosticStatus.WARN if stalled else DiagnosticStatus.OK
-        status.message = ('fell behind real time: simulated time skipped' if stalled
-                          else 'running in real time')
         values = {'simulated_time_s': f'{self.stepper.t:.3f}',
                   'real_time_factor': f'{self.rtf:g}',
                   'skipped_total_s': f'{self._skipped_s:.3f}',
                   'last_command_topic': self._command_source,
                   'command_timed_out': str(self._timeout.timed_out).lower(),
                   'crank_hz': f'{self.crank_hz:.3f}', 'theta_cmd_rad': f'{self.theta_cmd:.4f}'}
-        status.values = [KeyValue(key=k, value=v) for k, v in values.items()]
-        msg = DiagnosticArray(status=[status])
-        msg.header.stamp = time_from_ns(self._stamp_ns(self.stepper.t)
-                                        if self._wall_origin is not None else 0)
-        self.diagnostics.publish(msg)
+        status = diagnostic_status(
+            self, 'simulation', f'simulator/{self.settings.robot.name}',
+            WARN if stalled else OK,
+            'fell behind real time: simulated time skipped' if stalled
+            else 'running in real time', values)
+        stamp = time_from_ns(self._stamp_ns(self.stepper.t)
+                             if self._wall_origin is not None else 0)
+        self.diagnostics.publish(diagnostic_array(stamp, status))
 
     def _check_timeout(self, now: float) -> None:
         if not self._timeout.expired(now):

@@ -109,13 +109,15 @@ PARAMETERS = (*BACKEND_PARAMETERS, *SIM_PARAMETERS)
 class SimSettings:
     """Validated parameters of the simulator node (see PARAMETERS for meanings and units).
 
-    model: mmir_sim.model.ModelParameters; effects: the model effects switched on.
+    model: mmir_sim.model.ModelParameters; effects: the model effects switched on; urdf:
+    the robot's URDF text.
     """
 
     values: dict
     robot: RobotSpec
     model: object
     effects: tuple
+    urdf: str
 
     def __getattr__(self, name):
         try:
@@ -155,4 +157,6 @@ def validate(values: dict) -> SimSettings:
         effects = tuple(create_effect(name, **assigned[name]) for name in values['effects'])
     except EffectError as error:
         raise SettingsError(f'parameter effect_files/effects/effect_params: {error}') from None
-    return SimSettings(values=values, robot=loaded.robot, model=model, effects=effects)
+    return SimSettings(
+        values=values, robot=loaded.robot, model=model, effects=effects, urdf=loaded.urdf
+    )

@@ -31,24 +31,16 @@ def stamp_s(msg) -> float:
 
 
 class Recorder:
-    """Every message of the given topics, with its arrival time (monotonic s)."""
+    """Every message of the given topics."""
 
     def __init__(self, node, topics):
         self.messages = {name: [] for name in topics}
-        self.arrivals = {name: [] for name in topics}
         for name, msg_type in topics.items():
-            node.create_subscription(msg_type, name, self._callback(name), 1000)
-
-    def _callback(self, name):
-        def store(msg):
-            self.messages[name].append(msg)
-            self.arrivals[name].append(time.monotonic())
-        return store
+            node.create_subscription(msg_type, name, self.messages[name].append, 1000)
 
     def clear(self):
-        for name in self.messages:
-            self.messages[name].clear()
-            self.arrivals[name].clear()
+        for messages in self.messages.values():
+            messages.clear()
 
 
 def start_sim(ros_run, ros_node, topics=None, **params):
@@ -72,21 +64,23 @@ def drive(ros_node, publish, seconds):
 
 
 def test_topics_rates_frames_and_stamps(ros_run, ros_node):
-    # The rate first, with the IMU alone subscribed (a busy test process must not lose samples).
+    # The rate first, by the stamps (a loaded machine's wall clock says nothing), with the IMU
+    # alone subscribed: 5 s of samples, each 5 ms after the one before, none lost (a skipped
+    # stall is a longer step).
     sim, imu_only = start_sim(ros_run, ros_node, {'imu/data_raw': Imu})
     imu_only.clear()
-    spin_until(ros_node, lambda: False, 5.2)
-    arrivals = np.array(imu_only.arrivals['imu/data_raw'])
-    window = arrivals[arrivals <= arrivals[0] + 5.0]
-    rate = (window.size - 1) / 5.0
-    assert rate == pytest.approx(200.0, rel=0.05), sim.tail()
+    spin_until(ros_node, lambda: len(imu_only.messages['imu/data_raw']) >= 1000, 30.0)
+    steps_ms = np.diff([stamp_s(m) for m in imu_only.messages['imu/data_raw']]) * 1e3
+    assert steps_ms.size >= 999 and np.all(steps_ms > 5.0 - 1e-3), sim.tail()
+    assert np.mean(np.abs(steps_ms - 5.0) < 1e-3) > 0.95, sim.tail()
 
     rec = Recorder(ros_node, {**TOPICS, '/diagnostics': DiagnosticArray})
     spin_until(ros_node, lambda: False, 2.5)
 
     frames = {'imu/data_raw': 'imu_link', 'imu/mag': 'imu_link', 'odom': 'odom',
               'gait_state': 'base_link', 'ground_truth/module_poses': 'odom',
-              'camera/image_raw': 'camera_link', 'camera/camera_info': 'camera_link'}
+              'camera/image_raw': 'camera_optical_frame',
+              'camera/camera_info': 'camera_optical_frame'}
     for topic, frame in frames.items():
         assert rec.messages[topic], topic
         assert {m.header.frame_id for m in rec.messages[topic]} == {frame}, topic
