@@ -9,7 +9,6 @@
 
   <exec_depend>ament_index_python</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
-  <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <!-- mmir_description.state_publisher (robot_state_publisher's topics from any node) -->
   <exec_depend>rclpy</exec_depend>
@@ -25,6 +24,7 @@
   <exec_depend>robot_state_publisher</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
+  <test_depend>python3-scipy</test_depend>
   <!-- yourdfpy, mujoco: pip (no rosdep key), docker/requirements-pip.txt -->
 
   <export>

@@ -14,8 +14,9 @@ axes) times the joint's motion (rotation by q about ``axis``, or translation q a
 
 Written here because robot_state_publisher (C++, urdfdom and KDL) is not available without a
 full ROS install, and the URDF parsers on PyPI bring mesh and scene libraries a robot computer
-does not need; the rotations are scipy's. Mimic joints and floating/planar joints are not
-used by the MMIR URDF and are rejected.
+does not need; the rotations are a few lines of unit-quaternion algebra in numpy (the driver's
+computer installs no scipy). Mimic joints and floating/planar joints are not used by the
+MMIR URDF and are rejected.
 """
 
 from __future__ import annotations
@@ -25,9 +26,39 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 MOVING_TYPES = ('revolute', 'continuous', 'prismatic')
+
+
+def quaternion_product(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Hamilton product a * b of quaternions (x, y, z, w): the rotation b, then a."""
+    (ax, ay, az, aw), (bx, by, bz, bw) = a, b
+    return np.array([aw * bx + ax * bw + ay * bz - az * by,
+                     aw * by - ax * bz + ay * bw + az * bx,
+                     aw * bz + ax * by - ay * bx + az * bw,
+                     aw * bw - ax * bx - ay * by - az * bz])
+
+
+def axis_angle_quaternion(axis: np.ndarray, angle_rad: float) -> np.ndarray:
+    """(x, y, z, w) of a rotation by angle_rad about the unit vector axis."""
+    return np.array([*(np.asarray(axis) * np.sin(0.5 * angle_rad)), np.cos(0.5 * angle_rad)])
+
+
+def rpy_quaternion(rpy: tuple[float, float, float]) -> np.ndarray:
+    """(x, y, z, w) of URDF rpy: roll about x, then pitch about y, then yaw about z (fixed)."""
+    roll, pitch, yaw = rpy
+    return quaternion_product(
+        axis_angle_quaternion((0.0, 0.0, 1.0), yaw),
+        quaternion_product(axis_angle_quaternion((0.0, 1.0, 0.0), pitch),
+                           axis_angle_quaternion((1.0, 0.0, 0.0), roll)))
+
+
+def quaternion_matrix(q) -> np.ndarray:
+    """3x3 rotation matrix of a unit quaternion (x, y, z, w)."""
+    x, y, z, w = q
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
 
 
 class UrdfError(ValueError):
@@ -46,7 +77,7 @@ class Transform:
     def matrix(self) -> np.ndarray:
         """4x4 homogeneous matrix mapping child coordinates to the parent's."""
         out = np.eye(4)
-        out[:3, :3] = Rotation.from_quat(self.rotation).as_matrix()
+        out[:3, :3] = quaternion_matrix(self.rotation)
         out[:3, 3] = self.translation
         return out
 
@@ -65,15 +96,17 @@ class Joint:
 
     def transform(self, position: float = 0.0) -> Transform:
         """Parent -> child at joint position (rad or m; ignored for a fixed joint)."""
-        rotation = Rotation.from_euler('xyz', self.rpy)
+        rotation = rpy_quaternion(self.rpy)
         translation = np.array(self.xyz, dtype=float)
         axis = np.array(self.axis, dtype=float)
         if self.kind in ('revolute', 'continuous'):
-            rotation = rotation * Rotation.from_rotvec(axis * position)
+            rotation = quaternion_product(rotation, axis_angle_quaternion(axis, position))
         elif self.kind == 'prismatic':
-            translation = translation + rotation.apply(axis * position)
+            translation = translation + quaternion_matrix(rotation) @ (axis * position)
+        if rotation[3] < 0.0:  # -q is the same rotation: keep w >= 0
+            rotation = -rotation
         return Transform(self.parent, self.child, tuple(float(v) for v in translation),
-                         tuple(float(v) for v in rotation.as_quat()))
+                         tuple(float(v) for v in rotation))
 
 
 def _floats(text: str | None, default: tuple[float, ...], where: str) -> tuple[float, ...]:

@@ -61,3 +61,28 @@ def test_bad_urdf_is_one_clear_error(text, problem):
 def test_unknown_frame_is_named():
     with pytest.raises(UrdfError, match="'laser'"):
         TREE.pose('laser')
+
+
+def test_joint_transforms_agree_with_scipy():
+    """The hand-written quaternion algebra against scipy's rotations (URDF rpy: fixed xyz)."""
+    from scipy.spatial.transform import Rotation
+
+    from mmir_description.frames import Joint
+
+    rng = np.random.default_rng(7)
+    for kind in ('revolute', 'prismatic', 'fixed'):
+        for _ in range(20):
+            rpy = tuple(rng.uniform(-math.pi, math.pi, 3))
+            axis = rng.normal(size=3)
+            axis /= np.linalg.norm(axis)
+            xyz, q = tuple(rng.normal(size=3)), float(rng.uniform(-2.0, 2.0))
+            t = Joint('j', kind, 'a', 'b', xyz, rpy, tuple(axis)).transform(q)
+            rotation = Rotation.from_euler('xyz', rpy)
+            translation = np.array(xyz)
+            if kind == 'revolute':
+                rotation = rotation * Rotation.from_rotvec(axis * q)
+            elif kind == 'prismatic':
+                translation = translation + rotation.apply(axis * q)
+            np.testing.assert_allclose(t.matrix()[:3, :3], rotation.as_matrix(), atol=1e-12)
+            np.testing.assert_allclose(t.translation, translation, atol=1e-12)
+            assert t.rotation[3] >= 0.0

@@ -18,7 +18,6 @@ from collections.abc import Callable
 import rclpy
 from geometry_msgs.msg import Twist, TwistStamped
 from nav_msgs.msg import Odometry
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.duration import Duration
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
@@ -27,7 +26,9 @@ from rclpy.qos import qos_profile_sensor_data
 from rclpy.signals import SignalHandlerOptions
 from sensor_msgs.msg import Imu
 
-from mmir_common.node_runner import RosArgumentsError, init_rclpy
+from mmir_common.node_runner import RosArgumentsError, declare_parameters, init_rclpy
+from mmir_common.parameter_spec import first_problem
+from mmir_common.qos import OVERRIDABLE
 from mmir_description.params import ParameterError, load_robot
 from mmir_msgs.msg import GaitCommand, GaitState, Heading, LinkStatus
 from mmir_robot.curves import CurvesError, load_command_curves
@@ -35,6 +36,7 @@ from mmir_robot.geometry import yaw_from_quaternion
 
 from .command import Action, Command, CommandLimits, HeldCommand
 from .screen import HeadingReading, LinkSummary, RobotObservations, TeleopView, screen_lines
+from .settings import PARAMETERS
 from .twist_map import TwistMap
 
 # Key polling rate, Hz (independent of the publish rate).
@@ -69,44 +71,42 @@ class KeyTeleopNode(Node):
         self.terminal_lost = False
         self._notice = ''
 
-        robot_name = self._param('robot', 'mmir_v2', 'robot description (mmir_description) '
-                                 'whose limits bound the command')
+        values = declare_parameters(self, PARAMETERS)
+        problem = first_problem(PARAMETERS, values)
+        if problem:
+            raise ValueError(problem)
+        robot_name = values['robot']
         robot = load_robot(robot_name)
         self._robot = robot_name
-        self._rate_hz = self._param('publish_rate_hz', 10.0,
-                                    'rate of gait_command (and cmd_vel), Hz, > 0')
-        if not (self._rate_hz > 0.0 and math.isfinite(self._rate_hz)):
-            raise ValueError(f'publish_rate_hz must be a finite number > 0, got {self._rate_hz}')
-        deadman_s = self._param('deadman_s', 1.0,
-                                'no key event for this long stops the robot, s, > 0')
+        self._rate_hz = values['publish_rate_hz']
+        robot_crank_hz, robot_theta = robot.slider_crank.max_crank_hz, robot.max_theta_rad
         wanted = CommandLimits(
-            max_crank_hz=self._param('max_crank_hz', robot.slider_crank.max_crank_hz,
-                                     "largest crank frequency, Hz (clamped to the robot's)"),
-            max_theta_rad=self._param('max_theta_rad', robot.max_theta_rad,
-                                      "largest |relative angle|, rad (clamped to the robot's)"),
-            crank_step_hz=self._param('crank_step_hz', 0.5, 'crank frequency step per key, Hz'),
-            theta_step_rad=self._param('theta_step_rad', math.radians(5.0),
-                                       'relative angle step per key, rad'),
+            max_crank_hz=values['max_crank_hz'] or robot_crank_hz,
+            max_theta_rad=values['max_theta_rad'] or robot_theta,
+            crank_step_hz=values['crank_step_hz'],
+            theta_step_rad=values['theta_step_rad'],
         )
-        limits, notes = wanted.clamped_to(robot.slider_crank.max_crank_hz, robot.max_theta_rad)
+        limits, notes = wanted.clamped_to(robot_crank_hz, robot_theta)
         for note in notes:
             self.get_logger().warning(note)
         self._param_notes = '; '.join(notes)  # shown for the whole run
-        self._held = HeldCommand(limits, deadman_s, clock())
+        self._held = HeldCommand(limits, values['deadman_s'], clock())
 
         self._twist_map = None
         self._cmd_vel_pub = None
         self._cmd_vel_type = ''
-        if self._param('cmd_vel_enabled', False, 'also publish cmd_vel (Twist) from the command'):
-            self._setup_cmd_vel(robot_name)
+        if values['cmd_vel_enabled']:
+            self._setup_cmd_vel(values)
 
-        self._gait_pub = self.create_publisher(GaitCommand, 'gait_command', 10)
+        overridable = {'qos_overriding_options': OVERRIDABLE}
+        self._gait_pub = self.create_publisher(GaitCommand, 'gait_command', 10, **overridable)
         self.observed = RobotObservations()
         qos = qos_profile_sensor_data  # best effort: matches reliable and best-effort publishers
-        self.create_subscription(GaitState, 'gait_state', self._on_gait_state, qos)
-        self.create_subscription(Odometry, 'odom', self._on_odom, qos)
-        self.create_subscription(Heading, 'heading', self._on_heading, qos)
-        self.create_subscription(LinkStatus, 'link_status', self._on_link, qos)
+        self.create_subscription(GaitState, 'gait_state', self._on_gait_state, qos,
+                                 **overridable)
+        self.create_subscription(Odometry, 'odom', self._on_odom, qos, **overridable)
+        self.create_subscription(Heading, 'heading', self._on_heading, qos, **overridable)
+        self.create_subscription(LinkStatus, 'link_status', self._on_link, qos, **overridable)
         self._imu_sub = None  # imu/data only while nobody publishes heading
         self._graph_checked_s = -math.inf
         self._drawn_s = -math.inf
@@ -115,27 +115,18 @@ class KeyTeleopNode(Node):
         self.create_timer(1.0 / self._rate_hz, self.publish_command)
         self.create_timer(1.0 / UI_POLL_HZ, self.poll_ui)
 
-    def _param(self, name: str, default, description: str):
-        return self.declare_parameter(
-            name, default, ParameterDescriptor(description=description)).value
-
-    def _setup_cmd_vel(self, robot_name: str) -> None:
-        surface = self._param('surface', 'carpet',
-                              'surface (mmir_description) whose command curves give the twist')
-        table = self._param('command_curves', '',
-                            "command curve table; empty = mmir_description's for robot")
+    def _setup_cmd_vel(self, values: dict) -> None:
         try:
-            curves = load_command_curves(robot_name, surface, table)
+            curves = load_command_curves(values['robot'], values['surface'],
+                                         values['command_curves'])
         except CurvesError as error:
             raise ValueError(f'command_curves: {error}') from None
-        stamped = self._param('cmd_vel_stamped', False,
-                              'publish geometry_msgs/TwistStamped instead of Twist')
-        self._cmd_vel_frame = self._param('cmd_vel_frame_id', 'base_link',
-                                          'header.frame_id of TwistStamped')
+        self._cmd_vel_frame = values['cmd_vel_frame_id']
         self._twist_map = TwistMap(curves)
-        msg_type = TwistStamped if stamped else Twist
+        msg_type = TwistStamped if values['cmd_vel_stamped'] else Twist
         self._cmd_vel_type = msg_type.__name__
-        self._cmd_vel_pub = self.create_publisher(msg_type, 'cmd_vel', 10)
+        self._cmd_vel_pub = self.create_publisher(msg_type, 'cmd_vel', 10,
+                                                  qos_overriding_options=OVERRIDABLE)
 
     # -- observations ---------------------------------------------------------------------
     def _on_gait_state(self, msg: GaitState) -> None:
@@ -168,7 +159,8 @@ class KeyTeleopNode(Node):
         want_imu = obs.heading.publishers == 0 and obs.imu.publishers > 0
         if want_imu and self._imu_sub is None:
             self._imu_sub = self.create_subscription(Imu, 'imu/data', self._on_imu,
-                                                     qos_profile_sensor_data)
+                                                     qos_profile_sensor_data,
+                                                     qos_overriding_options=OVERRIDABLE)
         elif not want_imu and self._imu_sub is not None:
             self.destroy_subscription(self._imu_sub)
             self._imu_sub = None
