@@ -15,6 +15,7 @@ WORKDIR /ws
 # numba is installed from Ubuntu by name whether or not rosdep knows the python3-numba key.
 COPY ros2_ws/src/mmir_msgs/package.xml src/mmir_msgs/package.xml
 COPY ros2_ws/src/mmir_common/package.xml src/mmir_common/package.xml
+COPY ros2_ws/src/mmir_msgtypes/package.xml src/mmir_msgtypes/package.xml
 COPY ros2_ws/src/mmir_description/package.xml src/mmir_description/package.xml
 COPY ros2_ws/src/mmir_robot/package.xml src/mmir_robot/package.xml
 COPY ros2_ws/src/mmir_sim/package.xml src/mmir_sim/package.xml

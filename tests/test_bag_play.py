@@ -18,8 +18,8 @@ from sensor_msgs.msg import Imu
 from std_msgs.msg import String
 
 from mmir_bag.topics import bag_qos
-from mmir_bag.types import make_typestore
 from mmir_msgs.msg import GaitCommand
+from mmir_msgtypes.definitions import make_typestore
 from mmir_testing import spin_until
 
 T0_NS = 1_700_000_000_000_000_000

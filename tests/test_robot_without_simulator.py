@@ -120,7 +120,7 @@ def test_key_teleop_publishes_gait_command_and_cmd_vel(ros_popen, ros_node, tmp_
 def test_the_bag_reader_converts_a_bag(ros_popen, tmp_path):
     from rosbags.rosbag2 import StoragePlugin, Writer
 
-    from mmir_bag.types import make_typestore
+    from mmir_msgtypes.definitions import make_typestore
 
     store = make_typestore()
     bag = tmp_path / 'bag'

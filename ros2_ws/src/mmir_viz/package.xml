@@ -10,13 +10,17 @@
   <exec_depend>rclpy</exec_depend>
   <exec_depend>mmir_common</exec_depend>
   <exec_depend>mmir_description</exec_depend>
-  <!-- mmir_bag.types: message definitions (Jazzy's and the installed packages') -->
-  <exec_depend>mmir_bag</exec_depend>
+  <!-- message definitions (Jazzy's and the installed packages') and classes by name -->
+  <exec_depend>mmir_msgtypes</exec_depend>
+  <exec_depend>mmir_msgs</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>python3-pil</exec_depend>
   <!-- foxglove-sdk: pip (no rosdep key), docker/requirements-pip.txt -->
 
   <test_depend>python3-pytest</test_depend>
+  <!-- the layout's topics are the recorder's (mmir_bag.topics) -->
+  <test_depend>mmir_bag</test_depend>
   <!-- websockets: pip (no rosdep key), docker/requirements-pip.txt -->
 
   <export>

@@ -36,9 +36,9 @@ from rosgraph_msgs.msg import Clock
 
 from mmir_bag.bagfiles import READ_ERRORS, BagFileError, bag_folder, damaged
 from mmir_bag.playback import PlaybackOptions, Player, schedule
-from mmir_bag.record import message_class
 from mmir_bag.topics import playback_qos
-from mmir_bag.types import UnknownTypeError
+from mmir_msgtypes.classes import message_class
+from mmir_msgtypes.definitions import UnknownTypeError
 
 EXIT_BAG_ERROR = 1
 EXIT_USAGE = 2

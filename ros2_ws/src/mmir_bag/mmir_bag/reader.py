@@ -39,7 +39,7 @@ from rosbags.typesys.store import Typestore
 
 from mmir_bag import bagfiles
 from mmir_bag.bagfiles import READ_ERRORS, BagFileError, damaged
-from mmir_bag.types import make_typestore
+from mmir_msgtypes.definitions import make_typestore
 from mmir_robot.geometry import yaw_from_quaternion
 from mmir_robot.trajectory import (
     NUMERIC_METADATA,

@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import argparse
 import datetime
-import importlib
 import math
 import re
 import sys
@@ -23,10 +22,12 @@ import rclpy
 from rclpy.node import Node
 
 from mmir_bag.bag_writer import BagWriter, RecordError
-from mmir_bag.topics import TopicSelection, bag_qos, subscription_qos
-from mmir_bag.types import UnknownTypeError, ensure_type, make_typestore
+from mmir_bag.topics import SUBSCRIPTION_DEPTH, TopicSelection, bag_qos
 from mmir_common.cli import OneLineArgumentParser, without_ros_args
 from mmir_common.node_runner import RosArgumentsError, init_rclpy, run_node
+from mmir_common.qos import subscription_qos
+from mmir_msgtypes.classes import message_class
+from mmir_msgtypes.definitions import UnknownTypeError, ensure_type, make_typestore
 
 DISCOVERY_PERIOD_S = 0.5  # how often new topics are looked for, s
 FLUSH_PERIOD_S = 0.5  # how often the pending chunk goes to the file (SIGKILL loss bound), s
@@ -35,15 +36,6 @@ FLUSH_PERIOD_S = 0.5  # how often the pending chunk goes to the file (SIGKILL lo
 def default_bag_name(now: datetime.datetime | None = None) -> str:
     """``rosbag2_YYYY_MM_DD-HH_MM_SS`` (local time), as ``ros2 bag record`` names bags."""
     return (now or datetime.datetime.now()).strftime('rosbag2_%Y_%m_%d-%H_%M_%S')
-
-
-def message_class(msgtype: str):
-    """The Python class of ``pkg/msg/Name``; raises UnknownTypeError if not installed."""
-    package, kind, name = msgtype.split('/')
-    try:
-        return getattr(importlib.import_module(f'{package}.{kind}'), name)
-    except (ImportError, AttributeError):
-        raise UnknownTypeError(f'{msgtype}: Python message package not installed') from None
 
 
 class RecorderNode(Node):
@@ -86,7 +78,7 @@ class RecorderNode(Node):
                                       type_hash=str(publishers[0].topic_type_hash))
         if mismatch:
             self.get_logger().warning(mismatch)
-        qos = subscription_qos([p.qos_profile for p in publishers])
+        qos = subscription_qos([p.qos_profile for p in publishers], SUBSCRIPTION_DEPTH)
         self._recorded[topic] = self.create_subscription(
             cls, topic, lambda data, topic=topic: self.on_message(topic, data), qos, raw=True)
         self.get_logger().info(f'recording {topic} ({msgtype}, '

@@ -63,26 +63,6 @@ class TopicSelection:
         return self.take_all and not hidden and topic not in INFRASTRUCTURE_TOPICS
 
 
-def subscription_qos(publisher_profiles: list[QoSProfile],
-                     depth: int = SUBSCRIPTION_DEPTH) -> QoSProfile:
-    """A subscription QoS compatible with every publisher that loses as little as possible.
-
-    Reliable only if all publishers are reliable (a reliable reader does not match a
-    best-effort writer); transient-local only if all publishers are (to receive latched
-    messages); a deep keep-last queue either way.
-    """
-    reliable = bool(publisher_profiles) and all(
-        p.reliability == ReliabilityPolicy.RELIABLE for p in publisher_profiles)
-    latched = bool(publisher_profiles) and all(
-        p.durability == DurabilityPolicy.TRANSIENT_LOCAL for p in publisher_profiles)
-    return QoSProfile(
-        history=HistoryPolicy.KEEP_LAST,
-        depth=depth,
-        reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
-        durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE,
-    )
-
-
 def playback_qos(offered: list[Qos]) -> QoSProfile:
     """The publisher QoS that replays a topic as its recorded publishers offered it.
 

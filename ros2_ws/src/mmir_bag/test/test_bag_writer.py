@@ -1,26 +1,13 @@
-"""BagWriter and the type store: definitions, hash checks, flushes, refusals (no ROS)."""
+"""BagWriter: definitions, hash checks, flushes, refusals (no ROS)."""
 
 import pytest
 from rosbags.rosbag2 import Reader
 
 from mmir_bag.bag_writer import BagWriter, RecordError
-from mmir_bag.record import message_class
 from mmir_bag.repair import read_complete_records
-from mmir_bag.types import UnknownTypeError, ensure_type, make_typestore
+from mmir_msgtypes.definitions import make_typestore
 
 STRING_CDR = b'\x00\x01\x00\x00\x02\x00\x00\x00a\x00'  # std_msgs/String 'a'
-
-
-def test_mmir_types_come_from_the_installed_definitions():
-    store = make_typestore()
-    from mmir_msgs.msg import ModulePoses
-
-    assert 'mmir_msgs/msg/ModulePoses' in store.fielddefs
-    assert message_class('mmir_msgs/msg/ModulePoses') is ModulePoses
-    with pytest.raises(UnknownTypeError, match='no_such_pkg/msg/Thing'):
-        ensure_type(store, 'no_such_pkg/msg/Thing')
-    with pytest.raises(UnknownTypeError):
-        message_class('no_such_pkg/msg/Thing')
 
 
 def test_publisher_hash_mismatch_is_reported(tmp_path):

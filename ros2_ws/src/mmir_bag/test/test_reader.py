@@ -13,7 +13,7 @@ from mmir_bag import bag_to_csv
 from mmir_bag.bag_writer import BagWriter
 from mmir_bag.reader import BagError, read_trajectory
 from mmir_bag.repair import repair_bag
-from mmir_bag.types import make_typestore
+from mmir_msgtypes.definitions import make_typestore
 from mmir_robot.trajectory import TrajectoryError, read_trajectory_csv, write_trajectory_csv
 
 STORE = make_typestore()

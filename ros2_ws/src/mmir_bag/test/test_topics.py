@@ -11,7 +11,8 @@ from rclpy.qos import (
 from rosbags.interfaces import QosDurability, QosReliability
 
 from mmir_bag.record import default_bag_name
-from mmir_bag.topics import TopicSelection, bag_qos, subscription_qos
+from mmir_bag.topics import TopicSelection, bag_qos
+from mmir_common.qos import subscription_qos
 
 
 def test_default_selection_is_the_stack_topics_without_images():
@@ -40,12 +41,12 @@ def test_qos_follows_the_publishers():
     reliable = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
     latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
-    assert subscription_qos([reliable]).reliability == ReliabilityPolicy.RELIABLE
-    mixed = subscription_qos([reliable, qos_profile_sensor_data])
+    assert subscription_qos([reliable], 1000).reliability == ReliabilityPolicy.RELIABLE
+    mixed = subscription_qos([reliable, qos_profile_sensor_data], 1000)
     assert mixed.reliability == ReliabilityPolicy.BEST_EFFORT
-    assert subscription_qos([latched]).durability == DurabilityPolicy.TRANSIENT_LOCAL
-    assert subscription_qos([latched, reliable]).durability == DurabilityPolicy.VOLATILE
-    assert subscription_qos([reliable]).depth >= 1000
+    assert subscription_qos([latched], 1000).durability == DurabilityPolicy.TRANSIENT_LOCAL
+    assert subscription_qos([latched, reliable], 1000).durability == DurabilityPolicy.VOLATILE
+    assert subscription_qos([reliable], 1000).depth == 1000
 
 
 def test_bag_qos_record():

@@ -7,7 +7,8 @@ full name; ``subscription`` for a subscription). rclpy declares these parameters
 
 :func:`sensor_data_qos` is what a consumer of sensor streams subscribes with (as
 ``rclpy.qos.qos_profile_sensor_data``, with the depth given): best effort, so it receives
-from best-effort and reliable publishers alike.
+from best-effort and reliable publishers alike. :func:`subscription_qos` matches the
+publishers a tool finds on a topic.
 """
 
 from __future__ import annotations
@@ -23,3 +24,23 @@ def sensor_data_qos(depth: int) -> QoSProfile:
     return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
                       reliability=ReliabilityPolicy.BEST_EFFORT,
                       durability=DurabilityPolicy.VOLATILE)
+
+
+def subscription_qos(publisher_profiles: list[QoSProfile], depth: int) -> QoSProfile:
+    """A subscription QoS compatible with every publisher that loses as little as possible.
+
+    Reliable only if all publishers are reliable (a reliable reader does not match a
+    best-effort writer); transient-local only if all publishers are (to receive latched
+    messages); keep-last ``depth`` either way. For tools that subscribe to whatever topics
+    they find (the recorder, the Foxglove bridge).
+    """
+    reliable = bool(publisher_profiles) and all(
+        p.reliability == ReliabilityPolicy.RELIABLE for p in publisher_profiles)
+    latched = bool(publisher_profiles) and all(
+        p.durability == DurabilityPolicy.TRANSIENT_LOCAL for p in publisher_profiles)
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST,
+        depth=depth,
+        reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE,
+    )

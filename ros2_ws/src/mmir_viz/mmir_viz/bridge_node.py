@@ -30,11 +30,11 @@ from rclpy.node import Node
 from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import Image
 
-from mmir_bag.record import message_class
-from mmir_bag.topics import subscription_qos
-from mmir_bag.types import UnknownTypeError, make_typestore
 from mmir_common.node_runner import declare_parameters, run_node
-from mmir_common.parameter_spec import ParameterSpec
+from mmir_common.parameter_spec import ParameterSpec, first_problem
+from mmir_common.qos import subscription_qos
+from mmir_msgtypes.classes import message_class
+from mmir_msgtypes.definitions import UnknownTypeError, make_typestore
 
 from .schemas import (
     IMAGE_TYPE,
@@ -46,30 +46,26 @@ from .schemas import (
 )
 
 PARAMETERS = (
-    ParameterSpec('port', 8765, '', 'TCP port of the WebSocket server (0 = any free port)'),
+    ParameterSpec('port', 8765, '', 'TCP port of the WebSocket server (0 = any free port)',
+                  minimum=0, maximum=65535),
     ParameterSpec('address', '127.0.0.1', '', 'address to listen on; 127.0.0.1 = this machine '
                   'only, 0.0.0.0 = every interface'),
     ParameterSpec('topic_whitelist', ['.*'], '', 'regular expressions; a topic is bridged if '
                   'its full name matches one'),
-    ParameterSpec('jpeg_quality', 80, '', 'JPEG quality of the <image topic>/jpeg channels, '
-                  '1..95'),
+    ParameterSpec('jpeg_quality', 80, '', 'JPEG quality of the <image topic>/jpeg channels '
+                  '(may change while running)', minimum=1, maximum=95, read_only=False),
     ParameterSpec('discovery_period_s', 1.0, 's', 'how often new and vanished topics are '
-                  'looked for'),
-    ParameterSpec('qos_depth', 10, '', 'queue depth of the bridge\'s subscriptions'),
+                  'looked for', minimum=0.0, above_minimum=True),
+    ParameterSpec('qos_depth', 10, '', 'queue depth of the bridge\'s subscriptions',
+                  minimum=1),
 )
 
 
 def check_parameters(values: dict) -> None:
     """Raise ValueError naming the first bad parameter."""
-    if not 0 <= values['port'] <= 65535:
-        raise ValueError(f'parameter port: must be 0..65535, got {values["port"]}')
-    if not 1 <= values['jpeg_quality'] <= 95:
-        raise ValueError(f'parameter jpeg_quality: must be 1..95, got {values["jpeg_quality"]}')
-    if not values['discovery_period_s'] > 0.0:
-        raise ValueError('parameter discovery_period_s: must be > 0, got '
-                         f'{values["discovery_period_s"]}')
-    if values['qos_depth'] < 1:
-        raise ValueError(f'parameter qos_depth: must be >= 1, got {values["qos_depth"]}')
+    problem = first_problem(PARAMETERS, values)
+    if problem:
+        raise ValueError(problem)
     for pattern in values['topic_whitelist']:
         try:
             re.compile(pattern)
@@ -119,7 +115,7 @@ class FoxgloveBridge(Node):
 
     def __init__(self):
         super().__init__('foxglove_bridge')
-        self.values = declare_parameters(self, PARAMETERS)
+        self.values = declare_parameters(self, PARAMETERS, on_change=self.values_changed)
         check_parameters(self.values)
         self.patterns = [re.compile(p) for p in self.values['topic_whitelist']]
         self.store = make_typestore(())
@@ -141,6 +137,10 @@ class FoxgloveBridge(Node):
         self.discover()
         self.get_logger().info(f'ready: ws://{self.values["address"]}:{self.server.port} '
                                f'({len(self.topics)} topics advertised)')
+
+    def values_changed(self, name: str, value) -> None:
+        """A parameter that may change while running was set (jpeg_quality: the next frame)."""
+        self.values[name] = value
 
     def discover(self) -> None:
         """Advertise new topics, remove vanished ones, then follow the demand."""

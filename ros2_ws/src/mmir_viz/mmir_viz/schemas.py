@@ -5,7 +5,7 @@ encoding ``ros2msg`` named after the type (``sensor_msgs/msg/Imu``) whose text i
 concatenated message definition: the type's own fields, then each type it uses after a
 line of 80 ``=`` and ``MSG: pkg/Name``, as rosbag2 stores it in MCAP and Foxglove's ROS 2
 bridges send it. The definitions come from rosbags' Jazzy type store and, for other
-packages (mmir_msgs), the installed ``.msg`` files (``mmir_bag.types``), so Foxglove can
+packages (mmir_msgs), the installed ``.msg`` files (``mmir_msgtypes.definitions``), so Foxglove can
 decode every message without a ROS install.
 
 ``jpeg_image`` compresses a sensor_msgs/Image (rgb8, bgr8, rgba8, bgra8, mono8) with Pillow
@@ -21,7 +21,7 @@ from foxglove.messages import CompressedImage, Timestamp
 from PIL import Image
 from rosbags.typesys.store import Typestore
 
-from mmir_bag.types import ensure_type
+from mmir_msgtypes.definitions import ensure_type
 
 SCHEMA_ENCODING = 'ros2msg'
 MESSAGE_ENCODING = 'cdr'

@@ -23,10 +23,10 @@ def test_config_file_holds_every_default():
 
 
 @pytest.mark.parametrize(('name', 'value', 'problem'), [
-    ('port', 70000, 'port: must be 0..65535'),
-    ('jpeg_quality', 0, 'jpeg_quality: must be 1..95'),
-    ('discovery_period_s', 0.0, 'discovery_period_s: must be > 0'),
-    ('qos_depth', 0, 'qos_depth: must be >= 1'),
+    ('port', 70000, 'port: 70000 outside >= 0, <= 65,535'),
+    ('jpeg_quality', 0, 'jpeg_quality: 0 outside >= 1, <= 95'),
+    ('discovery_period_s', 0.0, 'discovery_period_s: 0 outside > 0'),
+    ('qos_depth', 0, 'qos_depth: 0 outside >= 1'),
     ('topic_whitelist', ['/imu/('], "topic_whitelist: '/imu/('"),
 ])
 def test_bad_parameters_are_named(name, value, problem):

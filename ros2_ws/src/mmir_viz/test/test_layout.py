@@ -8,7 +8,7 @@ import pytest
 from rosbags.typesys import Stores, get_typestore
 
 from mmir_bag.topics import TopicSelection
-from mmir_bag.types import ensure_type
+from mmir_msgtypes.definitions import ensure_type
 from mmir_viz.layout import TOPIC_TYPES, layout_json, layout_path, main
 
 SOURCE = Path(__file__).resolve().parent.parent / 'layouts' / 'mmir.json'

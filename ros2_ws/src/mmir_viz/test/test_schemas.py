@@ -12,8 +12,8 @@ from rclpy.serialization import serialize_message
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 from sensor_msgs.msg import Image, Imu
 
-from mmir_bag.types import make_typestore
 from mmir_msgs.msg import GaitState
+from mmir_msgtypes.definitions import make_typestore
 from mmir_viz.schemas import UnsupportedImageError, jpeg_bytes, jpeg_image, ros2msg_schema
 
 

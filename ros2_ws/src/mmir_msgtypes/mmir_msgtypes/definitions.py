@@ -1,9 +1,9 @@
-"""Message definitions for bags: the rosbags type store of Jazzy plus installed packages' .msg.
+"""Message definitions: the rosbags type store of Jazzy plus installed packages' .msg files.
 
 rosbags knows the standard Jazzy messages; everything else (mmir_msgs and any other package
 installed in the workspace) is registered from ``share/<package>/msg/<Name>.msg`` of the
-ament index, so the bag's message definitions and RIHS01 type hashes are the ones the
-installed packages were built from.
+ament index, so the definitions and RIHS01 type hashes a bag stores, or the Foxglove bridge
+sends as a schema, are the ones the installed packages were built from.
 """
 
 from __future__ import annotations
