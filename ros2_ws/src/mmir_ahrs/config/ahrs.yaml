@@ -1,5 +1,6 @@
-# Parameters of ahrs_node (mmir_ahrs) at their defaults; README.md documents each.
-#   ros2 run mmir_ahrs ahrs_node --ros-args --params-file <this file>
+# Parameters of ahrs_node, at their defaults (README.md documents each).
+# Copy and edit, then: ros2 run mmir_ahrs ahrs_node --ros-args --params-file FILE
+# Generated from the node's parameter specs by scripts/parameter_files.py --write.
 ahrs_node:
   ros__parameters:
     # correct yaw with imu/mag: world = ENU (yaw 0 = east); false: yaw from start
@@ -13,7 +14,7 @@ ahrs_node:
     # reject magnetometer yaw innovations beyond this many standard deviations
     mag_gate_sigma: 5.0
     # after this many rejections in a row, trust the magnetometer again
-    mag_gate_count: 50
+    mag_gate_count: 20
     # accelerometer tilt correction gain (Mahony proportional) [1/s]
     tilt_gain: 0.2
     # x/y gyro bias gain from the accelerometer (Mahony integral) [1/s^2]
@@ -25,7 +26,7 @@ ahrs_node:
     # relative departure of low-passed |a| from g above which accel is ignored
     accel_gate_high: 0.2
     # gyro white noise (yaw process noise; larger = trust the magnetometer more) [rad/s/sqrt(Hz)]
-    gyro_noise_density: 0.01
+    gyro_noise_density: 0.003
     # z gyro bias random walk (how fast the bias estimate may move) [rad/s/sqrt(s)]
     gyro_bias_walk: 0.0002
     # prior standard deviation of the z gyro bias [rad/s]
