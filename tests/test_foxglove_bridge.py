@@ -3,11 +3,15 @@
 The client (tools/testing/foxglove_client.py, ``websockets`` speaking foxglove.sdk.v1) sees
 the stack's topics advertised with their ros2msg schemas, subscribes to the IMU, /tf and the
 camera (raw and JPEG), and decodes what arrives with nothing but the advertised schemas.
-The bridge subscribes to a ROS topic only while a client views it.
+The bridge subscribes to a ROS topic only while a client views it; it lets go of each topic
+when that topic's last viewer leaves, one topic after the other (a client that disconnects
+leaves its channels one by one), so the test waits for every release, not for one.
+``bringup viz:=true`` starts the bridge with the stack.
 """
 
 import asyncio
 import io
+import signal
 
 import pytest
 from foxglove_client import SUBPROTOCOL, FoxgloveClient
@@ -39,10 +43,8 @@ def bridge_subscriptions(node, topic):
 
 def test_bridge_serves_the_sim_topics_on_demand(ros_run, ros_node):
     sim = ros_run('mmir_sim', 'sim_node', params={'camera_rate_hz': 2.0})
-    states = ros_run('mmir_viz', 'state_publisher')
     bridge = ros_run('mmir_viz', 'foxglove_bridge', params={'port': 0})
     sim.wait_for_output('ready', timeout=60)
-    states.wait_for_output('ready', timeout=30)
     url = bridge.wait_for_output(r'ready: (ws://127\.0\.0\.1:\d+)', timeout=30).group(1)
 
     # Nobody views anything yet: the bridge holds no subscription.
@@ -82,14 +84,17 @@ def test_bridge_serves_the_sim_topics_on_demand(ros_run, ros_node):
             image = client.decode(channels['/camera/image_raw'],
                                   (await client.next_message(raw_sub, 10.0))[1])
             assert (image.width, image.height, image.encoding) == (640, 480, 'rgb8')
-            await client.unsubscribe(raw_sub)
+            assert image.header.frame_id == 'camera_optical_frame'
             jpeg_sub = await client.subscribe(jpeg)
             compressed = client.decode(jpeg, (await client.next_message(jpeg_sub, 10.0))[1])
-            assert compressed.format == 'jpeg'
+            assert compressed.format == 'jpeg' and compressed.frame_id == 'camera_optical_frame'
             assert Image.open(io.BytesIO(compressed.data)).size == (640, 480)
             assert len(compressed.data) < len(image.data) / 5
             # while viewed, the bridge subscribes; the camera once for both channels
             assert bridge_subscriptions(ros_node, '/imu/data_raw') == 1
+            assert bridge_subscriptions(ros_node, '/camera/image_raw') == 1
+            await client.unsubscribe(raw_sub)  # the JPEG channel still needs the camera
+            await client.next_message(jpeg_sub, 10.0)
             assert bridge_subscriptions(ros_node, '/camera/image_raw') == 1
             await client.unsubscribe(imu_sub)
             for _ in range(100):  # the bridge lets go once nobody views the IMU
@@ -100,12 +105,44 @@ def test_bridge_serves_the_sim_topics_on_demand(ros_run, ros_node):
             assert bridge_subscriptions(ros_node, '/camera/image_raw') == 1
 
     asyncio.run(session())
-    # the client is gone: every subscription is dropped
-    assert spin_until(ros_node, lambda: bridge_subscriptions(ros_node, '/tf') == 0, 10.0), \
-        bridge.tail()
-    assert bridge_subscriptions(ros_node, '/camera/image_raw') == 0
-    for process in (bridge, states, sim):
+    # the client is gone: every subscription is dropped (each when its channels are left)
+    assert spin_until(ros_node, lambda: all(
+        bridge_subscriptions(ros_node, topic) == 0
+        for topic in ('/tf', '/camera/image_raw', '/imu/data_raw')), 10.0), bridge.tail()
+    for process in (bridge, sim):
         assert process.stop() == 0, process.tail()
+
+
+@pytest.mark.ros
+def test_bringup_viz_starts_a_bridge_a_client_reaches(ros_run, tmp_path):
+    """``bringup backend:=sim viz:=true``: the stack's topics and frames at the bridge."""
+    params = tmp_path / 'stack.yaml'  # any free port (8765 may be taken on this machine)
+    params.write_text('foxglove_bridge:\n  ros__parameters:\n    port: 0\n')
+    stack = ros_run('mmir_bringup', 'bringup', 'backend:=sim', 'viz:=true',
+                    f'params_file:={params}')
+    url = stack.wait_for_output(r'\[foxglove_bridge\]: ready: (ws://127\.0\.0\.1:\d+)',
+                                timeout=90).group(1)
+    stack.wait_for_output(r'\[sim_node\]: ready', timeout=90)
+
+    async def session():
+        async with FoxgloveClient(url) as client:
+            channels = await client.wait_for_topics(
+                {'/imu/data_raw', '/heading', '/tf', '/tf_static', '/robot_description'},
+                timeout=30.0)
+            static_sub = await client.subscribe(channels['/tf_static'])  # latched: delivered
+            static = client.decode(channels['/tf_static'],
+                                   (await client.next_message(static_sub, 10.0))[1])
+            assert ('camera_link', 'camera_optical_frame') in {
+                (t.header.frame_id, t.child_frame_id) for t in static.transforms}
+            heading_sub = await client.subscribe(channels['/heading'])
+            heading = client.decode(channels['/heading'],
+                                    (await client.next_message(heading_sub, 10.0))[1])
+            assert heading.header.frame_id == 'odom'
+
+    asyncio.run(session())
+    stack.send_signal(signal.SIGINT)
+    assert stack.wait(30.0) == 0, stack.tail()
+    assert 'Traceback' not in stack.output, stack.tail()
 
 
 def test_bad_port_is_one_line(ros_run):

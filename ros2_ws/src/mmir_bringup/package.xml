@@ -3,7 +3,7 @@
 <package format="3">
   <name>mmir_bringup</name>
   <version>0.1.0</version>
-  <description>Launch files of the MMIR stack and the sim/hardware backend switch.</description>
+  <description>Launch files of the MMIR stack, the sim/hardware backend switch and the live view (viz:=true: the Foxglove bridge).</description>
   <maintainer email="maintainers@mmir-robot.org">MMIR maintainers</maintainer>
   <license>Apache-2.0</license>
 
@@ -17,6 +17,8 @@
        runs it where it is installed and says so in one line where it is not. -->
   <exec_depend>mmir_teleop</exec_depend>
   <exec_depend>mmir_ahrs</exec_depend>
+  <!-- viz:=true: the Foxglove bridge -->
+  <exec_depend>mmir_viz</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
   <exec_depend>robot_state_publisher</exec_depend>
 

@@ -1,13 +1,17 @@
 """The MMIR stack on a full ROS 2 install: one backend, the heading estimator, the URDF frames.
 
-    ros2 launch mmir_bringup mmir.launch.py backend:=sim|hardware [params_file:=FILE]
-                                            [use_sim_time:=true|false] [NAME:=VALUE ...]
+    ros2 launch mmir_bringup mmir.launch.py backend:=sim|hardware [viz:=true]
+                                            [params_file:=FILE] [use_sim_time:=true|false]
+                                            [NAME:=VALUE ...]
 
 The same arguments and the same plan as ``ros2 run mmir_bringup bringup`` (both run
 :mod:`mmir_bringup.stack`): backend:=sim starts mmir_sim sim_node, backend:=hardware
 mmir_driver driver_node, with every backend parameter given as NAME:=VALUE (robot,
-surface, robot_host, psk_file, ...) and the params file; then mmir_ahrs ahrs_node, and
-robot_state_publisher with the URDF of ``robot`` (mmir_v2 unless given).
+surface, robot_host, psk_file, ...), each node's installed parameters file and the params
+file; then mmir_ahrs ahrs_node, with viz:=true mmir_viz foxglove_bridge, and
+robot_state_publisher with the URDF of ``robot`` (mmir_v2 unless given), the backend then
+publishing no frames of its own (publish_robot_state:=false; give publish_robot_state:=true
+to have the backend publish them and no robot_state_publisher started).
 ``ros2 launch ... --show-args`` lists them all.
 """
 
@@ -19,7 +23,13 @@ from launch.actions import DeclareLaunchArgument, IncludeLaunchDescription, Opaq
 from launch.launch_description_sources import PythonLaunchDescriptionSource
 from launch_ros.actions import Node
 
-from mmir_bringup.stack import STACK_ARGUMENTS, backend_parameters, parse_arguments, plan
+from mmir_bringup.stack import (
+    STACK_ARGUMENTS,
+    backend_parameters,
+    parse_arguments,
+    plan,
+    starts_robot_state_publisher,
+)
 
 UNSET = ''  # a backend parameter left at the node's own default (or the params file's)
 
@@ -31,8 +41,12 @@ def _stack(context):
     given = {name: value for name, value in context.launch_configurations.items()
              if name in names and value != UNSET}
     args = parse_arguments([f'{name}:={value}' for name, value in given.items()])
+    official = starts_robot_state_publisher(args)
     nodes = [Node(package=child.package, executable=child.executable, output='screen',
-                  ros_arguments=list(child.ros_args)) for child in plan(args)]
+                  ros_arguments=list(child.ros_args))
+             for child in plan(args, robot_state_publisher=official)]
+    if not official:
+        return nodes
     description = os.path.join(get_package_share_directory('mmir_description'), 'launch',
                                'description.launch.py')
     urdf_args = {'robot': args.parameters.get('robot', 'mmir_v2'),

@@ -1,17 +1,18 @@
-"""Start the MMIR stack in the default environment (no ros2 launch): one backend + heading.
+"""Start the MMIR stack in the default environment (no ros2 launch): backend, heading, viz.
 
-    ros2 run mmir_bringup bringup backend:=sim|hardware [params_file:=FILE]
+    ros2 run mmir_bringup bringup backend:=sim|hardware [viz:=true] [params_file:=FILE]
                                   [use_sim_time:=true|false] [NAME:=VALUE ...]
     ros2 run mmir_bringup bringup --help        # every argument and backend parameter
 
 The same as ``ros2 launch mmir_bringup mmir.launch.py`` on a full ROS install (both run
 :mod:`mmir_bringup.stack`'s plan): the backend (``mmir_sim sim_node`` or ``mmir_driver
-driver_node``, with the backend parameters given, e.g. ``robot_host:=... psk_file:=...``)
-and, when it is installed, the heading estimator ``mmir_ahrs ahrs_node``, each as a child
-process. SIGINT and SIGTERM are passed on to every child; a child still running 10 s later
-is killed. When the backend exits, the others are stopped and bringup exits with the
-backend's code. robot_state_publisher (the URDF's frames) needs a full install and is
-started only by the launch file.
+driver_node``, with the backend parameters given, e.g. ``robot_host:=... psk_file:=...``;
+it publishes the robot's frames itself), and, when they are installed, the heading
+estimator ``mmir_ahrs ahrs_node`` and, with ``viz:=true``, the Foxglove bridge ``mmir_viz
+foxglove_bridge``, each as a child process. SIGINT and SIGTERM are passed on to every
+child; a child still running 10 s later is killed. When the backend exits, the others are
+stopped and bringup exits with the backend's code; another child exiting is reported and
+the backend keeps running.
 """
 
 from __future__ import annotations
@@ -58,25 +59,23 @@ def find_executable(package: str, executable: str) -> str | None:
     return str(path)
 
 
-def commands(children: list[Child], find=find_executable) -> tuple[list[list[str]], list[str]]:
-    """Command lines of the children that are installed, and notes on those that are not.
+def commands(children: list[Child], find=find_executable
+             ) -> tuple[list[tuple[Child, list[str]]], list[str]]:
+    """The children that are installed with their command lines, and notes on the others.
 
-    BringupError if the backend itself (the first child) is not installed.
+    BringupError if a required child (the backend) is not installed.
     """
-    backend, heading = children
-    path = find(backend.package, backend.executable)
-    if path is None:
-        raise BringupError(f'{backend.name} is not installed (build the workspace: bash '
-                           'scripts/setup.sh)')
-    lines = [[path, '--ros-args', *backend.ros_args]]
-    notes = []
-    heading_path = find(heading.package, heading.executable)
-    if heading_path is None:
-        notes.append(f'{heading.package} {heading.executable} is not installed: heading '
-                     'estimation not started')
-    else:
-        lines.append([heading_path, '--ros-args', *heading.ros_args])
-    return lines, notes
+    started, notes = [], []
+    for child in children:
+        path = find(child.package, child.executable)
+        if path is not None:
+            started.append((child, [path, '--ros-args', *child.ros_args]))
+        elif child.required:
+            raise BringupError(f'{child.name} is not installed (build the workspace: bash '
+                               'scripts/setup.sh)')
+        else:
+            notes.append(f'{child.package} {child.executable} is not installed: not started')
+    return started, notes
 
 
 def run(names: list[str], cmds: list[list[str]]) -> int:
@@ -134,16 +133,15 @@ def main(argv=None) -> int:
         print(help_text(), end='')
         return 0
     try:
-        children = plan(parse_arguments(argv))
-        cmds, notes = commands(children)
+        started, notes = commands(plan(parse_arguments(argv)))
     except BringupError as error:
         print(f'bringup: {error}', file=sys.stderr)
         return 2
     for note in notes:
         print(f'bringup: {note}', file=sys.stderr)
-    names = [child.name for child in children][:len(cmds)]
+    names = [child.name for child, _ in started]
     print(f"bringup: starting {', '.join(names)}", file=sys.stderr)
-    return run(names, cmds)
+    return run(names, [cmd for _, cmd in started])
 
 
 if __name__ == '__main__':

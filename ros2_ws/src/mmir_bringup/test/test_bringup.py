@@ -10,7 +10,14 @@ import pytest
 from sensor_msgs.msg import Imu
 
 from mmir_bringup.bringup import commands
-from mmir_bringup.stack import BACKENDS, BringupError, help_text, parse_arguments, plan
+from mmir_bringup.stack import (
+    BACKENDS,
+    BringupError,
+    help_text,
+    parse_arguments,
+    plan,
+    starts_robot_state_publisher,
+)
 from mmir_driver.driver_settings import PARAMETERS as DRIVER_PARAMETERS
 from mmir_testing import spin_until
 
@@ -23,17 +30,61 @@ def fake_find(installed):
                                         if (package, executable) in installed else None)
 
 
+def no_config(package, file_name):
+    return None
+
+
+def fake_config(package, file_name):
+    return f'/share/{package}/config/{file_name}'
+
+
 def test_sim_plan_passes_only_what_was_given():
-    backend, heading = plan(parse_arguments(['backend:=sim', 'surface:=floor_tiles']))
-    assert (backend.package, backend.executable) == ('mmir_sim', 'sim_node')
+    backend, heading = plan(parse_arguments(['backend:=sim', 'surface:=floor_tiles']),
+                            config_of=no_config)
+    assert (backend.package, backend.executable, backend.required) == ('mmir_sim', 'sim_node',
+                                                                      True)
     assert backend.ros_args == ('-p', 'surface:=floor_tiles')
-    assert (heading.name, heading.ros_args) == ('mmir_ahrs/ahrs_node', ())
-    cmds, notes = commands([backend, heading], fake_find({('mmir_sim', 'sim_node'),
-                                                          ('mmir_ahrs', 'ahrs_node')}))
-    assert cmds[0] == ['/opt/mmir_sim/sim_node', '--ros-args', '-p', 'surface:=floor_tiles']
+    assert (heading.name, heading.ros_args, heading.required) == ('mmir_ahrs/ahrs_node', (),
+                                                                  False)
+    started, notes = commands([backend, heading], fake_find({('mmir_sim', 'sim_node'),
+                                                             ('mmir_ahrs', 'ahrs_node')}))
+    assert started[0] == (backend, ['/opt/mmir_sim/sim_node', '--ros-args', '-p',
+                                    'surface:=floor_tiles'])
     assert not notes
-    cmds, notes = commands([backend, heading], fake_find({('mmir_sim', 'sim_node')}))
-    assert len(cmds) == 1 and 'ahrs_node is not installed' in notes[0]
+    started, notes = commands([backend, heading], fake_find({('mmir_sim', 'sim_node')}))
+    assert len(started) == 1 and 'ahrs_node is not installed' in notes[0]
+    with pytest.raises(BringupError, match='mmir_sim/sim_node is not installed'):
+        commands([backend, heading], fake_find({('mmir_ahrs', 'ahrs_node')}))
+
+
+def test_every_node_gets_its_installed_parameters_file_first(tmp_path):
+    params = tmp_path / 'stack.yaml'
+    params.write_text('foxglove_bridge:\n  ros__parameters:\n    port: 0\n')
+    children = plan(parse_arguments(['viz:=true', f'params_file:={params}', 'robot:=mmir_v1']),
+                    config_of=fake_config)
+    assert [c.name for c in children] == ['mmir_sim/sim_node', 'mmir_ahrs/ahrs_node',
+                                          'mmir_viz/foxglove_bridge']
+    stack_file = ('--params-file', str(params))
+    assert children[0].ros_args == ('--params-file', '/share/mmir_sim/config/sim.yaml',
+                                    *stack_file, '-p', 'robot:=mmir_v1')
+    assert children[1].ros_args == ('--params-file', '/share/mmir_ahrs/config/ahrs.yaml',
+                                    *stack_file)
+    assert children[2].ros_args == ('--params-file',
+                                    '/share/mmir_viz/config/foxglove_bridge.yaml', *stack_file)
+    assert not children[2].required
+    assert len(plan(parse_arguments(['viz:=false']), config_of=fake_config)) == 2
+
+
+def test_where_robot_state_publisher_runs_the_backend_publishes_no_frames():
+    args = parse_arguments(['backend:=sim'])
+    assert starts_robot_state_publisher(args)
+    backend = plan(args, robot_state_publisher=True, config_of=no_config)[0]
+    assert backend.ros_args == ('-p', 'publish_robot_state:=false')
+    assert plan(args, config_of=no_config)[0].ros_args == ()  # bringup: the backend publishes
+    asked = parse_arguments(['backend:=sim', 'publish_robot_state:=true'])
+    assert not starts_robot_state_publisher(asked)
+    assert plan(asked, robot_state_publisher=False, config_of=no_config)[0].ros_args == (
+        '-p', 'publish_robot_state:=true')
 
 
 def test_hardware_takes_robot_surface_and_every_driver_parameter(tmp_path):
@@ -44,7 +95,7 @@ def test_hardware_takes_robot_surface_and_every_driver_parameter(tmp_path):
               'serial_port': '/dev/ttyACM0', 'status_rate_hz': '20', 'publish_tf': 'false'}
     argv = ['backend:=hardware', f'params_file:={params}', 'use_sim_time:=false',
             *(f'{k}:={v}' for k, v in values.items())]
-    backend, heading = plan(parse_arguments(argv))
+    backend, heading = plan(parse_arguments(argv), config_of=no_config)
     assert (backend.package, backend.executable) == ('mmir_driver', 'driver_node')
     expected = ['--params-file', str(params), '-p', 'use_sim_time:=false']
     for name, value in values.items():  # a double given as an integer gets its decimal point
@@ -67,6 +118,7 @@ def test_hardware_without_the_driver_installed_is_one_line():
     (['speed:=3'], "unknown argument 'speed:=3': not a parameter of sim_node"),
     (['backend:=hardware', 'effects:=[a]'], 'not a parameter of driver_node'),
     (['use_sim_time:=yes'], 'use_sim_time:=yes: expected true or false'),
+    (['viz:=1'], 'viz:=1: expected true or false'),
     (['backend:=hardware', 'robot_port:=abc'], 'robot_port:=abc: expected an integer'),
     (['backend:=hardware', 'publish_tf:=2'], 'publish_tf:=2: expected true or false'),
     (['robot'], "'robot' is not name:=value"),
@@ -80,8 +132,9 @@ def test_bad_arguments(argv, message):
 
 def test_help_lists_every_argument_and_backend_parameter():
     text = help_text()
-    for name in ('backend:=', 'params_file:=', 'use_sim_time:='):
+    for name in ('backend:=', 'viz:=', 'params_file:=', 'use_sim_time:='):
         assert name in text
+    assert 'mmir_viz foxglove_bridge' in text
     for spec in DRIVER_PARAMETERS:
         assert f'  {spec.name} (default ' in text, spec.name
     assert 'status_rate_hz (default 10.0, > 0, <= 50)' in text
@@ -127,10 +180,19 @@ def test_launch_file_declares_every_parameter_and_runs_the_same_plan(monkeypatch
     started = [(n.kwargs['package'], n.kwargs['executable'], n.kwargs['ros_arguments'])
                for n in nodes if type(n).__name__ == 'Node']
     expected = plan(parse_arguments(['backend:=hardware', 'robot:=mmir_v1',
-                                     'robot_host:=10.0.0.7', 'psk_file:=/etc/robot.psk']))
+                                     'robot_host:=10.0.0.7', 'psk_file:=/etc/robot.psk']),
+                    robot_state_publisher=True)
     assert started == [(c.package, c.executable, list(c.ros_args)) for c in expected]
+    assert started[0][2][-2:] == ['-p', 'publish_robot_state:=false']
     include, = [n for n in nodes if type(n).__name__ == 'IncludeLaunchDescription']
     assert dict(include.kwargs['launch_arguments'])['robot'] == 'mmir_v1'
+    # viz:=true adds the bridge; the backend's own frames instead of robot_state_publisher's
+    context.launch_configurations = {'backend': 'sim', 'viz': 'true',
+                                     'publish_robot_state': 'true'}
+    nodes = opaque.kwargs['function'](context)
+    assert [n.kwargs['executable'] for n in nodes] == ['sim_node', 'ahrs_node',
+                                                       'foxglove_bridge']
+    assert 'viz' in declared
     for backend in BACKENDS.values():
         text = (SRC / backend.package / 'setup.py').read_text(encoding='utf-8')
         assert f"'{backend.executable} = " in text
