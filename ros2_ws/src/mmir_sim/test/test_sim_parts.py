@@ -9,7 +9,7 @@ import pytest
 
 from mmir_robot.commanding import CommandMapper
 from mmir_robot.topics import ImuNoise, imu_message
-from mmir_sim.camera_stub import FloorCamera
+from mmir_sim.camera_stub import FLOOR_COLOURS, FloorCamera
 from mmir_sim.model import CommandSchedule, ModelParameters, command_curves, simulate
 from mmir_sim.sensors import ImuNoiseSpec, InertialSensor, Magnetometer
 from mmir_sim.sim_node import contact_state
@@ -60,6 +60,53 @@ def test_camera_image_is_vga_rgb_and_changes_with_the_pose():
     assert not np.array_equal(a, camera.render(0.03, 0.0, 0.0))
     assert not np.array_equal(a, camera.render(0.0, 0.0, 0.3))
     assert np.array_equal(a, camera.render(0.0, 0.0, 0.0))
+
+
+@pytest.mark.parametrize('pose', [(0.0, 0.0, 0.0), (0.37, -0.12, 0.9), (-1.1, 2.3, -2.5)])
+def test_camera_image_axes_are_the_optical_frames_x_right_y_down(pose):
+    """Floor points seen at pixels, by the URDF's camera_optical_frame and the camera info.
+
+    For each pixel (u, v) at a block centre of the stub's rendering, the ray K^-1 (u, v, 1)
+    in camera_optical_frame, taken to odom through base_link's pose and the URDF, meets the
+    floor on a tile of the colour the image has there. With x or y flipped it would not.
+    """
+    from mmir_description.frames import JointTree
+    from mmir_description.params import load_robot
+    from mmir_description.urdf import robot_urdf
+    from mmir_robot.topics import camera_info_message
+
+    robot = load_robot('mmir_v2')
+    cam = robot.camera
+    fov = math.radians(cam.horizontal_fov_deg)
+    camera = FloorCamera(cam.width_px, cam.height_px, fov, cam.xyz_m, cam.rpy_rad)
+    image = camera.render(*pose)
+    k = np.array(camera_info_message(0, 'camera_optical_frame', cam.width_px, cam.height_px,
+                                     fov).k).reshape(3, 3)
+    x, y, yaw = pose
+    odom_base = np.eye(4)
+    odom_base[:2, :2] = [[math.cos(yaw), -math.sin(yaw)], [math.sin(yaw), math.cos(yaw)]]
+    odom_base[:2, 3] = x, y
+    odom_optical = odom_base @ JointTree.from_urdf(robot_urdf(robot)).pose('camera_optical_frame')
+
+    def agreement(flip_x=1.0, flip_y=1.0):
+        block = camera.block_px
+        u, v = np.meshgrid(np.arange(block // 2, cam.width_px, block) - 0.5,
+                           np.arange(block // 2, cam.height_px, block) - 0.5)
+        rays = np.linalg.solve(k, np.stack([u.ravel(), v.ravel(), np.ones(u.size)]))
+        rays[0] *= flip_x
+        rays[1] *= flip_y
+        rays = odom_optical[:3, :3] @ rays
+        origin = odom_optical[:3, 3]
+        down = rays[2] < -1e-9
+        reach = -origin[2] / rays[2, down]
+        fx, fy = origin[0] + reach * rays[0, down], origin[1] + reach * rays[1, down]
+        parity = (np.floor(fx / camera.tile_m) + np.floor(fy / camera.tile_m)).astype(int) & 1
+        seen = image[v.ravel()[down].astype(int) + 1, u.ravel()[down].astype(int) + 1]
+        return np.mean(np.all(seen == FLOOR_COLOURS[parity], axis=1)), down.sum()
+
+    right, floor_pixels = agreement()
+    assert floor_pixels > 5000 and right > 0.99  # a few far pixels by the horizon differ
+    assert agreement(flip_x=-1.0)[0] < 0.8 and agreement(flip_y=-1.0)[0] < 0.8
 
 
 def test_contact_codes():
