@@ -1,0 +1,88 @@
+"""What a ROS user expects of every node: read-only parameters, QoS overrides, diagnostics names.
+
+Checked on running nodes with rclpy's own parameter client (what ``ros2 param set`` does),
+a simulator whose IMU is overridden to best effort feeding the heading estimator, and the
+/diagnostics statuses they publish.
+"""
+
+import pytest
+from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.parameter import Parameter, parameter_value_to_python
+from rclpy.parameter_client import AsyncParameterClient
+from rclpy.qos import ReliabilityPolicy
+
+from mmir_msgs.msg import Heading
+from mmir_testing import spin_until
+
+pytestmark = pytest.mark.ros
+
+BEST_EFFORT_IMU = ['-p', 'qos_overrides./imu/data_raw.publisher.reliability:=best_effort',
+                   '-p', 'qos_overrides./imu/mag.publisher.reliability:=best_effort']
+
+
+def call(node, future, timeout=10.0):
+    """Spin until a parameter client's future is done; its result."""
+    assert spin_until(node, future.done, timeout), 'no answer from the parameter service'
+    return future.result()
+
+
+def test_a_parameter_set_at_run_time_is_refused_unless_the_node_applies_it(ros_run, ros_node):
+    sim = ros_run('mmir_sim', 'sim_node')
+    bridge = ros_run('mmir_viz', 'foxglove_bridge', params={'port': 0})
+    sim.wait_for_output('ready', timeout=90)
+    bridge.wait_for_output('ready', timeout=30)
+
+    client = AsyncParameterClient(ros_node, 'sim_node')
+    assert client.wait_for_services(10.0)
+    described = call(ros_node, client.describe_parameters(['imu_rate_hz', 'robot']))
+    assert all(d.read_only for d in described.descriptors)
+    result = call(ros_node, client.set_parameters([Parameter('imu_rate_hz', value=100.0)]))
+    assert not result.results[0].successful
+    assert 'read-only' in result.results[0].reason
+    got = call(ros_node, client.get_parameters(['imu_rate_hz']))
+    assert parameter_value_to_python(got.values[0]) == 200.0  # unchanged
+
+    bridge_client = AsyncParameterClient(ros_node, 'foxglove_bridge')
+    assert bridge_client.wait_for_services(10.0)
+    result = call(ros_node, bridge_client.set_parameters([Parameter('jpeg_quality', value=50)]))
+    assert result.results[0].successful
+    assert parameter_value_to_python(call(
+        ros_node, bridge_client.get_parameters(['jpeg_quality'])).values[0]) == 50
+    result = call(ros_node, bridge_client.set_parameters([Parameter('jpeg_quality', value=0)]))
+    assert not result.results[0].successful
+    assert result.results[0].reason == 'parameter jpeg_quality: 0 outside >= 1, <= 95'
+    result = call(ros_node, bridge_client.set_parameters([Parameter('port', value=9000)]))
+    assert not result.results[0].successful and 'read-only' in result.results[0].reason
+    assert sim.stop() == 0 and bridge.stop() == 0
+
+
+def test_a_best_effort_imu_feeds_the_heading_estimator_and_statuses_name_their_node(
+        ros_run, ros_node):
+    sim = ros_run('mmir_sim', 'sim_node', ros_args=['-r', '__node:=robot_sim', *BEST_EFFORT_IMU])
+    ahrs = ros_run('mmir_ahrs', 'ahrs_node')
+    sim.wait_for_output('ready', timeout=90)
+    ahrs.wait_for_output('ready', timeout=30)
+    headings, statuses = [], {}
+    ros_node.create_subscription(Heading, 'heading', headings.append, 50)
+    ros_node.create_subscription(
+        DiagnosticArray, '/diagnostics',
+        lambda array: statuses.update({s.name: s for s in array.status}), 10)
+    assert spin_until(ros_node, lambda: len(headings) >= 20 and len(statuses) >= 2, 20.0), (
+        sim.tail(), ahrs.tail())
+    # the IMU really is best effort: a reliable subscription would not have matched it
+    imu_publishers = ros_node.get_publishers_info_by_topic('/imu/data_raw')
+    assert [p.qos_profile.reliability for p in imu_publishers] == [ReliabilityPolicy.BEST_EFFORT]
+    assert {'robot_sim: simulation', 'ahrs_node: heading'} <= set(statuses)
+    assert statuses['robot_sim: simulation'].hardware_id == 'simulator/mmir_v2'
+    assert statuses['ahrs_node: heading'].hardware_id == 'imu'
+    samples = {kv.key: kv.value for kv in statuses['ahrs_node: heading'].values}
+    assert int(samples['imu samples']) > 0 and int(samples['mag samples']) > 0
+    assert sim.stop() == 0 and ahrs.stop() == 0
+
+
+def test_a_qos_override_that_is_no_policy_is_one_line(ros_run):
+    sim = ros_run('mmir_sim', 'sim_node', ros_args=[
+        '-p', 'qos_overrides./odom.publisher.reliability:=sometimes'])
+    assert sim.wait(90.0) == 2
+    line = sim.output.strip()
+    assert '\n' not in line and line.startswith('sim_node: error: Unexpected QoS override'), line
