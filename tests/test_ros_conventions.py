@@ -67,16 +67,23 @@ def test_a_best_effort_imu_feeds_the_heading_estimator_and_statuses_name_their_n
     ros_node.create_subscription(
         DiagnosticArray, '/diagnostics',
         lambda array: statuses.update({s.name: s for s in array.status}), 10)
-    assert spin_until(ros_node, lambda: len(headings) >= 20 and len(statuses) >= 2, 20.0), (
+    def samples():
+        status = statuses.get('ahrs_node: heading')
+        return {kv.key: int(kv.value) for kv in status.values
+                if kv.key in ('imu samples', 'mag samples')} if status else {}
+
+    # the estimator counts both streams in its status (each second)
+    assert spin_until(ros_node, lambda: len(headings) >= 20 and 'robot_sim: simulation' in
+                      statuses and min(samples().values(), default=0) > 0, 20.0), (
         sim.tail(), ahrs.tail())
     # the IMU really is best effort: a reliable subscription would not have matched it
-    imu_publishers = ros_node.get_publishers_info_by_topic('/imu/data_raw')
-    assert [p.qos_profile.reliability for p in imu_publishers] == [ReliabilityPolicy.BEST_EFFORT]
-    assert {'robot_sim: simulation', 'ahrs_node: heading'} <= set(statuses)
+    for topic in ('/imu/data_raw', '/imu/mag'):
+        publishers = ros_node.get_publishers_info_by_topic(topic)
+        assert [p.qos_profile.reliability for p in publishers] == [
+            ReliabilityPolicy.BEST_EFFORT], topic
     assert statuses['robot_sim: simulation'].hardware_id == 'simulator/mmir_v2'
     assert statuses['ahrs_node: heading'].hardware_id == 'imu'
-    samples = {kv.key: kv.value for kv in statuses['ahrs_node: heading'].values}
-    assert int(samples['imu samples']) > 0 and int(samples['mag samples']) > 0
+    assert all(': ' in name for name in statuses)
     assert sim.stop() == 0 and ahrs.stop() == 0
 
 
