@@ -139,7 +139,10 @@ def test_bringup_viz_starts_a_bridge_a_client_reaches(ros_run, tmp_path):
                                     (await client.next_message(heading_sub, 10.0))[1])
             assert heading.header.frame_id == 'odom'
 
-    asyncio.run(session())
+    try:
+        asyncio.run(session())
+    except (AssertionError, TimeoutError) as error:
+        raise AssertionError(f'{error!r}\n{stack.tail(60)}') from error
     stack.send_signal(signal.SIGINT)
     assert stack.wait(30.0) == 0, stack.tail()
     assert 'Traceback' not in stack.output, stack.tail()

@@ -272,7 +272,7 @@ def test_bad_parameter_is_one_line(terminal):
     terminal.start(key_teleop('deadman_s:=-1.0'), stderr_to_file=True)
     assert terminal.wait_exit() == 2
     assert (terminal.dir / 'stderr').read_text() == (
-        'key_teleop: bad parameter: deadman_s must be a finite number > 0, got -1.0\n')
+        'key_teleop: bad parameter: parameter deadman_s: -1 outside > 0\n')
 
 
 @pytest.mark.skipif(not sim_node_installed(), reason='mmir_sim sim_node is not built yet')
