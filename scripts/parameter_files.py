@@ -55,6 +55,8 @@ NODES = (
                    'mmir_ahrs.mag_calibration_node:PARAMETERS', 'mag_calibration.yaml'),
     NodeParameters('mmir_teleop', 'key_teleop', 'key_teleop', 'mmir_teleop.settings:PARAMETERS',
                    'key_teleop.yaml'),
+    NodeParameters('mmir_bag', 'record', 'mmir_bag_recorder', 'mmir_bag.record:PARAMETERS',
+                   'record.yaml'),
     NodeParameters('mmir_viz', 'foxglove_bridge', 'foxglove_bridge',
                    'mmir_viz.bridge_node:PARAMETERS', 'foxglove_bridge.yaml'),
     NodeParameters('mmir_viz', 'state_publisher', 'state_publisher',

@@ -130,6 +130,35 @@ def test_sigterm_ends_with_a_complete_bag(ros_run, ros_popen, tmp_path):
     publisher.stop()
 
 
+def test_the_options_are_parameters_too_and_the_command_line_wins(ros_run, ros_popen,
+                                                                  tmp_path):
+    """A parameters file (as config/record.yaml) sets what the options set; -o still wins."""
+    params = tmp_path / 'record.yaml'
+    params.write_text(yaml.safe_dump({'mmir_bag_recorder': {'ros__parameters': {
+        'output': str(tmp_path / 'from_file'), 'topics': ['/imu/data_raw'],
+        'robot': 'mmir_v1', 'surface': 'floor_tiles', 'stats_period_s': 0.5}}}))
+    recorder = ros_run('mmir_bag', 'record', ros_args=['--params-file', params])
+    recorder.wait_for_output('recording to .*from_file', timeout=30)
+    publisher = ros_popen([sys.executable, PUBLISHER, '--duration', 10],
+                          name='stream_publisher')  # all four topics; only one recorded
+    recorder.wait_for_output(r'^/imu/data_raw\s+\S+\s+[1-9]', timeout=30)  # periodic table
+    recorder.send_signal(signal.SIGINT)
+    assert recorder.wait(20) == 0, recorder.tail()
+    publisher.stop()
+    assert set(printed_counts(recorder.output)) == {'/imu/data_raw'}
+    metadata = yaml.safe_load((tmp_path / 'from_file' / 'metadata.yaml').read_text())
+    custom = metadata['rosbag2_bagfile_information']['custom_data']
+    assert (custom['robot'], custom['surface']) == ('mmir_v1', 'floor_tiles')
+
+    wins = ros_run('mmir_bag', 'record', '-o', tmp_path / 'from_option', '--robot', 'mmir_v2',
+                   ros_args=['--params-file', params])
+    wins.wait_for_output('recording to .*from_option', timeout=30)
+    wins.send_signal(signal.SIGINT)
+    assert wins.wait(20) == 0, wins.tail()
+    metadata = yaml.safe_load((tmp_path / 'from_option' / 'metadata.yaml').read_text())
+    assert metadata['rosbag2_bagfile_information']['custom_data']['robot'] == 'mmir_v2'
+
+
 def test_sigkill_loses_at_most_the_last_second(ros_run, ros_popen, tmp_path):
     bag = tmp_path / 'run'
     recorder = start_recording(ros_run, bag)
