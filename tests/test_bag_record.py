@@ -256,6 +256,13 @@ def test_record_the_sim_for_10_s(ros_run, ros_node, tmp_path):
     assert imu[100].orientation_covariance[0] == -1.0
     mean_z = sum(m.linear_acceleration.z for m in imu) / len(imu)
     assert mean_z == pytest.approx(9.81, abs=0.5)  # on the floor: +g on z
+    # the frames for a 3D view, the latched ones too (published before the recorder started)
+    (static,) = [m for _, m in in_file['/tf_static']]
+    assert ('camera_link', 'camera_optical_frame') in {
+        (t.header.frame_id, t.child_frame_id) for t in static.transforms}
+    assert in_file['/robot_description'][0][1].data.startswith('<?xml')
+    assert {(t.header.frame_id, t.child_frame_id) for _, m in in_file['/tf']
+            for t in m.transforms} >= {('odom', 'base_link'), ('base_link', 'slider_link')}
 
     trajectory = read_trajectory(bag)
     assert trajectory.robot == 'mmir_v2'
