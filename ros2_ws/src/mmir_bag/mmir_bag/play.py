@@ -37,6 +37,7 @@ from rosgraph_msgs.msg import Clock
 from mmir_bag.bagfiles import READ_ERRORS, BagFileError, bag_folder, damaged
 from mmir_bag.playback import PlaybackOptions, Player, schedule
 from mmir_bag.topics import playback_qos
+from mmir_common.qos import OVERRIDABLE
 from mmir_msgtypes.classes import message_class
 from mmir_msgtypes.definitions import UnknownTypeError
 
@@ -97,7 +98,9 @@ class BagPlayer(Node):
             qos = playback_qos(getattr(connection.ext, 'offered_qos_profiles', []))
             self.publishers_by_topic[topic] = self.create_publisher(cls, topic, qos)
         self.connections = [c for c in reader.connections if c.topic in self.publishers_by_topic]
-        self.clock = self.create_publisher(Clock, '/clock', CLOCK_QOS) if clock_hz > 0 else None
+        self.clock = self.create_publisher(Clock, '/clock', CLOCK_QOS,
+                                           qos_overriding_options=OVERRIDABLE) \
+            if clock_hz > 0 else None
 
     def publish_message(self, topic: str, data: bytes) -> None:
         """Publish one serialized message as recorded."""

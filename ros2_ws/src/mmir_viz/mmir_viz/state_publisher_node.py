@@ -18,6 +18,7 @@ from sensor_msgs.msg import JointState
 
 from mmir_common.node_runner import declare_parameters, run_node
 from mmir_common.parameter_spec import ParameterSpec
+from mmir_common.qos import OVERRIDABLE
 from mmir_description.frames import UrdfError
 from mmir_description.params import ParameterError, load_robot
 from mmir_description.state_publisher import StatePublisher
@@ -40,7 +41,7 @@ class StatePublisherNode(Node):
         text = values['robot_description'] or robot_urdf(load_robot(values['robot']))
         self.publisher = StatePublisher(self, text)
         self.create_subscription(JointState, 'joint_states', self.publisher.publish_joint_state,
-                                 qos_profile_sensor_data)
+                                 qos_profile_sensor_data, qos_overriding_options=OVERRIDABLE)
         frames = ', '.join(self.publisher.tree.frames())
         self.get_logger().info(f'ready: frames {frames}')
 
