@@ -248,8 +248,7 @@ def help_text(parameters_of: Callable[[str], tuple | None] = backend_parameters)
              '                                     [NAME:=VALUE ...]',
              '', 'Starts one backend, the heading estimator (mmir_ahrs ahrs_node) and, with '
              'viz:=true, the Foxglove', 'bridge (mmir_viz foxglove_bridge); the same arguments '
-             'work for `ros2 launch mmir_bringup mmir.launch.py`.', '',
-             'arguments:']
+             'work for', '`ros2 launch mmir_bringup mmir.launch.py`.', '', 'arguments:']
     lines += [_wrapped(f'{name}:=  {text}') for name, text in STACK_ARGUMENTS.items()]
     for key, backend in BACKENDS.items():
         specs = parameters_of(key)
