@@ -1,6 +1,7 @@
 """The simulator node at real time: IMU rate, inter-arrival jitter, latency and the node's CPU use.
 
     source env.sh && python bench/bench_sim_node.py [--seconds 20] [--crank-hz 6]
+                                                   [--param NAME:=VALUE ...]
 
 Starts ``sim_node`` (default parameters: 200 Hz IMU, every topic on) as a process in a
 ROS domain of its own, drives it with a gait command at 10 Hz, and receives
@@ -9,6 +10,8 @@ the IMU inter-arrival times (median, 99th percentile, max; the ideal is 5 ms),
 the age of each sample on arrival (receive time minus stamp, which is the wall
 time the sample was due), and the node's CPU use: its process CPU time
 (user + system, from /proc) over the wall time of the window, in % of one core.
+``--param publish_robot_state:=false`` measures the node without its frames
+(robot_description, /tf_static and the module frames on /tf).
 """
 
 from __future__ import annotations
@@ -41,6 +44,8 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     parser.add_argument('--seconds', type=float, default=20.0, help='measuring window (s)')
     parser.add_argument('--crank-hz', type=float, default=6.0, help='gait command (Hz)')
+    parser.add_argument('--param', action='append', default=[], metavar='NAME:=VALUE',
+                        help='a sim_node parameter (repeatable)')
     args = parser.parse_args()
 
     lease = acquire_domain_id()
@@ -53,7 +58,9 @@ def main() -> int:
     from mmir_msgs.msg import GaitCommand
 
     log = Path(os.environ.get('TMPDIR', '/tmp')) / f'bench_sim_node-{os.getpid()}.log'
-    sim = RosProcess([resolve_executable('mmir_sim', 'sim_node')], child_env(), log, 'sim_node')
+    ros_args = ['--ros-args', *(a for p in args.param for a in ('-p', p))] if args.param else []
+    sim = RosProcess([resolve_executable('mmir_sim', 'sim_node'), *ros_args], child_env(), log,
+                     'sim_node')
     rclpy.init()
     node = Node('bench_sim_node')
     arrivals, stamps = [], []
@@ -89,7 +96,8 @@ def main() -> int:
     gaps_ms = np.diff(arrivals) * 1e3
     age_ms = (np.array(arrivals) - np.array(stamps)) * 1e3
     print(f'sim_node at real time, {args.seconds:g} s window, gait {args.crank_hz:g} Hz, '
-          f'{os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.2f}')
+          f'{os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.2f}'
+          + (f", parameters {' '.join(args.param)}" if args.param else ''))
     print(f'  IMU received: {len(arrivals)} samples, {len(arrivals) / args.seconds:.1f} Hz '
           f'(stamped {1.0 / np.median(np.diff(stamps)):.1f} Hz)')
     print(f'  IMU inter-arrival: median {np.median(gaps_ms):.2f} ms, p99 '
