@@ -64,6 +64,29 @@ def test_declared_with_unit_in_the_description_and_overrides_applied(ros_env):
         rclpy.try_shutdown(context=context)
 
 
+def test_read_only_unless_the_spec_says_the_node_applies_it(ros_env):
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=ros_env.domain_id)
+    changed = []
+    try:
+        node = Node('spec_probe', context=context)
+        quality = ParameterSpec('quality', 80, '', 'JPEG quality', minimum=1, maximum=95,
+                                read_only=False)
+        declare_parameters(node, (*SPECS, quality), on_change=lambda *c: changed.append(c))
+        assert node.describe_parameter('rate_hz').read_only
+        assert not node.describe_parameter('quality').read_only
+        refused = node.set_parameters([Parameter('rate_hz', value=1.0)])[0]
+        assert not refused.successful and 'read-only' in refused.reason
+        assert node.get_parameter('rate_hz').value == 50.0
+        assert node.set_parameters([Parameter('quality', value=60)])[0].successful
+        out_of_range = node.set_parameters([Parameter('quality', value=99)])[0]
+        assert out_of_range.reason == 'parameter quality: 99 outside >= 1, <= 95'
+        assert changed == [('quality', 60)] and node.get_parameter('quality').value == 60
+        node.destroy_node()
+    finally:
+        rclpy.try_shutdown(context=context)
+
+
 @pytest.fixture
 def run_probe(ros_popen, tmp_path):
     script = tmp_path / 'probe.py'
