@@ -9,10 +9,10 @@
 
   <exec_depend>ament_index_python</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
-  <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <!-- mmir_description.state_publisher (robot_state_publisher's topics from any node) -->
   <exec_depend>rclpy</exec_depend>
+  <exec_depend>mmir_common</exec_depend>
   <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
@@ -24,6 +24,7 @@
   <exec_depend>robot_state_publisher</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
+  <test_depend>python3-scipy</test_depend>
   <!-- yourdfpy, mujoco: pip (no rosdep key), docker/requirements-pip.txt -->
 
   <export>

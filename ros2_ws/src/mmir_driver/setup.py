@@ -9,6 +9,7 @@ setup(
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + PACKAGE]),
         ('share/' + PACKAGE, ['package.xml']),
+        ('share/' + PACKAGE + '/config', ['config/driver.yaml']),
     ],
     install_requires=['setuptools'],
     zip_safe=True,
@@ -16,7 +17,7 @@ setup(
     maintainer_email='maintainers@mmir-robot.org',
     description='MMIR hardware driver: the Cortex-M4 link over Wi-Fi/UDP or serial.',
     license='Apache-2.0',
-    tests_require=['pytest'],
+    extras_require={'test': ['pytest']},
     entry_points={
         'console_scripts': [
             'driver_node = mmir_driver.driver_node:main',
