@@ -1,4 +1,8 @@
-"""The Foxglove layout of the stack (``layouts/mmir.json``), generated with foxglove-sdk's models.
+"""The Foxglove layout of the stack (``layouts/mmir.json``), built with foxglove-sdk's models.
+
+The models are written in the format the Foxglove app exports and imports (``app_layout``):
+the SDK's own JSON is what its notebook widget takes, not what the app's "Import layout"
+reads.
 
 Panels: a 3D view (the URDF from ``/robot_description``, the frames from /tf and /tf_static,
 a 5 cm grid in ``odom``, following ``base_link``), the camera (``/camera/image_raw/jpeg``,
@@ -103,9 +107,48 @@ def mmir_layout() -> fl.Layout:
         fl.SplitItem(proportion=1, content=left), fl.SplitItem(proportion=1, content=right)]))
 
 
+# The Foxglove app's names of the panel types whose SDK model is named otherwise.
+APP_PANEL_TYPES = {'ThreeDee': '3D'}
+
+
+def app_layout(model: dict) -> dict:
+    """The SDK's layout model in the format the Foxglove app exports and imports.
+
+    The app keeps each panel's configuration in ``configById`` under an id
+    ``<panel type>!<name>`` (the title in ``foxglovePanelTitle``) and the arrangement as a
+    binary mosaic tree (``first``, ``second``, ``direction``, ``splitPercentage``); an
+    n-way split of the model becomes a chain of two-way splits with the same proportions.
+    """
+    config_by_id: dict = {}
+
+    def panel_id(panel: dict) -> str:
+        kind = APP_PANEL_TYPES.get(panel['panelType'], panel['panelType'])
+        name = '_'.join((panel.get('title') or kind).lower().replace(':', ' ').split())
+        key = f'{kind}!{name}'
+        config_by_id[key] = {**panel.get('config', {}),
+                             'foxglovePanelTitle': panel.get('title', kind)}
+        return key
+
+    def tree(node: dict):
+        if node['type'] == 'panel':
+            return panel_id(node)
+        items = node['items']
+        first = tree(items[0]['content'])
+        if len(items) == 1:
+            return first
+        rest = {'type': 'split', 'direction': node['direction'], 'items': items[1:]}
+        total = sum(item.get('proportion', 1.0) for item in items)
+        return {'first': first, 'second': tree(rest), 'direction': node['direction'],
+                'splitPercentage': round(100.0 * items[0].get('proportion', 1.0) / total, 3)}
+
+    layout = tree(model['content'])
+    return {'configById': config_by_id, 'globalVariables': model.get('variables', {}),
+            'userNodes': {}, 'playbackConfig': {'speed': 1.0}, 'layout': layout}
+
+
 def layout_json() -> str:
-    """The layout as indented JSON text, ending in a newline."""
-    return json.dumps(json.loads(mmir_layout().to_json()), indent=2) + '\n'
+    """The layout in the Foxglove app's format, as indented JSON text ending in a newline."""
+    return json.dumps(app_layout(json.loads(mmir_layout().to_json())), indent=2) + '\n'
 
 
 def layout_path() -> Path:

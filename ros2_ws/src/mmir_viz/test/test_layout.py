@@ -66,6 +66,25 @@ def test_generate_layout_check_detects_drift(tmp_path, capsys):
     assert main(['--check', str(tmp_path / 'missing.json')]) == 2
 
 
-@pytest.mark.parametrize('panel', ['ThreeDee', 'Image', 'Plot', 'StateTransitions', 'Indicator'])
+@pytest.mark.parametrize('panel', ['3D', 'Image', 'Plot', 'StateTransitions', 'Indicator'])
 def test_layout_has_the_panels(panel):
-    assert f'"panelType": "{panel}"' in layout_json()
+    assert any(key.startswith(f'{panel}!') for key in json.loads(layout_json())['configById'])
+
+
+def _leaves(node):
+    if isinstance(node, str):
+        return [node]
+    assert node['direction'] in ('row', 'column') and 0 < node['splitPercentage'] < 100
+    return _leaves(node['first']) + _leaves(node['second'])
+
+
+def test_layout_is_in_the_apps_import_format():
+    data = json.loads(layout_json())
+    assert set(data) == {'configById', 'globalVariables', 'userNodes', 'playbackConfig',
+                         'layout'}
+    leaves = _leaves(data['layout'])
+    assert sorted(leaves) == sorted(data['configById']) and len(set(leaves)) == len(leaves)
+    assert len(leaves) == 9
+    three_d = next(v for k, v in data['configById'].items() if k.startswith('3D!'))
+    assert three_d['followTf'] == 'base_link' and three_d['foxglovePanelTitle'] == 'robot'
+    assert three_d['layers']['urdf']['topic'] == '/robot_description'
