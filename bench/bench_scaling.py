@@ -11,9 +11,10 @@ shared, so every timing is repeated and the best and the median are given):
    of 2 worker processes, and through the scheduler alone (one in-process
    worker with 64 threads, standing in for many workers);
 3. a 64-run sweep (8 crank frequencies x 8 coupler lengths) run as
-   `mmir-model sweep` runs it: serially, on a local cluster of 1 worker and
-   of 2 (clusters started before the timing; their start-up is given apart),
-   and the speed-up of 2 workers over 1 (target: at least 1.7);
+   `mmir-model sweep` runs it, with runs of 10 s and of 60 s (--sweep-seconds):
+   serially, on a local cluster of 1 worker and of 2 (clusters started before
+   the timing; their start-up is given apart), and the speed-up of 2 workers
+   over 1 (target: at least 1.7) beside the cores the workers actually got;
 4. `mmir-model diagnose` of a 12 s run, the whole command, with --workers 1
    and 2 (targets: at most 20 s and 10 s), and each candidate's fit alone;
 5. the forecast for 16, 64 and 256 workers from these figures (docs/scaling.md):
@@ -59,11 +60,11 @@ def spread(times: list[float], unit: float = 1.0, digits: int = 2) -> str:
     return f'best {best:.{digits}f}, median {median:.{digits}f} ({len(times)} runs)'
 
 
-def sweep_points() -> tuple[list[dict], SweepSetup]:
-    """The 64 points and the setup of the benchmark sweep."""
+def sweep_points(duration: float) -> tuple[list[dict], SweepSetup]:
+    """The 64 points and the setup of the benchmark sweep, each run `duration` s long."""
     axes = [parse_axis('crank_hz=2.5:6:0.5'), parse_axis('coupler_length_m=0.035:0.07:0.005')]
     points = [{'theta_deg': 0.0, **p} for p in combinations(axes, ['carpet'])]
-    return points, SweepSetup.create('mmir_v2', ['carpet'], [], 10.0)
+    return points, SweepSetup.create('mmir_v2', ['carpet'], [], duration)
 
 
 def no_op(item):
@@ -153,14 +154,58 @@ def makespan(seconds: list[float], workers: int) -> float:
     return max(finish)
 
 
+def sweep_speedup(duration: float, repeats: int) -> None:
+    """Print the 64-run sweep of `duration`-second runs: serial, 1 and 2 workers, the ratio."""
+    points, setup = sweep_points(duration)
+    run_s = min(timed(lambda: measure_point(points[-1], setup), 3))
+    results = {}
+    serial = timed(lambda: [measure_point(p, setup) for p in points], repeats)
+    print(
+        f'3. sweep of {len(points)} runs of {duration:g} s: serial in this process '
+        f'{spread(serial)} s; {load()}'
+    )
+    cores = {}
+    for workers in (1, 2):
+        start = time.perf_counter()
+        with local_cluster(workers) as b:
+            started = time.perf_counter() - start
+            shared = b.share(setup)
+            b.map(measure_point, points[:4], shared)  # workers warm
+            cores[workers] = free_cores(b)
+            times = timed(
+                lambda b=b, s=shared: b.map(measure_point, points, s, item_seconds=run_s),
+                repeats,
+            )
+        results[workers] = times
+        print(
+            f'   local cluster of {workers} worker(s): {spread(times)} s (started in '
+            f'{started:.2f} s); its workers got {cores[workers]:.2f} cores of CPU; {load()}'
+        )
+    ratio = min(results[1]) / min(results[2])
+    median_ratio = statistics.median(results[1]) / statistics.median(results[2])
+    print(
+        f'   2 workers against 1: {ratio:.2f}x (best), {median_ratio:.2f}x (median), with '
+        f'{cores[2] / cores[1]:.2f}x the CPU; target 1.7x: '
+        f'{"met" if ratio >= 1.7 else "not met"}; '
+        f'against serial {min(serial) / min(results[2]):.2f}x'
+    )
+
+
 def main():
     """Measure, then forecast."""
     parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     parser.add_argument('--repeats', type=int, default=3)
     parser.add_argument('--skip-diagnose', action='store_true')
+    parser.add_argument(
+        '--sweep-seconds',
+        type=float,
+        nargs='+',
+        default=[10.0, 60.0],
+        help='simulated length of each run of the 64-run sweep (s; several: one sweep each)',
+    )
     args = parser.parse_args()
     warm_kernel()
-    points, setup = sweep_points()
+    points, setup = sweep_points(10.0)
     print(f'machine: {os.cpu_count()} cores, {load()} at the start')
 
     run_times = timed(lambda: measure_point(points[-1], setup), 5 * args.repeats)
@@ -176,33 +221,8 @@ def main():
         f'{per_scheduled * 1000:.3f} ms through the scheduler alone (64 threads); {load()}'
     )
 
-    results = {}
-    serial = timed(lambda: [measure_point(p, setup) for p in points], args.repeats)
-    results['serial'] = serial
-    print(f'3. sweep of {len(points)} runs: serial in this process {spread(serial)} s; {load()}')
-    for workers in (1, 2):
-        start = time.perf_counter()
-        with local_cluster(workers) as b:
-            started = time.perf_counter() - start
-            shared = b.share(setup)
-            b.map(measure_point, points[:4], shared)  # workers warm
-            cores = free_cores(b)
-            times = timed(
-                lambda b=b, s=shared: b.map(measure_point, points, s, item_seconds=run_s),
-                args.repeats,
-            )
-        results[workers] = times
-        print(
-            f'   local cluster of {workers} worker(s): {spread(times)} s (started in '
-            f'{started:.2f} s); its workers got {cores:.2f} cores of CPU; {load()}'
-        )
-    ratio = min(results[1]) / min(results[2])
-    median_ratio = statistics.median(results[1]) / statistics.median(results[2])
-    print(
-        f'   2 workers against 1: {ratio:.2f}x (best), {median_ratio:.2f}x (median); '
-        f'target 1.7x: {"met" if ratio >= 1.7 else "not met"}; against serial '
-        f'{min(serial) / min(results[2]):.2f}x'
-    )
+    for duration in args.sweep_seconds:
+        sweep_speedup(duration, args.repeats)
 
     fits = []
     diagnose_1 = None
