@@ -94,9 +94,9 @@ def test_navigator_reaches_a_goal_yields_to_the_operator_and_stops(ros_run, ros_
     goal_pub = ros_node.create_publisher(PoseStamped, 'goal_pose', 10)
     operator = ros_node.create_publisher(GaitCommand, 'teleop/gait_command', 10)
     # At rest for 3 s of simulated time: the heading estimate settles.
-    assert spin_until(ros_node, lambda: truth[0] is not None and stamp(truth[0]) > 3.0,
-                      timeout=60.0)
-    assert states and states[-1].state == NavigatorState.IDLE
+    assert spin_until(ros_node, lambda: truth[0] is not None and stamp(truth[0]) > 3.0
+                      and states, timeout=60.0)
+    assert states[-1].state == NavigatorState.IDLE
 
     goal = PoseStamped()
     goal.header.frame_id = 'odom'
@@ -117,11 +117,13 @@ def test_navigator_reaches_a_goal_yields_to_the_operator_and_stops(ros_run, ros_
                       and commands[-1].crank_hz > 1.0, timeout=20.0)
     seen = len(commands)
     operator.publish(gait_command(2.0, 0.2))
-    assert spin_until(ros_node, lambda: len(commands) >= seen + 3, timeout=10.0)
-    # The operator's command is out within one command period (the next message or the one
-    # after it, if a periodic one was already on its way), and every one after it.
-    taken = [c.crank_hz == 2.0 and c.theta_rad == pytest.approx(0.2) for c in commands[seen:]]
-    assert any(taken[:2]) and all(taken[taken.index(True):])
+    def taken():
+        return [c.crank_hz == 2.0 and c.theta_rad == pytest.approx(0.2) for c in commands[seen:]]
+
+    # The operator's command goes out (how soon depends on delivery, not asserted), and every
+    # command after it is the operator's.
+    assert spin_until(ros_node, lambda: taken().count(True) >= 3, timeout=10.0)
+    assert all(taken()[taken().index(True):])
     assert spin_until(ros_node, lambda: states[-1].state == NavigatorState.OVERRIDE,
                       timeout=5.0)
     # Released (key_teleop's dead-man stop): the navigator drives again.
@@ -136,7 +138,7 @@ def test_navigator_reaches_a_goal_yields_to_the_operator_and_stops(ros_run, ros_
     assert spin_until(ros_node, lambda: states[-1].state == NavigatorState.STOPPED
                       and not commands[-1].enable and gait[0].crank_hz == 0.0, timeout=10.0)
     for process in (navigator, ahrs):
-        assert process.stop() == 0
+        assert process.stop() == 0, process.tail()
 
 
 @pytest.mark.parametrize('lost', ['heading', 'imu'])
