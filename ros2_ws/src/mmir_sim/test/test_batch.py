@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 from mmir_sim.analysis.synthetic import synthetic_run
-from mmir_sim.batch import DaskBatch, SerialBatch, open_batch
+from mmir_sim.batch import DaskBatch, SerialBatch, chunk_size, open_batch
 from mmir_sim.model import (
     CommandSchedule,
     EffectError,
@@ -191,6 +191,21 @@ def test_an_existing_cluster_gives_the_serial_results(scheduler, tmp_path):
 def test_an_unreachable_scheduler_is_one_clear_error():
     with pytest.raises(ValueError, match=r'--scheduler tcp://127\.0\.0\.1:9: cannot reach it'):
         open_batch(scheduler='tcp://127.0.0.1:9')
+
+
+@pytest.mark.parametrize(
+    ('count', 'workers', 'item_seconds'),
+    [(64, 2, 0.0043), (64, 2, 0.026), (1024, 16, 0.0044), (60, 2, 0.3), (8, 2, None)],
+)
+def test_chunks_keep_every_worker_busy_to_the_end(count, workers, item_seconds):
+    size = chunk_size(count, workers, item_seconds)
+    chunks = [min(size, count - start) for start in range(0, count, size)]
+    loads = [0] * workers
+    for items in chunks:  # each chunk to the worker that is free first
+        loads[loads.index(min(loads))] += items
+    assert max(loads) <= 1.07 * count / workers
+    if item_seconds and len(chunks) > workers:
+        assert size * item_seconds >= 0.05  # each task carries enough work for its cost
 
 
 def test_zero_workers_are_refused():

@@ -71,12 +71,17 @@ def default_workers() -> int:
 def chunk_size(count: int, workers: int, item_seconds: float | None = None) -> int:
     """Items per task: CHUNKS_PER_WORKER tasks per worker, each at least MIN_TASK_S of work.
 
+    Where the tasks must be fewer to carry MIN_TASK_S each, their number stays a multiple of
+    the workers' (64 runs of 4.3 ms on 2 workers: 4 tasks of 16, not 5 of 12 and one of 4,
+    which leaves one worker idle for a task's length at the end).
+
     item_seconds: the estimated cost of one item, if known.
     """
-    size = math.ceil(count / (CHUNKS_PER_WORKER * workers))
+    tasks = CHUNKS_PER_WORKER * workers
     if item_seconds:
-        size = max(size, math.ceil(MIN_TASK_S / item_seconds))
-    return max(1, min(size, count))
+        affordable = int(count * item_seconds / MIN_TASK_S)
+        tasks = min(tasks, max(workers, affordable // workers * workers))
+    return max(1, min(math.ceil(count / tasks), count))
 
 
 def _chunks(items: list, size: int) -> list[list]:
