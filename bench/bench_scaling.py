@@ -23,6 +23,7 @@ shared, so every timing is repeated and the best and the median are given):
 """
 
 import argparse
+import math
 import os
 import statistics
 import subprocess
@@ -272,15 +273,16 @@ def main():
             )
 
     print(
-        '5. forecast (docs/scaling.md): a sweep of N runs in chunks of k on W workers takes '
-        "N c / W + (N / k) o, c the run, o the scheduler's per-task cost, k from "
-        'mmir_sim.batch.chunk_size'
+        '5. forecast (docs/scaling.md): a sweep of N runs in T = N / k tasks of k runs on W '
+        "workers takes ceil(T / W) k c + T o, c the run, o the scheduler's per-task cost, k "
+        'from mmir_sim.batch.chunk_size'
     )
     for n in (64, 1024, 16384):
         cells = []
         for w in FORECAST_WORKERS:
             k = chunk_size(n, w, run_s)
-            wall = n * run_s / w + (n / k) * per_scheduled
+            tasks = math.ceil(n / k)
+            wall = math.ceil(tasks / w) * k * run_s + tasks * per_scheduled
             cells.append(f'{w} workers {wall:.3f} s ({n * 10.0 / wall:,.0f} simulated s/s)')
         print(f'   {n:6d} runs: ' + '; '.join(cells))
     if fits:

@@ -73,14 +73,18 @@ def chunk_size(count: int, workers: int, item_seconds: float | None = None) -> i
 
     Where the tasks must be fewer to carry MIN_TASK_S each, their number stays a multiple of
     the workers' (64 runs of 4.3 ms on 2 workers: 4 tasks of 16, not 5 of 12 and one of 4,
-    which leaves one worker idle for a task's length at the end).
+    which leaves one worker idle for a task's length at the end); where the work does not
+    fill one such task per worker, some workers stay idle rather than the scheduler paying
+    for tasks too small to be worth sending.
 
     item_seconds: the estimated cost of one item, if known.
     """
     tasks = CHUNKS_PER_WORKER * workers
     if item_seconds:
-        affordable = int(count * item_seconds / MIN_TASK_S)
-        tasks = min(tasks, max(workers, affordable // workers * workers))
+        affordable = max(1, int(count * item_seconds / MIN_TASK_S))
+        if affordable >= workers:
+            affordable = affordable // workers * workers
+        tasks = min(tasks, affordable)
     return max(1, min(math.ceil(count / tasks), count))
 
 
