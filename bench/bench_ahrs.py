@@ -35,29 +35,36 @@ def main() -> None:
     schedule = CommandSchedule(
         np.concatenate([[0.0, REST_S - 1e-3], np.repeat(turns, 2)[1:]]),
         np.concatenate([[0.0, 0.0], np.full(2 * turns.size - 1, 6.0)]),
-        np.concatenate([[0.0, 0.0], np.repeat(theta, 2)[:-1]]))
+        np.concatenate([[0.0, 0.0], np.repeat(theta, 2)[:-1]]),
+    )
     sim = simulate(params, schedule, REST_S + RUN_S)
     force, rate = imu_signals(sim.t, sim.poses[:, :3], sim.velocities[:, :3])
     t, truth = sim.t, sim.poses[:, 2] + YAW0
     imu = CheapImu(mag_noise_t=1.5e-6)
     accel, gyro, mag_t, mag = imu.readings(t, truth, force, rate, seed=args.seed)
     moving = t >= REST_S
-    print(f'run: {RUN_S:g} s at 6 Hz, theta +/-30 deg every {TURN_S:g} s after {REST_S:g} s '
-          f'at rest; gyro bias z {imu.gyro_bias_rad_s[2]} rad/s, mag noise '
-          f'{imu.mag_noise_t * 1e6:g} uT, seed {args.seed}')
-    for label, use_mag, offset in (('ahrs with magnetometer', True, 0.0),
-                                   ('ahrs without magnetometer', False, -YAW0)):
+    print(
+        f'run: {RUN_S:g} s at 6 Hz, theta +/-30 deg every {TURN_S:g} s after {REST_S:g} s '
+        f'at rest; gyro bias z {imu.gyro_bias_rad_s[2]} rad/s, mag noise '
+        f'{imu.mag_noise_t * 1e6:g} uT, seed {args.seed}'
+    )
+    for label, use_mag, offset in (
+        ('ahrs with magnetometer', True, 0.0),
+        ('ahrs without magnetometer', False, -YAW0),
+    ):
         ahrs = AhrsFilter(AhrsConfig(use_mag=use_mag, mag_noise_t=imu.mag_noise_t))
         start = time.perf_counter()
-        out = run_filter(ahrs, t, accel, gyro, mag_t if use_mag else None,
-                         mag if use_mag else None)
+        out = run_filter(
+            ahrs, t, accel, gyro, mag_t if use_mag else None, mag if use_mag else None
+        )
         per_sample_us = (time.perf_counter() - start) / t.size * 1e6
         errors = heading_errors(t[moving], out.yaw_rad[moving], truth[moving], offset)
-        print(f'{label:28s} {errors.describe()}  (bias z {out.gyro_bias_z[-1]:.4f} rad/s, '
-              f'{per_sample_us:.0f} us/sample)')
-    naive = heading_errors(t[moving], naive_gyro_yaw(t, gyro[:, 2], YAW0)[moving],
-                           truth[moving])
-    print(f"{'naive gyro integration':28s} {naive.describe()}")
+        print(
+            f'{label:28s} {errors.describe()}  (bias z {out.gyro_bias_z[-1]:.4f} rad/s, '
+            f'{per_sample_us:.0f} us/sample)'
+        )
+    naive = heading_errors(t[moving], naive_gyro_yaw(t, gyro[:, 2], YAW0)[moving], truth[moving])
+    print(f'{"naive gyro integration":28s} {naive.describe()}')
 
 
 if __name__ == '__main__':

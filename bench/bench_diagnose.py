@@ -18,18 +18,29 @@ from mmir_sim.model import create_effect
 
 def main():
     """Time diagnose over the catalogue."""
-    trajectory = synthetic_run('mmir_v2', 'carpet', 6.0, math.radians(10.0), 20.0,
-                               [create_effect('mass_split', front_fraction=0.45)], seed=7)
+    trajectory = synthetic_run(
+        'mmir_v2',
+        'carpet',
+        6.0,
+        math.radians(10.0),
+        20.0,
+        [create_effect('mass_split', front_fraction=0.45)],
+        seed=7,
+    )
     run = run_from_trajectory(trajectory)
-    diagnose(run, ['mass_split'])        # load the compiled kernel outside the timing
+    diagnose(run, ['mass_split'])  # load the compiled kernel outside the timing
     start = time.perf_counter()
     result = diagnose(run)
     seconds = time.perf_counter() - start
-    print(f'diagnose, 20 s run, {len(result.ranking)} candidate effects: {seconds:.1f} s wall, '
-          f'{result.model_runs} model runs ({seconds / result.model_runs * 1000:.1f} ms each)')
-    print(f'  selected: {[e.name for e in result.selected]}, held-out RMSE '
-          f'{result.baseline.heldout_rmse_m * 1000:.2f} -> '
-          f'{result.ladder[-1].heldout_rmse_m * 1000:.2f} mm')
+    print(
+        f'diagnose, 20 s run, {len(result.ranking)} candidate effects: {seconds:.1f} s wall, '
+        f'{result.model_runs} model runs ({seconds / result.model_runs * 1000:.1f} ms each)'
+    )
+    print(
+        f'  selected: {[e.name for e in result.selected]}, held-out RMSE '
+        f'{result.baseline.heldout_rmse_m * 1000:.2f} -> '
+        f'{result.ladder[-1].heldout_rmse_m * 1000:.2f} mm'
+    )
 
 
 if __name__ == '__main__':

@@ -106,8 +106,14 @@ def driver_cpu(seconds: float) -> tuple[float, float, int]:
 
     emulator, port = start_emulator()
     log = LOG_DIR / f'bench_driver-node-{os.getpid()}.log'
-    cmd = [resolve_executable('mmir_driver', 'driver_node'), '--ros-args', '-p',
-           f'robot_port:={port}', '-p', 'local_port:=0']
+    cmd = [
+        resolve_executable('mmir_driver', 'driver_node'),
+        '--ros-args',
+        '-p',
+        f'robot_port:={port}',
+        '-p',
+        'local_port:=0',
+    ]
     driver = RosProcess(cmd, child_env(), log, 'driver_node')
     rclpy.init()
     node = Node('bench_driver')
@@ -120,8 +126,11 @@ def driver_cpu(seconds: float) -> tuple[float, float, int]:
         while time.monotonic() < warm_up_end:
             rclpy.spin_once(node, timeout_sec=0.01)
         received.clear()
-        cpu0, emu0, wall0 = process_cpu_s(driver.pid), process_cpu_s(emulator.pid), \
-            time.monotonic()
+        cpu0, emu0, wall0 = (
+            process_cpu_s(driver.pid),
+            process_cpu_s(emulator.pid),
+            time.monotonic(),
+        )
         next_command = 0.0
         while time.monotonic() < wall0 + seconds:
             if time.monotonic() >= next_command:
@@ -146,29 +155,34 @@ def main() -> int:
     parser.add_argument('--seconds', type=float, default=10.0, help='each measuring window (s)')
     parser.add_argument('--command-hz', type=float, default=40.0, help='commands per second')
     args = parser.parse_args()
-    print(f'mmir_driver on loopback, {os.cpu_count()} CPUs, load average '
-          f'{os.getloadavg()[0]:.2f}')
+    print(f'mmir_driver on loopback, {os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.2f}')
 
     emulator, port = start_emulator('--camera', 'off')
     try:
         rtts_ms = round_trips(port, args.seconds, args.command_hz) * 1e3
     finally:
         emulator.stop()
-    print(f'  command -> telemetry round trip ({rtts_ms.size} commands): median '
-          f'{np.median(rtts_ms):.2f} ms, p99 {np.percentile(rtts_ms, 99):.2f} ms, max '
-          f'{rtts_ms.max():.2f} ms (includes up to 5 ms waiting for the next telemetry)')
+    print(
+        f'  command -> telemetry round trip ({rtts_ms.size} commands): median '
+        f'{np.median(rtts_ms):.2f} ms, p99 {np.percentile(rtts_ms, 99):.2f} ms, max '
+        f'{rtts_ms.max():.2f} ms (includes up to 5 ms waiting for the next telemetry)'
+    )
 
     cpu, emu, imu = driver_cpu(args.seconds)
-    print(f'  driver_node CPU at 200 Hz telemetry + 1 Hz JPEG stills: {100.0 * cpu:.1f} % '
-          f'of one core (imu/data_raw received {imu / args.seconds:.1f} Hz); emulator '
-          f'{100.0 * emu:.1f} %')
+    print(
+        f'  driver_node CPU at 200 Hz telemetry + 1 Hz JPEG stills: {100.0 * cpu:.1f} % '
+        f'of one core (imu/data_raw received {imu / args.seconds:.1f} Hz); emulator '
+        f'{100.0 * emu:.1f} %'
+    )
 
     payload = Telemetry.STRUCT.size
     frame = payload + OVERHEAD_SIZE
-    print(f'  overhead per telemetry frame: {OVERHEAD_SIZE} B (header {HEADER_SIZE}, tag '
-          f'{TAG_SIZE}, CRC {OVERHEAD_SIZE - HEADER_SIZE - TAG_SIZE}) on a {payload} B payload: '
-          f'{frame} B frame, {100.0 * OVERHEAD_SIZE / frame:.0f} % overhead, '
-          f'{frame * 200 / 1000:.1f} kB/s at 200 Hz')
+    print(
+        f'  overhead per telemetry frame: {OVERHEAD_SIZE} B (header {HEADER_SIZE}, tag '
+        f'{TAG_SIZE}, CRC {OVERHEAD_SIZE - HEADER_SIZE - TAG_SIZE}) on a {payload} B payload: '
+        f'{frame} B frame, {100.0 * OVERHEAD_SIZE / frame:.0f} % overhead, '
+        f'{frame * 200 / 1000:.1f} kB/s at 200 Hz'
+    )
     return 0
 
 

@@ -68,15 +68,25 @@ def main() -> int:
     os.environ['ROS_DOMAIN_ID'] = str(lease.domain_id)
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     log = LOG_DIR / f'bench_driver_startup-emulator-{os.getpid()}.log'
-    emulator = RosProcess([resolve_executable('mmir_sim', 'mcu_emulator'), '--udp-port', '0',
-                           '--camera', 'off'], child_env(), log, 'mcu_emulator')
+    emulator = RosProcess(
+        [resolve_executable('mmir_sim', 'mcu_emulator'), '--udp-port', '0', '--camera', 'off'],
+        child_env(),
+        log,
+        'mcu_emulator',
+    )
     variants = {
         'installed as is': [resolve_executable('mmir_driver', 'driver_node')],
-        'without the simulator': [sys.executable, str(WITHOUT), BLOCKED,
-                                  'mmir_driver.driver_node:main'],
+        'without the simulator': [
+            sys.executable,
+            str(WITHOUT),
+            BLOCKED,
+            'mmir_driver.driver_node:main',
+        ],
     }
-    print(f'driver_node start-up, {args.runs} runs each, {os.cpu_count()} CPUs, load average '
-          f'{os.getloadavg()[0]:.2f}; target: ready within {TARGET_S:g} s')
+    print(
+        f'driver_node start-up, {args.runs} runs each, {os.cpu_count()} CPUs, load average '
+        f'{os.getloadavg()[0]:.2f}; target: ready within {TARGET_S:g} s'
+    )
     try:
         port = int(emulator.wait_for_output(r'listening on udp://127\.0\.0\.1:(\d+)', 60.0)[1])
         for name, driver in variants.items():
@@ -84,9 +94,11 @@ def main() -> int:
             ready = [t[0] for t in times]
             link = [t[1] for t in times]
             verdict = 'within' if max(ready) <= TARGET_S else 'OVER'
-            print(f'  {name:<22} ready: median {statistics.median(ready):.2f} s, slowest '
-                  f'{max(ready):.2f} s ({verdict} the target); link up: median '
-                  f'{statistics.median(link):.2f} s, slowest {max(link):.2f} s')
+            print(
+                f'  {name:<22} ready: median {statistics.median(ready):.2f} s, slowest '
+                f'{max(ready):.2f} s ({verdict} the target); link up: median '
+                f'{statistics.median(link):.2f} s, slowest {max(link):.2f} s'
+            )
     finally:
         emulator.stop()
         lease.release()

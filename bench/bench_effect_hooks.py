@@ -16,8 +16,15 @@ from pathlib import Path
 from mmir_sim.model import CommandSchedule, ModelParameters, create_effect, simulate
 from mmir_sim.model.effects import load_effect_file
 
-KINDS = (Path(__file__).resolve().parents[1] / 'ros2_ws' / 'src' / 'mmir_sim' / 'test' / 'data'
-         / 'per_step_effects.py')
+KINDS = (
+    Path(__file__).resolve().parents[1]
+    / 'ros2_ws'
+    / 'src'
+    / 'mmir_sim'
+    / 'test'
+    / 'data'
+    / 'per_step_effects.py'
+)
 REPEATS = 7
 
 
@@ -39,12 +46,15 @@ def main():
     base = _best_time(params, commands, [])
     print(f'base run, 10 s simulated: {base * 1000:.1f} ms wall')
     for label, effect in (
-            ('slope (forces)', create_effect('slope', angle_deg=2.0, downhill_deg=30.0)),
-            ('pitch (normal_load)', create_effect('pitch', transfer=0.15)),
-            ('dusty_patch (friction)', create_effect('dusty_patch', start_m=0.5, hook=0.7))):
+        ('slope (forces)', create_effect('slope', angle_deg=2.0, downhill_deg=30.0)),
+        ('pitch (normal_load)', create_effect('pitch', transfer=0.15)),
+        ('dusty_patch (friction)', create_effect('dusty_patch', start_m=0.5, hook=0.7)),
+    ):
         seconds = _best_time(params, commands, [effect])
-        print(f'{label:24s} {seconds * 1000:6.1f} ms wall, {seconds / base:.2f} x the base run '
-              '(target 2)')
+        print(
+            f'{label:24s} {seconds * 1000:6.1f} ms wall, {seconds / base:.2f} x the base run '
+            '(target 2)'
+        )
 
 
 if __name__ == '__main__':

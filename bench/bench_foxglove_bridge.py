@@ -53,16 +53,21 @@ async def measure(client: FoxgloveClient, pid: int, subscriptions: dict, seconds
 async def session(url: str, pid: int, seconds: float) -> None:
     """The three phases, printed as they end."""
     async with FoxgloveClient(url) as client:
-        channels = await client.wait_for_topics({'/imu/data_raw', '/camera/image_raw/jpeg',
-                                                 '/tf', '/robot_description'}, timeout=30.0)
+        channels = await client.wait_for_topics(
+            {'/imu/data_raw', '/camera/image_raw/jpeg', '/tf', '/robot_description'}, timeout=30.0
+        )
         await asyncio.sleep(1.0)
         cpu, _ = await measure(client, pid, {}, seconds)
-        print(f'  nothing viewed ({len(channels)} channels advertised): '
-              f'bridge CPU {100 * cpu:.1f} % of one core')
+        print(
+            f'  nothing viewed ({len(channels)} channels advertised): '
+            f'bridge CPU {100 * cpu:.1f} % of one core'
+        )
         imu = {'/imu/data_raw': await client.subscribe(channels['/imu/data_raw'])}
         cpu, got = await measure(client, pid, imu, seconds)
-        print(f'  imu/data_raw viewed: bridge CPU {100 * cpu:.1f} %, '
-              f'{got["/imu/data_raw"][0] / seconds:.0f} messages/s received')
+        print(
+            f'  imu/data_raw viewed: bridge CPU {100 * cpu:.1f} %, '
+            f'{got["/imu/data_raw"][0] / seconds:.0f} messages/s received'
+        )
         everything = dict(imu)
         for topic, channel in channels.items():
             if topic not in everything:
@@ -70,8 +75,10 @@ async def session(url: str, pid: int, seconds: float) -> None:
         cpu, got = await measure(client, pid, everything, seconds)
         total = sum(n for n, _ in got.values())
         volume = sum(b for _, b in got.values())
-        print(f'  all {len(everything)} channels viewed: bridge CPU {100 * cpu:.1f} %, '
-              f'{total / seconds:.0f} messages/s, {volume / seconds / 1e3:.0f} kB/s received')
+        print(
+            f'  all {len(everything)} channels viewed: bridge CPU {100 * cpu:.1f} %, '
+            f'{total / seconds:.0f} messages/s, {volume / seconds / 1e3:.0f} kB/s received'
+        )
         for topic in ('/camera/image_raw', '/camera/image_raw/jpeg'):
             count, size = got.get(topic, (0, 0))
             if count:
@@ -90,20 +97,28 @@ def main() -> int:
     processes = []
     try:
         for package, executable, extra in (
-                ('mmir_sim', 'sim_node', ['camera_rate_hz:=1.0']),
-                ('mmir_viz', 'state_publisher', []),
-                ('mmir_viz', 'foxglove_bridge', ['port:=0'])):
+            ('mmir_sim', 'sim_node', ['camera_rate_hz:=1.0']),
+            ('mmir_viz', 'state_publisher', []),
+            ('mmir_viz', 'foxglove_bridge', ['port:=0']),
+        ):
             cmd = [resolve_executable(package, executable)]
             if extra:
                 cmd += ['--ros-args', *[a for p in extra for a in ('-p', p)]]
-            processes.append(RosProcess(cmd, child_env(),
-                                        tmp / f'bench_bridge-{executable}-{os.getpid()}.log',
-                                        executable))
+            processes.append(
+                RosProcess(
+                    cmd,
+                    child_env(),
+                    tmp / f'bench_bridge-{executable}-{os.getpid()}.log',
+                    executable,
+                )
+            )
         sim, _, bridge = processes
         sim.wait_for_output('ready', timeout=60)
         url = bridge.wait_for_output(r'ready: (ws://\S+)', timeout=30).group(1)
-        print(f'foxglove_bridge with sim_node, {args.seconds:g} s per phase, '
-              f'{os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.2f}')
+        print(
+            f'foxglove_bridge with sim_node, {args.seconds:g} s per phase, '
+            f'{os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.2f}'
+        )
         asyncio.run(session(url, bridge.pid, args.seconds))
     finally:
         for process in reversed(processes):

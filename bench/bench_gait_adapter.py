@@ -34,17 +34,28 @@ from mmir_control.slip import SlipEstimator
 from mmir_model_rig import ModelRig
 from mmir_sim.model import CommandSchedule, ModelParameters, average_forward_velocity, simulate
 
-SURFACES = ('carpet', 'polished_wood', 'floor_tiles', 'anodized_aluminum', 'composite_wood',
-            'concrete_brick')
+SURFACES = (
+    'carpet',
+    'polished_wood',
+    'floor_tiles',
+    'anodized_aluminum',
+    'composite_wood',
+    'concrete_brick',
+)
 SWEEP_HZ = np.arange(0.25, 6.001, 0.25)
 
 
 def fixed_speed(params, crank_hz: float) -> float:
     """Average forward speed (m/s) of a straight run at a fixed crank frequency."""
-    run = simulate(params, CommandSchedule.constant(float(crank_hz)),
-                   max(4.0, 8.0 / crank_hz), sample_hz=100.0)
-    return average_forward_velocity(run.t, run.poses[:, 0], run.poses[:, 3],
-                                    np.full(run.t.size, crank_hz))
+    run = simulate(
+        params,
+        CommandSchedule.constant(float(crank_hz)),
+        max(4.0, 8.0 / crank_hz),
+        sample_hz=100.0,
+    )
+    return average_forward_velocity(
+        run.t, run.poses[:, 0], run.poses[:, 3], np.full(run.t.size, crank_hz)
+    )
 
 
 def closed_loop(surface: str, target: str, seconds: float, seed: int):
@@ -59,14 +70,20 @@ def closed_loop(surface: str, target: str, seconds: float, seed: int):
         if sample.crank:
             estimator.add_crank(sample.t_s, *sample.crank)
         for c in estimator.add_imu(sample.t_s, float(sample.accel[0]), rig.accel_variance):
-            f = adapter.on_cycle(CycleMeasure(c.t_end_s, c.crank_hz, c.duration_s,
-                                              c.distance_m, c.stroke_m, c.valid))
+            f = adapter.on_cycle(
+                CycleMeasure(
+                    c.t_end_s, c.crank_hz, c.duration_s, c.distance_m, c.stroke_m, c.valid
+                )
+            )
             if adapter.phase == SETTLED:
                 settled_at = settled_at if settled_at is not None else c.t_end_s
             else:
                 settled_at = None
-        tail += [(sample.t_s, c.distance_m, c.t_end_s - c.t_start_s) for c in sample.cycles
-                 if c.t_start_s > seconds - 5.0]
+        tail += [
+            (sample.t_s, c.distance_m, c.t_end_s - c.t_start_s)
+            for c in sample.cycles
+            if c.t_start_s > seconds - 5.0
+        ]
     d = np.array([row[1] for row in tail]) if tail else np.array([np.nan])
     duration = np.array([row[2] for row in tail]) if tail else np.array([np.nan])
     return f, settled_at, float(d.mean()), float(d.sum() / duration.sum())
@@ -79,8 +96,10 @@ def main() -> None:
     parser.add_argument('--seconds', type=float, default=30.0)
     parser.add_argument('--seed', type=int, default=5)
     args = parser.parse_args()
-    print(f"{'surface':18s} {'target':10s} | {'best fixed':>16s} | {'settled':>7s} "
-          f"{'at (s)':>6s} | {'fixed there':>11s} {'share':>6s} | {'closed loop, last 5 s':>22s}")
+    print(
+        f'{"surface":18s} {"target":10s} | {"best fixed":>16s} | {"settled":>7s} '
+        f'{"at (s)":>6s} | {"fixed there":>11s} {"share":>6s} | {"closed loop, last 5 s":>22s}'
+    )
     for surface in args.surfaces:
         params = ModelParameters.load('mmir_v2', surface)
         speeds = np.array([fixed_speed(params, f) for f in SWEEP_HZ])
@@ -97,8 +116,11 @@ def main() -> None:
                 best = f'{speeds[i] * 1e3:5.1f} mm/s @{SWEEP_HZ[i]:4.2f}'
                 share, mine = there / speeds[i], f'{there * 1e3:6.1f} mm/s'
             when = f'{at:6.1f}' if at is not None else '   no'
-            print(f'{surface:18s} {target:10s} | {best:>16s} | {f:5.2f}Hz {when} | {mine:>11s} '
-                  f'{share:6.1%} | {d_loop * 1e3:6.2f} mm, {v_loop * 1e3:6.1f} mm/s', flush=True)
+            print(
+                f'{surface:18s} {target:10s} | {best:>16s} | {f:5.2f}Hz {when} | {mine:>11s} '
+                f'{share:6.1%} | {d_loop * 1e3:6.2f} mm, {v_loop * 1e3:6.1f} mm/s',
+                flush=True,
+            )
 
 
 if __name__ == '__main__':

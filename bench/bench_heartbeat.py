@@ -57,27 +57,52 @@ def measure(load: int, seconds: float, driver_nice: int, driver_cmd: list[str]) 
 
     stamp = f'{os.getpid()}-{time.monotonic_ns()}'
     report = LOG_DIR / f'bench_heartbeat-{stamp}.json'
-    emulator = RosProcess(on_cpu([resolve_executable('mmir_sim', 'mcu_emulator'), '--udp-port',
-                                  '0', '--report', str(report)], 1), child_env(),
-                          LOG_DIR / f'bench_heartbeat-emulator-{stamp}.log', 'mcu_emulator')
+    emulator = RosProcess(
+        on_cpu(
+            [
+                resolve_executable('mmir_sim', 'mcu_emulator'),
+                '--udp-port',
+                '0',
+                '--report',
+                str(report),
+            ],
+            1,
+        ),
+        child_env(),
+        LOG_DIR / f'bench_heartbeat-emulator-{stamp}.log',
+        'mcu_emulator',
+    )
     port = int(emulator.wait_for_output(r'listening on udp://127\.0\.0\.1:(\d+)', 60.0)[1])
-    driver = RosProcess(on_cpu([*driver_cmd, '--ros-args', '-p', f'robot_port:={port}', '-p',
-                                'local_port:=0'], 0, driver_nice), child_env(),
-                        LOG_DIR / f'bench_heartbeat-driver-{stamp}.log', 'driver_node')
+    driver = RosProcess(
+        on_cpu(
+            [*driver_cmd, '--ros-args', '-p', f'robot_port:={port}', '-p', 'local_port:=0'],
+            0,
+            driver_nice,
+        ),
+        child_env(),
+        LOG_DIR / f'bench_heartbeat-driver-{stamp}.log',
+        'driver_node',
+    )
     autogroup = Path(f'/proc/{driver.pid}/autogroup')
     if autogroup.exists():
         autogroup.write_text(str(driver_nice))
-    burners = [subprocess.Popen(on_cpu([sys.executable, '-c', BURN], 0), start_new_session=True)
-               for _ in range(load)]
+    burners = [
+        subprocess.Popen(on_cpu([sys.executable, '-c', BURN], 0), start_new_session=True)
+        for _ in range(load)
+    ]
     rclpy.init()
     node = Node('bench_heartbeat')
     received = {Imu: 0}
-    for msg_type, topic in ((Imu, 'imu/data_raw'), (Odometry, 'odom'),
-                            (JointState, 'joint_states'), (Image, 'camera/image_raw')):
+    for msg_type, topic in (
+        (Imu, 'imu/data_raw'),
+        (Odometry, 'odom'),
+        (JointState, 'joint_states'),
+        (Image, 'camera/image_raw'),
+    ):
         received[msg_type] = 0
-        node.create_subscription(msg_type, topic,
-                                 lambda _m, t=msg_type: received.__setitem__(t, received[t] + 1),
-                                 100)
+        node.create_subscription(
+            msg_type, topic, lambda _m, t=msg_type: received.__setitem__(t, received[t] + 1), 100
+        )
     command = node.create_publisher(GaitCommand, 'gait_command', 10)
     try:
         driver.wait_for_output('link up', timeout=120.0)
@@ -100,8 +125,10 @@ def measure(load: int, seconds: float, driver_nice: int, driver_cmd: list[str]) 
         emulator.stop()
     after['frames'] = after['pc_frames'] - before['pc_frames']
     after['failsafe'] = after['failsafe_stops'] - before['failsafe_stops']
-    after['pc_gaps_over_ms'] = {limit: count - before['pc_gaps_over_ms'][limit]
-                                for limit, count in after['pc_gaps_over_ms'].items()}
+    after['pc_gaps_over_ms'] = {
+        limit: count - before['pc_gaps_over_ms'][limit]
+        for limit, count in after['pc_gaps_over_ms'].items()
+    }
     after['imu'] = received[Imu]
     return after
 
@@ -110,30 +137,44 @@ def main() -> int:
     """Measure and print one line per load."""
     parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     parser.add_argument('--seconds', type=float, default=20.0, help='window per load (s)')
-    parser.add_argument('--loads', type=int, nargs='+', default=[0, 1, 2, 4],
-                        help='busy processes starving the driver')
+    parser.add_argument(
+        '--loads',
+        type=int,
+        nargs='+',
+        default=[0, 1, 2, 4],
+        help='busy processes starving the driver',
+    )
     parser.add_argument('--driver-nice', type=int, default=10, help="the driver's niceness")
     parser.add_argument('--driver-cmd', default='', help='another driver command line')
     args = parser.parse_args()
     lease = acquire_domain_id()
     os.environ['ROS_DOMAIN_ID'] = str(lease.domain_id)
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-    driver_cmd = (shlex.split(args.driver_cmd) if args.driver_cmd
-                  else [resolve_executable('mmir_driver', 'driver_node')])
-    print(f'driver frames at the MCU under load: driver (nice +{args.driver_nice}) and load '
-          f'(nice 0) on CPU 0, emulator on CPU 1, {args.seconds:g} s per load, failsafe '
-          f'{FAILSAFE_MS:g} ms')
-    print(f'  {"load":>4} {"frames":>7} {"max gap":>9} {">100ms":>7} {">200ms":>7} '
-          f'{">250ms":>7} {"failsafe":>8} {"margin":>9} {"imu/s":>6}')
+    driver_cmd = (
+        shlex.split(args.driver_cmd)
+        if args.driver_cmd
+        else [resolve_executable('mmir_driver', 'driver_node')]
+    )
+    print(
+        f'driver frames at the MCU under load: driver (nice +{args.driver_nice}) and load '
+        f'(nice 0) on CPU 0, emulator on CPU 1, {args.seconds:g} s per load, failsafe '
+        f'{FAILSAFE_MS:g} ms'
+    )
+    print(
+        f'  {"load":>4} {"frames":>7} {"max gap":>9} {">100ms":>7} {">200ms":>7} '
+        f'{">250ms":>7} {"failsafe":>8} {"margin":>9} {"imu/s":>6}'
+    )
     try:
         for load in args.loads:
             got = measure(load, args.seconds, args.driver_nice, driver_cmd)
             gap_ms = 1e3 * got['pc_gap_max_s']
             over = got['pc_gaps_over_ms']
-            print(f"  {load:>4} {got['frames']:>7} {gap_ms:>6.0f} ms {over['100']:>7} "
-                  f"{over['200']:>7} {over['250']:>7} {got['failsafe']:>8} "
-                  f"{FAILSAFE_MS - gap_ms:>6.0f} ms {got['imu'] / args.seconds:>6.0f}",
-                  flush=True)
+            print(
+                f'  {load:>4} {got["frames"]:>7} {gap_ms:>6.0f} ms {over["100"]:>7} '
+                f'{over["200"]:>7} {over["250"]:>7} {got["failsafe"]:>8} '
+                f'{FAILSAFE_MS - gap_ms:>6.0f} ms {got["imu"] / args.seconds:>6.0f}',
+                flush=True,
+            )
     finally:
         lease.release()
     return 0

@@ -25,7 +25,7 @@ from numba import njit
 
 VARIANTS = 64
 REPEATS = 4000
-TRIG_ROWS = 8   # sin and cos of the crank angle, phi1, phi2 and theta
+TRIG_ROWS = 8  # sin and cos of the crank angle, phi1, phi2 and theta
 
 
 @njit(error_model='numpy', cache=False)
@@ -51,8 +51,16 @@ def assemble(trig, rate, velocity, mass, inertia, radius, coupler, out):
     mass, inertia: per module (kg, kg m^2), radius, coupler: crank and coupler (m).
     """
     for v in range(out.shape[0]):
-        sp, cp, s1, c1, s2, c2, st, ct = (trig[0, v], trig[1, v], trig[2, v], trig[3, v],
-                                          trig[4, v], trig[5, v], trig[6, v], trig[7, v])
+        sp, cp, s1, c1, s2, c2, st, ct = (
+            trig[0, v],
+            trig[1, v],
+            trig[2, v],
+            trig[3, v],
+            trig[4, v],
+            trig[5, v],
+            trig[6, v],
+            trig[7, v],
+        )
         r = radius[v]
         root = math.sqrt(coupler[v] ** 2 - r * r * sp * sp)
         ext = r * cp + root
@@ -78,8 +86,20 @@ def assemble(trig, rate, velocity, mass, inertia, radius, coupler, out):
         l21 = h12 / l11
         l22 = math.sqrt(h22 - l20 * l20 - l21 * l21)
         # contact rows: each module's forward and transverse speed
-        rows = (c1, s1, c1 * t02 + s1 * t12, -s1, c1, -s1 * t02 + c1 * t12,
-                c2, s2, 0.0, -s2, c2, 0.0)
+        rows = (
+            c1,
+            s1,
+            c1 * t02 + s1 * t12,
+            -s1,
+            c1,
+            -s1 * t02 + c1 * t12,
+            c2,
+            s2,
+            0.0,
+            -s2,
+            c2,
+            0.0,
+        )
         free = (drive * ct, -drive * st, 0.0, 0.0)
         y0 = -g0 / l00
         y1 = -g1 / l11
@@ -122,10 +142,19 @@ def measure():
     trigonometry(psi, phi2, theta, trig)
     velocity = rng.uniform(-0.3, 0.3, (3, VARIANTS))
     mass = rng.uniform(0.17, 0.22, VARIANTS)
-    inertia = mass * (0.1 ** 2 + 0.076 ** 2) / 12.0
+    inertia = mass * (0.1**2 + 0.076**2) / 12.0
     out = np.empty(VARIANTS)
-    assembly = per_variant_ns(assemble, trig, np.full(VARIANTS, 37.7), velocity, mass,
-                              inertia, np.full(VARIANTS, 0.012), np.full(VARIANTS, 0.04), out)
+    assembly = per_variant_ns(
+        assemble,
+        trig,
+        np.full(VARIANTS, 37.7),
+        velocity,
+        mass,
+        inertia,
+        np.full(VARIANTS, 0.012),
+        np.full(VARIANTS, 0.04),
+        out,
+    )
     return per_variant_ns(trigonometry, psi, phi2, theta, trig), assembly
 
 
@@ -135,14 +164,21 @@ def main():
         print('%.2f %.2f' % measure())
         return
     trig_ns, simd_ns = measure()
-    child = subprocess.run([sys.executable, __file__], capture_output=True, text=True,
-                           check=True, env=dict(os.environ, NUMBA_LOOP_VECTORIZE='0'))
+    child = subprocess.run(
+        [sys.executable, __file__],
+        capture_output=True,
+        text=True,
+        check=True,
+        env=dict(os.environ, NUMBA_LOOP_VECTORIZE='0'),
+    )
     _, scalar_ns = (float(x) for x in child.stdout.split())
-    print(f'one step\'s assembly, {VARIANTS} variants in one loop (ns per variant):')
+    print(f"one step's assembly, {VARIANTS} variants in one loop (ns per variant):")
     print(f'  without SIMD {scalar_ns:6.1f}')
     print(f'  with SIMD    {simd_ns:6.1f}   ({scalar_ns / simd_ns:.1f}x)')
-    print(f'  plus its sines and cosines, scalar libm: {trig_ns:.1f}; assembly with them '
-          f'{(scalar_ns + trig_ns) / (simd_ns + trig_ns):.1f}x faster in lock-step')
+    print(
+        f'  plus its sines and cosines, scalar libm: {trig_ns:.1f}; assembly with them '
+        f'{(scalar_ns + trig_ns) / (simd_ns + trig_ns):.1f}x faster in lock-step'
+    )
 
 
 if __name__ == '__main__':

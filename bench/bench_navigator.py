@@ -49,16 +49,24 @@ from mmir_testing import RosProcess, acquire_domain_id, child_env  # noqa: E402
 from ros2_fallback import resolve_executable  # noqa: E402
 
 HIDDEN = {'servo_misalignment': {'offset_deg': 2.0}, 'mass_split': {'front_fraction': 0.45}}
-SIM_EFFECTS = {'effects': ['servo_misalignment', 'mass_split'],
-               'effect_params': ['servo_misalignment.offset_deg=2.0',
-                                 'mass_split.front_fraction=0.45']}
-EMULATOR_EFFECTS = ['--effect', 'servo_misalignment', '--param',
-                    'servo_misalignment.offset_deg=2.0', '--effect', 'mass_split', '--param',
-                    'mass_split.front_fraction=0.45']
+SIM_EFFECTS = {
+    'effects': ['servo_misalignment', 'mass_split'],
+    'effect_params': ['servo_misalignment.offset_deg=2.0', 'mass_split.front_fraction=0.45'],
+}
+EMULATOR_EFFECTS = [
+    '--effect',
+    'servo_misalignment',
+    '--param',
+    'servo_misalignment.offset_deg=2.0',
+    '--effect',
+    'mass_split',
+    '--param',
+    'mass_split.front_fraction=0.45',
+]
 SIDE_M = 0.5
 LEGS = [(SIDE_M, 0.0), (0.0, SIDE_M), (-SIDE_M, 0.0), (0.0, -SIDE_M)]
-SQUARES = 3               # driven one after the other (dead reckoning goes on)
-START = (0.0, 0.0)        # base_link at rest, in odom (both backends start odom there)
+SQUARES = 3  # driven one after the other (dead reckoning goes on)
+START = (0.0, 0.0)  # base_link at rest, in odom (both backends start odom there)
 LOG_DIR = Path(os.environ.get('TMPDIR', '/tmp'))
 
 
@@ -71,9 +79,13 @@ def drift(truth: np.ndarray) -> dict:
     along = dx * math.cos(held) + dy * math.sin(held)
     lateral = np.max(np.abs(-dx * math.sin(held) + dy * math.cos(held)))
     path = np.sum(np.hypot(np.diff(truth[:, 1]), np.diff(truth[:, 2])))
-    return {'rms': rms(error), 'lateral': float(lateral),
-            'along': float(along[-1]), 'path': float(path),
-            'per_metre': float(lateral / along[-1])}
+    return {
+        'rms': rms(error),
+        'lateral': float(lateral),
+        'along': float(along[-1]),
+        'path': float(path),
+        'per_metre': float(lateral / along[-1]),
+    }
 
 
 def rms(values) -> float:
@@ -85,24 +97,33 @@ def model_part() -> None:
     """Heading hold (closed and open loop) and the square on the model."""
     print('1. model, carpet, hidden 2 deg servo offset and 0.45 mass split')
     drive = Command(True, 6.0, 0.0)
-    for name, config in (('heading hold', NavigatorConfig(heading_hold=True)),
-                         ('open loop', NavigatorConfig(heading_hold=False))):
+    for name, config in (
+        ('heading hold', NavigatorConfig(heading_hold=True)),
+        ('open loop', NavigatorConfig(heading_hold=False)),
+    ):
         run = run_navigator(config, 60.0, operator=drive, effects=HIDDEN)
         d = drift(np.array(run.truth))
-        print(f"   {name:12s}: 60 s, {d['path']:5.2f} m of path, {d['along']:5.2f} m along the "
-              f"held heading; heading error RMS {d['rms']:7.2f} deg; lateral drift up to "
-              f"{d['lateral']:5.3f} m" + (f", {d['per_metre'] * 100:.2f} cm/m, trim learned "
-                                          f'{math.degrees(run.navigator.trim):+.2f} deg'
-                                          if config.heading_hold else ' (it circles)'))
+        print(
+            f'   {name:12s}: 60 s, {d["path"]:5.2f} m of path, {d["along"]:5.2f} m along the '
+            f'held heading; heading error RMS {d["rms"]:7.2f} deg; lateral drift up to '
+            f'{d["lateral"]:5.3f} m'
+            + (
+                f', {d["per_metre"] * 100:.2f} cm/m, trim learned '
+                f'{math.degrees(run.navigator.trim):+.2f} deg'
+                if config.heading_hold
+                else ' (it circles)'
+            )
+        )
     for align in (False, True):
-        run = run_navigator(NavigatorConfig(align_heading=align), 60.0, legs=LEGS,
-                            effects=HIDDEN)
+        run = run_navigator(NavigatorConfig(align_heading=align), 60.0, legs=LEGS, effects=HIDDEN)
         errors = ', '.join(f'{e * 100:.1f}' for e, _ in run.reached)
         times = ', '.join(f'{s:.1f}' for _, s in run.reached)
         states = {state for state, _ in run.states}
-        print(f'   square, align_heading {str(align).lower():5s}: {"/".join(sorted(states))}; '
-              f'error at each goal {errors} cm (max {max(e for e, _ in run.reached) * 100:.1f});'
-              f' times {times} s')
+        print(
+            f'   square, align_heading {str(align).lower():5s}: {"/".join(sorted(states))}; '
+            f'error at each goal {errors} cm (max {max(e for e, _ in run.reached) * 100:.1f});'
+            f' times {times} s'
+        )
 
 
 class RosBench:
@@ -135,10 +156,15 @@ class RosBench:
         if params:
             cmd.append('--ros-args')
             for key, value in params.items():
-                text = (str(value).lower() if isinstance(value, bool) else
-                        '[' + ', '.join(f'"{v}"' if isinstance(v, str) else str(v)
-                                        for v in value) + ']' if isinstance(value, list)
-                        else str(value))
+                text = (
+                    str(value).lower()
+                    if isinstance(value, bool)
+                    else '['
+                    + ', '.join(f'"{v}"' if isinstance(v, str) else str(v) for v in value)
+                    + ']'
+                    if isinstance(value, list)
+                    else str(value)
+                )
                 cmd += ['-p', f'{key}:={text}']
         log = LOG_DIR / f'bench_navigator-{executable}-{os.getpid()}-{len(self.processes)}.log'
         process = RosProcess(cmd, child_env(), log, executable)
@@ -181,14 +207,15 @@ def square(bench: RosBench, truth) -> list[tuple[float, str]]:
         while bench.state() != NavigatorState.DRIVING and time.monotonic() < deadline:
             publisher.publish(goal)
             bench.spin(0.2)
-        bench.spin(60.0, lambda: bench.state() in (NavigatorState.REACHED,
-                                                   NavigatorState.FAILED))
-        bench.spin(0.5)   # the robot stands; the ground truth catches up
+        bench.spin(60.0, lambda: bench.state() in (NavigatorState.REACHED, NavigatorState.FAILED))
+        bench.spin(0.5)  # the robot stands; the ground truth catches up
         x, y = truth()
         state = bench.states[-1]
-        print(f'      goal ({corner[0]:.3f}, {corner[1]:.3f}): true ({x:.3f}, {y:.3f}), navigator '
-              f'estimate ({state.x_m:.3f}, {state.y_m:.3f}), trim '
-              f'{math.degrees(state.theta_trim_rad):+.2f} deg')
+        print(
+            f'      goal ({corner[0]:.3f}, {corner[1]:.3f}): true ({x:.3f}, {y:.3f}), navigator '
+            f'estimate ({state.x_m:.3f}, {state.y_m:.3f}), trim '
+            f'{math.degrees(state.theta_trim_rad):+.2f} deg'
+        )
         results.append((math.hypot(x - corner[0], y - corner[1]), state.reason))
         if bench.state() != NavigatorState.REACHED:
             break
@@ -199,8 +226,10 @@ def print_square(results) -> None:
     """One line for the square's results (and the reason of a goal not reached)."""
     errors = ', '.join(f'{e * 100:.1f}' for e, _ in results)
     reached = sum('reached' in reason for _, reason in results)
-    print(f'   square: {reached}/4 reached; error at each goal {errors} cm (max '
-          f'{max(e for e, _ in results) * 100:.1f})')
+    print(
+        f'   square: {reached}/4 reached; error at each goal {errors} cm (max '
+        f'{max(e for e, _ in results) * 100:.1f})'
+    )
     for _, reason in results:
         if 'reached' not in reason:
             print(f'   navigator: {reason}')
@@ -222,7 +251,7 @@ def override(bench: RosBench, repeats: int = 10) -> None:
     bench.spin(5.0, lambda: bench.state() == NavigatorState.DRIVING)
     take, hand = [], []
     for k in range(repeats):
-        bench.spin(0.5 + 0.037 * k)   # at every phase of the navigator's 50 ms timer
+        bench.spin(0.5 + 0.037 * k)  # at every phase of the navigator's 50 ms timer
         n = len(bench.commands)
         sent = time.monotonic()
         operator.publish(GaitCommand(crank_hz=2.0, theta_rad=0.3, enable=True))
@@ -233,35 +262,51 @@ def override(bench: RosBench, repeats: int = 10) -> None:
         n = len(bench.commands)
         sent = time.monotonic()
         operator.publish(GaitCommand(crank_hz=0.0, theta_rad=0.3, enable=False))
-        bench.spin(2.0, lambda n=n: any(c.enable and c.theta_rad != 0.3
-                                        for c in bench.commands[n:]))
-        i = next(i for i in range(n, len(bench.commands))
-                 if bench.commands[i].enable and bench.commands[i].theta_rad != 0.3)
+        bench.spin(
+            2.0, lambda n=n: any(c.enable and c.theta_rad != 0.3 for c in bench.commands[n:])
+        )
+        i = next(
+            i
+            for i in range(n, len(bench.commands))
+            if bench.commands[i].enable and bench.commands[i].theta_rad != 0.3
+        )
         hand.append(bench.command_times[i] - sent)
     period = 0.05
-    print(f'   override ({repeats} times): operator command on gait_command after median '
-          f'{np.median(take) * 1e3:.1f} ms, max {max(take) * 1e3:.1f} ms '
-          f'({max(take) / period:.2f} command periods); handed back after its stop in median '
-          f'{np.median(hand) * 1e3:.1f} ms, max {max(hand) * 1e3:.1f} ms')
+    print(
+        f'   override ({repeats} times): operator command on gait_command after median '
+        f'{np.median(take) * 1e3:.1f} ms, max {max(take) * 1e3:.1f} ms '
+        f'({max(take) / period:.2f} command periods); handed back after its stop in median '
+        f'{np.median(hand) * 1e3:.1f} ms, max {max(hand) * 1e3:.1f} ms'
+    )
 
 
 def sim_part() -> None:
     """The square and the override on the simulator node."""
     from mmir_msgs.msg import ModulePoses
 
-    print('2. ROS, simulator (sim_node with the effects hidden, ahrs_node, slip_estimator, '
-          'navigator)')
+    print(
+        '2. ROS, simulator (sim_node with the effects hidden, ahrs_node, slip_estimator, '
+        'navigator)'
+    )
     bench = RosBench('bench_navigator_sim')
     pose = [None]
-    bench.node.create_subscription(ModulePoses, 'ground_truth/module_poses',
-                                   lambda m: pose.__setitem__(0, m), 10)
+    bench.node.create_subscription(
+        ModulePoses, 'ground_truth/module_poses', lambda m: pose.__setitem__(0, m), 10
+    )
     try:
-        sim = bench.start('mmir_sim', 'sim_node', params={
-            'use_sim_time': True, 'camera_rate_hz': 0.0, **SIM_EFFECTS})
-        processes = [sim, bench.start('mmir_ahrs', 'ahrs_node', params={'use_sim_time': True}),
-                     bench.start('mmir_control', 'slip_estimator'),
-                     bench.start('mmir_control', 'navigator', params={
-                         'use_sim_time': True, 'align_heading': False})]
+        sim = bench.start(
+            'mmir_sim',
+            'sim_node',
+            params={'use_sim_time': True, 'camera_rate_hz': 0.0, **SIM_EFFECTS},
+        )
+        processes = [
+            sim,
+            bench.start('mmir_ahrs', 'ahrs_node', params={'use_sim_time': True}),
+            bench.start('mmir_control', 'slip_estimator'),
+            bench.start(
+                'mmir_control', 'navigator', params={'use_sim_time': True, 'align_heading': False}
+            ),
+        ]
         for process in processes:
             process.wait_for_output('ready', timeout=120.0)
         bench.spin(30.0, lambda: pose[0] is not None and pose[0].header.stamp.sec >= 5)
@@ -280,8 +325,11 @@ def hold(bench: RosBench, pose, seconds: float = 60.0) -> None:
 
     heading = [None]
     bench.node.create_subscription(Heading, 'heading', lambda m: heading.__setitem__(0, m), 10)
-    navigator = bench.start('mmir_control', 'navigator', params={
-        'use_sim_time': True, 'align_heading': False, 'heading_hold': True})
+    navigator = bench.start(
+        'mmir_control',
+        'navigator',
+        params={'use_sim_time': True, 'align_heading': False, 'heading_hold': True},
+    )
     navigator.wait_for_output('ready', timeout=60.0)
     operator = bench.node.create_publisher(GaitCommand, 'teleop/gait_command', 10)
     rows, estimate_errors = [], []
@@ -300,42 +348,63 @@ def hold(bench: RosBench, pose, seconds: float = 60.0) -> None:
         if start is not None:
             if os.environ.get('MMIR_BENCH_VERBOSE') and len(rows) % 20 == 0:
                 st = bench.states[-1]
-                print(f'      t {t:6.2f} true {math.degrees(p.phi1):7.2f} estimate '
-                      f'{math.degrees(heading[0].yaw_rad):7.2f} setpoint '
-                      f'{math.degrees(st.heading_setpoint_rad):7.2f} state {st.state} '
-                      f'theta {st.theta_cmd_rad:+.3f}', flush=True)
+                print(
+                    f'      t {t:6.2f} true {math.degrees(p.phi1):7.2f} estimate '
+                    f'{math.degrees(heading[0].yaw_rad):7.2f} setpoint '
+                    f'{math.degrees(st.heading_setpoint_rad):7.2f} state {st.state} '
+                    f'theta {st.theta_cmd_rad:+.3f}',
+                    flush=True,
+                )
             rows.append((t, p.x1, p.y1, p.phi1, p.x2, p.y2, p.phi2))
             estimate_errors.append(math.remainder(heading[0].yaw_rad - p.phi1, 2 * math.pi))
     if start is None:
         print(f'   heading hold: never engaged: {bench.states[-1].reason}')
         return
     d = drift(np.array(rows))
-    print(f"   heading hold: {seconds:g} s, {d['path']:5.2f} m of path; heading error RMS "
-          f"{d['rms']:.2f} deg; lateral drift up to {d['lateral']:.3f} m, "
-          f"{d['per_metre'] * 100:.2f} cm/m; trim learned "
-          f'{math.degrees(bench.states[-1].theta_trim_rad):+.2f} deg; the heading estimate\'s '
-          f'own error meanwhile: RMS {math.degrees(rms(estimate_errors)):.2f} deg; heading to '
-          f'hold taken {takes} times (measured from the last)')
+    print(
+        f'   heading hold: {seconds:g} s, {d["path"]:5.2f} m of path; heading error RMS '
+        f'{d["rms"]:.2f} deg; lateral drift up to {d["lateral"]:.3f} m, '
+        f'{d["per_metre"] * 100:.2f} cm/m; trim learned '
+        f"{math.degrees(bench.states[-1].theta_trim_rad):+.2f} deg; the heading estimate's "
+        f'own error meanwhile: RMS {math.degrees(rms(estimate_errors)):.2f} deg; heading to '
+        f'hold taken {takes} times (measured from the last)'
+    )
 
 
 def emulator_part() -> None:
     """The square on the MCU emulator with 5 % frame loss and the hardware driver."""
-    print('3. ROS, MCU emulator (--loss-pct 5, the effects hidden in it) and driver_node, '
-          'ahrs_node, slip_estimator, navigator')
+    print(
+        '3. ROS, MCU emulator (--loss-pct 5, the effects hidden in it) and driver_node, '
+        'ahrs_node, slip_estimator, navigator'
+    )
     bench = RosBench('bench_navigator_emulator')
     report = LOG_DIR / f'bench_navigator-mcu-{os.getpid()}.json'
     try:
-        emulator = bench.start('mmir_sim', 'mcu_emulator', '--udp-port', '0',
-                               '--loss-pct', '5', '--report', str(report), '--seed', '3',
-                               *EMULATOR_EFFECTS)
-        port = int(emulator.wait_for_output(r'listening on udp://127\.0\.0\.1:(\d+)',
-                                            30.0)[1])
-        driver = bench.start('mmir_driver', 'driver_node', params={
-            'robot_port': port, 'local_port': 0, 'camera_rate_hz': 0.0})
+        emulator = bench.start(
+            'mmir_sim',
+            'mcu_emulator',
+            '--udp-port',
+            '0',
+            '--loss-pct',
+            '5',
+            '--report',
+            str(report),
+            '--seed',
+            '3',
+            *EMULATOR_EFFECTS,
+        )
+        port = int(emulator.wait_for_output(r'listening on udp://127\.0\.0\.1:(\d+)', 30.0)[1])
+        driver = bench.start(
+            'mmir_driver',
+            'driver_node',
+            params={'robot_port': port, 'local_port': 0, 'camera_rate_hz': 0.0},
+        )
         driver.wait_for_output('link up', timeout=120.0)
-        for process in (bench.start('mmir_ahrs', 'ahrs_node'),
-                        bench.start('mmir_control', 'slip_estimator'),
-                        bench.start('mmir_control', 'navigator')):
+        for process in (
+            bench.start('mmir_ahrs', 'ahrs_node'),
+            bench.start('mmir_control', 'slip_estimator'),
+            bench.start('mmir_control', 'navigator'),
+        ):
             process.wait_for_output('ready', timeout=120.0)
         bench.spin(5.0)
 
@@ -354,8 +423,10 @@ def emulator_part() -> None:
         for _ in range(SQUARES):
             print_square(square(bench, truth))
         counts = json.loads(report.read_text())
-        print(f"   frames dropped by the emulator: MCU->PC {counts['injected_tx']['dropped']}, "
-              f"PC->MCU {counts['injected_rx']['dropped']}")
+        print(
+            f'   frames dropped by the emulator: MCU->PC {counts["injected_tx"]["dropped"]}, '
+            f'PC->MCU {counts["injected_rx"]["dropped"]}'
+        )
     finally:
         bench.close()
 

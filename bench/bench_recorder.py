@@ -70,8 +70,9 @@ def main() -> int:
     options = parser.parse_args()
     lease = acquire_domain_id()
     env = child_env(ROS_DOMAIN_ID=str(lease.domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
-    os.environ.update(ROS_DOMAIN_ID=str(lease.domain_id),
-                      ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    os.environ.update(
+        ROS_DOMAIN_ID=str(lease.domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST'
+    )
     work = Path(tempfile.mkdtemp(prefix='bench_recorder-'))
     processes = []
 
@@ -82,21 +83,30 @@ def main() -> int:
 
     stop_commands = threading.Event()
     try:
-        recorder = start([resolve_executable('mmir_bag', 'record'), '-o', work / 'bag'],
-                         'record')
+        recorder = start([resolve_executable('mmir_bag', 'record'), '-o', work / 'bag'], 'record')
         recorder.wait_for_output('recording to', 60.0)
         if options.source == 'sim':
-            sim = start([resolve_executable('mmir_sim', 'sim_node'), '--ros-args', '-p',
-                         'camera_rate_hz:=0.0'], 'sim_node')
+            sim = start(
+                [
+                    resolve_executable('mmir_sim', 'sim_node'),
+                    '--ros-args',
+                    '-p',
+                    'camera_rate_hz:=0.0',
+                ],
+                'sim_node',
+            )
             sim.wait_for_output('ready', 60.0)
-            threading.Thread(target=command_gait, args=(stop_commands, lease.domain_id),
-                             daemon=True).start()
+            threading.Thread(
+                target=command_gait, args=(stop_commands, lease.domain_id), daemon=True
+            ).start()
             recorder.wait_for_output('recording /imu/data_raw', 60.0)
             recorder.wait_for_output('recording /ground_truth/module_poses', 60.0)
             time.sleep(1.0)  # every topic subscribed
         else:
-            publisher = start([sys.executable, PUBLISHER, '--duration', options.seconds,
-                               '--wait-subscriber'], 'stream_publisher')
+            publisher = start(
+                [sys.executable, PUBLISHER, '--duration', options.seconds, '--wait-subscriber'],
+                'stream_publisher',
+            )
             publisher.wait_for_output('^publishing', 60.0)
         cpu0, wall0 = process_cpu_s(recorder.pid), time.monotonic()
         if options.source == 'sim':
@@ -114,29 +124,39 @@ def main() -> int:
             process.stop()
         lease.release()
 
-    table = output[output.rindex('topic '):]
+    table = output[output.rindex('topic ') :]
     rows = re.findall(r'^(/\S+)\s+\S+\s+(\d+)\s+(\d+)$', table, re.MULTILINE)
     counts = {topic: (int(received), int(written)) for topic, received, written in rows}
     window_s = wall1 - wall0
     written = sum(w for _, w in counts.values())
-    print(f'source {options.source}, window {window_s:.1f} s, recorder CPU '
-          f'{100.0 * (cpu1 - cpu0) / window_s:.1f} % of one core')
+    print(
+        f'source {options.source}, window {window_s:.1f} s, recorder CPU '
+        f'{100.0 * (cpu1 - cpu0) / window_s:.1f} % of one core'
+    )
     info = yaml.safe_load((work / 'bag' / 'metadata.yaml').read_text())
     span_s = info['rosbag2_bagfile_information']['duration']['nanoseconds'] / 1e9
-    print(f'written: {written} messages in {span_s:.1f} s (first to last), '
-          f'{written / span_s:.0f} messages/s')
+    print(
+        f'written: {written} messages in {span_s:.1f} s (first to last), '
+        f'{written / span_s:.0f} messages/s'
+    )
     published = {}
     if options.source == 'stream':
         match = re.search(r'published (.*)$', publisher.output, re.MULTILINE)
-        keys = {'imu': '/imu/data_raw', 'mag': '/imu/mag', 'poses': '/ground_truth/module_poses',
-                'commands': '/gait_command'}
+        keys = {
+            'imu': '/imu/data_raw',
+            'mag': '/imu/mag',
+            'poses': '/ground_truth/module_poses',
+            'commands': '/gait_command',
+        }
         published = {keys[k]: int(v) for k, v in (i.split('=') for i in match[1].split())}
     print(f'{"topic":<30} {"published":>9} {"received":>9} {"written":>9} {"dropped":>8}')
     for topic, (received, written) in sorted(counts.items()):
         sent = published.get(topic)
         dropped = (sent if sent is not None else received) - written
-        print(f'{topic:<30} {sent if sent is not None else "-":>9} {received:>9} '
-              f'{written:>9} {dropped:>8}')
+        print(
+            f'{topic:<30} {sent if sent is not None else "-":>9} {received:>9} '
+            f'{written:>9} {dropped:>8}'
+        )
     shutil.rmtree(work, ignore_errors=True)
     return 0
 

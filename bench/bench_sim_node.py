@@ -44,8 +44,13 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     parser.add_argument('--seconds', type=float, default=20.0, help='measuring window (s)')
     parser.add_argument('--crank-hz', type=float, default=6.0, help='gait command (Hz)')
-    parser.add_argument('--param', action='append', default=[], metavar='NAME:=VALUE',
-                        help='a sim_node parameter (repeatable)')
+    parser.add_argument(
+        '--param',
+        action='append',
+        default=[],
+        metavar='NAME:=VALUE',
+        help='a sim_node parameter (repeatable)',
+    )
     args = parser.parse_args()
 
     lease = acquire_domain_id()
@@ -59,8 +64,9 @@ def main() -> int:
 
     log = Path(os.environ.get('TMPDIR', '/tmp')) / f'bench_sim_node-{os.getpid()}.log'
     ros_args = ['--ros-args', *(a for p in args.param for a in ('-p', p))] if args.param else []
-    sim = RosProcess([resolve_executable('mmir_sim', 'sim_node'), *ros_args], child_env(), log,
-                     'sim_node')
+    sim = RosProcess(
+        [resolve_executable('mmir_sim', 'sim_node'), *ros_args], child_env(), log, 'sim_node'
+    )
     rclpy.init()
     node = Node('bench_sim_node')
     arrivals, stamps = [], []
@@ -95,19 +101,29 @@ def main() -> int:
         lease.release()
     gaps_ms = np.diff(arrivals) * 1e3
     age_ms = (np.array(arrivals) - np.array(stamps)) * 1e3
-    print(f'sim_node at real time, {args.seconds:g} s window, gait {args.crank_hz:g} Hz, '
-          f'{os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.2f}'
-          + (f", parameters {' '.join(args.param)}" if args.param else ''))
-    print(f'  IMU received: {len(arrivals)} samples, {len(arrivals) / args.seconds:.1f} Hz '
-          f'(stamped {1.0 / np.median(np.diff(stamps)):.1f} Hz)')
-    print(f'  IMU inter-arrival: median {np.median(gaps_ms):.2f} ms, p99 '
-          f'{np.percentile(gaps_ms, 99):.2f} ms, max {gaps_ms.max():.2f} ms')
-    print(f'  IMU age on arrival: median {np.median(age_ms):.2f} ms, p99 '
-          f'{np.percentile(age_ms, 99):.2f} ms')
+    print(
+        f'sim_node at real time, {args.seconds:g} s window, gait {args.crank_hz:g} Hz, '
+        f'{os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.2f}'
+        + (f', parameters {" ".join(args.param)}' if args.param else '')
+    )
+    print(
+        f'  IMU received: {len(arrivals)} samples, {len(arrivals) / args.seconds:.1f} Hz '
+        f'(stamped {1.0 / np.median(np.diff(stamps)):.1f} Hz)'
+    )
+    print(
+        f'  IMU inter-arrival: median {np.median(gaps_ms):.2f} ms, p99 '
+        f'{np.percentile(gaps_ms, 99):.2f} ms, max {gaps_ms.max():.2f} ms'
+    )
+    print(
+        f'  IMU age on arrival: median {np.median(age_ms):.2f} ms, p99 '
+        f'{np.percentile(age_ms, 99):.2f} ms'
+    )
     print(f'  sim_node CPU: {100.0 * cpu:.1f} % of one core')
     totals = re.findall(r'\(([0-9.]+) s in total\)', sim.output)
-    print(f"  simulated time skipped after stalls (node's last report): "
-          f"{totals[-1] if totals else '0'} s; node exit code {code}")
+    print(
+        f"  simulated time skipped after stalls (node's last report): "
+        f'{totals[-1] if totals else "0"} s; node exit code {code}'
+    )
     return 0
 
 

@@ -22,11 +22,17 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / 'tools' / 'testing'
 from mmir_control.slip import SlipEstimator
 from mmir_model_rig import ModelRig
 
-SKIP_S = 2.0   # start-up left out
+SKIP_S = 2.0  # start-up left out
 
 
-def run(surface: str, crank_hz: float, seconds: float, gyro_bias: float, seed: int,
-        effects: dict | None) -> dict:
+def run(
+    surface: str,
+    crank_hz: float,
+    seconds: float,
+    gyro_bias: float,
+    seed: int,
+    effects: dict | None,
+) -> dict:
     """One straight run; the figures of its cycles after the start-up."""
     rig = ModelRig(surface, gyro_bias=(0.0, 0.0, gyro_bias), seed=seed, effects=effects)
     estimator = SlipEstimator()
@@ -48,16 +54,31 @@ def run(surface: str, crank_hz: float, seconds: float, gyro_bias: float, seed: i
             invalid += 1
             continue
         cycle = match[0]
-        rows.append((cycle.module1_slip_m, cycle.module2_slip_m, cycle.distance_m,
-                     estimate.module1_slip_m - cycle.module1_slip_m,
-                     estimate.module2_slip_m - cycle.module2_slip_m,
-                     estimate.distance_m - cycle.distance_m, estimate.slip_stddev_m))
+        rows.append(
+            (
+                cycle.module1_slip_m,
+                cycle.module2_slip_m,
+                cycle.distance_m,
+                estimate.module1_slip_m - cycle.module1_slip_m,
+                estimate.module2_slip_m - cycle.module2_slip_m,
+                estimate.distance_m - cycle.distance_m,
+                estimate.slip_stddev_m,
+            )
+        )
     data = np.array(rows) if rows else np.full((1, 7), np.nan)
     rms = np.sqrt(np.mean(data[:, 3:6] ** 2, axis=0))
-    return {'cycles': len(rows), 'invalid': invalid, 'slip1': data[:, 0].mean(),
-            'slip2': data[:, 1].mean(), 'distance': data[:, 2].mean(), 'rms1': rms[0],
-            'rms2': rms[1], 'rms_distance': rms[2], 'sigma': data[:, 6].mean(),
-            'us_per_sample': 1e6 * busy / rig.samples(seconds)}
+    return {
+        'cycles': len(rows),
+        'invalid': invalid,
+        'slip1': data[:, 0].mean(),
+        'slip2': data[:, 1].mean(),
+        'distance': data[:, 2].mean(),
+        'rms1': rms[0],
+        'rms2': rms[1],
+        'rms_distance': rms[2],
+        'sigma': data[:, 6].mean(),
+        'us_per_sample': 1e6 * busy / rig.samples(seconds),
+    }
 
 
 def main() -> None:
@@ -67,27 +88,43 @@ def main() -> None:
     parser.add_argument('--hz', nargs='+', type=float, default=[6.0])
     parser.add_argument('--seconds', type=float, default=20.0)
     parser.add_argument('--gyro-bias', type=float, default=0.01, help='z gyro bias, rad/s')
-    parser.add_argument('--mass-split', type=float, default=None,
-                        help='front mass fraction (mass_split effect), e.g. 0.45')
+    parser.add_argument(
+        '--mass-split',
+        type=float,
+        default=None,
+        help='front mass fraction (mass_split effect), e.g. 0.45',
+    )
     parser.add_argument('--seed', type=int, default=1)
     args = parser.parse_args()
-    effects = ({'mass_split': {'front_fraction': args.mass_split}}
-               if args.mass_split is not None else None)
-    print(f'straight runs of {args.seconds:g} s, cycles after {SKIP_S:g} s; IMU as the '
-          f'simulator (accel 0.002 m/s^2/sqrt(Hz)), z gyro bias {args.gyro_bias:g} rad/s'
-          + (f', mass split {args.mass_split:g}' if effects else ''))
-    print(f"{'surface':18s} {'Hz':>4s} {'cycles':>6s} {'inval':>5s} {'true slip1':>10s} "
-          f"{'slip2':>6s} {'d/cycle':>7s} | {'RMS err1':>8s} {'err2':>6s} {'d err':>6s} "
-          f"{'1-sigma':>7s} (mm) {'us/sample':>9s}")
+    effects = (
+        {'mass_split': {'front_fraction': args.mass_split}}
+        if args.mass_split is not None
+        else None
+    )
+    print(
+        f'straight runs of {args.seconds:g} s, cycles after {SKIP_S:g} s; IMU as the '
+        f'simulator (accel 0.002 m/s^2/sqrt(Hz)), z gyro bias {args.gyro_bias:g} rad/s'
+        + (f', mass split {args.mass_split:g}' if effects else '')
+    )
+    print(
+        f'{"surface":18s} {"Hz":>4s} {"cycles":>6s} {"inval":>5s} {"true slip1":>10s} '
+        f'{"slip2":>6s} {"d/cycle":>7s} | {"RMS err1":>8s} {"err2":>6s} {"d err":>6s} '
+        f'{"1-sigma":>7s} (mm) {"us/sample":>9s}'
+    )
     for surface in args.surfaces:
         for crank_hz in args.hz:
             r = run(surface, crank_hz, args.seconds, args.gyro_bias, args.seed, effects)
-            mm = {k: 1e3 * r[k] for k in ('slip1', 'slip2', 'distance', 'rms1', 'rms2',
-                                          'rms_distance', 'sigma')}
-            print(f"{surface:18s} {crank_hz:4.1f} {r['cycles']:6d} {r['invalid']:5d} "
-                  f"{mm['slip1']:10.2f} {mm['slip2']:6.2f} {mm['distance']:7.2f} | "
-                  f"{mm['rms1']:8.3f} {mm['rms2']:6.3f} {mm['rms_distance']:6.3f} "
-                  f"{mm['sigma']:7.3f}      {r['us_per_sample']:9.1f}", flush=True)
+            mm = {
+                k: 1e3 * r[k]
+                for k in ('slip1', 'slip2', 'distance', 'rms1', 'rms2', 'rms_distance', 'sigma')
+            }
+            print(
+                f'{surface:18s} {crank_hz:4.1f} {r["cycles"]:6d} {r["invalid"]:5d} '
+                f'{mm["slip1"]:10.2f} {mm["slip2"]:6.2f} {mm["distance"]:7.2f} | '
+                f'{mm["rms1"]:8.3f} {mm["rms2"]:6.3f} {mm["rms_distance"]:6.3f} '
+                f'{mm["sigma"]:7.3f}      {r["us_per_sample"]:9.1f}',
+                flush=True,
+            )
 
 
 if __name__ == '__main__':
