@@ -22,7 +22,7 @@ MMIR V2 on carpet with two effects the navigator is not told of: a 2 deg servo o
    hold).
 3. ROS, MCU emulator with 5 % frame loss both ways (--loss-pct 5) and the same two effects
    hidden in its model (--effect), and driver_node, the same square three times; ground truth
-   from the emulator's --report (its model's poses).
+   from the emulator's --report (its model's poses, turned into odom by the pose at link-up).
 
     source env.sh && python bench/bench_navigator.py [--skip-model] [--skip-sim] [--skip-emulator]
 """
@@ -373,6 +373,8 @@ def hold(bench: RosBench, pose, seconds: float = 60.0) -> None:
 
 def emulator_part() -> None:
     """The square on the MCU emulator with 5 % frame loss and the hardware driver."""
+    from nav_msgs.msg import Odometry
+
     print(
         '3. ROS, MCU emulator (--loss-pct 5, the effects hidden in it) and driver_node, '
         'ahrs_node, slip_estimator, navigator'
@@ -408,17 +410,28 @@ def emulator_part() -> None:
             process.wait_for_output('ready', timeout=120.0)
         bench.spin(5.0)
 
+        odom = [None]
+        bench.node.create_subscription(Odometry, 'odom', lambda m: odom.__setitem__(0, m), 10)
+        bench.spin(10.0, lambda: odom[0] is not None)
+
         def model_pose():
             poses = json.loads(report.read_text())['model']['poses']
-            return poses[0], poses[1]
+            return poses[0], poses[1], poses[2]
 
-        # The emulator's model puts the motor module at its origin, the driver's odom puts
-        # base_link at its own: the truth is taken from base_link's start.
-        x0, y0 = model_pose()
+        # Goals are in odom, which starts where base_link (the electronics module) stands
+        # at link-up, its x axis along the module's heading then: the emulator's model has
+        # run since its boot (the servo's hidden offset has already turned the module by
+        # about 1.6 deg), so its poses are turned into odom by that pose.
+        x0, y0, phi0 = model_pose()
+        q = odom[0].pose.pose.orientation
+        turn = phi0 - math.atan2(2.0 * q.w * q.z, 1.0 - 2.0 * q.z * q.z)
+        print(f'   odom frame in the model world: turned {math.degrees(turn):+.2f} deg')
 
         def truth():
-            x, y = model_pose()
-            return x - x0, y - y0
+            x, y, _ = model_pose()
+            dx, dy = x - x0, y - y0
+            return (dx * math.cos(turn) + dy * math.sin(turn),
+                    -dx * math.sin(turn) + dy * math.cos(turn))
 
         for _ in range(SQUARES):
             print_square(square(bench, truth))
