@@ -430,8 +430,10 @@ def emulator_part() -> None:
         def truth():
             x, y, _ = model_pose()
             dx, dy = x - x0, y - y0
-            return (dx * math.cos(turn) + dy * math.sin(turn),
-                    -dx * math.sin(turn) + dy * math.cos(turn))
+            return (
+                dx * math.cos(turn) + dy * math.sin(turn),
+                -dx * math.sin(turn) + dy * math.cos(turn),
+            )
 
         for _ in range(SQUARES):
             print_square(square(bench, truth))

@@ -45,29 +45,60 @@ class NodeParameters:
 
 
 NODES = (
-    NodeParameters('mmir_sim', 'sim_node', 'sim_node', 'mmir_sim.sim_settings:PARAMETERS',
-                   'sim.yaml'),
-    NodeParameters('mmir_driver', 'driver_node', 'driver_node',
-                   'mmir_driver.driver_settings:PARAMETERS', 'driver.yaml'),
-    NodeParameters('mmir_ahrs', 'ahrs_node', 'ahrs_node', 'mmir_ahrs.settings:PARAMETERS',
-                   'ahrs.yaml'),
-    NodeParameters('mmir_ahrs', 'mag_calibration', 'mag_calibration',
-                   'mmir_ahrs.mag_calibration_node:PARAMETERS', 'mag_calibration.yaml'),
-    NodeParameters('mmir_teleop', 'key_teleop', 'key_teleop', 'mmir_teleop.settings:PARAMETERS',
-                   'key_teleop.yaml'),
-    NodeParameters('mmir_bag', 'record', 'mmir_bag_recorder', 'mmir_bag.record:PARAMETERS',
-                   'record.yaml'),
-    NodeParameters('mmir_viz', 'foxglove_bridge', 'foxglove_bridge',
-                   'mmir_viz.bridge_node:PARAMETERS', 'foxglove_bridge.yaml'),
-    NodeParameters('mmir_viz', 'state_publisher', 'state_publisher',
-                   'mmir_viz.state_publisher_node:PARAMETERS', 'state_publisher.yaml'),
+    NodeParameters(
+        'mmir_sim', 'sim_node', 'sim_node', 'mmir_sim.sim_settings:PARAMETERS', 'sim.yaml'
+    ),
+    NodeParameters(
+        'mmir_driver',
+        'driver_node',
+        'driver_node',
+        'mmir_driver.driver_settings:PARAMETERS',
+        'driver.yaml',
+    ),
+    NodeParameters(
+        'mmir_ahrs', 'ahrs_node', 'ahrs_node', 'mmir_ahrs.settings:PARAMETERS', 'ahrs.yaml'
+    ),
+    NodeParameters(
+        'mmir_ahrs',
+        'mag_calibration',
+        'mag_calibration',
+        'mmir_ahrs.mag_calibration_node:PARAMETERS',
+        'mag_calibration.yaml',
+    ),
+    NodeParameters(
+        'mmir_teleop',
+        'key_teleop',
+        'key_teleop',
+        'mmir_teleop.settings:PARAMETERS',
+        'key_teleop.yaml',
+    ),
+    NodeParameters(
+        'mmir_bag', 'record', 'mmir_bag_recorder', 'mmir_bag.record:PARAMETERS', 'record.yaml'
+    ),
+    NodeParameters(
+        'mmir_viz',
+        'foxglove_bridge',
+        'foxglove_bridge',
+        'mmir_viz.bridge_node:PARAMETERS',
+        'foxglove_bridge.yaml',
+    ),
+    NodeParameters(
+        'mmir_viz',
+        'state_publisher',
+        'state_publisher',
+        'mmir_viz.state_publisher_node:PARAMETERS',
+        'state_publisher.yaml',
+    ),
 )
 
 
 def stale(nodes=NODES) -> list[Path]:
     """The parameters files that differ from their specs (or are missing)."""
-    return [node.path for node in nodes
-            if not node.path.is_file() or node.path.read_text(encoding='utf-8') != node.text()]
+    return [
+        node.path
+        for node in nodes
+        if not node.path.is_file() or node.path.read_text(encoding='utf-8') != node.text()
+    ]
 
 
 def main(argv=None) -> int:
@@ -85,8 +116,11 @@ def main(argv=None) -> int:
         return 0
     files = stale()
     for path in files:
-        print(f'parameter_files: {path.relative_to(SRC.parents[1])} differs from its node\'s '
-              'specs (run: python scripts/parameter_files.py --write)', file=sys.stderr)
+        print(
+            f"parameter_files: {path.relative_to(SRC.parents[1])} differs from its node's "
+            'specs (run: python scripts/parameter_files.py --write)',
+            file=sys.stderr,
+        )
     return 1 if files else 0
 
 

@@ -62,11 +62,11 @@ def summarize(rows):
         'path_length_m': float(steps.sum()),
         'displacement_m': float(math.hypot(dx, dy)),
         'crawl_time_s': crawl_time,
-        'crawl_speed_mps': float(steps[crawling].sum()) / crawl_time if crawl_time > 0
+        'crawl_speed_mps': float(steps[crawling].sum()) / crawl_time
+        if crawl_time > 0
         else float('nan'),
         'cycles': cycles,
-        'path_per_cycle_m': float(steps[crawling].sum()) / cycles if cycles > 0
-        else float('nan'),
+        'path_per_cycle_m': float(steps[crawling].sum()) / cycles if cycles > 0 else float('nan'),
         'heading_change_rad': float(heading[-1] - heading[0]),
         'end_forward_m': cos0 * dx + sin0 * dy,
         'end_left_m': -sin0 * dx + cos0 * dy,
@@ -82,15 +82,23 @@ def main(argv=None):
         sys.exit('usage: summarize_run.py RUN.csv')
     s = summarize(read_rows(argv[0]))
     print(f'run: {argv[0]}')
-    print(f"  {s['samples']} samples over {s['duration_s']:.3f} s, crawling for "
-          f"{s['crawl_time_s']:.3f} s at a mean crank frequency of {s['crank_hz']:.2f} Hz")
-    print(f"  path length: {s['path_length_m'] * 1000:.1f} mm "
-          f"(straight-line displacement {s['displacement_m'] * 1000:.1f} mm)")
-    print(f"  speed while crawling: {s['crawl_speed_mps'] * 1000:.2f} mm/s along the path, "
-          f"{s['path_per_cycle_m'] * 1000:.2f} mm per crank cycle ({s['cycles']:.1f} cycles)")
-    print(f"  heading change: {math.degrees(s['heading_change_rad']):+.1f} deg (unwrapped)")
-    print(f"  ended {s['end_forward_m'] * 1000:.1f} mm forward and {s['end_left_m'] * 1000:.1f} "
-          f"mm left of the start, heading {math.degrees(s['end_heading_rad']):+.1f} deg")
+    print(
+        f'  {s["samples"]} samples over {s["duration_s"]:.3f} s, crawling for '
+        f'{s["crawl_time_s"]:.3f} s at a mean crank frequency of {s["crank_hz"]:.2f} Hz'
+    )
+    print(
+        f'  path length: {s["path_length_m"] * 1000:.1f} mm '
+        f'(straight-line displacement {s["displacement_m"] * 1000:.1f} mm)'
+    )
+    print(
+        f'  speed while crawling: {s["crawl_speed_mps"] * 1000:.2f} mm/s along the path, '
+        f'{s["path_per_cycle_m"] * 1000:.2f} mm per crank cycle ({s["cycles"]:.1f} cycles)'
+    )
+    print(f'  heading change: {math.degrees(s["heading_change_rad"]):+.1f} deg (unwrapped)')
+    print(
+        f'  ended {s["end_forward_m"] * 1000:.1f} mm forward and {s["end_left_m"] * 1000:.1f} '
+        f'mm left of the start, heading {math.degrees(s["end_heading_rad"]):+.1f} deg'
+    )
 
 
 if __name__ == '__main__':

@@ -26,7 +26,7 @@ from mmir_sim.model import create_effect
 
 ROOT = Path(__file__).resolve().parents[1]
 PAGE = ROOT / 'docs' / 'identifiability.md'
-DATA_STEPS_PER_SAMPLE = 7        # 0.71 ms steps for the data; the analysis uses 1.25 ms
+DATA_STEPS_PER_SAMPLE = 7  # 0.71 ms steps for the data; the analysis uses 1.25 ms
 DURATION_S = 10.0
 
 # Each effect at a strength a real robot could show.
@@ -46,9 +46,16 @@ GAITS = [('floor_tiles', 3.0, 0.0), ('concrete_brick', 5.0, 0.0), ('carpet', 6.0
 
 def _row(name, values, gait, seed):
     surface, crank_hz, theta_deg = gait
-    trajectory = synthetic_run('mmir_v2', surface, crank_hz, math.radians(theta_deg),
-                               DURATION_S, [create_effect(name, **values)], seed=seed,
-                               steps_per_sample=DATA_STEPS_PER_SAMPLE)
+    trajectory = synthetic_run(
+        'mmir_v2',
+        surface,
+        crank_hz,
+        math.radians(theta_deg),
+        DURATION_S,
+        [create_effect(name, **values)],
+        seed=seed,
+        steps_per_sample=DATA_STEPS_PER_SAMPLE,
+    )
     campaign = Campaign([run_from_trajectory(trajectory)])
 
     def planner(c, rivals):
@@ -56,19 +63,31 @@ def _row(name, values, gait, seed):
 
     result = diagnose(campaign, planner=planner)
     if result.identified:
-        verdict = (f'identified: {model_name(result.selected)}' if result.selected
-                   else 'nothing selected')
+        verdict = (
+            f'identified: {model_name(result.selected)}' if result.selected else 'nothing selected'
+        )
     else:
         verdict = 'not identified'
-    rivals = ', '.join(f'{model_name(r.effects)} ({r.score.heldout_rmse_m * 1000:.2f} mm)'
-                       for r in result.rivals) or '-'
+    rivals = (
+        ', '.join(
+            f'{model_name(r.effects)} ({r.score.heldout_rmse_m * 1000:.2f} mm)'
+            for r in result.rivals
+        )
+        or '-'
+    )
     truth_in = any(name in r.names for r in result.rivals)
     nxt = result.next_run
-    proposal = (f'{nxt.crank_hz:g} Hz, {nxt.theta_deg:+g} deg, {nxt.surface}: '
-                f'{nxt.separation_m * 1000:.1f} mm' if nxt else '-')
-    return (f'| {name} | {surface}, {crank_hz:g} Hz, {theta_deg:+g} deg | '
-            f'{result.baseline.heldout_rmse_m * 1000:.2f} | {verdict} | {rivals} | '
-            f'{"yes" if truth_in else "no"} | {proposal} |'), result
+    proposal = (
+        f'{nxt.crank_hz:g} Hz, {nxt.theta_deg:+g} deg, {nxt.surface}: '
+        f'{nxt.separation_m * 1000:.1f} mm'
+        if nxt
+        else '-'
+    )
+    return (
+        f'| {name} | {surface}, {crank_hz:g} Hz, {theta_deg:+g} deg | '
+        f'{result.baseline.heldout_rmse_m * 1000:.2f} | {verdict} | {rivals} | '
+        f'{"yes" if truth_in else "no"} | {proposal} |'
+    ), result
 
 
 def main() -> int:
@@ -85,7 +104,8 @@ def main() -> int:
                     for other in result.rivals:
                         if rival is not other:
                             ties.setdefault(model_name(rival.effects), set()).add(
-                                model_name(other.effects))
+                                model_name(other.effects)
+                            )
     lines = [
         '# Which effects mimic each other on one run',
         '',
@@ -106,8 +126,10 @@ def main() -> int:
         '',
     ]
     if ties:
-        lines += [f'- **{name}** tied with {", ".join(sorted(others))}'
-                  for name, others in sorted(ties.items())]
+        lines += [
+            f'- **{name}** tied with {", ".join(sorted(others))}'
+            for name, others in sorted(ties.items())
+        ]
     else:
         lines.append('None: every run identified its effect.')
     lines += ['', f'{len(rows)} diagnoses in {time.perf_counter() - started:.0f} s.', '']

@@ -29,8 +29,9 @@ def run_block(block: str, folder: Path) -> str:
     """The block with each "$ command" line followed by what the command prints now."""
     lines = []
     for command in re.findall(r'^\$ (.*)$', block, flags=re.MULTILINE):
-        done = subprocess.run(shlex.split(command), cwd=folder, capture_output=True, text=True,
-                              timeout=600)
+        done = subprocess.run(
+            shlex.split(command), cwd=folder, capture_output=True, text=True, timeout=600
+        )
         if done.returncode != 0:
             sys.exit(f'update_tutorial: "{command}" failed: {done.stderr.strip()}')
         lines.append(f'$ {command}\n{done.stderr}{done.stdout}')

@@ -49,9 +49,19 @@ def test_heading_against_ground_truth(ros_run, ros_node):
 
     sim = ros_run('mmir_sim', 'sim_node', params=SIM_PARAMS)
     ahrs = ros_run('mmir_ahrs', 'ahrs_node', params={'use_mag': True})
-    ahrs_nomag = ros_run('mmir_ahrs', 'ahrs_node', params={'use_mag': False},
-                         ros_args=['-r', '__node:=ahrs_nomag', '-r', 'heading:=heading_nomag',
-                                   '-r', 'imu/data:=imu/data_nomag'])
+    ahrs_nomag = ros_run(
+        'mmir_ahrs',
+        'ahrs_node',
+        params={'use_mag': False},
+        ros_args=[
+            '-r',
+            '__node:=ahrs_nomag',
+            '-r',
+            'heading:=heading_nomag',
+            '-r',
+            'imu/data:=imu/data_nomag',
+        ],
+    )
     for process in (sim, ahrs, ahrs_nomag):
         process.wait_for_output('ready', timeout=90.0)
 
@@ -71,9 +81,11 @@ def test_heading_against_ground_truth(ros_run, ros_node):
 
     ros_node.create_subscription(ModulePoses, 'ground_truth/module_poses', on_truth, 500)
     ros_node.create_subscription(
-        Heading, 'heading', lambda m: with_mag.__setitem__(stamp_ns(m), m), 1000)
+        Heading, 'heading', lambda m: with_mag.__setitem__(stamp_ns(m), m), 1000
+    )
     ros_node.create_subscription(
-        Heading, 'heading_nomag', lambda m: without_mag.__setitem__(stamp_ns(m), m), 1000)
+        Heading, 'heading_nomag', lambda m: without_mag.__setitem__(stamp_ns(m), m), 1000
+    )
     ros_node.create_subscription(DiagnosticArray, '/diagnostics', on_diagnostics, 10)
     publisher = ros_node.create_publisher(GaitCommand, 'gait_command', 10)
 
@@ -88,15 +100,19 @@ def test_heading_against_ground_truth(ros_run, ros_node):
         publisher.publish(GaitCommand(crank_hz=crank_hz, theta_rad=theta, enable=enable))
 
     ros_node.create_timer(0.02, publish_command)
-    assert spin_until(ros_node, lambda: bool(start) and sim_time[0] >= start[0] + REST_S + RUN_S,
-                      timeout=REST_S + RUN_S + 90.0), sim.tail() + ahrs.tail()
+    assert spin_until(
+        ros_node,
+        lambda: bool(start) and sim_time[0] >= start[0] + REST_S + RUN_S,
+        timeout=REST_S + RUN_S + 90.0,
+    ), sim.tail() + ahrs.tail()
 
     def errors(headings, offset):
         stamps = sorted(s for s in truth if s in headings and s * 1e-9 >= start[0] + REST_S)
         assert len(stamps) > 0.9 * RUN_S * 50.0, (len(stamps), ahrs.tail())
         t = np.array(stamps) * 1e-9
-        return heading_errors(t, [headings[s].yaw_rad for s in stamps],
-                              [truth[s] for s in stamps], offset)
+        return heading_errors(
+            t, [headings[s].yaw_rad for s in stamps], [truth[s] for s in stamps], offset
+        )
 
     magnetic = errors(with_mag, 0.0)
     gyro_only = errors(without_mag, -INITIAL_YAW)

@@ -26,22 +26,28 @@ T0_NS = 1_700_000_000_000_000_000
 STORE = make_typestore()
 BEST_EFFORT = QoSProfile(depth=50, reliability=ReliabilityPolicy.BEST_EFFORT)
 RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
-LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
+LATCHED = QoSProfile(
+    depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
+)
 
 
 def _imu(t_ns, k):
     sec, nanosec = divmod(t_ns, 10**9)
     header = STORE.types['std_msgs/msg/Header'](
         stamp=STORE.types['builtin_interfaces/msg/Time'](sec=sec, nanosec=nanosec),
-        frame_id='imu_link')
+        frame_id='imu_link',
+    )
     vector = STORE.types['geometry_msgs/msg/Vector3']
     cov = np.zeros(9)
     return STORE.types['sensor_msgs/msg/Imu'](
-        header=header, orientation=STORE.types['geometry_msgs/msg/Quaternion'](0, 0, 0, 1),
-        orientation_covariance=cov, angular_velocity=vector(0.0, 0.0, 0.001 * k),
-        angular_velocity_covariance=cov, linear_acceleration=vector(0.0, 0.0, 9.81),
-        linear_acceleration_covariance=cov)
+        header=header,
+        orientation=STORE.types['geometry_msgs/msg/Quaternion'](0, 0, 0, 1),
+        orientation_covariance=cov,
+        angular_velocity=vector(0.0, 0.0, 0.001 * k),
+        angular_velocity_covariance=cov,
+        linear_acceleration=vector(0.0, 0.0, 9.81),
+        linear_acceleration_covariance=cov,
+    )
 
 
 def write_bag(path, storage=StoragePlugin.MCAP):
@@ -51,21 +57,33 @@ def write_bag(path, storage=StoragePlugin.MCAP):
     for k in range(150):
         t_ns = T0_NS + k * 10_000_000 + (k * 7 % 5) * 1_000_000
         messages['/imu/data_raw'].append(
-            (t_ns, STORE.serialize_cdr(_imu(t_ns, k), 'sensor_msgs/msg/Imu')))
+            (t_ns, STORE.serialize_cdr(_imu(t_ns, k), 'sensor_msgs/msg/Imu'))
+        )
     for k in range(15):
         command = GaitCommand(crank_hz=0.5 * k, theta_rad=0.0, enable=True)
-        messages['/gait_command'].append((T0_NS + 5_000_000 + k * 100_000_000,
-                                          serialize_message(command)))
+        messages['/gait_command'].append(
+            (T0_NS + 5_000_000 + k * 100_000_000, serialize_message(command))
+        )
     messages['/robot_description'].append(
-        (T0_NS + 1_000_000, STORE.serialize_cdr(STORE.types['std_msgs/msg/String']('<robot/>'),
-                                                'std_msgs/msg/String')))
-    types = {'/imu/data_raw': ('sensor_msgs/msg/Imu', BEST_EFFORT),
-             '/gait_command': ('mmir_msgs/msg/GaitCommand', RELIABLE),
-             '/robot_description': ('std_msgs/msg/String', LATCHED)}
+        (
+            T0_NS + 1_000_000,
+            STORE.serialize_cdr(
+                STORE.types['std_msgs/msg/String']('<robot/>'), 'std_msgs/msg/String'
+            ),
+        )
+    )
+    types = {
+        '/imu/data_raw': ('sensor_msgs/msg/Imu', BEST_EFFORT),
+        '/gait_command': ('mmir_msgs/msg/GaitCommand', RELIABLE),
+        '/robot_description': ('std_msgs/msg/String', LATCHED),
+    }
     with Writer(path, version=9, storage_plugin=storage) as writer:
-        connections = {topic: writer.add_connection(
-            topic, msgtype, typestore=STORE, offered_qos_profiles=[bag_qos(qos)])
-            for topic, (msgtype, qos) in types.items()}
+        connections = {
+            topic: writer.add_connection(
+                topic, msgtype, typestore=STORE, offered_qos_profiles=[bag_qos(qos)]
+            )
+            for topic, (msgtype, qos) in types.items()
+        }
         ordered = sorted((t, topic, data) for topic, rows in messages.items() for t, data in rows)
         for t_ns, topic, data in ordered:
             writer.write(connections[topic], t_ns, data)
@@ -77,22 +95,31 @@ def test_play_republishes_every_message_in_order_on_time(ros_run, ros_node, tmp_
     recorded = write_bag(tmp_path / 'bag', storage)
     got = {topic: [] for topic in recorded}
     clock = []
-    for topic, msgtype, qos in (('/imu/data_raw', Imu, BEST_EFFORT),
-                                ('/gait_command', GaitCommand, RELIABLE),
-                                ('/robot_description', String, LATCHED)):
+    for topic, msgtype, qos in (
+        ('/imu/data_raw', Imu, BEST_EFFORT),
+        ('/gait_command', GaitCommand, RELIABLE),
+        ('/robot_description', String, LATCHED),
+    ):
         ros_node.create_subscription(
-            msgtype, topic,
+            msgtype,
+            topic,
             lambda data, topic=topic: got[topic].append((time.monotonic_ns(), bytes(data))),
             QoSProfile(depth=500, reliability=qos.reliability, durability=qos.durability),
-            raw=True)
+            raw=True,
+        )
     ros_node.create_subscription(
-        Clock, '/clock', lambda m: clock.append(m.clock.sec * 10**9 + m.clock.nanosec),
-        QoSProfile(depth=1000, reliability=ReliabilityPolicy.BEST_EFFORT))
+        Clock,
+        '/clock',
+        lambda m: clock.append(m.clock.sec * 10**9 + m.clock.nanosec),
+        QoSProfile(depth=1000, reliability=ReliabilityPolicy.BEST_EFFORT),
+    )
     play = ros_run('mmir_bag', 'play', tmp_path / 'bag', '--clock', '100', '--delay', '2.0')
     total = sum(len(rows) for rows in recorded.values())
-    assert spin_until(ros_node, lambda: sum(len(r) for r in got.values()) >= total
-                      and not play.alive(), timeout=30.0), (
-        play.tail(), {topic: len(rows) for topic, rows in got.items()})
+    assert spin_until(
+        ros_node,
+        lambda: sum(len(r) for r in got.values()) >= total and not play.alive(),
+        timeout=30.0,
+    ), (play.tail(), {topic: len(rows) for topic, rows in got.items()})
     assert play.wait(10) == 0, play.tail()
     assert 'played 166 messages on 3 topics' in play.output
 
@@ -100,11 +127,16 @@ def test_play_republishes_every_message_in_order_on_time(ros_run, ros_node, tmp_
     for topic, rows in recorded.items():
         assert len(got[topic]) == len(rows), topic
         for (_, received), (_, sent) in zip(got[topic], rows, strict=True):
-            assert received[:len(sent)] == sent and not received[len(sent):].strip(b'\0'), topic
+            assert received[: len(sent)] == sent and not received[len(sent) :].strip(b'\0'), topic
             assert len(received) - len(sent) < 4, topic
     # relative timing: receive time minus recorded time is the same for every message
-    offsets = np.array([receive - bag for topic, rows in recorded.items()
-                        for (bag, _), (receive, _) in zip(rows, got[topic], strict=True)])
+    offsets = np.array(
+        [
+            receive - bag
+            for topic, rows in recorded.items()
+            for (bag, _), (receive, _) in zip(rows, got[topic], strict=True)
+        ]
+    )
     spread_ms = np.abs(offsets - np.median(offsets)) / 1e6
     assert np.median(spread_ms) < 10.0, np.percentile(spread_ms, [50, 90, 100])
     # /clock carries the bag time: each message's time, ticks at 100 Hz between them
@@ -119,8 +151,19 @@ def test_play_qos_topics_and_start_offset(ros_run, ros_node, tmp_path):
     ros_node.create_subscription(GaitCommand, 'gait_command', got.append, RELIABLE)
     imu = []
     ros_node.create_subscription(Imu, 'imu/data_raw', imu.append, BEST_EFFORT)
-    play = ros_run('mmir_bag', 'play', tmp_path / 'bag', '--topics', 'gait_command',
-                   '--start-offset', '0.5', '--rate', '4', '--delay', '2.0')
+    play = ros_run(
+        'mmir_bag',
+        'play',
+        tmp_path / 'bag',
+        '--topics',
+        'gait_command',
+        '--start-offset',
+        '0.5',
+        '--rate',
+        '4',
+        '--delay',
+        '2.0',
+    )
     seen = {}
 
     def publishers():
@@ -150,11 +193,14 @@ def test_sigint_stops_cleanly(ros_run, tmp_path):
     assert 'Traceback' not in play.output
 
 
-@pytest.mark.parametrize(('damage', 'message'), [
-    ('missing', 'no such file or folder'),
-    ('cut', 'no metadata.yaml: the recording was cut off'),
-    ('garbage', 'cannot read the bag (truncated or damaged?)'),
-])
+@pytest.mark.parametrize(
+    ('damage', 'message'),
+    [
+        ('missing', 'no such file or folder'),
+        ('cut', 'no metadata.yaml: the recording was cut off'),
+        ('garbage', 'cannot read the bag (truncated or damaged?)'),
+    ],
+)
 def test_a_corrupt_bag_is_one_line_and_exit_1(ros_run, tmp_path, damage, message):
     bag = tmp_path / 'bag'
     if damage != 'missing':
@@ -164,8 +210,8 @@ def test_a_corrupt_bag_is_one_line_and_exit_1(ros_run, tmp_path, damage, message
             (bag / 'metadata.yaml').unlink()
         else:
             data = bytearray(mcap.read_bytes())
-            data[len(data) // 3:len(data) // 3 + 4000] = b'\xff' * 4000
-            mcap.write_bytes(bytes(data[:len(data) // 2]))
+            data[len(data) // 3 : len(data) // 3 + 4000] = b'\xff' * 4000
+            mcap.write_bytes(bytes(data[: len(data) // 2]))
     play = ros_run('mmir_bag', 'play', bag)
     assert play.wait(30) == 1, play.tail()
     lines = [line for line in play.output.splitlines() if line.strip()]

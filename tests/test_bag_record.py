@@ -23,8 +23,12 @@ from mmir_testing import spin_until
 pytestmark = pytest.mark.ros
 
 PUBLISHER = Path(__file__).parents[1] / 'ros2_ws/src/mmir_bag/test/stream_publisher.py'
-TOPIC_TYPES = {'/imu/data_raw': 'imu', '/imu/mag': 'mag',
-               '/ground_truth/module_poses': 'poses', '/gait_command': 'commands'}
+TOPIC_TYPES = {
+    '/imu/data_raw': 'imu',
+    '/imu/mag': 'mag',
+    '/ground_truth/module_poses': 'poses',
+    '/gait_command': 'commands',
+}
 
 
 def read_mcap(bag: Path) -> dict[str, list]:
@@ -40,9 +44,11 @@ def read_mcap(bag: Path) -> dict[str, list]:
 
 def printed_counts(output: str) -> dict[str, tuple[int, int]]:
     """The recorder's final table: topic -> (received, written)."""
-    table = output[output.rindex('topic '):]
-    return {m[1]: (int(m[2]), int(m[3]))
-            for m in re.finditer(r'^(/\S+)\s+\S+\s+(\d+)\s+(\d+)$', table, re.MULTILINE)}
+    table = output[output.rindex('topic ') :]
+    return {
+        m[1]: (int(m[2]), int(m[3]))
+        for m in re.finditer(r'^(/\S+)\s+\S+\s+(\d+)\s+(\d+)$', table, re.MULTILINE)
+    }
 
 
 def published_counts(output: str) -> dict[str, int]:
@@ -51,15 +57,18 @@ def published_counts(output: str) -> dict[str, int]:
 
 
 def start_recording(ros_run, bag, *extra):
-    recorder = ros_run('mmir_bag', 'record', '-o', bag, '--robot', 'mmir_v2',
-                       '--surface', 'carpet', *extra)
+    recorder = ros_run(
+        'mmir_bag', 'record', '-o', bag, '--robot', 'mmir_v2', '--surface', 'carpet', *extra
+    )
     recorder.wait_for_output('recording to', timeout=30)
     return recorder
 
 
 def start_publisher(ros_popen, duration_s):
-    publisher = ros_popen([sys.executable, PUBLISHER, '--duration', duration_s,
-                           '--wait-subscriber'], name='stream_publisher')
+    publisher = ros_popen(
+        [sys.executable, PUBLISHER, '--duration', duration_s, '--wait-subscriber'],
+        name='stream_publisher',
+    )
     publisher.wait_for_output('^publishing', timeout=60)
     return publisher
 
@@ -130,17 +139,29 @@ def test_sigterm_ends_with_a_complete_bag(ros_run, ros_popen, tmp_path):
     publisher.stop()
 
 
-def test_the_options_are_parameters_too_and_the_command_line_wins(ros_run, ros_popen,
-                                                                  tmp_path):
+def test_the_options_are_parameters_too_and_the_command_line_wins(ros_run, ros_popen, tmp_path):
     """A parameters file (as config/record.yaml) sets what the options set; -o still wins."""
     params = tmp_path / 'record.yaml'
-    params.write_text(yaml.safe_dump({'mmir_bag_recorder': {'ros__parameters': {
-        'output': str(tmp_path / 'from_file'), 'topics': ['/imu/data_raw'],
-        'robot': 'mmir_v1', 'surface': 'floor_tiles', 'stats_period_s': 0.5}}}))
+    params.write_text(
+        yaml.safe_dump(
+            {
+                'mmir_bag_recorder': {
+                    'ros__parameters': {
+                        'output': str(tmp_path / 'from_file'),
+                        'topics': ['/imu/data_raw'],
+                        'robot': 'mmir_v1',
+                        'surface': 'floor_tiles',
+                        'stats_period_s': 0.5,
+                    }
+                }
+            }
+        )
+    )
     recorder = ros_run('mmir_bag', 'record', ros_args=['--params-file', params])
     recorder.wait_for_output('recording to .*from_file', timeout=30)
-    publisher = ros_popen([sys.executable, PUBLISHER, '--duration', 10],
-                          name='stream_publisher')  # all four topics; only one recorded
+    publisher = ros_popen(
+        [sys.executable, PUBLISHER, '--duration', 10], name='stream_publisher'
+    )  # all four topics; only one recorded
     recorder.wait_for_output(r'^/imu/data_raw\s+\S+\s+[1-9]', timeout=30)  # periodic table
     recorder.send_signal(signal.SIGINT)
     assert recorder.wait(20) == 0, recorder.tail()
@@ -150,8 +171,15 @@ def test_the_options_are_parameters_too_and_the_command_line_wins(ros_run, ros_p
     custom = metadata['rosbag2_bagfile_information']['custom_data']
     assert (custom['robot'], custom['surface']) == ('mmir_v1', 'floor_tiles')
 
-    wins = ros_run('mmir_bag', 'record', '-o', tmp_path / 'from_option', '--robot', 'mmir_v2',
-                   ros_args=['--params-file', params])
+    wins = ros_run(
+        'mmir_bag',
+        'record',
+        '-o',
+        tmp_path / 'from_option',
+        '--robot',
+        'mmir_v2',
+        ros_args=['--params-file', params],
+    )
     wins.wait_for_output('recording to .*from_option', timeout=30)
     wins.send_signal(signal.SIGINT)
     assert wins.wait(20) == 0, wins.tail()
@@ -188,8 +216,9 @@ def test_write_error_is_one_line_and_the_bag_stays_readable(ros_popen, tmp_path)
     bag = tmp_path / 'run'
     record = resolve_executable('mmir_bag', 'record')
     # A 128 KiB file size limit stands in for a full disk (EFBIG instead of ENOSPC).
-    recorder = ros_popen(['bash', '-c', 'ulimit -f 128; exec "$0" "$@"', record, '-o', bag],
-                         name='record')
+    recorder = ros_popen(
+        ['bash', '-c', 'ulimit -f 128; exec "$0" "$@"', record, '-o', bag], name='record'
+    )
     recorder.wait_for_output('recording to', timeout=30)
     publisher = start_publisher(ros_popen, 10)
     assert recorder.wait(30) == 1
@@ -208,13 +237,22 @@ def test_unwritable_folder_is_one_line(tmp_path):
 
     blocker = tmp_path / 'a_file'
     blocker.write_text('')
-    result = subprocess.run([resolve_executable('mmir_bag', 'record'), '-o',
-                             str(blocker / 'bag')], capture_output=True, text=True, timeout=60)
+    result = subprocess.run(
+        [resolve_executable('mmir_bag', 'record'), '-o', str(blocker / 'bag')],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert result.returncode == 1
-    assert result.stderr.strip() == (f'record: error: {blocker}: not a folder, cannot create '
-                                     'the bag in it')
-    result = subprocess.run([resolve_executable('mmir_bag', 'record'), '-o', '/proc/bag'],
-                            capture_output=True, text=True, timeout=60)
+    assert result.stderr.strip() == (
+        f'record: error: {blocker}: not a folder, cannot create the bag in it'
+    )
+    result = subprocess.run(
+        [resolve_executable('mmir_bag', 'record'), '-o', '/proc/bag'],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert result.returncode == 1
     assert result.stderr.startswith('record: error: /proc') and result.stderr.count('\n') == 1
 
@@ -244,10 +282,18 @@ def test_record_the_sim_for_10_s(ros_run, ros_node, tmp_path):
     counts = printed_counts(recorder.output)
     in_file = read_mcap(bag)
     info = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
-    in_metadata = {e['topic_metadata']['name']: e['message_count']
-                   for e in info['topics_with_message_count']}
-    for topic in ('/imu/data_raw', '/imu/mag', '/ground_truth/module_poses', '/odom',
-                  '/joint_states', '/gait_state', '/gait_command'):
+    in_metadata = {
+        e['topic_metadata']['name']: e['message_count'] for e in info['topics_with_message_count']
+    }
+    for topic in (
+        '/imu/data_raw',
+        '/imu/mag',
+        '/ground_truth/module_poses',
+        '/odom',
+        '/joint_states',
+        '/gait_state',
+        '/gait_command',
+    ):
         received, written = counts[topic]
         assert received == written == len(in_file[topic]) == in_metadata[topic] > 0, topic
     imu = [m for _, m in in_file['/imu/data_raw']]
@@ -259,10 +305,12 @@ def test_record_the_sim_for_10_s(ros_run, ros_node, tmp_path):
     # the frames for a 3D view, the latched ones too (published before the recorder started)
     (static,) = [m for _, m in in_file['/tf_static']]
     assert ('camera_link', 'camera_optical_frame') in {
-        (t.header.frame_id, t.child_frame_id) for t in static.transforms}
+        (t.header.frame_id, t.child_frame_id) for t in static.transforms
+    }
     assert in_file['/robot_description'][0][1].data.startswith('<?xml')
-    assert {(t.header.frame_id, t.child_frame_id) for _, m in in_file['/tf']
-            for t in m.transforms} >= {('odom', 'base_link'), ('base_link', 'slider_link')}
+    assert {
+        (t.header.frame_id, t.child_frame_id) for _, m in in_file['/tf'] for t in m.transforms
+    } >= {('odom', 'base_link'), ('base_link', 'slider_link')}
 
     trajectory = read_trajectory(bag)
     assert trajectory.robot == 'mmir_v2'

@@ -13,8 +13,9 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 DEMO = ROOT / 'scripts' / 'demo.sh'
-needs_env = pytest.mark.skipif(not (ROOT / 'env.sh').exists(),
-                               reason='scripts/demo.sh sources env.sh (run scripts/setup.sh)')
+needs_env = pytest.mark.skipif(
+    not (ROOT / 'env.sh').exists(), reason='scripts/demo.sh sources env.sh (run scripts/setup.sh)'
+)
 
 
 def _env(out: Path, **extra) -> dict:
@@ -38,22 +39,31 @@ def _groups_gone(out: Path) -> list[int]:
 @needs_env
 def test_demo_short_run(tmp_path):
     out = tmp_path / 'demo'
-    done = subprocess.run(['bash', str(DEMO)], env=_env(out, MMIR_DEMO_DRIVE_S='4',
-                                                        MMIR_DEMO_CANDIDATES='mass_split,'
-                                                                             'crank_backlash'),
-                          capture_output=True, text=True, timeout=400)
+    done = subprocess.run(
+        ['bash', str(DEMO)],
+        env=_env(out, MMIR_DEMO_DRIVE_S='4', MMIR_DEMO_CANDIDATES='mass_split,crank_backlash'),
+        capture_output=True,
+        text=True,
+        timeout=400,
+    )
     assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
     stdout = done.stdout
     # the simulator run: recorded, converted, summarized, compared
     assert (out / 'sim_run' / 'metadata.yaml').exists()
     assert (out / 'sim_run.csv').exists()
     compare_bag = json.loads((out / 'compare_bag.json').read_text())
-    travelled = re.search(r'path length: ([0-9.]+) mm \(straight-line displacement ([0-9.]+) '
-                          r'mm\)', stdout)
+    travelled = re.search(
+        r'path length: ([0-9.]+) mm \(straight-line displacement ([0-9.]+) '
+        r'mm\)',
+        stdout,
+    )
     assert travelled and float(travelled.group(1)) > 100.0, stdout
     assert float(travelled.group(2)) <= float(travelled.group(1))
-    crawling = re.search(r'speed while crawling: ([0-9.]+) mm/s along the path, ([0-9.]+) mm per '
-                         r'crank cycle', stdout)
+    crawling = re.search(
+        r'speed while crawling: ([0-9.]+) mm/s along the path, ([0-9.]+) mm per '
+        r'crank cycle',
+        stdout,
+    )
     # The same run read twice: the summary's path per cycle agrees with compare's measured
     # displacement per cycle (the summary's runs along the path, compare's along the heading).
     per_cycle = np.mean(np.array(compare_bag['cycle_displacement_m'])[:, 0]) * 1000
@@ -66,7 +76,7 @@ def test_demo_short_run(tmp_path):
     assert diagnosis['selected'] == ['mass_split']
     assert 'error ladder (held-out position RMSE' in stdout
     for step in diagnosis['ladder']:
-        assert f"{step['heldout_rmse_position_m'] * 1000:8.2f} mm" in stdout
+        assert f'{step["heldout_rmse_position_m"] * 1000:8.2f} mm' in stdout
     assert 'selected: mass_split' in stdout
     assert f'demo: report: {out}/report/index.html' in stdout
     assert (out / 'report' / 'index.html').exists()
@@ -76,9 +86,14 @@ def test_demo_short_run(tmp_path):
 @needs_env
 def test_demo_interrupted_stops_its_children(tmp_path):
     out = tmp_path / 'demo'
-    process = subprocess.Popen(['bash', str(DEMO)], env=_env(out, MMIR_DEMO_DRIVE_S='30'),
-                               stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                               start_new_session=True)
+    process = subprocess.Popen(
+        ['bash', str(DEMO)],
+        env=_env(out, MMIR_DEMO_DRIVE_S='30'),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+        start_new_session=True,
+    )
     try:
         lines = []
         deadline = time.monotonic() + 180.0

@@ -43,8 +43,13 @@ TOPICS = {
     'camera/image_raw': Image,
     'camera/camera_info': CameraInfo,
 }
-RATES_HZ = {'imu/data_raw': 200.0, 'imu/mag': 100.0, 'odom': 50.0, 'joint_states': 50.0,
-            'gait_state': 50.0}
+RATES_HZ = {
+    'imu/data_raw': 200.0,
+    'imu/mag': 100.0,
+    'odom': 50.0,
+    'joint_states': 50.0,
+    'gait_state': 50.0,
+}
 STATE_TOPICS = ('odom', 'joint_states', 'gait_state')
 SIM_NODE = Path(__file__).resolve().parents[1] / 'ros2_ws/install/mmir_sim/lib/mmir_sim/sim_node'
 
@@ -101,8 +106,7 @@ def assert_rates_follow_the_stamps(recorder):
     count = recorder.count_between('imu/data_raw', first, last)
     for name, rate in RATES_HZ.items():
         expected = count * rate / RATES_HZ['imu/data_raw']
-        assert recorder.count_between(name, first, last) == pytest.approx(expected, rel=0.1), \
-            name
+        assert recorder.count_between(name, first, last) == pytest.approx(expected, rel=0.1), name
 
 
 class Emulator:
@@ -110,8 +114,7 @@ class Emulator:
 
     def __init__(self, ros_run, tmp_path, *args):
         self.report_path = tmp_path / f'emulator-{time.monotonic_ns()}.json'
-        self.proc = ros_run('mmir_sim', 'mcu_emulator', '--report', str(self.report_path),
-                            *args)
+        self.proc = ros_run('mmir_sim', 'mcu_emulator', '--report', str(self.report_path), *args)
 
     def wait_udp_port(self) -> int:
         return int(self.proc.wait_for_output(r'listening on udp://127\.0\.0\.1:(\d+)', 20.0)[1])
@@ -145,8 +148,9 @@ def gait(crank_hz, theta_rad=0.0, enable=True):
     return msg
 
 
-def test_driver_publishes_the_sim_topics_and_a_command_moves_the_robot(ros_run, ros_node,
-                                                                        tmp_path):
+def test_driver_publishes_the_sim_topics_and_a_command_moves_the_robot(
+    ros_run, ros_node, tmp_path
+):
     emulator = Emulator(ros_run, tmp_path, '--udp-port', '0')
     port = emulator.wait_udp_port()
     sim = None
@@ -169,22 +173,29 @@ def test_driver_publishes_the_sim_topics_and_a_command_moves_the_robot(ros_run, 
     assert_rates_follow_the_stamps(recorder)
     images = [stamp_s(m) for m in recorder.messages['camera/image_raw']]
     assert len(images) >= 2  # 1 Hz, by the stamps
-    assert statistics.median(b - a for a, b in itertools.pairwise(images)) == pytest.approx(1.0,
-                                                                                        rel=0.02)
+    assert statistics.median(b - a for a, b in itertools.pairwise(images)) == pytest.approx(
+        1.0, rel=0.02
+    )
     image = recorder.last('camera/image_raw')
     assert (image.width, image.height, image.encoding) == (640, 480, 'rgb8')
     # camera_info follows its image (as image_transport's CameraPublisher does): the last
     # image's info may still be on its way when the 4 s window ends
-    assert spin_until(ros_node, lambda: any(
-        info.header.stamp == image.header.stamp
-        for info in recorder.messages['camera/camera_info']), 2.0)
+    assert spin_until(
+        ros_node,
+        lambda: any(
+            info.header.stamp == image.header.stamp
+            for info in recorder.messages['camera/camera_info']
+        ),
+        2.0,
+    )
     frames = {name: recorder.last(name).header.frame_id for name in TOPICS}
     assert frames['imu/data_raw'] == frames['imu/mag'] == 'imu_link'
     assert recorder.last('odom').child_frame_id == 'base_link' and frames['odom'] == 'odom'
     assert recorder.last('joint_states').name == ['slider_joint', 'servo_joint', 'crank_joint']
     imu = recorder.last('imu/data_raw')
     assert imu.orientation_covariance[0] == -1.0 and imu.linear_acceleration.z == pytest.approx(
-        9.80665, rel=1e-3)
+        9.80665, rel=1e-3
+    )
     if sim_recorder:  # same frames, covariances and rates as the simulator
         for name in TOPICS:
             ours, theirs = recorder.last(name), sim_recorder.last(name)
@@ -192,20 +203,28 @@ def test_driver_publishes_the_sim_topics_and_a_command_moves_the_robot(ros_run, 
             assert ours.header.frame_id == theirs.header.frame_id, name
         for field in ('angular_velocity_covariance', 'linear_acceleration_covariance'):
             assert list(getattr(recorder.last('imu/data_raw'), field)) == pytest.approx(
-                list(getattr(sim_recorder.last('imu/data_raw'), field)), rel=1e-9)
+                list(getattr(sim_recorder.last('imu/data_raw'), field)), rel=1e-9
+            )
         for name in RATES_HZ:
-            assert recorder.spacing_s(name) == pytest.approx(sim_recorder.spacing_s(name),
-                                                             rel=0.02), name
+            assert recorder.spacing_s(name) == pytest.approx(
+                sim_recorder.spacing_s(name), rel=0.02
+            ), name
         theirs = sim_recorder.last('camera/image_raw')
         assert (image.width, image.height, image.encoding) == (
-            theirs.width, theirs.height, theirs.encoding)
+            theirs.width,
+            theirs.height,
+            theirs.encoding,
+        )
 
     status = statuses.last('link_status')
     assert status.connected and status.transport == f'udp://127.0.0.1:{port}'
     assert status.packets_received > 800 and status.packets_lost == 0
     assert 0.0 < status.rtt_ms < 100.0
-    assert any(s.name == 'driver_node: MCU link' and s.level == s.OK
-               for array in statuses.messages['/diagnostics'] for s in array.status)
+    assert any(
+        s.name == 'driver_node: MCU link' and s.level == s.OK
+        for array in statuses.messages['/diagnostics']
+        for s in array.status
+    )
 
     # a teleop-style command (10 Hz) moves the emulated robot; odom follows
     x0 = emulator.report()['model']['poses'][0]
@@ -223,10 +242,10 @@ def test_driver_publishes_the_sim_topics_and_a_command_moves_the_robot(ros_run, 
     assert driver.stop() == 0 and emulator.proc.stop() == 0
 
 
-def test_link_loss_stops_the_crank_and_motion_needs_a_fresh_command(ros_run, ros_node,
-                                                                     tmp_path):
-    emulator = Emulator(ros_run, tmp_path, '--udp-port', '0', '--blackout-s', '0.7',
-                        '--camera', 'off')
+def test_link_loss_stops_the_crank_and_motion_needs_a_fresh_command(ros_run, ros_node, tmp_path):
+    emulator = Emulator(
+        ros_run, tmp_path, '--udp-port', '0', '--blackout-s', '0.7', '--camera', 'off'
+    )
     driver = start_driver(ros_run, robot_port=emulator.wait_udp_port(), command_timeout_s=30.0)
     statuses = Recorder(ros_node, {'link_status': LinkStatus, 'gait_state': GaitState})
     publisher = ros_node.create_publisher(GaitCommand, 'gait_command', 10)
@@ -249,9 +268,22 @@ def test_link_loss_stops_the_crank_and_motion_needs_a_fresh_command(ros_run, ros
 
 
 def test_counters_match_injected_loss_reordering_corruption(ros_run, ros_node, tmp_path):
-    emulator = Emulator(ros_run, tmp_path, '--udp-port', '0', '--loss-pct', '10',
-                        '--reorder-pct', '10', '--corrupt-pct', '2', '--faults-duration-s',
-                        '3', '--camera', 'gray')
+    emulator = Emulator(
+        ros_run,
+        tmp_path,
+        '--udp-port',
+        '0',
+        '--loss-pct',
+        '10',
+        '--reorder-pct',
+        '10',
+        '--corrupt-pct',
+        '2',
+        '--faults-duration-s',
+        '3',
+        '--camera',
+        'gray',
+    )
     driver = start_driver(ros_run, robot_port=emulator.wait_udp_port(), camera_rate_hz=5.0)
     statuses = Recorder(ros_node, {'link_status': LinkStatus, 'imu/data_raw': Imu})
     publisher = ros_node.create_publisher(GaitCommand, 'gait_command', 10)
@@ -263,15 +295,15 @@ def test_counters_match_injected_loss_reordering_corruption(ros_run, ros_node, t
     status = statuses.last('link_status')
     injected = report['injected_tx']
     assert injected['dropped'] > 20 and injected['reordered'] > 20 and injected['corrupted'] > 2
-    assert status.packets_lost == (injected['dropped'] + injected['reordered']
-                                   + injected['corrupted'])
+    assert status.packets_lost == (
+        injected['dropped'] + injected['reordered'] + injected['corrupted']
+    )
     assert status.rejected_replay == injected['reordered']
     assert status.rejected_crc == injected['corrupted']
     assert status.rejected_auth == status.rejected_length == status.rejected_version == 0
     mcu = report['codec']
     toward_mcu = report['injected_rx']
-    assert mcu['lost'] == toward_mcu['dropped'] + toward_mcu['reordered'] + toward_mcu[
-        'corrupted']
+    assert mcu['lost'] == toward_mcu['dropped'] + toward_mcu['reordered'] + toward_mcu['corrupted']
     assert mcu['rejected']['replay'] == toward_mcu['reordered']
     assert status.connected and driver.alive()
     assert driver.stop() == 0
@@ -318,8 +350,9 @@ class RecordingProxy:
         self.sock.close()
 
 
-def test_spoofed_replayed_and_malformed_frames_are_rejected_and_counted(ros_run, ros_node,
-                                                                        tmp_path):
+def test_spoofed_replayed_and_malformed_frames_are_rejected_and_counted(
+    ros_run, ros_node, tmp_path
+):
     emulator = Emulator(ros_run, tmp_path, '--udp-port', '0', '--camera', 'off')
     proxy = RecordingProxy(emulator.wait_udp_port())
     try:
@@ -328,12 +361,19 @@ def test_spoofed_replayed_and_malformed_frames_are_rejected_and_counted(ros_run,
         publish_for(ros_node, publisher, gait(5.0), 0.3)
         publish_for(ros_node, publisher, gait(0.0, enable=False), 0.3)
         assert not emulator.report()['firmware']['running']
-        replayed = next(f for f in proxy.recorded
-                        if f[2] == MsgType.GAIT_COMMAND and f[22] == 1)  # a recorded "run"
+        replayed = next(
+            f for f in proxy.recorded if f[2] == MsgType.GAIT_COMMAND and f[22] == 1
+        )  # a recorded "run"
         assert emulator.report()['codec']['rejected']['auth'] == 0
         wrong_key = Signer(bytes(reversed(TEST_KEY)))
-        spoofed = seal(1, MsgType.GAIT_COMMAND, 10**6, 0, WireGaitCommand(6.0, 0.0, True).pack(),
-                       wrong_key.tag)
+        spoofed = seal(
+            1,
+            MsgType.GAIT_COMMAND,
+            10**6,
+            0,
+            WireGaitCommand(6.0, 0.0, True).pack(),
+            wrong_key.tag,
+        )
         proxy.inject(replayed)
         proxy.inject(spoofed)
         spin_until(ros_node, lambda: False, 0.5)
@@ -383,12 +423,14 @@ def test_serial_transport_through_a_pty_with_stamped_cmd_vel(ros_run, ros_node, 
 def test_after_an_mcu_reboot_every_topic_comes_back_at_once(ros_run, ros_node, tmp_path):
     """The rebooted MCU's clock restarts from 0: odom, joint_states, gait_state and imu/mag
     must not wait until it passes the time the previous session had reached."""
-    emulator = Emulator(ros_run, tmp_path, '--udp-port', '0', '--camera', 'off',
-                        '--reboot-at-s', '4')
+    emulator = Emulator(
+        ros_run, tmp_path, '--udp-port', '0', '--camera', 'off', '--reboot-at-s', '4'
+    )
     driver = start_driver(ros_run, robot_port=emulator.wait_udp_port())
     recorder = Recorder(ros_node, {name: TOPICS[name] for name in RATES_HZ})
-    assert spin_until(ros_node, lambda: driver.output.count('link up: session') >= 2, 15.0), \
+    assert spin_until(ros_node, lambda: driver.output.count('link up: session') >= 2, 15.0), (
         driver.tail()
+    )
     for messages in recorder.messages.values():
         messages.clear()
     assert spin_until(ros_node, lambda: len(recorder.messages['imu/data_raw']) >= 300, 10.0)
@@ -403,12 +445,18 @@ def test_a_silent_mcu_is_reported_every_few_seconds(ros_run):
     silent = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     silent.bind(('127.0.0.1', 0))  # receives the HELLOs, never answers
     try:
-        driver = ros_run('mmir_driver', 'driver_node',
-                         params={'local_port': 0, 'robot_port': silent.getsockname()[1]})
-        line = driver.wait_for_output(r'waiting for the MCU at udp://127\.0\.0\.1:\d+: no answer '
-                                      r'from the MCU for (\d+) s \((\d+) HELLO sent so far\); '
-                                      r'is the robot on, and are robot_host and robot_port '
-                                      r'right\?', timeout=20.0)
+        driver = ros_run(
+            'mmir_driver',
+            'driver_node',
+            params={'local_port': 0, 'robot_port': silent.getsockname()[1]},
+        )
+        line = driver.wait_for_output(
+            r'waiting for the MCU at udp://127\.0\.0\.1:\d+: no answer '
+            r'from the MCU for (\d+) s \((\d+) HELLO sent so far\); '
+            r'is the robot on, and are robot_host and robot_port '
+            r'right\?',
+            timeout=20.0,
+        )
         assert int(line[1]) >= 5 and int(line[2]) >= 9
         assert driver.stop() == 0
     finally:

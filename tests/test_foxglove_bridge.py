@@ -37,8 +37,11 @@ SIM_TOPICS = {
 
 def bridge_subscriptions(node, topic):
     """How many subscriptions the bridge node holds on ``topic``."""
-    return sum(1 for info in node.get_subscriptions_info_by_topic(topic)
-               if info.node_name == 'foxglove_bridge')
+    return sum(
+        1
+        for info in node.get_subscriptions_info_by_topic(topic)
+        if info.node_name == 'foxglove_bridge'
+    )
 
 
 def test_bridge_serves_the_sim_topics_on_demand(ros_run, ros_node):
@@ -58,17 +61,25 @@ def test_bridge_serves_the_sim_topics_on_demand(ros_run, ros_node):
             assert client.server_info['supportedEncodings'] == ['cdr']
             for topic, msgtype in SIM_TOPICS.items():
                 channel = channels[topic]
-                assert (channel['encoding'], channel['schemaEncoding'],
-                        channel['schemaName']) == ('cdr', 'ros2msg', msgtype), topic
+                assert (channel['encoding'], channel['schemaEncoding'], channel['schemaName']) == (
+                    'cdr',
+                    'ros2msg',
+                    msgtype,
+                ), topic
                 assert channel['schema'].strip(), topic
             jpeg = channels['/camera/image_raw/jpeg']
-            assert (jpeg['schemaName'], jpeg['encoding']) == ('foxglove.CompressedImage',
-                                                            'protobuf')
+            assert (jpeg['schemaName'], jpeg['encoding']) == (
+                'foxglove.CompressedImage',
+                'protobuf',
+            )
 
             imu_sub = await client.subscribe(channels['/imu/data_raw'])
-            imus = [client.decode(channels['/imu/data_raw'],
-                                  (await client.next_message(imu_sub, 10.0))[1])
-                    for _ in range(20)]
+            imus = [
+                client.decode(
+                    channels['/imu/data_raw'], (await client.next_message(imu_sub, 10.0))[1]
+                )
+                for _ in range(20)
+            ]
             assert all(m.header.frame_id == 'imu_link' for m in imus)
             assert sum(m.linear_acceleration.z for m in imus) / 20 == pytest.approx(9.8, abs=0.3)
             stamps = [m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for m in imus]
@@ -81,8 +92,9 @@ def test_bridge_serves_the_sim_topics_on_demand(ros_run, ros_node):
                 pairs |= {(t.header.frame_id, t.child_frame_id) for t in tf.transforms}
 
             raw_sub = await client.subscribe(channels['/camera/image_raw'])
-            image = client.decode(channels['/camera/image_raw'],
-                                  (await client.next_message(raw_sub, 10.0))[1])
+            image = client.decode(
+                channels['/camera/image_raw'], (await client.next_message(raw_sub, 10.0))[1]
+            )
             assert (image.width, image.height, image.encoding) == (640, 480, 'rgb8')
             assert image.header.frame_id == 'camera_optical_frame'
             jpeg_sub = await client.subscribe(jpeg)
@@ -106,9 +118,14 @@ def test_bridge_serves_the_sim_topics_on_demand(ros_run, ros_node):
 
     asyncio.run(session())
     # the client is gone: every subscription is dropped (each when its channels are left)
-    assert spin_until(ros_node, lambda: all(
-        bridge_subscriptions(ros_node, topic) == 0
-        for topic in ('/tf', '/camera/image_raw', '/imu/data_raw')), 10.0), bridge.tail()
+    assert spin_until(
+        ros_node,
+        lambda: all(
+            bridge_subscriptions(ros_node, topic) == 0
+            for topic in ('/tf', '/camera/image_raw', '/imu/data_raw')
+        ),
+        10.0,
+    ), bridge.tail()
     for process in (bridge, sim):
         assert process.stop() == 0, process.tail()
 
@@ -118,25 +135,31 @@ def test_bringup_viz_starts_a_bridge_a_client_reaches(ros_run, tmp_path):
     """``bringup backend:=sim viz:=true``: the stack's topics and frames at the bridge."""
     params = tmp_path / 'stack.yaml'  # any free port (8765 may be taken on this machine)
     params.write_text('foxglove_bridge:\n  ros__parameters:\n    port: 0\n')
-    stack = ros_run('mmir_bringup', 'bringup', 'backend:=sim', 'viz:=true',
-                    f'params_file:={params}')
-    url = stack.wait_for_output(r'\[foxglove_bridge\]: ready: (ws://127\.0\.0\.1:\d+)',
-                                timeout=90).group(1)
+    stack = ros_run(
+        'mmir_bringup', 'bringup', 'backend:=sim', 'viz:=true', f'params_file:={params}'
+    )
+    url = stack.wait_for_output(
+        r'\[foxglove_bridge\]: ready: (ws://127\.0\.0\.1:\d+)', timeout=90
+    ).group(1)
     stack.wait_for_output(r'\[sim_node\]: ready', timeout=90)
 
     async def session():
         async with FoxgloveClient(url) as client:
             channels = await client.wait_for_topics(
                 {'/imu/data_raw', '/heading', '/tf', '/tf_static', '/robot_description'},
-                timeout=30.0)
+                timeout=30.0,
+            )
             static_sub = await client.subscribe(channels['/tf_static'])  # latched: delivered
-            static = client.decode(channels['/tf_static'],
-                                   (await client.next_message(static_sub, 10.0))[1])
+            static = client.decode(
+                channels['/tf_static'], (await client.next_message(static_sub, 10.0))[1]
+            )
             assert ('camera_link', 'camera_optical_frame') in {
-                (t.header.frame_id, t.child_frame_id) for t in static.transforms}
+                (t.header.frame_id, t.child_frame_id) for t in static.transforms
+            }
             heading_sub = await client.subscribe(channels['/heading'])
-            heading = client.decode(channels['/heading'],
-                                    (await client.next_message(heading_sub, 10.0))[1])
+            heading = client.decode(
+                channels['/heading'], (await client.next_message(heading_sub, 10.0))[1]
+            )
             assert heading.header.frame_id == 'odom'
 
     try:

@@ -19,21 +19,34 @@ CASES = [
     ('mmir_sim', 'sim_node', ['-p', 'foo'], MALFORMED),
     ('mmir_driver', 'driver_node', ['-p', 'robot:=nope'], "unknown robot 'nope'"),
     ('mmir_driver', 'driver_node', ['-p', 'surface:=nope'], "unknown surface 'nope'"),
-    ('mmir_driver', 'driver_node', ['-p', 'robot_host:=127.0.0.300'],
-     "parameter robot_host: '127.0.0.300' is not an IPv4 address"),
-    ('mmir_driver', 'driver_node', ['-p', 'status_rate_hz:=1e9'],
-     'parameter status_rate_hz: 1e+09 outside > 0, <= 50'),
+    (
+        'mmir_driver',
+        'driver_node',
+        ['-p', 'robot_host:=127.0.0.300'],
+        "parameter robot_host: '127.0.0.300' is not an IPv4 address",
+    ),
+    (
+        'mmir_driver',
+        'driver_node',
+        ['-p', 'status_rate_hz:=1e9'],
+        'parameter status_rate_hz: 1e+09 outside > 0, <= 50',
+    ),
     ('mmir_driver', 'driver_node', ['-p', 'imu_frame_id:=imu', '-p', 'foo'], MALFORMED),
-    ('mmir_driver', 'driver_node', ['--params-file', '/nonexistent/stack.yaml'],
-     "bad ROS arguments: Couldn't parse params file"),
+    (
+        'mmir_driver',
+        'driver_node',
+        ['--params-file', '/nonexistent/stack.yaml'],
+        "bad ROS arguments: Couldn't parse params file",
+    ),
     ('mmir_ahrs', 'ahrs_node', ['-p', 'foo'], MALFORMED),
     ('mmir_ahrs', 'mag_calibration', ['-p', 'foo'], MALFORMED),
     ('mmir_bag', 'record', ['-p', 'foo'], MALFORMED),
 ]
 
 
-@pytest.mark.parametrize('package, executable, ros_args, words', CASES,
-                         ids=[f'{c[1]}:{" ".join(c[2])}' for c in CASES])
+@pytest.mark.parametrize(
+    'package, executable, ros_args, words', CASES, ids=[f'{c[1]}:{" ".join(c[2])}' for c in CASES]
+)
 def test_one_line_and_exit_2(ros_run, tmp_path, package, executable, ros_args, words):
     bag = tmp_path / 'bag'
     args = ['-o', str(bag)] if executable == 'record' else []
@@ -50,9 +63,15 @@ def test_key_teleop_in_a_terminal_with_malformed_ros_arguments(ros_env):
 
     master, slave = os.openpty()
     try:
-        done = subprocess.run([resolve_executable('mmir_teleop', 'key_teleop'), '--ros-args',
-                               '-p', 'foo'], stdin=slave, stdout=slave, stderr=subprocess.PIPE,
-                              env=dict(ros_env.env), timeout=60, text=True)
+        done = subprocess.run(
+            [resolve_executable('mmir_teleop', 'key_teleop'), '--ros-args', '-p', 'foo'],
+            stdin=slave,
+            stdout=slave,
+            stderr=subprocess.PIPE,
+            env=dict(ros_env.env),
+            timeout=60,
+            text=True,
+        )
     finally:
         os.close(slave)
         os.close(master)

@@ -44,15 +44,17 @@ def test_no_setup_py_uses_the_deprecated_tests_require(package):
 def test_every_workspace_package_a_module_imports_is_a_dependency(package):
     own = {package}
     used = set()
-    for path in (SRC / package / package).rglob('*.py') if (SRC / package / package).is_dir() \
-            else ():
+    for path in (
+        (SRC / package / package).rglob('*.py') if (SRC / package / package).is_dir() else ()
+    ):
         used |= {name for name in imported_packages(path) if name.startswith('mmir_')}
     missing = used - own - exec_depends(package)
     assert not missing, f'{package} imports {sorted(missing)} without an exec_depend'
 
 
-@pytest.mark.parametrize('launch', sorted(SRC.glob('*/launch/*.launch.py')),
-                         ids=lambda path: path.name)
+@pytest.mark.parametrize(
+    'launch', sorted(SRC.glob('*/launch/*.launch.py')), ids=lambda path: path.name
+)
 def test_every_launch_file_declares_what_it_imports_and_starts(launch):
     package = launch.parents[1].name
     text = launch.read_text(encoding='utf-8')

@@ -11,8 +11,9 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def _script():
-    spec = importlib.util.spec_from_file_location('parameter_files',
-                                                  ROOT / 'scripts' / 'parameter_files.py')
+    spec = importlib.util.spec_from_file_location(
+        'parameter_files', ROOT / 'scripts' / 'parameter_files.py'
+    )
     module = importlib.util.module_from_spec(spec)
     sys.modules[spec.name] = module  # dataclasses look their module up there
     spec.loader.exec_module(module)
@@ -32,7 +33,8 @@ def test_file_reads_back_as_the_defaults_and_is_installed(node):
     module, _, name = node.specs.partition(':')
     specs = getattr(importlib.import_module(module), name)
     values = yaml.safe_load(node.path.read_text(encoding='utf-8'))[node.node_name][
-        'ros__parameters']
+        'ros__parameters'
+    ]
     assert values == {spec.name: spec.value_when_unset for spec in specs}
     for spec in specs:  # the same types rcl reads (a float keeps its decimal point)
         assert type(values[spec.name]) is type(spec.value_when_unset), spec.name
@@ -45,8 +47,9 @@ def test_file_reads_back_as_the_defaults_and_is_installed(node):
 
 def test_a_stale_file_is_named(tmp_path, monkeypatch, capsys):
     node = SCRIPT.NODES[0]
-    copy = SCRIPT.NodeParameters(node.package, node.executable, node.node_name, node.specs,
-                                 node.file_name)
+    copy = SCRIPT.NodeParameters(
+        node.package, node.executable, node.node_name, node.specs, node.file_name
+    )
     monkeypatch.setattr(SCRIPT, 'SRC', tmp_path)
     (tmp_path / node.package / 'config').mkdir(parents=True)
     copy.path.write_text(node.text().replace(': 0.5', ': 0.6'), encoding='utf-8')

@@ -36,19 +36,24 @@ def default_text(default) -> str:
 def row(spec) -> str:
     """The README row of a parameter: name, type, default, unit, meaning; range."""
     meaning = spec.description + (f'; {spec.range_text}' if spec.range_text else '')
-    return (f'| `{spec.name}` | {type_name(spec.default)} | {default_text(spec.default)} | '
-            f'{spec.unit or "-"} | {meaning} |')
+    return (
+        f'| `{spec.name}` | {type_name(spec.default)} | {default_text(spec.default)} | '
+        f'{spec.unit or "-"} | {meaning} |'
+    )
 
 
-@pytest.mark.parametrize('module, section, end', [
-    ('mmir_driver.driver_settings', '### Hardware driver', '### MCU emulator'),
-    ('mmir_sim.sim_settings', '### Simulator node', '### Backend contract'),
-])
+@pytest.mark.parametrize(
+    'module, section, end',
+    [
+        ('mmir_driver.driver_settings', '### Hardware driver', '### MCU emulator'),
+        ('mmir_sim.sim_settings', '### Simulator node', '### Backend contract'),
+    ],
+)
 def test_every_parameter_has_its_row(module, section, end):
     import importlib
 
     text = README.read_text(encoding='utf-8')
-    table = text[text.index(section):text.index(end)]
+    table = text[text.index(section) : text.index(end)]
     rows = {line for line in table.splitlines() if line.startswith('| `')}
     for spec in importlib.import_module(module).PARAMETERS:
         assert row(spec) in rows, spec.name

@@ -37,23 +37,34 @@ def test_the_simulator_is_really_unimportable(ros_popen):
 
 
 @pytest.mark.ros
-def test_driver_and_heading_estimator_run_against_the_robot(ros_run, ros_popen, ros_node,
-                                                           tmp_path):
+def test_driver_and_heading_estimator_run_against_the_robot(
+    ros_run, ros_popen, ros_node, tmp_path
+):
     report = tmp_path / 'mcu.json'
-    emulator = ros_run('mmir_sim', 'mcu_emulator', '--udp-port', '0', '--camera', 'off',
-                       '--report', str(report))
+    emulator = ros_run(
+        'mmir_sim', 'mcu_emulator', '--udp-port', '0', '--camera', 'off', '--report', str(report)
+    )
     port = emulator.wait_for_output(r'listening on udp://127\.0\.0\.1:(\d+)', 60.0)[1]
-    driver = ros_popen(without_simulator('mmir_driver.driver_node:main', '--ros-args',
-                                         '-p', f'robot_port:={port}', '-p', 'local_port:=0'),
-                       name='driver_node')
+    driver = ros_popen(
+        without_simulator(
+            'mmir_driver.driver_node:main',
+            '--ros-args',
+            '-p',
+            f'robot_port:={port}',
+            '-p',
+            'local_port:=0',
+        ),
+        name='driver_node',
+    )
     ahrs = ros_popen(without_simulator('mmir_ahrs.ahrs_node:main'), name='ahrs_node')
     driver.wait_for_output('link up', 30.0)
     ahrs.wait_for_output('ready', 30.0)
     imu, heading = [], []
     ros_node.create_subscription(Imu, 'imu/data_raw', imu.append, 50)
     ros_node.create_subscription(Heading, 'heading', heading.append, 50)
-    assert spin_until(ros_node, lambda: len(imu) >= 100 and len(heading) >= 20, 20.0), \
+    assert spin_until(ros_node, lambda: len(imu) >= 100 and len(heading) >= 20, 20.0), (
         driver.tail() + ahrs.tail()
+    )
     # cmd_vel goes through the command curve table (no model here) and moves the robot
     publisher = ros_node.create_publisher(Twist, 'cmd_vel', 10)
     twist = Twist()
@@ -108,11 +119,13 @@ def test_key_teleop_publishes_gait_command_and_cmd_vel(ros_popen, ros_node, tmp_
     gaits, twists = [], []
     ros_node.create_subscription(GaitCommand, 'gait_command', gaits.append, 10)
     ros_node.create_subscription(Twist, 'cmd_vel', twists.append, 10)
-    teleop = ros_popen(without_simulator('teleop_probe:main'), name='key_teleop',
-                       env={'PYTHONPATH': f"{tmp_path}:{os.environ['PYTHONPATH']}"})
+    teleop = ros_popen(
+        without_simulator('teleop_probe:main'),
+        name='key_teleop',
+        env={'PYTHONPATH': f'{tmp_path}:{os.environ["PYTHONPATH"]}'},
+    )
     teleop.wait_for_output('key_teleop started', 30.0)
-    assert spin_until(ros_node, lambda: len(gaits) >= 5 and len(twists) >= 5, 10.0), \
-        teleop.tail()
+    assert spin_until(ros_node, lambda: len(gaits) >= 5 and len(twists) >= 5, 10.0), teleop.tail()
     assert teleop.wait(30.0) == 0, teleop.tail()  # it stops by itself after 8 s
     assert 'Traceback' not in teleop.output
 
@@ -127,20 +140,31 @@ def test_the_bag_reader_converts_a_bag(ros_popen, tmp_path):
     with Writer(bag, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
         writer.set_custom_data('robot', 'mmir_v2')
         writer.set_custom_data('surface', 'carpet')
-        topic = writer.add_connection('/ground_truth/module_poses', 'mmir_msgs/msg/ModulePoses',
-                                      typestore=store)
+        topic = writer.add_connection(
+            '/ground_truth/module_poses', 'mmir_msgs/msg/ModulePoses', typestore=store
+        )
         for k in range(100):
             t_ns = 1_700_000_000_000_000_000 + k * 5_000_000
-            stamp = store.types['builtin_interfaces/msg/Time'](sec=t_ns // 10**9,
-                                                               nanosec=t_ns % 10**9)
+            stamp = store.types['builtin_interfaces/msg/Time'](
+                sec=t_ns // 10**9, nanosec=t_ns % 10**9
+            )
             header = store.types['std_msgs/msg/Header'](stamp=stamp, frame_id='odom')
             poses = store.types['mmir_msgs/msg/ModulePoses'](
-                header=header, x1=0.056 + 1e-4 * k, y1=0.0, phi1=0.0, x2=1e-4 * k, y2=0.0,
-                phi2=0.0, crank_hz=6.0, theta_cmd_rad=0.0)
+                header=header,
+                x1=0.056 + 1e-4 * k,
+                y1=0.0,
+                phi1=0.0,
+                x2=1e-4 * k,
+                y2=0.0,
+                phi2=0.0,
+                crank_hz=6.0,
+                theta_cmd_rad=0.0,
+            )
             writer.write(topic, t_ns, store.serialize_cdr(poses, 'mmir_msgs/msg/ModulePoses'))
     out = tmp_path / 'run.csv'
-    convert = ros_popen(without_simulator('mmir_bag.bag_to_csv:main', str(bag), str(out)),
-                        name='bag_to_csv')
+    convert = ros_popen(
+        without_simulator('mmir_bag.bag_to_csv:main', str(bag), str(out)), name='bag_to_csv'
+    )
     assert convert.wait(60.0) == 0, convert.tail()
     lines = out.read_text().splitlines()
     assert '# format: mmir-trajectory-v1' in lines and len(lines) >= 100

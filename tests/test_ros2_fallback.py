@@ -160,7 +160,6 @@ def test_starts_a_node_by_package_and_executable(cmd, prefix, ros_popen, ros_nod
     assert node.stop() == 0, node.tail()
 
 
-
 @pytest.mark.parametrize('cmd', COMMANDS)
 def test_runs_a_real_workspace_executable(cmd):
     """ros2 run mmir_sim mmir-model --help: the installed console script, args passed through."""

@@ -16,8 +16,12 @@ from mmir_testing import spin_until
 
 pytestmark = pytest.mark.ros
 
-BEST_EFFORT_IMU = ['-p', 'qos_overrides./imu/data_raw.publisher.reliability:=best_effort',
-                   '-p', 'qos_overrides./imu/mag.publisher.reliability:=best_effort']
+BEST_EFFORT_IMU = [
+    '-p',
+    'qos_overrides./imu/data_raw.publisher.reliability:=best_effort',
+    '-p',
+    'qos_overrides./imu/mag.publisher.reliability:=best_effort',
+]
 
 
 def call(node, future, timeout=10.0):
@@ -46,8 +50,12 @@ def test_a_parameter_set_at_run_time_is_refused_unless_the_node_applies_it(ros_r
     assert bridge_client.wait_for_services(10.0)
     result = call(ros_node, bridge_client.set_parameters([Parameter('jpeg_quality', value=50)]))
     assert result.results[0].successful
-    assert parameter_value_to_python(call(
-        ros_node, bridge_client.get_parameters(['jpeg_quality'])).values[0]) == 50
+    assert (
+        parameter_value_to_python(
+            call(ros_node, bridge_client.get_parameters(['jpeg_quality'])).values[0]
+        )
+        == 50
+    )
     result = call(ros_node, bridge_client.set_parameters([Parameter('jpeg_quality', value=0)]))
     assert not result.results[0].successful
     assert result.results[0].reason == 'parameter jpeg_quality: 0 outside >= 1, <= 95'
@@ -57,7 +65,8 @@ def test_a_parameter_set_at_run_time_is_refused_unless_the_node_applies_it(ros_r
 
 
 def test_a_best_effort_imu_feeds_the_heading_estimator_and_statuses_name_their_node(
-        ros_run, ros_node):
+    ros_run, ros_node
+):
     sim = ros_run('mmir_sim', 'sim_node', ros_args=['-r', '__node:=robot_sim', *BEST_EFFORT_IMU])
     ahrs = ros_run('mmir_ahrs', 'ahrs_node')
     sim.wait_for_output('ready', timeout=90)
@@ -65,22 +74,40 @@ def test_a_best_effort_imu_feeds_the_heading_estimator_and_statuses_name_their_n
     headings, statuses = [], {}
     ros_node.create_subscription(Heading, 'heading', headings.append, 50)
     ros_node.create_subscription(
-        DiagnosticArray, '/diagnostics',
-        lambda array: statuses.update({s.name: s for s in array.status}), 10)
+        DiagnosticArray,
+        '/diagnostics',
+        lambda array: statuses.update({s.name: s for s in array.status}),
+        10,
+    )
+
     def samples():
         status = statuses.get('ahrs_node: heading')
-        return {kv.key: int(kv.value) for kv in status.values
-                if kv.key in ('imu samples', 'mag samples')} if status else {}
+        return (
+            {
+                kv.key: int(kv.value)
+                for kv in status.values
+                if kv.key in ('imu samples', 'mag samples')
+            }
+            if status
+            else {}
+        )
 
     # the estimator counts both streams in its status (each second)
-    assert spin_until(ros_node, lambda: len(headings) >= 20 and 'robot_sim: simulation' in
-                      statuses and min(samples().values(), default=0) > 0, 20.0), (
-        sim.tail(), ahrs.tail())
+    assert spin_until(
+        ros_node,
+        lambda: (
+            len(headings) >= 20
+            and 'robot_sim: simulation' in statuses
+            and min(samples().values(), default=0) > 0
+        ),
+        20.0,
+    ), (sim.tail(), ahrs.tail())
     # the IMU really is best effort: a reliable subscription would not have matched it
     for topic in ('/imu/data_raw', '/imu/mag'):
         publishers = ros_node.get_publishers_info_by_topic(topic)
         assert [p.qos_profile.reliability for p in publishers] == [
-            ReliabilityPolicy.BEST_EFFORT], topic
+            ReliabilityPolicy.BEST_EFFORT
+        ], topic
     assert statuses['robot_sim: simulation'].hardware_id == 'simulator/mmir_v2'
     assert statuses['ahrs_node: heading'].hardware_id == 'imu'
     assert all(': ' in name for name in statuses)
@@ -88,8 +115,11 @@ def test_a_best_effort_imu_feeds_the_heading_estimator_and_statuses_name_their_n
 
 
 def test_a_qos_override_that_is_no_policy_is_one_line(ros_run):
-    sim = ros_run('mmir_sim', 'sim_node', ros_args=[
-        '-p', 'qos_overrides./odom.publisher.reliability:=sometimes'])
+    sim = ros_run(
+        'mmir_sim',
+        'sim_node',
+        ros_args=['-p', 'qos_overrides./odom.publisher.reliability:=sometimes'],
+    )
     assert sim.wait(90.0) == 2
     line = sim.output.strip()
     assert '\n' not in line and line.startswith('sim_node: error: Unexpected QoS override'), line

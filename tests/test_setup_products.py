@@ -106,7 +106,7 @@ def test_summarize_run(tmp_path, capsys):
 def test_summarize_run_unwraps_heading_and_skips_standing_still(tmp_path):
     """A full left turn and a bit (370 deg) after standing still for 2 s, then a stop."""
     summarize = _load(ROOT / 'scripts' / 'summarize_run.py')
-    header = CSV[:CSV.index('0.0,0.052')]
+    header = CSV[: CSV.index('0.0,0.052')]
     rows = ['0.0,0,0,0,0,0,0,0.0,0', '2.0,0,0,0,0,0,0,6.0,0.26']
     radius, turn = 0.1, math.radians(370.0)
     for k in range(1, 101):  # 4 s on a circle of 0.1 m radius, left turn

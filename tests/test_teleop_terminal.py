@@ -54,8 +54,13 @@ class TmuxTerminal:
         self.env = dict(env)
 
     def tmux(self, *args: str) -> str:
-        out = subprocess.run(['tmux', '-S', str(self.socket), '-f', os.devnull, *args],
-                             env=self.env, capture_output=True, text=True, timeout=10)
+        out = subprocess.run(
+            ['tmux', '-S', str(self.socket), '-f', os.devnull, *args],
+            env=self.env,
+            capture_output=True,
+            text=True,
+            timeout=10,
+        )
         return out.stdout
 
     def start(self, command: list[str], stderr_to_file: bool = False) -> None:
@@ -65,13 +70,33 @@ class TmuxTerminal:
         wrapper.write_text(
             "trap 'true' HUP INT TERM\n"
             f'{shlex.join(command)}{redirect}\n'
-            f'echo $? > {shlex.quote(str(self.rc_path))}\n')
-        exports = [f'{name}={self.env[name]}' for name in
-                   ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE', 'PATH',
-                    'AMENT_PREFIX_PATH', 'PYTHONPATH', 'LD_LIBRARY_PATH')
-                   if name in self.env]
-        self.tmux('new-session', '-d', '-s', 'teleop', '-x', '100', '-y', '30',
-                  *(arg for kv in exports for arg in ('-e', kv)), 'sh', str(wrapper))
+            f'echo $? > {shlex.quote(str(self.rc_path))}\n'
+        )
+        exports = [
+            f'{name}={self.env[name]}'
+            for name in (
+                'ROS_DOMAIN_ID',
+                'ROS_AUTOMATIC_DISCOVERY_RANGE',
+                'PATH',
+                'AMENT_PREFIX_PATH',
+                'PYTHONPATH',
+                'LD_LIBRARY_PATH',
+            )
+            if name in self.env
+        ]
+        self.tmux(
+            'new-session',
+            '-d',
+            '-s',
+            'teleop',
+            '-x',
+            '100',
+            '-y',
+            '30',
+            *(arg for kv in exports for arg in ('-e', kv)),
+            'sh',
+            str(wrapper),
+        )
 
     def send(self, *keys: str) -> None:
         self.tmux('send-keys', '-t', 'teleop', *keys)
@@ -138,7 +163,8 @@ def wait_command(ros_node, commands, predicate, timeout=10.0, since=0) -> GaitCo
         return bool(found)
 
     assert spin_until(ros_node, check, timeout), (
-        f'no matching gait_command; last: {commands[-1] if commands else None}')
+        f'no matching gait_command; last: {commands[-1] if commands else None}'
+    )
     return found[0]
 
 
@@ -236,23 +262,41 @@ def test_screen_shows_what_is_published(terminal, ros_node):
     terminal.start(key_teleop())
     screen = terminal.wait_for_screen('q / Ctrl-C')
     assert 'no link_status published' in screen and 'heading  n/a' in screen
-    pubs = {t: ros_node.create_publisher(m, t, 10) for t, m in (
-        ('gait_state', GaitState), ('odom', Odometry), ('heading', Heading),
-        ('link_status', LinkStatus))}
+    pubs = {
+        t: ros_node.create_publisher(m, t, 10)
+        for t, m in (
+            ('gait_state', GaitState),
+            ('odom', Odometry),
+            ('heading', Heading),
+            ('link_status', LinkStatus),
+        )
+    }
     gait = GaitState(crank_hz=2.5, servo_angle_rad=math.radians(-12.0))
     odom = Odometry()
     odom.twist.twist.linear.x = 0.061
     heading = Heading(yaw_rad=math.radians(33.0), reference=Heading.REFERENCE_ENU)
-    link = LinkStatus(connected=True, transport='udp://127.0.0.1:47600', rtt_ms=4.5,
-                      packets_lost=3, last_packet_age_s=0.01)
-    expected = [r'ROBOT    crank  2\.50 Hz   relative angle  -12\.0 deg',
-                r'speed    \+0\.061 m/s', r'heading   \+33\.0 deg \(heading, ENU\)',
-                r'link     CONNECTED udp://127\.0\.0\.1:47600  rtt 4\.5 ms  lost 3']
+    link = LinkStatus(
+        connected=True,
+        transport='udp://127.0.0.1:47600',
+        rtt_ms=4.5,
+        packets_lost=3,
+        last_packet_age_s=0.01,
+    )
+    expected = [
+        r'ROBOT    crank  2\.50 Hz   relative angle  -12\.0 deg',
+        r'speed    \+0\.061 m/s',
+        r'heading   \+33\.0 deg \(heading, ENU\)',
+        r'link     CONNECTED udp://127\.0\.0\.1:47600  rtt 4\.5 ms  lost 3',
+    ]
     deadline = time.monotonic() + 10.0
     while not all(re.search(e, screen := terminal.screen()) for e in expected):
         assert time.monotonic() < deadline, f'screen never showed {expected}:\n{screen}'
-        for topic, msg in (('gait_state', gait), ('odom', odom), ('heading', heading),
-                           ('link_status', link)):
+        for topic, msg in (
+            ('gait_state', gait),
+            ('odom', odom),
+            ('heading', heading),
+            ('link_status', link),
+        ):
             pubs[topic].publish(msg)
         time.sleep(0.1)
     terminal.send('q')
@@ -272,7 +316,8 @@ def test_bad_parameter_is_one_line(terminal):
     terminal.start(key_teleop('deadman_s:=-1.0'), stderr_to_file=True)
     assert terminal.wait_exit() == 2
     assert (terminal.dir / 'stderr').read_text() == (
-        'key_teleop: bad parameter: parameter deadman_s: -1 outside > 0\n')
+        'key_teleop: bad parameter: parameter deadman_s: -1 outside > 0\n'
+    )
 
 
 @pytest.mark.skipif(not sim_node_installed(), reason='mmir_sim sim_node is not built yet')
@@ -289,7 +334,8 @@ def test_drive_the_sim(terminal, ros_run, ros_node, commands):
     terminal.send(*['Up'] * 8)  # 4 Hz
     wait_command(ros_node, commands, lambda m: m.crank_hz == 4.0)
     assert spin_until(ros_node, lambda: poses[-1].x1 > start.x1 + 0.01, 5.0), (
-        f'no forward motion: x1 {start.x1:.4f} -> {poses[-1].x1:.4f} m')
+        f'no forward motion: x1 {start.x1:.4f} -> {poses[-1].x1:.4f} m'
+    )
     assert abs(poses[-1].phi1 - start.phi1) < 0.05  # straight so far
     # The screen shows what the sim reports: its crank frequency and the odom speed.
     terminal.wait_for_screen(r'ROBOT    crank  4\.00 Hz')
@@ -299,7 +345,8 @@ def test_drive_the_sim(terminal, ros_run, ros_node, commands):
     terminal.send(*['Left'] * 4)  # theta +20 deg
     wait_command(ros_node, commands, lambda m: m.theta_rad > math.radians(19.0))
     assert spin_until(ros_node, lambda: poses[-1].phi1 > heading + 0.05, 5.0), (
-        f'no left turn: phi1 {heading:.3f} -> {poses[-1].phi1:.3f} rad')
+        f'no left turn: phi1 {heading:.3f} -> {poses[-1].phi1:.3f} rad'
+    )
     assert terminal.screen().count('no link_status published') == 1  # the sim has no link
 
     since = len(commands)

@@ -25,12 +25,19 @@ pytestmark = pytest.mark.ros
 # RIHS01 of tf2_msgs/msg/TFMessage as ROS 2 Jazzy defines it (ros2/geometry2, branch jazzy,
 # tf2_msgs/msg/TFMessage.msg; rosbags' Jazzy type store gives the same).
 JAZZY_TFMESSAGE_HASH = 'RIHS01_e369d0f05a23ae52508854b66f6aa0437f3449d652e8cbf22d5abe85d020f087'
-LATCHED = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
-                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
-MOVING = [('base_link', 'slider_link'), ('slider_link', 'motor_module_link'),
-          ('motor_module_link', 'crank_link')]
-STATIC = {('base_link', 'imu_link'), ('base_link', 'camera_link'),
-          ('camera_link', 'camera_optical_frame')}
+LATCHED = QoSProfile(
+    depth=10, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
+)
+MOVING = [
+    ('base_link', 'slider_link'),
+    ('slider_link', 'motor_module_link'),
+    ('motor_module_link', 'crank_link'),
+]
+STATIC = {
+    ('base_link', 'imu_link'),
+    ('base_link', 'camera_link'),
+    ('camera_link', 'camera_optical_frame'),
+}
 
 
 def stamp_ns(msg) -> int:
@@ -53,14 +60,17 @@ class Frames:
     def __init__(self, node):
         self.static, self.dynamic, self.descriptions = {}, {}, []
         self.odoms, self.joints, self.images = {}, {}, []
-        node.create_subscription(TFMessage, '/tf_static', lambda m: self._tf(self.static, m),
-                                 LATCHED)
+        node.create_subscription(
+            TFMessage, '/tf_static', lambda m: self._tf(self.static, m), LATCHED
+        )
         node.create_subscription(TFMessage, '/tf', lambda m: self._tf(self.dynamic, m), 200)
         node.create_subscription(String, 'robot_description', self.descriptions.append, LATCHED)
-        node.create_subscription(Odometry, 'odom',
-                                 lambda m: self.odoms.__setitem__(stamp_ns(m), m), 100)
-        node.create_subscription(JointState, 'joint_states',
-                                 lambda m: self.joints.__setitem__(stamp_ns(m), m), 100)
+        node.create_subscription(
+            Odometry, 'odom', lambda m: self.odoms.__setitem__(stamp_ns(m), m), 100
+        )
+        node.create_subscription(
+            JointState, 'joint_states', lambda m: self.joints.__setitem__(stamp_ns(m), m), 100
+        )
         node.create_subscription(Image, 'camera/image_raw', self.images.append, 2)
 
     @staticmethod
@@ -69,8 +79,13 @@ class Frames:
             store.setdefault((t.header.frame_id, t.child_frame_id), {})[stamp_ns(t)] = t
 
     def complete(self) -> bool:
-        return len(self.static) == 3 and bool(self.descriptions) and all(
-            len(self.dynamic.get(key, ())) >= 5 for key in [('odom', 'base_link'), *MOVING])
+        return (
+            len(self.static) == 3
+            and bool(self.descriptions)
+            and all(
+                len(self.dynamic.get(key, ())) >= 5 for key in [('odom', 'base_link'), *MOVING]
+            )
+        )
 
 
 def check_tree(ros_node, frames: Frames, node_name: str):
@@ -100,10 +115,10 @@ def check_tree(ros_node, frames: Frames, node_name: str):
     # odom -> camera_optical_frame, composed from the messages as a TF listener would ...
     stamp = sorted(set(frames.dynamic['odom', 'base_link']) & set(frames.odoms))[-1]
     odom_base = matrix(frames.dynamic['odom', 'base_link'][stamp].transform)
-    base_camera = matrix(next(iter(frames.static['base_link', 'camera_link'].values()))
-                         .transform)
-    camera_optical = matrix(next(iter(
-        frames.static['camera_link', 'camera_optical_frame'].values())).transform)
+    base_camera = matrix(next(iter(frames.static['base_link', 'camera_link'].values())).transform)
+    camera_optical = matrix(
+        next(iter(frames.static['camera_link', 'camera_optical_frame'].values())).transform
+    )
     composed = odom_base @ base_camera @ camera_optical
     # ... equals the odometry pose times the URDF's base_link -> camera_optical_frame
     expected = matrix(frames.odoms[stamp].pose.pose) @ tree.pose('camera_optical_frame')
@@ -116,17 +131,25 @@ def check_tree(ros_node, frames: Frames, node_name: str):
 def test_tfmessage_has_the_jazzy_type_hash():
     from rosbags.typesys import Stores, get_typestore
 
-    assert get_typestore(Stores.ROS2_JAZZY).hash_rihs01('tf2_msgs/msg/TFMessage') == \
-        JAZZY_TFMESSAGE_HASH
+    assert (
+        get_typestore(Stores.ROS2_JAZZY).hash_rihs01('tf2_msgs/msg/TFMessage')
+        == JAZZY_TFMESSAGE_HASH
+    )
 
 
 def test_the_simulator_alone_gives_odom_to_camera_optical_frame(ros_run, ros_node):
-    sim = ros_run('mmir_sim', 'sim_node', params={'initial_x_m': 0.3, 'initial_yaw_rad': 0.7,
-                                                  'camera_rate_hz': 2.0})
+    sim = ros_run(
+        'mmir_sim',
+        'sim_node',
+        params={'initial_x_m': 0.3, 'initial_yaw_rad': 0.7, 'camera_rate_hz': 2.0},
+    )
     sim.wait_for_output('ready', timeout=90)
     frames = Frames(ros_node)
     assert spin_until(ros_node, lambda: frames.complete() and frames.images, timeout=30.0), (
-        sorted(frames.static), sorted(frames.dynamic), sim.tail())
+        sorted(frames.static),
+        sorted(frames.dynamic),
+        sim.tail(),
+    )
     composed = check_tree(ros_node, frames, 'sim_node')
     assert composed[0, 3] == pytest.approx(0.3 + 0.05 * np.cos(0.7), abs=0.01)
     # the optical axis (z) looks along the robot's heading (odometry: the gyro's, drifting)
@@ -140,12 +163,18 @@ def test_the_simulator_alone_gives_odom_to_camera_optical_frame(ros_run, ros_nod
 def test_the_driver_against_the_mcu_emulator_gives_the_same_tree(ros_run, ros_node):
     emulator = ros_run('mmir_sim', 'mcu_emulator', '--udp-port', '0', '--camera', 'jpeg')
     port = emulator.wait_for_output(r'listening on udp://127\.0\.0\.1:(\d+)', 60.0)[1]
-    driver = ros_run('mmir_driver', 'driver_node', params={
-        'robot_port': int(port), 'local_port': 0, 'camera_rate_hz': 2.0})
+    driver = ros_run(
+        'mmir_driver',
+        'driver_node',
+        params={'robot_port': int(port), 'local_port': 0, 'camera_rate_hz': 2.0},
+    )
     driver.wait_for_output('link up', timeout=60.0)
     frames = Frames(ros_node)
     assert spin_until(ros_node, lambda: frames.complete() and frames.images, timeout=30.0), (
-        sorted(frames.static), sorted(frames.dynamic), driver.tail())
+        sorted(frames.static),
+        sorted(frames.dynamic),
+        driver.tail(),
+    )
     composed = check_tree(ros_node, frames, 'driver_node')
     # the robot starts at the odometry's origin, heading east
     np.testing.assert_allclose(composed[:3, 2], [1.0, 0.0, 0.0], atol=0.02)
@@ -157,8 +186,13 @@ def test_without_publish_robot_state_only_odom_to_base_link(ros_run, ros_node):
     sim = ros_run('mmir_sim', 'sim_node', params={'publish_robot_state': False})
     sim.wait_for_output('ready', timeout=90)
     frames = Frames(ros_node)
-    assert spin_until(ros_node, lambda: len(frames.dynamic.get(('odom', 'base_link'), ())) >= 5
-                      and len(frames.joints) >= 5, timeout=30.0), sim.tail()
+    assert spin_until(
+        ros_node,
+        lambda: (
+            len(frames.dynamic.get(('odom', 'base_link'), ())) >= 5 and len(frames.joints) >= 5
+        ),
+        timeout=30.0,
+    ), sim.tail()
     spin_until(ros_node, lambda: False, 0.5)
     assert set(frames.dynamic) == {('odom', 'base_link')}
     assert not frames.static and not frames.descriptions

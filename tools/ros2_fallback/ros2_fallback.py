@@ -137,7 +137,7 @@ def main(argv: list[str] | None = None) -> int:
     verb, rest = argv[0], argv[1:]
     if verb != 'run':
         sys.stderr.write(
-            f"ros2 {verb}: needs a full ROS 2 install (ros2cli is not on PyPI; "
+            f'ros2 {verb}: needs a full ROS 2 install (ros2cli is not on PyPI; '
             "this environment's ros2 only implements 'ros2 run')\n"
         )
         return 2

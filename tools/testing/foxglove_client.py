@@ -46,8 +46,9 @@ class FoxgloveClient:
         self._decoders: dict[int, object] = {}
 
     async def __aenter__(self) -> FoxgloveClient:
-        self._socket = await websockets.connect(self.url, subprotocols=[SUBPROTOCOL],
-                                                max_size=None)
+        self._socket = await websockets.connect(
+            self.url, subprotocols=[SUBPROTOCOL], max_size=None
+        )
         self._reader = asyncio.create_task(self._read())
         return self
 
@@ -65,7 +66,7 @@ class FoxgloveClient:
             if isinstance(frame, bytes):
                 opcode, subscription, log_time = _HEADER.unpack_from(frame)
                 if opcode == MESSAGE_DATA and subscription in self._queues:
-                    self._queues[subscription].put_nowait((log_time, frame[_HEADER.size:]))
+                    self._queues[subscription].put_nowait((log_time, frame[_HEADER.size :]))
                 continue
             message = json.loads(frame)
             if message['op'] == 'serverInfo':
@@ -82,9 +83,11 @@ class FoxgloveClient:
         deadline = time.monotonic() + timeout
         while not topics <= set(self.channels):
             if time.monotonic() > deadline:
-                raise AssertionError(f'not advertised within {timeout} s: '
-                                     f'{sorted(topics - set(self.channels))}; advertised: '
-                                     f'{sorted(self.channels)}')
+                raise AssertionError(
+                    f'not advertised within {timeout} s: '
+                    f'{sorted(topics - set(self.channels))}; advertised: '
+                    f'{sorted(self.channels)}'
+                )
             await asyncio.sleep(0.05)
         return dict(self.channels)
 
@@ -92,14 +95,21 @@ class FoxgloveClient:
         """Subscribe to a channel; return the subscription id."""
         subscription = next(self._ids)
         self._queues[subscription] = asyncio.Queue()
-        await self._socket.send(json.dumps({'op': 'subscribe', 'subscriptions': [
-            {'id': subscription, 'channelId': channel['id']}]}))
+        await self._socket.send(
+            json.dumps(
+                {
+                    'op': 'subscribe',
+                    'subscriptions': [{'id': subscription, 'channelId': channel['id']}],
+                }
+            )
+        )
         return subscription
 
     async def unsubscribe(self, subscription: int) -> None:
         """End a subscription."""
-        await self._socket.send(json.dumps({'op': 'unsubscribe',
-                                            'subscriptionIds': [subscription]}))
+        await self._socket.send(
+            json.dumps({'op': 'unsubscribe', 'subscriptionIds': [subscription]})
+        )
         self._queues.pop(subscription, None)
 
     async def next_message(self, subscription: int, timeout: float) -> tuple[int, bytes]:

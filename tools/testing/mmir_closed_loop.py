@@ -25,7 +25,7 @@ class LoopSample:
 
     rig: RigSample
     heading_yaw_rad: float | None
-    odom: tuple[float, float, float] | None     # x, y (m), yaw (rad), at the state rate
+    odom: tuple[float, float, float] | None  # x, y (m), yaw (rad), at the state rate
 
 
 class RobotLoop:
@@ -36,10 +36,13 @@ class RobotLoop:
         speed = speed_curve(self.rig.params, self.rig.effects)
         x, y, yaw = rig_options.get('initial_pose', (0.0, 0.0, 0.0))
         extension = self.rig.params.crank_radius_m + self.rig.params.coupler_length_m
-        self.odometry = CrankOdometry(speed.frequencies_hz, speed.speeds_m_s, 0.1,
-                                      self.rig.gyro_variance,
-                                      (x + extension * math.cos(yaw),
-                                       y + extension * math.sin(yaw), yaw))
+        self.odometry = CrankOdometry(
+            speed.frequencies_hz,
+            speed.speeds_m_s,
+            0.1,
+            self.rig.gyro_variance,
+            (x + extension * math.cos(yaw), y + extension * math.sin(yaw), yaw),
+        )
         self.ahrs = AhrsFilter(AhrsConfig())
 
     @property
@@ -66,13 +69,21 @@ class NavigatorRun:
     """Outcome of :func:`run_navigator`: truth poses after the rest, per-goal results."""
 
     navigator: object
-    truth: list            # (t, x1, y1, phi1, x2, y2, phi2) from the end of the rest
-    reached: list          # per goal: (distance of base_link from it when done (m), seconds)
-    states: list           # per goal: the navigator's final state name and reason
+    truth: list  # (t, x1, y1, phi1, x2, y2, phi2) from the end of the rest
+    reached: list  # per goal: (distance of base_link from it when done (m), seconds)
+    states: list  # per goal: the navigator's final state name and reason
 
 
-def run_navigator(config, seconds: float, operator=None, legs=(), rest_s: float = 5.0,
-                  surface: str = 'carpet', effects=None, seed: int = 2) -> NavigatorRun:
+def run_navigator(
+    config,
+    seconds: float,
+    operator=None,
+    legs=(),
+    rest_s: float = 5.0,
+    surface: str = 'carpet',
+    effects=None,
+    seed: int = 2,
+) -> NavigatorRun:
     """mmir_control's navigator (and slip estimator) closed on the model's topics.
 
     operator: a navigation.Command the operator sends from rest_s on (every 0.1 s); legs:
@@ -129,8 +140,9 @@ def run_navigator(config, seconds: float, operator=None, legs=(), rest_s: float 
             estimator.add_crank(t_s, *sample.rig.crank)
         for cycle in estimator.add_imu(t_s, float(sample.rig.accel[0]), loop.rig.accel_variance):
             if cycle.valid:
-                nav.on_cycle(cycle.t_start_s, cycle.t_end_s, cycle.distance_m,
-                             cycle.servo_angle_rad)
+                nav.on_cycle(
+                    cycle.t_start_s, cycle.t_end_s, cycle.distance_m, cycle.servo_angle_rad
+                )
         if t_s >= rest_s:
             run.truth.append((t_s, *sample.rig.poses))
     return run

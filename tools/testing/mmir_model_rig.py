@@ -27,9 +27,9 @@ from mmir_sim.sensors import ImuNoiseSpec, InertialSensor, Magnetometer
 
 TWO_PI = 2.0 * math.pi
 IMU_HZ = 200.0
-SUBSTEPS = 5            # model steps per IMU sample (1 ms): the ground truth's resolution
-MAG_EVERY = 2           # 100 Hz
-STATE_EVERY = 4         # 50 Hz, as the simulator's state_rate_hz
+SUBSTEPS = 5  # model steps per IMU sample (1 ms): the ground truth's resolution
+MAG_EVERY = 2  # 100 Hz
+STATE_EVERY = 4  # 50 Hz, as the simulator's state_rate_hz
 
 
 @dataclass(frozen=True)
@@ -51,10 +51,10 @@ class RigSample:
     accel: np.ndarray
     gyro: np.ndarray
     mag: np.ndarray | None
-    crank: tuple[float, float, float] | None   # crank angle (rad, wrapped), crank Hz, servo rad
-    poses: np.ndarray                          # x1, y1, phi1, x2, y2, phi2 (truth)
-    velocities: np.ndarray                     # their rates (m/s, rad/s; truth)
-    crank_angle_rad: float                     # at every sample, unwrapped (the MCU's encoder)
+    crank: tuple[float, float, float] | None  # crank angle (rad, wrapped), crank Hz, servo rad
+    poses: np.ndarray  # x1, y1, phi1, x2, y2, phi2 (truth)
+    velocities: np.ndarray  # their rates (m/s, rad/s; truth)
+    crank_angle_rad: float  # at every sample, unwrapped (the MCU's encoder)
     cycles: list[TrueCycle] = field(default_factory=list)  # true cycles that ended here
 
 
@@ -65,29 +65,43 @@ class ModelRig:
     densities as the simulator's parameters (defaults: its defaults).
     """
 
-    def __init__(self, surface: str = 'carpet', robot: str = 'mmir_v2',
-                 effects: dict | None = None, seed: int = 0,
-                 accel_noise_density: float = 0.002, gyro_noise_density: float = 0.00025,
-                 accel_bias=(0.0, 0.0, 0.0), gyro_bias=(0.0, 0.0, 0.0),
-                 mag_field=(0.0, 2.2e-5, -4.2e-5), mag_noise: float = 4e-7,
-                 initial_pose=(0.0, 0.0, 0.0)):
+    def __init__(
+        self,
+        surface: str = 'carpet',
+        robot: str = 'mmir_v2',
+        effects: dict | None = None,
+        seed: int = 0,
+        accel_noise_density: float = 0.002,
+        gyro_noise_density: float = 0.00025,
+        accel_bias=(0.0, 0.0, 0.0),
+        gyro_bias=(0.0, 0.0, 0.0),
+        mag_field=(0.0, 2.2e-5, -4.2e-5),
+        mag_noise: float = 4e-7,
+        initial_pose=(0.0, 0.0, 0.0),
+    ):
         self.params = ModelParameters.load(robot, surface)
         self.effects = [create_effect(name, **values) for name, values in (effects or {}).items()]
-        self.stepper = ModelStepper(self.params, self.effects, max_step_s=1.0 / IMU_HZ / SUBSTEPS,
-                                    initial_pose=initial_pose)
+        self.stepper = ModelStepper(
+            self.params,
+            self.effects,
+            max_step_s=1.0 / IMU_HZ / SUBSTEPS,
+            initial_pose=initial_pose,
+        )
         rng = np.random.default_rng(seed)
-        self.accel = InertialSensor(ImuNoiseSpec(accel_noise_density, tuple(accel_bias)),
-                                    IMU_HZ, rng=rng)
-        self.gyro = InertialSensor(ImuNoiseSpec(gyro_noise_density, tuple(gyro_bias)),
-                                   IMU_HZ, rng=rng)
+        self.accel = InertialSensor(
+            ImuNoiseSpec(accel_noise_density, tuple(accel_bias)), IMU_HZ, rng=rng
+        )
+        self.gyro = InertialSensor(
+            ImuNoiseSpec(gyro_noise_density, tuple(gyro_bias)), IMU_HZ, rng=rng
+        )
         self.magnetometer = Magnetometer(mag_field, noise_t=mag_noise, rng=rng)
         self.accel_variance = self.accel.variance
         self.gyro_variance = self.gyro.variance
         self._count = 0
-        self._velocity = np.zeros(3)            # electronics module's (vx, vy, omega): at rest
-        self._phi = float(initial_pose[2])      # its heading
-        self._psi = 0.0                         # crank angle (rad, unwrapped)
-        self._cycle = None        # (start time, slip1, slip2, distance) of the open cycle
+        self._velocity = np.zeros(3)  # electronics module's (vx, vy, omega): at rest
+        self._phi = float(initial_pose[2])  # its heading
+        self._psi = 0.0  # crank angle (rad, unwrapped)
+        self._cycle = None  # (start time, slip1, slip2, distance) of the open cycle
 
     @property
     def t(self) -> float:
@@ -109,8 +123,13 @@ class ModelRig:
         period = 1.0 / IMU_HZ
         vel0, vel1 = self._velocity, end.velocities[:3]
         omega = (end.poses[2] - self._phi) / period
-        force = specific_force_at(end.poses[2], (vel1[:2] - vel0[:2]) / period,
-                                  (vel1[2] - vel0[2]) / period, omega, (0.0, 0.0))
+        force = specific_force_at(
+            end.poses[2],
+            (vel1[:2] - vel0[:2]) / period,
+            (vel1[2] - vel0[2]) / period,
+            omega,
+            (0.0, 0.0),
+        )
         self._velocity, self._phi = vel1.copy(), float(end.poses[2])
         self._count += 1
         accel = self.accel.measure(force)
@@ -119,8 +138,17 @@ class ModelRig:
         crank = None
         if self._count % STATE_EVERY == 0:
             crank = (end.crank_angle % TWO_PI, end.crank_rate / TWO_PI, end.theta)
-        return RigSample(end.t, accel, gyro, mag, crank, end.poses.copy(), end.velocities.copy(),
-                         float(end.crank_angle), ended)
+        return RigSample(
+            end.t,
+            accel,
+            gyro,
+            mag,
+            crank,
+            end.poses.copy(),
+            end.velocities.copy(),
+            float(end.crank_angle),
+            ended,
+        )
 
     def _track_truth(self, after, h) -> list[TrueCycle]:
         """Integrate each module's backward motion per stroke; close cycles at full extension."""
@@ -130,7 +158,7 @@ class ModelRig:
         forward = []
         for module in (0, 1):
             phi = after.poses[3 * module + 2]
-            v = after.velocities[3 * module: 3 * module + 2]
+            v = after.velocities[3 * module : 3 * module + 2]
             forward.append(v[0] * math.cos(phi) + v[1] * math.sin(phi))
         if math.floor(psi1 / TWO_PI) > math.floor(psi0 / TWO_PI):
             if self._cycle is not None:

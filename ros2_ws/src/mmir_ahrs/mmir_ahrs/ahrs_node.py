@@ -62,19 +62,22 @@ class AhrsNode(Node):
         self.mag_count = 0
         self._mag_used_seen = 0
         self.gaps = 0
-        self._imu_wall: float | None = None    # monotonic time of the last IMU sample
-        self._mag_wall: float | None = None    # ... of the last accepted magnetometer sample
+        self._imu_wall: float | None = None  # monotonic time of the last IMU sample
+        self._mag_wall: float | None = None  # ... of the last accepted magnetometer sample
         self._start_wall = time.monotonic()
         self.get_logger().info(
-            f"ready: magnetometer {'on (world ENU)' if v['use_mag'] else 'off (yaw from start)'}"
-            f", declination {math.degrees(v['declination_rad']):.2f} deg, mag bias "
-            f"{[round(b * 1e6, 3) for b in v['mag_bias_t']]} uT")
+            f'ready: magnetometer {"on (world ENU)" if v["use_mag"] else "off (yaw from start)"}'
+            f', declination {math.degrees(v["declination_rad"]):.2f} deg, mag bias '
+            f'{[round(b * 1e6, 3) for b in v["mag_bias_t"]]} uT'
+        )
 
     def _ignore(self, topic: str, reason: str) -> None:
         key = f'ignored {topic}: ' + _reason_kind(reason)
         self.ignored[key] += 1
-        self.get_logger().warning(f'ignoring {topic} sample: {reason} ({self.ignored[key]} so '
-                                  'far)', throttle_duration_sec=LOG_PERIOD_S)
+        self.get_logger().warning(
+            f'ignoring {topic} sample: {reason} ({self.ignored[key]} so far)',
+            throttle_duration_sec=LOG_PERIOD_S,
+        )
 
     def _on_imu(self, msg: Imu) -> None:
         t = stamp_s(msg)
@@ -90,7 +93,9 @@ class AhrsNode(Node):
             self.gaps += 1
             self.get_logger().warning(
                 f'imu/data_raw: {t - previous:.3f} s without samples, not integrated '
-                f'({self.gaps} gaps so far)', throttle_duration_sec=LOG_PERIOD_S)
+                f'({self.gaps} gaps so far)',
+                throttle_duration_sec=LOG_PERIOD_S,
+            )
         self.imu_count += 1
         self._imu_wall = time.monotonic()
         self._publish(msg, estimate)
@@ -106,18 +111,24 @@ class AhrsNode(Node):
         self.mag_count += 1
         rejected = self.filter.mag_rejected_total
         if self.filter.update_mag(t, field) == MAG_TOO_OLD:
-            self._ignore('imu/mag', f'stamped more than {HISTORY_S:g} s before the last IMU '
-                         'sample')
+            self._ignore(
+                'imu/mag', f'stamped more than {HISTORY_S:g} s before the last IMU sample'
+            )
         if self.filter.mag_rejected_total > rejected:
             self.get_logger().warning(
                 f'imu/mag: sample disagrees with the heading by more than '
-                f"{self.values['mag_gate_sigma']:g} sigma (magnetic disturbance?): ignored "
-                f'({self.filter.mag_rejected_total} so far)', throttle_duration_sec=LOG_PERIOD_S)
+                f'{self.values["mag_gate_sigma"]:g} sigma (magnetic disturbance?): ignored '
+                f'({self.filter.mag_rejected_total} so far)',
+                throttle_duration_sec=LOG_PERIOD_S,
+            )
 
     def _mag_fresh(self, t: float) -> bool:
         used = self.filter.t_mag_used
-        return (self.values['use_mag'] and used is not None
-                and t - used <= self.values['mag_timeout_s'])
+        return (
+            self.values['use_mag']
+            and used is not None
+            and t - used <= self.values['mag_timeout_s']
+        )
 
     def _publish(self, raw: Imu, estimate) -> None:
         out = Imu()
@@ -125,10 +136,20 @@ class AhrsNode(Node):
         out.header.frame_id = self.values['imu_frame_id'] or raw.header.frame_id
         q = estimate.quaternion_xyzw
         out.orientation.x, out.orientation.y, out.orientation.z, out.orientation.w = (
-            float(c) for c in q)
+            float(c) for c in q
+        )
         tilt = estimate.tilt_variance_rad2
-        out.orientation_covariance = [tilt, 0.0, 0.0, 0.0, tilt, 0.0,
-                                      0.0, 0.0, estimate.yaw_variance_rad2]
+        out.orientation_covariance = [
+            tilt,
+            0.0,
+            0.0,
+            0.0,
+            tilt,
+            0.0,
+            0.0,
+            0.0,
+            estimate.yaw_variance_rad2,
+        ]
         out.angular_velocity = raw.angular_velocity
         out.angular_velocity_covariance = raw.angular_velocity_covariance
         out.linear_acceleration = raw.linear_acceleration
@@ -141,8 +162,11 @@ class AhrsNode(Node):
         heading.yaw_variance_rad2 = estimate.yaw_variance_rad2
         heading.gyro_bias_rad_s = float(estimate.gyro_bias_rad_s[2])
         heading.magnetometer_used = self._mag_fresh(estimate.t)
-        heading.reference = (Heading.REFERENCE_ENU if estimate.reference == REFERENCE_ENU
-                             else Heading.REFERENCE_START)
+        heading.reference = (
+            Heading.REFERENCE_ENU
+            if estimate.reference == REFERENCE_ENU
+            else Heading.REFERENCE_START
+        )
         self.heading_pub.publish(heading)
 
     def _publish_diagnostics(self) -> None:
@@ -162,31 +186,39 @@ class AhrsNode(Node):
                 problems.append(f'magnetometer silent for {mag_age:.1f} s: yaw from the gyro')
                 self.get_logger().warning(
                     f'no usable imu/mag sample for {mag_age:.1f} s: heading drifts with the '
-                    'gyro bias', throttle_duration_sec=LOG_PERIOD_S)
+                    'gyro bias',
+                    throttle_duration_sec=LOG_PERIOD_S,
+                )
         if self.ignored:
             level = max(level, WARN)
             problems.append(f'{sum(self.ignored.values())} samples ignored')
-        values = {'imu samples': self.imu_count, 'mag samples': self.mag_count,
-                  'mag samples used': self.filter.mag_used_total,
-                  'mag samples rejected (disturbance)': self.filter.mag_rejected_total,
-                  'imu gaps not integrated': self.gaps,
-                  'imu time lost between samples (s)': f'{self.filter.missing_s:.3f}'}
+        values = {
+            'imu samples': self.imu_count,
+            'mag samples': self.mag_count,
+            'mag samples used': self.filter.mag_used_total,
+            'mag samples rejected (disturbance)': self.filter.mag_rejected_total,
+            'imu gaps not integrated': self.gaps,
+            'imu time lost between samples (s)': f'{self.filter.missing_s:.3f}',
+        }
         if self.filter.initialized:
             est = self.filter.estimate()
-            values.update({
-                'yaw_deg': f'{math.degrees(est.yaw_rad):.2f}',
-                'yaw_std_deg': f'{math.degrees(math.sqrt(est.yaw_variance_rad2)):.3f}',
-                'reference': 'ENU' if est.reference == REFERENCE_ENU else 'start heading',
-                'gyro_bias_z_rad_s': f'{est.gyro_bias_rad_s[2]:.5f}',
-                # One standard deviation of the z bias estimate: how fast the heading drifts
-                # without magnetometer corrections.
-                'yaw_drift_rate_std_rad_s': f'{math.sqrt(est.bias_variance):.5f}',
-                'accel_tilt_weight': f'{est.accel_weight:.2f}',
-                'still': str(est.still),
-            })
+            values.update(
+                {
+                    'yaw_deg': f'{math.degrees(est.yaw_rad):.2f}',
+                    'yaw_std_deg': f'{math.degrees(math.sqrt(est.yaw_variance_rad2)):.3f}',
+                    'reference': 'ENU' if est.reference == REFERENCE_ENU else 'start heading',
+                    'gyro_bias_z_rad_s': f'{est.gyro_bias_rad_s[2]:.5f}',
+                    # One standard deviation of the z bias estimate: how fast the heading drifts
+                    # without magnetometer corrections.
+                    'yaw_drift_rate_std_rad_s': f'{math.sqrt(est.bias_variance):.5f}',
+                    'accel_tilt_weight': f'{est.accel_weight:.2f}',
+                    'still': str(est.still),
+                }
+            )
         values.update(self.ignored)
-        status = diagnostic_status(self, 'heading', 'imu', level,
-                                   '; '.join(problems) if problems else 'ok', values)
+        status = diagnostic_status(
+            self, 'heading', 'imu', level, '; '.join(problems) if problems else 'ok', values
+        )
         self.diag_pub.publish(diagnostic_array(self.get_clock().now().to_msg(), status))
 
 

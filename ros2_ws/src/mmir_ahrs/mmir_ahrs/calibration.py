@@ -39,25 +39,29 @@ class HardIronFit:
     samples: int
 
     def describe(self) -> str:
-        text = (f'mag_bias_t: [{self.offset_t[0]:.4g}, {self.offset_t[1]:.4g}, '
-                f'{self.offset_t[2]:.4g}]  # T, from {self.samples} samples; radius '
-                f'{self.radius_t * 1e6:.2f} uT, residual RMS {self.residual_rms_t * 1e6:.2f} uT,'
-                f' swept {np.degrees(self.span_rad):.0f} deg')
+        text = (
+            f'mag_bias_t: [{self.offset_t[0]:.4g}, {self.offset_t[1]:.4g}, '
+            f'{self.offset_t[2]:.4g}]  # T, from {self.samples} samples; radius '
+            f'{self.radius_t * 1e6:.2f} uT, residual RMS {self.residual_rms_t * 1e6:.2f} uT,'
+            f' swept {np.degrees(self.span_rad):.0f} deg'
+        )
         if self.planar:
-            text += (f'; planar turn: the component along axis [{self.axis[0]:.2f}, '
-                     f'{self.axis[1]:.2f}, {self.axis[2]:.2f}] is the prior value (unobservable)')
+            text += (
+                f'; planar turn: the component along axis [{self.axis[0]:.2f}, '
+                f'{self.axis[1]:.2f}, {self.axis[2]:.2f}] is the prior value (unobservable)'
+            )
         return text
 
 
 def _centre_fit(points: np.ndarray) -> tuple[np.ndarray, float, float]:
     """Algebraic least-squares sphere (3 columns) or circle (2 columns): centre, radius, RMS."""
     A = np.column_stack([2.0 * points, np.ones(len(points))])
-    b = np.sum(points ** 2, axis=1)
+    b = np.sum(points**2, axis=1)
     solution, *_ = np.linalg.lstsq(A, b, rcond=None)
     centre = solution[:-1]
     radius = float(np.sqrt(max(solution[-1] + centre @ centre, 0.0)))
     residual = np.linalg.norm(points - centre, axis=1) - radius
-    return centre, radius, float(np.sqrt(np.mean(residual ** 2)))
+    return centre, radius, float(np.sqrt(np.mean(residual**2)))
 
 
 def _span(angles: np.ndarray) -> float:
@@ -67,8 +71,12 @@ def _span(angles: np.ndarray) -> float:
     return float(2.0 * np.pi - gaps.max())
 
 
-def fit_hard_iron(samples_t: np.ndarray, prior_offset_t=(0.0, 0.0, 0.0),
-                  planar_ratio: float = 0.2, min_span_rad: float = np.pi) -> HardIronFit:
+def fit_hard_iron(
+    samples_t: np.ndarray,
+    prior_offset_t=(0.0, 0.0, 0.0),
+    planar_ratio: float = 0.2,
+    min_span_rad: float = np.pi,
+) -> HardIronFit:
     """Fit the hard-iron offset to magnetometer samples (n, 3), T, taken while turning.
 
     The samples count as planar when their spread along the least-spread principal axis is
@@ -78,8 +86,7 @@ def fit_hard_iron(samples_t: np.ndarray, prior_offset_t=(0.0, 0.0, 0.0),
     samples = np.asarray(samples_t, dtype=float).reshape(-1, 3)
     samples = samples[np.all(np.isfinite(samples), axis=1)]
     if len(samples) < 10:
-        raise CalibrationError(f'need at least 10 finite magnetometer samples, got '
-                               f'{len(samples)}')
+        raise CalibrationError(f'need at least 10 finite magnetometer samples, got {len(samples)}')
     prior = np.asarray(prior_offset_t, dtype=float)
     mean = samples.mean(axis=0)
     _, spread, axes = np.linalg.svd(samples - mean, full_matrices=False)
@@ -97,8 +104,17 @@ def fit_hard_iron(samples_t: np.ndarray, prior_offset_t=(0.0, 0.0, 0.0),
         relative = (samples - offset) @ axes[:2].T
         span = _span(np.arctan2(relative[:, 1], relative[:, 0]))
     if span < min_span_rad:
-        raise CalibrationError(f'the samples sweep only {np.degrees(span):.0f} deg around the '
-                               f'fitted centre (need {np.degrees(min_span_rad):.0f}): turn '
-                               'further')
-    return HardIronFit(offset_t=offset, radius_t=radius, residual_rms_t=rms, span_rad=span,
-                       planar=bool(planar), axis=normal, samples=len(samples))
+        raise CalibrationError(
+            f'the samples sweep only {np.degrees(span):.0f} deg around the '
+            f'fitted centre (need {np.degrees(min_span_rad):.0f}): turn '
+            'further'
+        )
+    return HardIronFit(
+        offset_t=offset,
+        radius_t=radius,
+        residual_rms_t=rms,
+        span_rad=span,
+        planar=bool(planar),
+        axis=normal,
+        samples=len(samples),
+    )

@@ -27,18 +27,24 @@ class HeadingErrors:
     drift_rad_s: float
 
     def describe(self) -> str:
-        return (f'RMS {np.degrees(self.rms_rad):.2f} deg, worst {np.degrees(self.worst_rad):.2f}'
-                f' deg, drift {np.degrees(self.drift_rad_s) * 60.0:+.2f} deg/min')
+        return (
+            f'RMS {np.degrees(self.rms_rad):.2f} deg, worst {np.degrees(self.worst_rad):.2f}'
+            f' deg, drift {np.degrees(self.drift_rad_s) * 60.0:+.2f} deg/min'
+        )
 
 
-def heading_errors(t: np.ndarray, yaw_est: np.ndarray, yaw_true: np.ndarray,
-                   offset_rad: float = 0.0) -> HeadingErrors:
+def heading_errors(
+    t: np.ndarray, yaw_est: np.ndarray, yaw_true: np.ndarray, offset_rad: float = 0.0
+) -> HeadingErrors:
     """Errors of yaw_est against yaw_true + offset_rad (a fixed rotation between the frames)."""
     t = np.asarray(t, dtype=float)
     error = wrap_angle(np.asarray(yaw_est) - np.asarray(yaw_true) - offset_rad)
     drift = float(np.polyfit(t - t[0], np.unwrap(error), 1)[0]) if t.size > 1 else 0.0
-    return HeadingErrors(rms_rad=float(np.sqrt(np.mean(error ** 2))),
-                         worst_rad=float(np.max(np.abs(error))), drift_rad_s=drift)
+    return HeadingErrors(
+        rms_rad=float(np.sqrt(np.mean(error**2))),
+        worst_rad=float(np.max(np.abs(error))),
+        drift_rad_s=drift,
+    )
 
 
 @dataclass(frozen=True)
@@ -52,8 +58,14 @@ class FilterRun:
     mag_rejected: int
 
 
-def run_filter(ahrs: AhrsFilter, imu_t: np.ndarray, accel: np.ndarray, gyro: np.ndarray,
-               mag_t: np.ndarray | None = None, mag: np.ndarray | None = None) -> FilterRun:
+def run_filter(
+    ahrs: AhrsFilter,
+    imu_t: np.ndarray,
+    accel: np.ndarray,
+    gyro: np.ndarray,
+    mag_t: np.ndarray | None = None,
+    mag: np.ndarray | None = None,
+) -> FilterRun:
     """Feed the samples in time order (a magnetometer sample before an IMU one at ties)."""
     mag_t = np.empty(0) if mag_t is None else np.asarray(mag_t)
     mag = np.empty((0, 3)) if mag is None else np.asarray(mag)

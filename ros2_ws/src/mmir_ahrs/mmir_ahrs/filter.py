@@ -31,10 +31,10 @@ from . import quaternion as quat
 REFERENCE_ENU = 0
 REFERENCE_START = 1
 _UP = (0.0, 0.0, 1.0)
-HISTORY_S = 0.5            # how late a magnetometer sample may arrive behind the IMU, s
+HISTORY_S = 0.5  # how late a magnetometer sample may arrive behind the IMU, s
 MAG_USED, MAG_REJECTED, MAG_TOO_OLD, MAG_OFF = 'used', 'rejected', 'too old', 'off'
 MAG_PENDING = 'pending'
-_PEAK_RATE_MEMORY_S = 1.0   # decay time of the recent peak z rate (lost-sample uncertainty)
+_PEAK_RATE_MEMORY_S = 1.0  # decay time of the recent peak z rate (lost-sample uncertainty)
 
 
 @dataclass(frozen=True)
@@ -89,9 +89,19 @@ class AhrsConfig:
     gravity_m_s2: float = STANDARD_GRAVITY
 
     def __post_init__(self):
-        positive = ('tilt_gain', 'accel_lowpass_s', 'gyro_noise_density', 'initial_bias_std',
-                    'mag_noise_t', 'mag_gate_sigma', 'still_window_s', 'still_gyro_std',
-                    'still_accel_std', 'max_dt_s', 'gravity_m_s2')
+        positive = (
+            'tilt_gain',
+            'accel_lowpass_s',
+            'gyro_noise_density',
+            'initial_bias_std',
+            'mag_noise_t',
+            'mag_gate_sigma',
+            'still_window_s',
+            'still_gyro_std',
+            'still_accel_std',
+            'max_dt_s',
+            'gravity_m_s2',
+        )
         for name in positive:
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0.0):
@@ -101,8 +111,10 @@ class AhrsConfig:
             if not (math.isfinite(value) and value >= 0.0):
                 raise ValueError(f'{name} must be finite and >= 0, got {value}')
         if not 0.0 <= self.accel_gate_low < self.accel_gate_high:
-            raise ValueError('accel gates need 0 <= accel_gate_low < accel_gate_high, got '
-                             f'{self.accel_gate_low}, {self.accel_gate_high}')
+            raise ValueError(
+                'accel gates need 0 <= accel_gate_low < accel_gate_high, got '
+                f'{self.accel_gate_low}, {self.accel_gate_high}'
+            )
         bias = tuple(float(v) for v in self.mag_bias_t)
         if len(bias) != 3 or not all(math.isfinite(v) for v in bias):
             raise ValueError(f'mag_bias_t must be 3 finite values (T), got {self.mag_bias_t}')
@@ -164,8 +176,9 @@ class _StillnessWindow:
         if n < self.size:
             return False
         limits = (gyro_std, gyro_std, gyro_std, accel_std)
-        return all(self._sum_sq[i] / n - (self._sum[i] / n) ** 2 < limits[i] ** 2
-                   for i in range(4))
+        return all(
+            self._sum_sq[i] / n - (self._sum[i] / n) ** 2 < limits[i] ** 2 for i in range(4)
+        )
 
 
 def _cross(a, b) -> tuple[float, float, float]:
@@ -190,7 +203,7 @@ class AhrsFilter:
         self._bias = [0.0, 0.0, 0.0]
         self._accel_lp = [0.0, 0.0, 0.0]
         self._accel_weight = 0.0
-        self._tilt_var = 0.1 ** 2
+        self._tilt_var = 0.1**2
         self._still = False
         self._last_rate: tuple[float, float, float] | None = None
         self._nominal_dt = 1.0 / imu_rate_hz
@@ -202,9 +215,9 @@ class AhrsFilter:
         self.missing_s = 0.0
         self._window = _StillnessWindow(max(2, round(self.config.still_window_s * imu_rate_hz)))
         # Yaw error Kalman filter: state (yaw error, z bias error), covariance [[a, b], [b, c]].
-        self._Pyy = math.pi ** 2 if self.config.use_mag else 0.0
+        self._Pyy = math.pi**2 if self.config.use_mag else 0.0
         self._Pyb = 0.0
-        self._Pbb = self.config.initial_bias_std ** 2
+        self._Pbb = self.config.initial_bias_std**2
         self._mag_initialized = False
         self._mag_rejections = 0
         self.mag_rejected_total = 0
@@ -272,8 +285,9 @@ class AhrsFilter:
             self._history.append((t, quat.yaw(self._q) - self._yaw_corrections))
             return self.estimate()
         self._window.push((*gyro, math.hypot(*accel)))
-        self._peak_rate = max(abs(gyro[2] - self._bias[2]),
-                              self._peak_rate * math.exp(-dt / _PEAK_RATE_MEMORY_S))
+        self._peak_rate = max(
+            abs(gyro[2] - self._bias[2]), self._peak_rate * math.exp(-dt / _PEAK_RATE_MEMORY_S)
+        )
         if dt > 1.5 * self._nominal_dt:
             # Samples lost: the rotation in between is known only to within the recent peak
             # rate times the missing time.
@@ -317,18 +331,26 @@ class AhrsFilter:
             lp[i] += alpha * (accel[i] - lp[i])
         norm = math.hypot(*lp)
         departure = abs(norm - cfg.gravity_m_s2) / cfg.gravity_m_s2
-        weight = min(1.0, max(0.0, (cfg.accel_gate_high - departure)
-                              / (cfg.accel_gate_high - cfg.accel_gate_low)))
+        weight = min(
+            1.0,
+            max(
+                0.0, (cfg.accel_gate_high - departure) / (cfg.accel_gate_high - cfg.accel_gate_low)
+            ),
+        )
         self._accel_weight = weight
         up_est = quat.rotate_inverse(self._q, _UP)
-        error = _cross((lp[0] / norm, lp[1] / norm, lp[2] / norm), up_est) if norm > 0.0 \
+        error = (
+            _cross((lp[0] / norm, lp[1] / norm, lp[2] / norm), up_est)
+            if norm > 0.0
             else (0.0, 0.0, 0.0)
+        )
         gain = weight * cfg.tilt_gain
         # Tilt variance: a first-order filter of gain k driven by gyro noise, corrected by
         # the accelerometer's residual direction error.
         residual = error[0] ** 2 + error[1] ** 2 + error[2] ** 2
-        self._tilt_var += (cfg.gyro_noise_density ** 2 + gain ** 2 * residual
-                           - 2.0 * gain * self._tilt_var) * dt
+        self._tilt_var += (
+            cfg.gyro_noise_density**2 + gain**2 * residual - 2.0 * gain * self._tilt_var
+        ) * dt
         self._tilt_var = max(self._tilt_var, 1e-12)
         k = weight * cfg.tilt_bias_gain * dt
         self._bias[0] -= k * error[0]
@@ -346,9 +368,9 @@ class AhrsFilter:
         cfg = self.config
         f = -dt * self._yaw_bias_coupling()
         Pyy = self._Pyy + 2.0 * f * self._Pyb + f * f * self._Pbb
-        self._Pyy = Pyy + cfg.gyro_noise_density ** 2 * dt + integration_error_rad ** 2
+        self._Pyy = Pyy + cfg.gyro_noise_density**2 * dt + integration_error_rad**2
         self._Pyb += f * self._Pbb
-        self._Pbb += cfg.gyro_bias_walk ** 2 * dt
+        self._Pbb += cfg.gyro_bias_walk**2 * dt
 
     def _correct(self, innovation: float, on_yaw: bool, r: float) -> None:
         """Kalman update with a measurement of the yaw error (on_yaw) or the z bias error."""
@@ -401,7 +423,7 @@ class AhrsFilter:
         alpha = dt / self.config.still_window_s
         self._bias[0] += alpha * (gyro[0] - self._bias[0])
         self._bias[1] += alpha * (gyro[1] - self._bias[1])
-        r = self.config.gyro_noise_density ** 2 / dt
+        r = self.config.gyro_noise_density**2 / dt
         self._correct(gyro[2] - self._bias[2], on_yaw=False, r=r)
 
     # --- magnetometer -----------------------------------------------------------------
@@ -446,13 +468,13 @@ class AhrsFilter:
             self._Pyy, self._Pyb = r, 0.0
             self._mag_initialized = True
             return self._used(t)
-        if innovation ** 2 > self.config.mag_gate_sigma ** 2 * (self._Pyy + r):
+        if innovation**2 > self.config.mag_gate_sigma**2 * (self._Pyy + r):
             self._mag_rejections += 1
             self.mag_rejected_total += 1
             if self._mag_rejections < self.config.mag_gate_count:
                 return MAG_REJECTED
             # The magnetometer has disagreed for long: the filter's own yaw is the suspect.
-            self._Pyy = max(self._Pyy, innovation ** 2)
+            self._Pyy = max(self._Pyy, innovation**2)
         self._mag_rejections = 0
         self._correct(innovation, on_yaw=True, r=r)
         return self._used(t)

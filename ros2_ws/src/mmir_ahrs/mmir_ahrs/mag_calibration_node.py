@@ -26,11 +26,22 @@ from .calibration import CalibrationError, fit_hard_iron
 from .filter import AhrsConfig
 
 PARAMETERS = (
-    ParameterSpec('duration_s', 30.0, 's', 'seconds of samples to record (by stamp)',
-                  minimum=0.0, above_minimum=True),
-    ParameterSpec('mag_bias_t', list(AhrsConfig().mag_bias_t), 'T',
-                  'prior offset, kept along the turn axis of a planar turn (unobservable there)'),
+    ParameterSpec(
+        'duration_s',
+        30.0,
+        's',
+        'seconds of samples to record (by stamp)',
+        minimum=0.0,
+        above_minimum=True,
+    ),
+    ParameterSpec(
+        'mag_bias_t',
+        list(AhrsConfig().mag_bias_t),
+        'T',
+        'prior offset, kept along the turn axis of a planar turn (unobservable there)',
+    ),
 )
+
 
 class MagCalibrationNode(Node):
     """Collects finite imu/mag samples until duration_s of stamps has been covered."""
@@ -47,16 +58,22 @@ class MagCalibrationNode(Node):
         self.samples: list[tuple[float, float, float]] = []
         self.t0: float | None = None
         self.done = False
-        self.create_subscription(MagneticField, 'imu/mag', self._on_mag, sensor_data_qos(100),
-                                 qos_overriding_options=OVERRIDABLE)
+        self.create_subscription(
+            MagneticField,
+            'imu/mag',
+            self._on_mag,
+            sensor_data_qos(100),
+            qos_overriding_options=OVERRIDABLE,
+        )
         self.get_logger().info(f'recording imu/mag for {self.duration_s:g} s: turn the robot')
 
     def _on_mag(self, msg: MagneticField) -> None:
         t = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
         field = (msg.magnetic_field.x, msg.magnetic_field.y, msg.magnetic_field.z)
         if not all(math.isfinite(v) for v in field):
-            self.get_logger().warning('ignoring imu/mag sample: NaN or inf',
-                                      throttle_duration_sec=5.0)
+            self.get_logger().warning(
+                'ignoring imu/mag sample: NaN or inf', throttle_duration_sec=5.0
+            )
             return
         self.t0 = t if self.t0 is None else self.t0
         self.samples.append(field)

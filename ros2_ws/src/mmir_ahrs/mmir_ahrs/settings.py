@@ -16,53 +16,135 @@ from .filter import AhrsConfig
 _DEFAULTS = AhrsConfig()
 
 PARAMETERS = (
-    ParameterSpec('use_mag', _DEFAULTS.use_mag, '',
-                  'correct yaw with imu/mag: world = ENU (yaw 0 = east); false: yaw from start'),
-    ParameterSpec('declination_rad', _DEFAULTS.declination_rad, 'rad',
-                  'magnetic declination, east positive (true north = magnetic north + this)'),
-    ParameterSpec('mag_bias_t', list(_DEFAULTS.mag_bias_t), 'T',
-                  'hard-iron offset x, y, z subtracted from imu/mag (mag_calibration prints it)'),
-    ParameterSpec('mag_noise_t', _DEFAULTS.mag_noise_t, 'T',
-                  'magnetometer noise per axis, standard deviation of one sample'),
-    ParameterSpec('mag_gate_sigma', _DEFAULTS.mag_gate_sigma, '',
-                  'reject magnetometer yaw innovations beyond this many standard deviations'),
-    ParameterSpec('mag_gate_count', _DEFAULTS.mag_gate_count, '',
-                  'after this many rejections in a row, trust the magnetometer again'),
-    ParameterSpec('tilt_gain', _DEFAULTS.tilt_gain, '1/s',
-                  'accelerometer tilt correction gain (Mahony proportional)'),
-    ParameterSpec('tilt_bias_gain', _DEFAULTS.tilt_bias_gain, '1/s^2',
-                  'x/y gyro bias gain from the accelerometer (Mahony integral)'),
-    ParameterSpec('accel_lowpass_s', _DEFAULTS.accel_lowpass_s, 's',
-                  'time constant of the accelerometer low-pass before the tilt correction'),
-    ParameterSpec('accel_gate_low', _DEFAULTS.accel_gate_low, '',
-                  'relative departure of low-passed |a| from g below which tilt gain is full'),
-    ParameterSpec('accel_gate_high', _DEFAULTS.accel_gate_high, '',
-                  'relative departure of low-passed |a| from g above which accel is ignored'),
-    ParameterSpec('gyro_noise_density', _DEFAULTS.gyro_noise_density, 'rad/s/sqrt(Hz)',
-                  'gyro white noise (yaw process noise; larger = trust the magnetometer more)'),
-    ParameterSpec('gyro_bias_walk', _DEFAULTS.gyro_bias_walk, 'rad/s/sqrt(s)',
-                  'z gyro bias random walk (how fast the bias estimate may move)'),
-    ParameterSpec('initial_bias_std', _DEFAULTS.initial_bias_std, 'rad/s',
-                  'prior standard deviation of the z gyro bias'),
-    ParameterSpec('still_window_s', _DEFAULTS.still_window_s, 's',
-                  'window over which the IMU is judged still (bias update at zero rate)'),
-    ParameterSpec('still_gyro_std', _DEFAULTS.still_gyro_std, 'rad/s',
-                  'per-axis gyro standard deviation under which the IMU may be still'),
-    ParameterSpec('still_accel_std', _DEFAULTS.still_accel_std, 'm/s^2',
-                  'standard deviation of |a| under which the IMU may be still'),
-    ParameterSpec('max_dt_s', _DEFAULTS.max_dt_s, 's',
-                  'IMU gaps longer than this are not integrated (reported)'),
+    ParameterSpec(
+        'use_mag',
+        _DEFAULTS.use_mag,
+        '',
+        'correct yaw with imu/mag: world = ENU (yaw 0 = east); false: yaw from start',
+    ),
+    ParameterSpec(
+        'declination_rad',
+        _DEFAULTS.declination_rad,
+        'rad',
+        'magnetic declination, east positive (true north = magnetic north + this)',
+    ),
+    ParameterSpec(
+        'mag_bias_t',
+        list(_DEFAULTS.mag_bias_t),
+        'T',
+        'hard-iron offset x, y, z subtracted from imu/mag (mag_calibration prints it)',
+    ),
+    ParameterSpec(
+        'mag_noise_t',
+        _DEFAULTS.mag_noise_t,
+        'T',
+        'magnetometer noise per axis, standard deviation of one sample',
+    ),
+    ParameterSpec(
+        'mag_gate_sigma',
+        _DEFAULTS.mag_gate_sigma,
+        '',
+        'reject magnetometer yaw innovations beyond this many standard deviations',
+    ),
+    ParameterSpec(
+        'mag_gate_count',
+        _DEFAULTS.mag_gate_count,
+        '',
+        'after this many rejections in a row, trust the magnetometer again',
+    ),
+    ParameterSpec(
+        'tilt_gain',
+        _DEFAULTS.tilt_gain,
+        '1/s',
+        'accelerometer tilt correction gain (Mahony proportional)',
+    ),
+    ParameterSpec(
+        'tilt_bias_gain',
+        _DEFAULTS.tilt_bias_gain,
+        '1/s^2',
+        'x/y gyro bias gain from the accelerometer (Mahony integral)',
+    ),
+    ParameterSpec(
+        'accel_lowpass_s',
+        _DEFAULTS.accel_lowpass_s,
+        's',
+        'time constant of the accelerometer low-pass before the tilt correction',
+    ),
+    ParameterSpec(
+        'accel_gate_low',
+        _DEFAULTS.accel_gate_low,
+        '',
+        'relative departure of low-passed |a| from g below which tilt gain is full',
+    ),
+    ParameterSpec(
+        'accel_gate_high',
+        _DEFAULTS.accel_gate_high,
+        '',
+        'relative departure of low-passed |a| from g above which accel is ignored',
+    ),
+    ParameterSpec(
+        'gyro_noise_density',
+        _DEFAULTS.gyro_noise_density,
+        'rad/s/sqrt(Hz)',
+        'gyro white noise (yaw process noise; larger = trust the magnetometer more)',
+    ),
+    ParameterSpec(
+        'gyro_bias_walk',
+        _DEFAULTS.gyro_bias_walk,
+        'rad/s/sqrt(s)',
+        'z gyro bias random walk (how fast the bias estimate may move)',
+    ),
+    ParameterSpec(
+        'initial_bias_std',
+        _DEFAULTS.initial_bias_std,
+        'rad/s',
+        'prior standard deviation of the z gyro bias',
+    ),
+    ParameterSpec(
+        'still_window_s',
+        _DEFAULTS.still_window_s,
+        's',
+        'window over which the IMU is judged still (bias update at zero rate)',
+    ),
+    ParameterSpec(
+        'still_gyro_std',
+        _DEFAULTS.still_gyro_std,
+        'rad/s',
+        'per-axis gyro standard deviation under which the IMU may be still',
+    ),
+    ParameterSpec(
+        'still_accel_std',
+        _DEFAULTS.still_accel_std,
+        'm/s^2',
+        'standard deviation of |a| under which the IMU may be still',
+    ),
+    ParameterSpec(
+        'max_dt_s',
+        _DEFAULTS.max_dt_s,
+        's',
+        'IMU gaps longer than this are not integrated (reported)',
+    ),
     ParameterSpec('gravity_m_s2', _DEFAULTS.gravity_m_s2, 'm/s^2', 'local gravity'),
     ParameterSpec('imu_rate_hz', 200.0, 'Hz', 'expected imu/data_raw rate (stillness window)'),
-    ParameterSpec('mag_timeout_s', 0.5, 's',
-                  'no accepted magnetometer sample for this long: magnetometer reported silent'),
-    ParameterSpec('imu_timeout_s', 0.5, 's',
-                  'no IMU sample for this long: reported in /diagnostics'),
+    ParameterSpec(
+        'mag_timeout_s',
+        0.5,
+        's',
+        'no accepted magnetometer sample for this long: magnetometer reported silent',
+    ),
+    ParameterSpec(
+        'imu_timeout_s', 0.5, 's', 'no IMU sample for this long: reported in /diagnostics'
+    ),
     ParameterSpec('diagnostics_period_s', 1.0, 's', 'period of the /diagnostics status'),
-    ParameterSpec('world_frame_id', 'odom', '',
-                  'frame_id of heading (the world: ENU with use_mag, else the start heading)'),
-    ParameterSpec('imu_frame_id', '', '',
-                  "frame_id of imu/data ('' = the frame_id of imu/data_raw)"),
+    ParameterSpec(
+        'world_frame_id',
+        'odom',
+        '',
+        'frame_id of heading (the world: ENU with use_mag, else the start heading)',
+    ),
+    ParameterSpec(
+        'imu_frame_id', '', '', "frame_id of imu/data ('' = the frame_id of imu/data_raw)"
+    ),
     ParameterSpec('qos_depth', 200, '', 'queue depth of the subscriptions and publishers'),
 )
 
@@ -85,7 +167,7 @@ def validate(values: dict) -> AhrsSettings:
         if not (math.isfinite(value) and value > 0.0):
             raise ValueError(f'parameter {name}: must be finite and > 0, got {value}')
     if values['qos_depth'] < 1:
-        raise ValueError(f"parameter qos_depth: must be >= 1, got {values['qos_depth']}")
+        raise ValueError(f'parameter qos_depth: must be >= 1, got {values["qos_depth"]}')
     if not values['world_frame_id'].strip():
         raise ValueError('parameter world_frame_id: must not be empty')
     try:

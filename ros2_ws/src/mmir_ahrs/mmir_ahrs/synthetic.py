@@ -13,17 +13,24 @@ from dataclasses import dataclass
 import numpy as np
 
 
-def earth_field_enu(strength_t: float = 48e-6, inclination_rad: float = np.radians(64.0),
-                    declination_rad: float = 0.0) -> np.ndarray:
+def earth_field_enu(
+    strength_t: float = 48e-6,
+    inclination_rad: float = np.radians(64.0),
+    declination_rad: float = 0.0,
+) -> np.ndarray:
     """Earth's field in ENU, T.
 
     It points to magnetic north (east of true north by the declination) and down by the
     inclination (northern hemisphere).
     """
     horizontal = strength_t * np.cos(inclination_rad)
-    return np.array([horizontal * np.sin(declination_rad),
-                     horizontal * np.cos(declination_rad),
-                     -strength_t * np.sin(inclination_rad)])
+    return np.array(
+        [
+            horizontal * np.sin(declination_rad),
+            horizontal * np.cos(declination_rad),
+            -strength_t * np.sin(inclination_rad),
+        ]
+    )
 
 
 @dataclass(frozen=True)
@@ -42,8 +49,14 @@ class CheapImu:
     mag_rate_hz: float = 50.0
     field_enu_t: tuple[float, float, float] = tuple(earth_field_enu())
 
-    def readings(self, t: np.ndarray, yaw_enu_rad: np.ndarray, specific_force: np.ndarray,
-                 angular_rate: np.ndarray, seed: int = 0):
+    def readings(
+        self,
+        t: np.ndarray,
+        yaw_enu_rad: np.ndarray,
+        specific_force: np.ndarray,
+        angular_rate: np.ndarray,
+        seed: int = 0,
+    ):
         """(accel, gyro, mag_t, mag): IMU samples at t and magnetometer samples at mag_t.
 
         yaw_enu_rad: the module's true heading in ENU at t (level module, planar model).
@@ -51,13 +64,21 @@ class CheapImu:
         rng = np.random.default_rng(seed)
         t = np.asarray(t, dtype=float)
         accel = specific_force + rng.normal(0.0, self.accel_noise_m_s2, specific_force.shape)
-        gyro = (angular_rate + np.asarray(self.gyro_bias_rad_s)
-                + rng.normal(0.0, self.gyro_noise_rad_s, angular_rate.shape))
+        gyro = (
+            angular_rate
+            + np.asarray(self.gyro_bias_rad_s)
+            + rng.normal(0.0, self.gyro_noise_rad_s, angular_rate.shape)
+        )
         mag_t = np.arange(t[0], t[-1], 1.0 / self.mag_rate_hz)
         yaw = np.interp(mag_t, t, np.unwrap(yaw_enu_rad))
         field = np.asarray(self.field_enu_t)
         cos, sin = np.cos(yaw), np.sin(yaw)
-        mag = np.column_stack([cos * field[0] + sin * field[1], -sin * field[0] + cos * field[1],
-                               np.full_like(yaw, field[2])])
+        mag = np.column_stack(
+            [
+                cos * field[0] + sin * field[1],
+                -sin * field[0] + cos * field[1],
+                np.full_like(yaw, field[2]),
+            ]
+        )
         mag += np.asarray(self.mag_hard_iron_t) + rng.normal(0.0, self.mag_noise_t, mag.shape)
         return accel, gyro, mag_t, mag

@@ -26,7 +26,8 @@ def run():
     schedule = CommandSchedule(
         np.concatenate([[0.0, REST_S - 1e-3], np.repeat(turns, 2)[1:]]),
         np.concatenate([[0.0, 0.0], np.full(2 * turns.size - 1, 6.0)]),
-        np.concatenate([[0.0, 0.0], np.repeat(theta, 2)[:-1]]))
+        np.concatenate([[0.0, 0.0], np.repeat(theta, 2)[:-1]]),
+    )
     sim = simulate(params, schedule, REST_S + 30.0)
     force, rate = imu_signals(sim.t, sim.poses[:, :3], sim.velocities[:, :3])
     return sim.t, sim.poses[:, 2] + YAW0, force, rate
@@ -69,7 +70,8 @@ def test_without_magnetometer_drift_below_bias(run):
 def test_shaking_accelerometer_keeps_tilt(run):
     t, truth, force, rate = run
     accel, gyro, mag_t, mag = CheapImu(gyro_bias_rad_s=(0.01, -0.01, 0.01)).readings(
-        t, truth, force, rate, seed=4)
+        t, truth, force, rate, seed=4
+    )
     ahrs = AhrsFilter()
     run_filter(ahrs, t, accel, gyro, mag_t, mag)
     x, y, z, w = ahrs.estimate().quaternion_xyzw
@@ -117,9 +119,16 @@ def test_hard_iron_fit_from_a_turn():
     field = earth_field_enu()
     yaw = np.linspace(0.0, 2.0 * np.pi, 300)
     offset = np.array([20e-6, -8e-6, 5e-6])
-    readings = np.column_stack([np.cos(yaw) * field[0] + np.sin(yaw) * field[1],
-                                -np.sin(yaw) * field[0] + np.cos(yaw) * field[1],
-                                np.full_like(yaw, field[2])]) + offset
+    readings = (
+        np.column_stack(
+            [
+                np.cos(yaw) * field[0] + np.sin(yaw) * field[1],
+                -np.sin(yaw) * field[0] + np.cos(yaw) * field[1],
+                np.full_like(yaw, field[2]),
+            ]
+        )
+        + offset
+    )
     readings += np.random.default_rng(1).normal(0.0, 1e-6, readings.shape)
     fit = fit_hard_iron(readings, prior_offset_t=(0.0, 0.0, 5e-6))
     assert fit.planar

@@ -87,15 +87,18 @@ class BagWriter:
             read_only = os.statvfs(parent).f_flag & os.ST_RDONLY
             free = shutil.disk_usage(parent).free
         except OSError as error:
-            raise RecordError(f'{parent}: cannot create the output folder: '
-                              f'{error.strerror}') from None
+            raise RecordError(
+                f'{parent}: cannot create the output folder: {error.strerror}'
+            ) from None
         if read_only:
             raise RecordError(f'{parent}: read-only file system, cannot create the bag in it')
         if not os.access(parent, os.W_OK):
             raise RecordError(f'{parent}: folder is not writable, cannot create the bag in it')
         if free < MIN_FREE_BYTES:
-            raise RecordError(f'{parent}: only {free / 2**20:.1f} MiB free, need at least '
-                              f'{MIN_FREE_BYTES / 2**20:.0f} MiB')
+            raise RecordError(
+                f'{parent}: only {free / 2**20:.1f} MiB free, need at least '
+                f'{MIN_FREE_BYTES / 2**20:.0f} MiB'
+            )
         try:
             self._writer.open()
         except (OSError, WriterError) as error:
@@ -106,21 +109,26 @@ class BagWriter:
         self.mcap_path: Path = self._writer.storage.path  # the .mcap file in the bag folder
         try:
             (self.path / RECORDING_FILE).write_text(
-                yaml.safe_dump({'custom_data': self._writer.custom_data}), encoding='utf-8')
+                yaml.safe_dump({'custom_data': self._writer.custom_data}), encoding='utf-8'
+            )
         except OSError as error:
             raise self._write_error(error) from None
 
-    def add_topic(self, topic: str, msgtype: str, qos_profiles: list[Qos],
-                  type_hash: str | None = None) -> str | None:
+    def add_topic(
+        self, topic: str, msgtype: str, qos_profiles: list[Qos], type_hash: str | None = None
+    ) -> str | None:
         """Add a topic; return a one-line warning if the publisher's type hash differs."""
         msgdef, _ = self.typestore.generate_msgdef(msgtype, ros_version=2)
         rihs01 = self.typestore.hash_rihs01(msgtype)
         self._connections[topic] = self._writer.add_connection(
-            topic, msgtype, msgdef=msgdef, rihs01=rihs01, offered_qos_profiles=qos_profiles)
+            topic, msgtype, msgdef=msgdef, rihs01=rihs01, offered_qos_profiles=qos_profiles
+        )
         self.counts[topic] = TopicCounts(msgtype)
         if type_hash and type_hash != rihs01:
-            return (f'{topic}: publisher type hash {type_hash} differs from the installed '
-                    f'definition of {msgtype} ({rihs01})')
+            return (
+                f'{topic}: publisher type hash {type_hash} differs from the installed '
+                f'definition of {msgtype} ({rihs01})'
+            )
         return None
 
     def received(self, topic: str) -> None:
@@ -163,5 +171,7 @@ class BagWriter:
         reason = error.strerror or str(error)
         if error.errno in (errno.ENOSPC, errno.EDQUOT, errno.EFBIG):
             reason += ' (disk full or file size limit)'
-        return RecordError(f'{self.path}: cannot write: {reason}; the messages flushed before '
-                           f'stay readable after `ros2 run mmir_bag repair {self.path}`')
+        return RecordError(
+            f'{self.path}: cannot write: {reason}; the messages flushed before '
+            f'stay readable after `ros2 run mmir_bag repair {self.path}`'
+        )

@@ -30,8 +30,7 @@ def one_line(error: BaseException) -> str:
 
 def damaged(path: Path, error: BaseException) -> BagFileError:
     """The error for a bag that ``error`` shows to be truncated or damaged."""
-    return BagFileError(f'{path}: cannot read the bag (truncated or damaged?): '
-                        f'{one_line(error)}')
+    return BagFileError(f'{path}: cannot read the bag (truncated or damaged?): {one_line(error)}')
 
 
 def bag_folder(path: Path) -> Path:
@@ -44,7 +43,9 @@ def bag_folder(path: Path) -> Path:
         raise BagFileError(f'{path}: not a bag folder, .mcap/.db3 file or .csv file')
     if not (path / 'metadata.yaml').is_file():
         if any(path.glob('*.mcap')):
-            raise BagFileError(f'{path}: no metadata.yaml: the recording was cut off (killed or '
-                               f'disk full); recover it with `ros2 run mmir_bag repair {path}`')
+            raise BagFileError(
+                f'{path}: no metadata.yaml: the recording was cut off (killed or '
+                f'disk full); recover it with `ros2 run mmir_bag repair {path}`'
+            )
         raise BagFileError(f'{path}: not a rosbag2 bag (no metadata.yaml)')
     return path

@@ -56,21 +56,49 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
     """The command line options (without ROS arguments)."""
     parser = argparse.ArgumentParser(
         prog='ros2 run mmir_bag play',
-        description='Publish a recorded rosbag2 bag on its topics with its timing and QoS.')
+        description='Publish a recorded rosbag2 bag on its topics with its timing and QoS.',
+    )
     parser.add_argument('bag', help='bag folder (MCAP or sqlite3) or a .mcap/.db3 file in one')
-    parser.add_argument('--rate', type=float, default=1.0, metavar='R',
-                        help='playback speed factor (default 1: as recorded)')
+    parser.add_argument(
+        '--rate',
+        type=float,
+        default=1.0,
+        metavar='R',
+        help='playback speed factor (default 1: as recorded)',
+    )
     parser.add_argument('--loop', action='store_true', help='play again and again')
-    parser.add_argument('--topics', nargs='+', default=[], metavar='TOPIC',
-                        help='play only these topics (default: all)')
-    parser.add_argument('--start-offset', type=float, default=0.0, metavar='S',
-                        help='start S seconds into the bag (default 0)')
-    parser.add_argument('--clock', type=float, nargs='?', const=DEFAULT_CLOCK_HZ, default=0.0,
-                        metavar='HZ', help='publish /clock with the bag time at HZ '
-                        f'(default {DEFAULT_CLOCK_HZ:g} when given without a value)')
-    parser.add_argument('--delay', type=float, default=0.0, metavar='S',
-                        help='wait S seconds after start-up before playing (lets subscribers '
-                        'discover the topics; default 0)')
+    parser.add_argument(
+        '--topics',
+        nargs='+',
+        default=[],
+        metavar='TOPIC',
+        help='play only these topics (default: all)',
+    )
+    parser.add_argument(
+        '--start-offset',
+        type=float,
+        default=0.0,
+        metavar='S',
+        help='start S seconds into the bag (default 0)',
+    )
+    parser.add_argument(
+        '--clock',
+        type=float,
+        nargs='?',
+        const=DEFAULT_CLOCK_HZ,
+        default=0.0,
+        metavar='HZ',
+        help='publish /clock with the bag time at HZ '
+        f'(default {DEFAULT_CLOCK_HZ:g} when given without a value)',
+    )
+    parser.add_argument(
+        '--delay',
+        type=float,
+        default=0.0,
+        metavar='S',
+        help='wait S seconds after start-up before playing (lets subscribers '
+        'discover the topics; default 0)',
+    )
     return parser.parse_args(argv)
 
 
@@ -85,8 +113,10 @@ class BagPlayer(Node):
         wanted = ['/' + t.lstrip('/') for t in topics] or sorted(by_topic)
         missing = [t for t in wanted if t not in by_topic]
         if missing:
-            raise UsageError(f'{", ".join(missing)}: not in the bag (it has '
-                             f'{", ".join(sorted(by_topic)) or "no topics"})')
+            raise UsageError(
+                f'{", ".join(missing)}: not in the bag (it has '
+                f'{", ".join(sorted(by_topic)) or "no topics"})'
+            )
         self.publishers_by_topic = {}
         for topic in wanted:
             connection = by_topic[topic]
@@ -98,9 +128,11 @@ class BagPlayer(Node):
             qos = playback_qos(getattr(connection.ext, 'offered_qos_profiles', []))
             self.publishers_by_topic[topic] = self.create_publisher(cls, topic, qos)
         self.connections = [c for c in reader.connections if c.topic in self.publishers_by_topic]
-        self.clock = self.create_publisher(Clock, '/clock', CLOCK_QOS,
-                                           qos_overriding_options=OVERRIDABLE) \
-            if clock_hz > 0 else None
+        self.clock = (
+            self.create_publisher(Clock, '/clock', CLOCK_QOS, qos_overriding_options=OVERRIDABLE)
+            if clock_hz > 0
+            else None
+        )
 
     def publish_message(self, topic: str, data: bytes) -> None:
         """Publish one serialized message as recorded."""
@@ -157,9 +189,12 @@ def main(args=None):
     status = 0
     try:
         node = BagPlayer(reader, options.topics, playback.clock_hz)
-        print(f'playing {folder}: {len(node.publishers_by_topic)} topics, rate {playback.rate:g}'
-              + (', looping' if playback.loop else '')
-              + (f', /clock at {playback.clock_hz:g} Hz' if node.clock else ''), flush=True)
+        print(
+            f'playing {folder}: {len(node.publishers_by_topic)} topics, rate {playback.rate:g}'
+            + (', looping' if playback.loop else '')
+            + (f', /clock at {playback.clock_hz:g} Hz' if node.clock else ''),
+            flush=True,
+        )
         if stop.wait(options.delay):
             return status
         player = Player(node.publish_message, node.publish_clock if node.clock else None)
@@ -183,4 +218,3 @@ def main(args=None):
 
 if __name__ == '__main__':
     sys.exit(main())
-

@@ -52,8 +52,9 @@ class Event:
     data: bytes = b''
 
 
-def schedule(passes: Callable[[], Iterable[tuple[str, int, bytes]]], start_ns: int,
-             options: PlaybackOptions) -> Iterator[Event]:
+def schedule(
+    passes: Callable[[], Iterable[tuple[str, int, bytes]]], start_ns: int, options: PlaybackOptions
+) -> Iterator[Event]:
     """Events in due order; ``passes()`` yields (topic, bag time ns, data) anew for each pass.
 
     ``start_ns`` is the bag's first time (ns); see the module docstring.
@@ -69,13 +70,13 @@ def schedule(passes: Callable[[], Iterable[tuple[str, int, bytes]]], start_ns: i
             if time_ns < begin_ns:
                 continue
             while tick_ns and next_tick_ns < time_ns:
-                yield Event(offset_s + (next_tick_ns - begin_ns) / 1e9 / options.rate,
-                            next_tick_ns)
+                yield Event(
+                    offset_s + (next_tick_ns - begin_ns) / 1e9 / options.rate, next_tick_ns
+                )
                 next_tick_ns += tick_ns
             played = True
             last_ns = time_ns
-            yield Event(offset_s + (time_ns - begin_ns) / 1e9 / options.rate, time_ns, topic,
-                        data)
+            yield Event(offset_s + (time_ns - begin_ns) / 1e9 / options.rate, time_ns, topic, data)
         if not (options.loop and played):
             return
         offset_s += (last_ns - begin_ns) / 1e9 / options.rate
@@ -96,8 +97,10 @@ class PlayStats:
         line = f'played {total} messages on {len(self.messages)} topics'
         if self.lateness_s:
             late = np.array(self.lateness_s) * 1000.0
-            line += (f'; published after their due time by median {np.median(late):.2f} ms, '
-                     f'p99 {np.percentile(late, 99):.2f} ms, max {late.max():.2f} ms')
+            line += (
+                f'; published after their due time by median {np.median(late):.2f} ms, '
+                f'p99 {np.percentile(late, 99):.2f} ms, max {late.max():.2f} ms'
+            )
         if self.clock_ticks:
             line += f'; {self.clock_ticks} clock ticks'
         return line + (' (stopped early)' if self.stopped else '')
@@ -113,10 +116,13 @@ class Player:
     ``now()`` is monotonic time (s); ``wait(seconds, stop)`` returns True if ``stop`` was set.
     """
 
-    def __init__(self, publish: Callable[[str, bytes], None],
-                 publish_clock: Callable[[int], None] | None = None,
-                 now: Callable[[], float] = time.monotonic,
-                 wait: Callable[[float, threading.Event], bool] = _wait):
+    def __init__(
+        self,
+        publish: Callable[[str, bytes], None],
+        publish_clock: Callable[[int], None] | None = None,
+        now: Callable[[], float] = time.monotonic,
+        wait: Callable[[float, threading.Event], bool] = _wait,
+    ):
         self.publish = publish
         self.publish_clock = publish_clock
         self.now = now

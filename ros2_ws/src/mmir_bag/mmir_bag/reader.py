@@ -83,8 +83,9 @@ class TimedSeries:
         return float(np.median(self.receive_ns - self.times_ns()))
 
 
-def read_trajectory(path: str | Path, *, metadata: Mapping[str, str] | None = None,
-                    poses: str = 'auto') -> Trajectory:
+def read_trajectory(
+    path: str | Path, *, metadata: Mapping[str, str] | None = None, poses: str = 'auto'
+) -> Trajectory:
     """The run in ``path`` (bag folder, .mcap/.db3 file in one, or .csv) as a Trajectory.
 
     ``metadata`` overrides or supplies keys (robot, surface, numeric overrides); ``poses``
@@ -124,18 +125,37 @@ def _stamp_ns(header) -> int:
 
 # Per pose/command/IMU type: the numbers taken from one message.
 _EXTRACTORS = {
-    'mmir_msgs/msg/ModulePoses': lambda m: (m.x1, m.y1, m.phi1, m.x2, m.y2, m.phi2,
-                                            m.crank_hz, m.theta_cmd_rad),
+    'mmir_msgs/msg/ModulePoses': lambda m: (
+        m.x1,
+        m.y1,
+        m.phi1,
+        m.x2,
+        m.y2,
+        m.phi2,
+        m.crank_hz,
+        m.theta_cmd_rad,
+    ),
     'geometry_msgs/msg/PoseStamped': lambda m: (
-        m.pose.position.x, m.pose.position.y,
-        yaw_from_quaternion(m.pose.orientation.x, m.pose.orientation.y, m.pose.orientation.z,
-             m.pose.orientation.w)),
+        m.pose.position.x,
+        m.pose.position.y,
+        yaw_from_quaternion(
+            m.pose.orientation.x, m.pose.orientation.y, m.pose.orientation.z, m.pose.orientation.w
+        ),
+    ),
     'mmir_msgs/msg/GaitCommand': lambda m: (m.crank_hz, m.theta_rad, float(m.enable)),
     'sensor_msgs/msg/Imu': lambda m: (
-        m.linear_acceleration.x, m.linear_acceleration.y, m.linear_acceleration.z,
-        m.angular_velocity.x, m.angular_velocity.y, m.angular_velocity.z),
-    'sensor_msgs/msg/MagneticField': lambda m: (m.magnetic_field.x, m.magnetic_field.y,
-                                                m.magnetic_field.z),
+        m.linear_acceleration.x,
+        m.linear_acceleration.y,
+        m.linear_acceleration.z,
+        m.angular_velocity.x,
+        m.angular_velocity.y,
+        m.angular_velocity.z,
+    ),
+    'sensor_msgs/msg/MagneticField': lambda m: (
+        m.magnetic_field.x,
+        m.magnetic_field.y,
+        m.magnetic_field.z,
+    ),
 }
 
 
@@ -155,20 +175,26 @@ class _BagTrajectoryReader:
     def _read(self, reader: Reader, overrides: dict, poses: str) -> Trajectory:
         connections = list(reader.connections)
         wanted = self._pose_connections(connections, poses)
-        optional = {name: _topic_connection(connections, name)
-                    for name in (COMMAND_TOPIC, IMU_TOPIC, MAG_TOPIC)}
+        optional = {
+            name: _topic_connection(connections, name)
+            for name in (COMMAND_TOPIC, IMU_TOPIC, MAG_TOPIC)
+        }
         wanted.update({name: c for name, c in optional.items() if c is not None})
         for name, connection in wanted.items():
             if connection.msgtype not in _EXTRACTORS:
-                raise BagError(f'{self.path}: topic {connection.topic} has type '
-                               f'{connection.msgtype}, not one the reader knows for {name}')
+                raise BagError(
+                    f'{self.path}: topic {connection.topic} has type '
+                    f'{connection.msgtype}, not one the reader knows for {name}'
+                )
         series = self._series(reader, wanted)
         metadata = {k: str(v) for k, v in self._custom_data().items() if k in METADATA_KEYS}
         metadata.update({k: str(v) for k, v in overrides.items()})
         for key in ('robot', 'surface'):
             if not metadata.get(key):
-                raise BagError(f'{self.path}: no {key} name in the bag (custom_data {key}); '
-                               f'give it (e.g. --{key} NAME)')
+                raise BagError(
+                    f'{self.path}: no {key} name in the bag (custom_data {key}); '
+                    f'give it (e.g. --{key} NAME)'
+                )
         if GROUND_TRUTH_TOPIC in series:
             metadata['pose_topic'] = wanted[GROUND_TRUTH_TOPIC].topic
             return self._from_module_poses(series, metadata)
@@ -186,15 +212,17 @@ class _BagTrajectoryReader:
         tracking = [_topic_connection(connections, t) for t in TRACKING_TOPICS]
         if poses in ('auto', 'ground_truth') and truth is not None and truth.msgcount:
             return {GROUND_TRUTH_TOPIC: truth}
-        if poses in ('auto', 'tracking') and all(c is not None and c.msgcount
-                                                 for c in tracking):
+        if poses in ('auto', 'tracking') and all(c is not None and c.msgcount for c in tracking):
             return dict(zip(TRACKING_TOPICS, tracking, strict=True))
         topics = ', '.join(sorted(f'{c.topic} ({c.msgcount})' for c in connections)) or 'none'
-        wanted = {'auto': f'{GROUND_TRUTH_TOPIC} or {" + ".join(TRACKING_TOPICS)}',
-                  'ground_truth': GROUND_TRUTH_TOPIC,
-                  'tracking': ' + '.join(TRACKING_TOPICS)}[poses]
-        raise BagError(f'{self.path}: no messages on the pose topic {wanted}; '
-                       f'topics in the bag: {topics}')
+        wanted = {
+            'auto': f'{GROUND_TRUTH_TOPIC} or {" + ".join(TRACKING_TOPICS)}',
+            'ground_truth': GROUND_TRUTH_TOPIC,
+            'tracking': ' + '.join(TRACKING_TOPICS),
+        }[poses]
+        raise BagError(
+            f'{self.path}: no messages on the pose topic {wanted}; topics in the bag: {topics}'
+        )
 
     def _typestore(self, connections) -> Typestore:
         store = make_typestore()
@@ -207,8 +235,10 @@ class _BagTrajectoryReader:
             elif msgdef.format == MessageDefinitionFormat.IDL:
                 store.register(get_types_from_idl(msgdef.data))
             else:
-                raise BagError(f'{self.path}: no definition of {connection.msgtype} in the '
-                               'bag or in the installed packages')
+                raise BagError(
+                    f'{self.path}: no definition of {connection.msgtype} in the '
+                    'bag or in the installed packages'
+                )
         return store
 
     def _series(self, reader: Reader, wanted: dict) -> dict[str, TimedSeries]:
@@ -218,16 +248,19 @@ class _BagTrajectoryReader:
         for connection, receive_ns, raw in reader.messages(connections=list(wanted.values())):
             name = names[connection.id]
             message = store.deserialize_cdr(raw, connection.msgtype)
-            rows[name].append((_stamp_ns(message.header), receive_ns,
-                               _EXTRACTORS[connection.msgtype](message)))
+            rows[name].append(
+                (_stamp_ns(message.header), receive_ns, _EXTRACTORS[connection.msgtype](message))
+            )
         series = {}
         for name, entries in rows.items():
             if not entries:
                 continue
             entries.sort(key=lambda e: e[1])
-            series[name] = TimedSeries(np.array([e[0] for e in entries], dtype=np.int64),
-                                       np.array([e[1] for e in entries], dtype=np.int64),
-                                       np.array([e[2] for e in entries], dtype=float))
+            series[name] = TimedSeries(
+                np.array([e[0] for e in entries], dtype=np.int64),
+                np.array([e[1] for e in entries], dtype=np.int64),
+                np.array([e[2] for e in entries], dtype=float),
+            )
         return series
 
     def _from_module_poses(self, series: dict, metadata: dict) -> Trajectory:
@@ -255,24 +288,31 @@ class _BagTrajectoryReader:
         time_ns = front_ns[inside]
         rel_front = (time_ns - time_ns[0]) / 1e9
         rel_rear = (rear_ns - time_ns[0]) / 1e9
-        columns = [front_values[inside, 0], front_values[inside, 1],
-                   np.unwrap(front_values[inside, 2])]
+        columns = [
+            front_values[inside, 0],
+            front_values[inside, 1],
+            np.unwrap(front_values[inside, 2]),
+        ]
         for k, angle in ((0, False), (1, False), (2, True)):
             rear_column = np.unwrap(rear_values[:, k]) if angle else rear_values[:, k]
             columns.append(np.interp(rel_front, rel_rear, rear_column))
         if COMMAND_TOPIC not in series:
-            raise BagError(f'{self.path}: no messages on {COMMAND_TOPIC} (needed with tracking '
-                           'poses, which carry no commands)')
+            raise BagError(
+                f'{self.path}: no messages on {COMMAND_TOPIC} (needed with tracking '
+                'poses, which carry no commands)'
+            )
         crank_hz, theta = _commands_at(series[COMMAND_TOPIC], front, time_ns)
         return self._trajectory(time_ns, columns, crank_hz, theta, series, front, metadata)
 
     def _trajectory(self, time_ns, columns, crank_hz, theta, series, poses, metadata):
         t = (time_ns - time_ns[0]) / 1e9
-        trajectory = Trajectory(t, *columns, crank_hz, theta, metadata=metadata,
-                                source=str(self.path))
+        trajectory = Trajectory(
+            t, *columns, crank_hz, theta, metadata=metadata, source=str(self.path)
+        )
         if IMU_TOPIC in series:
-            trajectory.imu = _imu_series(series[IMU_TOPIC], series.get(MAG_TOPIC), poses,
-                                         time_ns[0])
+            trajectory.imu = _imu_series(
+                series[IMU_TOPIC], series.get(MAG_TOPIC), poses, time_ns[0]
+            )
         return trajectory
 
 
@@ -305,8 +345,9 @@ def _commands_at(commands: TimedSeries, poses: TimedSeries, time_ns: np.ndarray)
     return (np.where(before, 0.0, crank_hz[index]), np.where(before, 0.0, held_theta[index]))
 
 
-def _imu_series(imu: TimedSeries, mag: TimedSeries | None, poses: TimedSeries,
-                start_ns: int) -> ImuSeries:
+def _imu_series(
+    imu: TimedSeries, mag: TimedSeries | None, poses: TimedSeries, start_ns: int
+) -> ImuSeries:
     imu_ns, keep = _increasing(_on_clock(imu, poses))
     values = imu.values[keep]
     t = (imu_ns - start_ns) / 1e9
@@ -314,6 +355,7 @@ def _imu_series(imu: TimedSeries, mag: TimedSeries | None, poses: TimedSeries,
     if mag is not None:
         mag_ns, mag_keep = _increasing(_on_clock(mag, poses))
         mag_t = (mag_ns - start_ns) / 1e9
-        mag_values = np.column_stack([np.interp(t, mag_t, mag.values[mag_keep, k])
-                                      for k in range(3)])
+        mag_values = np.column_stack(
+            [np.interp(t, mag_t, mag.values[mag_keep, k]) for k in range(3)]
+        )
     return ImuSeries(t, values[:, :3], values[:, 3:], mag_values)

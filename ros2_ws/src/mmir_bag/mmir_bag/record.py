@@ -40,21 +40,46 @@ DISCOVERY_PERIOD_S = 0.5  # how often new topics are looked for, s
 FLUSH_PERIOD_S = 0.5  # how often the pending chunk goes to the file (SIGKILL loss bound), s
 
 PARAMETERS = (
-    ParameterSpec('output', '', '', "bag folder to create ('' = rosbag2_YYYY_MM_DD-HH_MM_SS in "
-                  'the current folder); option -o'),
-    ParameterSpec('topics', STRING_ARRAY, '', 'topics to record (relative names resolve in the '
-                  "node's namespace); [] with no regex and all false: the stack's topics; "
-                  'option --topics'),
-    ParameterSpec('regex', '', '', "also record topics whose full name matches this regular "
-                  "expression ('' = none); option --regex"),
-    ParameterSpec('all', False, '', 'record all topics (except /rosout, /parameter_events and '
-                  'hidden ones); option --all'),
-    ParameterSpec('robot', '', '', 'robot name stored in the bag (custom_data robot); option '
-                  '--robot'),
-    ParameterSpec('surface', '', '', 'surface name stored in the bag (custom_data surface); '
-                  'option --surface'),
-    ParameterSpec('stats_period_s', 0.0, 's', 'print the counts every this many seconds (0 = '
-                  'only at the end); option --stats-period', minimum=0.0),
+    ParameterSpec(
+        'output',
+        '',
+        '',
+        "bag folder to create ('' = rosbag2_YYYY_MM_DD-HH_MM_SS in the current folder); option -o",
+    ),
+    ParameterSpec(
+        'topics',
+        STRING_ARRAY,
+        '',
+        'topics to record (relative names resolve in the '
+        "node's namespace); [] with no regex and all false: the stack's topics; "
+        'option --topics',
+    ),
+    ParameterSpec(
+        'regex',
+        '',
+        '',
+        'also record topics whose full name matches this regular '
+        "expression ('' = none); option --regex",
+    ),
+    ParameterSpec(
+        'all',
+        False,
+        '',
+        'record all topics (except /rosout, /parameter_events and hidden ones); option --all',
+    ),
+    ParameterSpec(
+        'robot', '', '', 'robot name stored in the bag (custom_data robot); option --robot'
+    ),
+    ParameterSpec(
+        'surface', '', '', 'surface name stored in the bag (custom_data surface); option --surface'
+    ),
+    ParameterSpec(
+        'stats_period_s',
+        0.0,
+        's',
+        'print the counts every this many seconds (0 = only at the end); option --stats-period',
+        minimum=0.0,
+    ),
 )
 
 
@@ -73,8 +98,14 @@ class RecorderNode(Node):
         super().__init__('mmir_bag_recorder')
         self.values = declare_parameters(self, PARAMETERS)
 
-    def start(self, bag: BagWriter, topics: list[str], regex: str | None, take_all: bool,
-              stats_period_s: float = 0.0) -> None:
+    def start(
+        self,
+        bag: BagWriter,
+        topics: list[str],
+        regex: str | None,
+        take_all: bool,
+        stats_period_s: float = 0.0,
+    ) -> None:
         """Record the selected topics into bag from now on."""
         self.bag = bag
         self.selection = TopicSelection(topics, regex, take_all, self.get_namespace())
@@ -106,15 +137,19 @@ class RecorderNode(Node):
             self._skipped.add(topic)
             self.get_logger().warning(f'not recording {topic}: {error}')
             return
-        mismatch = self.bag.add_topic(topic, msgtype, [bag_qos(p.qos_profile) for p in publishers],
-                                      type_hash=str(publishers[0].topic_type_hash))
+        mismatch = self.bag.add_topic(
+            topic,
+            msgtype,
+            [bag_qos(p.qos_profile) for p in publishers],
+            type_hash=str(publishers[0].topic_type_hash),
+        )
         if mismatch:
             self.get_logger().warning(mismatch)
         qos = subscription_qos([p.qos_profile for p in publishers], SUBSCRIPTION_DEPTH)
         self._recorded[topic] = self.create_subscription(
-            cls, topic, lambda data, topic=topic: self.on_message(topic, data), qos, raw=True)
-        self.get_logger().info(f'recording {topic} ({msgtype}, '
-                               f'{qos.reliability.name.lower()})')
+            cls, topic, lambda data, topic=topic: self.on_message(topic, data), qos, raw=True
+        )
+        self.get_logger().info(f'recording {topic} ({msgtype}, {qos.reliability.name.lower()})')
 
     def on_message(self, topic: str, data: bytes) -> None:
         """Write one serialized message, stamped with its receive time.
@@ -155,26 +190,45 @@ def stats_period(text: str) -> float:
 def parse_args(argv: list[str]) -> argparse.Namespace:
     """The command line options (without ROS arguments)."""
     parser = OneLineArgumentParser(
-        prog='record',
-        description='Record topics into a rosbag2 bag (MCAP storage).')
-    parser.add_argument('-o', '--output', help='bag folder to create (default: '
-                        'rosbag2_YYYY_MM_DD-HH_MM_SS in the current folder)')
-    parser.add_argument('--topics', nargs='+', metavar='TOPIC',
-                        help='topics to record (relative names resolve in the node namespace)')
+        prog='record', description='Record topics into a rosbag2 bag (MCAP storage).'
+    )
+    parser.add_argument(
+        '-o',
+        '--output',
+        help='bag folder to create (default: rosbag2_YYYY_MM_DD-HH_MM_SS in the current folder)',
+    )
+    parser.add_argument(
+        '--topics',
+        nargs='+',
+        metavar='TOPIC',
+        help='topics to record (relative names resolve in the node namespace)',
+    )
     parser.add_argument('--regex', help='also record topics whose full name matches RE')
-    parser.add_argument('-a', '--all', action='store_true', default=None, help='record all '
-                        'topics (except /rosout, /parameter_events and hidden ones)')
+    parser.add_argument(
+        '-a',
+        '--all',
+        action='store_true',
+        default=None,
+        help='record all topics (except /rosout, /parameter_events and hidden ones)',
+    )
     parser.add_argument('--robot', help='robot name stored in the bag (custom_data robot)')
     parser.add_argument('--surface', help='surface name stored in the bag (custom_data surface)')
-    parser.add_argument('--stats-period', type=stats_period, metavar='S',
-                        help='print the counts every S seconds (default 0: only at the end)')
-    parser.epilog = ('Each option is also a ROS parameter (output, topics, regex, all, robot, '
-                     'surface, stats_period_s); the option wins.')
+    parser.add_argument(
+        '--stats-period',
+        type=stats_period,
+        metavar='S',
+        help='print the counts every S seconds (default 0: only at the end)',
+    )
+    parser.epilog = (
+        'Each option is also a ROS parameter (output, topics, regex, all, robot, '
+        'surface, stats_period_s); the option wins.'
+    )
     return parser.parse_args(argv)
 
 
 def merged(options: argparse.Namespace, values: dict) -> argparse.Namespace:
     """The options given on the command line, else the node's parameters ('' = unset)."""
+
     def pick(option, name):
         return option if option is not None else values[name]
 
@@ -185,7 +239,8 @@ def merged(options: argparse.Namespace, values: dict) -> argparse.Namespace:
         all=pick(options.all, 'all'),
         robot=pick(options.robot, 'robot'),
         surface=pick(options.surface, 'surface'),
-        stats_period=pick(options.stats_period, 'stats_period_s'))
+        stats_period=pick(options.stats_period, 'stats_period_s'),
+    )
 
 
 def main(args=None):

@@ -94,8 +94,11 @@ def repair_bag(path: str | Path, custom_data: dict | None = None) -> dict[str, i
     store = get_typestore(Stores.EMPTY)
     for schema in schemas.values():
         text = schema.data.decode('utf-8')
-        store.register(get_types_from_idl(text) if schema.encoding == 'ros2idl'
-                       else get_types_from_msg(text, schema.name))
+        store.register(
+            get_types_from_idl(text)
+            if schema.encoding == 'ros2idl'
+            else get_types_from_msg(text, schema.name)
+        )
     staging = path / REPAIR_FOLDER / path.name
     shutil.rmtree(staging.parent, ignore_errors=True)  # only ever our own unfinished output
     recording = path / RECORDING_FILE
@@ -108,8 +111,9 @@ def repair_bag(path: str | Path, custom_data: dict | None = None) -> dict[str, i
         code = getattr(error, 'errno', None)
         full = ' (disk full?)' if code in (errno.ENOSPC, errno.EDQUOT, errno.EFBIG) else ''
         detail = getattr(error, 'strerror', None) or error
-        raise BagError(f'{path}: cannot write the repaired bag: {detail}{full}; the bag is '
-                       'unchanged') from None
+        raise BagError(
+            f'{path}: cannot write the repaired bag: {detail}{full}; the bag is unchanged'
+        ) from None
     os.replace(source, source.with_name(source.name + '.cut'))
     os.replace(staging / f'{path.name}.mcap', path / f'{path.name}.mcap')
     os.replace(staging / 'metadata.yaml', path / 'metadata.yaml')
@@ -119,8 +123,9 @@ def repair_bag(path: str | Path, custom_data: dict | None = None) -> dict[str, i
     return counts
 
 
-def _write_bag(staging: Path, custom: dict, store, schemas: dict, channels: dict,
-               messages: list[Message]) -> dict[str, int]:
+def _write_bag(
+    staging: Path, custom: dict, store, schemas: dict, channels: dict, messages: list[Message]
+) -> dict[str, int]:
     """Write the recovered records as a complete bag at staging (ros_distro marked); counts."""
     counts: dict[str, int] = {}
     with Writer(staging, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
@@ -130,9 +135,12 @@ def _write_bag(staging: Path, custom: dict, store, schemas: dict, channels: dict
         for channel in channels.values():
             schema = schemas[channel.schema_id]
             connections[channel.id] = writer.add_connection(
-                channel.topic, schema.name, msgdef=schema.data.decode('utf-8'),
+                channel.topic,
+                schema.name,
+                msgdef=schema.data.decode('utf-8'),
                 rihs01=store.hash_rihs01(schema.name),
-                offered_qos_profiles=_offered_qos(channel))
+                offered_qos_profiles=_offered_qos(channel),
+            )
             counts[channel.topic] = 0
         for message in messages:
             if message.channel_id in connections:
@@ -156,7 +164,8 @@ def main(args=None):
     """Repair; exit status 1 with one error line naming the bag on bad input."""
     parser = argparse.ArgumentParser(
         prog='ros2 run mmir_bag repair',
-        description='Complete a bag whose recording was cut off (SIGKILL, full disk).')
+        description='Complete a bag whose recording was cut off (SIGKILL, full disk).',
+    )
     parser.add_argument('bag', help='bag folder (or its .mcap file)')
     parser.add_argument('--robot', help='robot name to store (custom_data robot)')
     parser.add_argument('--surface', help='surface name to store (custom_data surface)')

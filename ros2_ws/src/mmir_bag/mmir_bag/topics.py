@@ -19,10 +19,23 @@ from rosbags.interfaces import (
 # robot description (so a bag opens in Foxglove's or RViz's 3D view): recorded when no topic
 # selection is given. Relative names, resolved in the recorder's namespace.
 DEFAULT_TOPICS = (
-    'imu/data_raw', 'imu/mag', 'imu/data', 'heading', 'odom', 'joint_states',
-    'gait_command', 'gait_state', 'cmd_vel', 'ground_truth/module_poses', 'link_status',
-    'tracking/electronics/pose', 'tracking/motor/pose', '/diagnostics',
-    '/tf', '/tf_static', 'robot_description',
+    'imu/data_raw',
+    'imu/mag',
+    'imu/data',
+    'heading',
+    'odom',
+    'joint_states',
+    'gait_command',
+    'gait_state',
+    'cmd_vel',
+    'ground_truth/module_poses',
+    'link_status',
+    'tracking/electronics/pose',
+    'tracking/motor/pose',
+    '/diagnostics',
+    '/tf',
+    '/tf_static',
+    'robot_description',
 )
 # Never taken by --all (infrastructure topics); a list or regex can still name them.
 INFRASTRUCTURE_TOPICS = ('/rosout', '/parameter_events')
@@ -44,8 +57,13 @@ class TopicSelection:
     is taken if either selects it).
     """
 
-    def __init__(self, topics: Iterable[str] = (), regex: str | None = None,
-                 take_all: bool = False, namespace: str = '/'):
+    def __init__(
+        self,
+        topics: Iterable[str] = (),
+        regex: str | None = None,
+        take_all: bool = False,
+        namespace: str = '/',
+    ):
         listed = [resolve(t, namespace) for t in topics]
         if not listed and regex is None and not take_all:
             listed = [resolve(t, namespace) for t in DEFAULT_TOPICS]

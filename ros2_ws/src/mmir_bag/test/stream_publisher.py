@@ -95,8 +95,11 @@ def main():
     parser = argparse.ArgumentParser()
     parser.add_argument('--rate', type=float, default=200.0)
     parser.add_argument('--duration', type=float, default=0.0)
-    parser.add_argument('--wait-subscriber', action='store_true',
-                        help='start publishing once the IMU topic has a subscriber')
+    parser.add_argument(
+        '--wait-subscriber',
+        action='store_true',
+        help='start publishing once the IMU topic has a subscriber',
+    )
     options = parser.parse_args()
     rclpy.init()
     node = StreamPublisher(options.rate, options.duration)

@@ -55,14 +55,25 @@ def test_a_read_only_file_system_is_named_as_such(tmp_path, monkeypatch):
 
     def read_only(path):
         stats = real_statvfs(path)
-        return os.statvfs_result((stats.f_bsize, stats.f_frsize, 256, 0, 0, stats.f_files, 0, 0,
-                                  stats.f_flag | os.ST_RDONLY, stats.f_namemax))
+        return os.statvfs_result(
+            (
+                stats.f_bsize,
+                stats.f_frsize,
+                256,
+                0,
+                0,
+                stats.f_files,
+                0,
+                0,
+                stats.f_flag | os.ST_RDONLY,
+                stats.f_namemax,
+            )
+        )
 
     monkeypatch.setattr(os, 'statvfs', read_only)
     with pytest.raises(RecordError) as error:
         BagWriter(tmp_path / 'bag', make_typestore())
-    assert str(error.value) == (f'{tmp_path}: read-only file system, cannot create the bag '
-                                'in it')
+    assert str(error.value) == (f'{tmp_path}: read-only file system, cannot create the bag in it')
     assert not (tmp_path / 'bag').exists()
 
 
@@ -74,6 +85,8 @@ def test_stats_period_must_be_a_time(value, capsys):
         parse_args(['--stats-period', value])
     err = capsys.readouterr().err.strip()
     assert done.value.code == 2
-    assert err == ('record: error: argument --stats-period: must be a finite number of seconds '
-                   f'>= 0, got {value}')
+    assert err == (
+        'record: error: argument --stats-period: must be a finite number of seconds '
+        f'>= 0, got {value}'
+    )
     assert parse_args(['--stats-period', '2.5']).stats_period == 2.5

@@ -9,8 +9,12 @@ from mmir_bag.playback import Event, PlaybackOptions, Player, schedule
 from mmir_bag.topics import PLAYBACK_DEPTH, bag_qos, playback_qos
 
 T0 = 1_700_000_000_000_000_000
-MESSAGES = [('/a', T0, b'a0'), ('/b', T0 + 3_000_000, b'b0'), ('/a', T0 + 250_000_000, b'a1'),
-            ('/a', T0 + 1_000_000_000, b'a2')]
+MESSAGES = [
+    ('/a', T0, b'a0'),
+    ('/b', T0 + 3_000_000, b'b0'),
+    ('/a', T0 + 250_000_000, b'a1'),
+    ('/a', T0 + 1_000_000_000, b'a2'),
+]
 
 
 def events(**options):
@@ -46,8 +50,12 @@ def test_clock_ticks_at_the_clock_rate_of_bag_time():
 
 
 def test_bad_options_are_refused():
-    for bad in ({'rate': 0.0}, {'rate': float('nan')}, {'start_offset_s': -1.0},
-                {'clock_hz': float('inf')}):
+    for bad in (
+        {'rate': 0.0},
+        {'rate': float('nan')},
+        {'start_offset_s': -1.0},
+        {'clock_hz': float('inf')},
+    ):
         with pytest.raises(ValueError):
             PlaybackOptions(**bad)
 
@@ -78,10 +86,15 @@ class FakeTime:
 def test_player_publishes_each_message_when_due_with_the_clock_before_it():
     fake = FakeTime()
     stats = Player(fake.publish, fake.clock, now=fake.now, wait=fake.wait).play(
-        events(clock_hz=4.0))
+        events(clock_hz=4.0)
+    )
     messages = [entry for entry in fake.log if entry[1] != '/clock']
-    assert messages == [(0.0, '/a', b'a0'), (0.003, '/b', b'b0'), (0.25, '/a', b'a1'),
-                        (1.0, '/a', b'a2')]
+    assert messages == [
+        (0.0, '/a', b'a0'),
+        (0.003, '/b', b'b0'),
+        (0.25, '/a', b'a1'),
+        (1.0, '/a', b'a2'),
+    ]
     clock = [entry for entry in fake.log if entry[1] == '/clock']
     assert [c[2] - T0 for c in clock] == sorted(c[2] - T0 for c in clock)  # never backwards
     before_a2 = fake.log[fake.log.index((1.0, '/a', b'a2')) - 1]
@@ -116,8 +129,13 @@ def test_stop_ends_the_playback():
 def test_played_topics_keep_their_recorded_qos():
     # the profiles as the recorder stores them (bag_qos of the live publishers' QoS)
     reliable = bag_qos(QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE))
-    latched = bag_qos(QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                                 durability=DurabilityPolicy.TRANSIENT_LOCAL))
+    latched = bag_qos(
+        QoSProfile(
+            depth=1,
+            reliability=ReliabilityPolicy.RELIABLE,
+            durability=DurabilityPolicy.TRANSIENT_LOCAL,
+        )
+    )
     best_effort = bag_qos(QoSProfile(depth=5, reliability=ReliabilityPolicy.BEST_EFFORT))
     assert playback_qos([reliable]).reliability == ReliabilityPolicy.RELIABLE
     assert playback_qos([reliable]).depth == 50

@@ -33,46 +33,68 @@ def _vector(x, y, z):
 
 def _module_poses(t_ns, k):
     return STORE.types['mmir_msgs/msg/ModulePoses'](
-        header=_header(t_ns, 'odom'), x1=0.052 + 1e-4 * k, y1=0.0, phi1=0.001 * k,
-        x2=1e-4 * k, y2=0.0, phi2=0.0, crank_hz=9.0, theta_cmd_rad=0.0)
+        header=_header(t_ns, 'odom'),
+        x1=0.052 + 1e-4 * k,
+        y1=0.0,
+        phi1=0.001 * k,
+        x2=1e-4 * k,
+        y2=0.0,
+        phi2=0.0,
+        crank_hz=9.0,
+        theta_cmd_rad=0.0,
+    )
 
 
 def _pose_stamped(t_ns, x, yaw):
     pose_type = STORE.types['geometry_msgs/msg/Pose']
     point = STORE.types['geometry_msgs/msg/Point'](x=x, y=0.5, z=0.0)
     quat = STORE.types['geometry_msgs/msg/Quaternion'](
-        x=0.0, y=0.0, z=math.sin(yaw / 2), w=math.cos(yaw / 2))
+        x=0.0, y=0.0, z=math.sin(yaw / 2), w=math.cos(yaw / 2)
+    )
     return STORE.types['geometry_msgs/msg/PoseStamped'](
-        header=_header(t_ns, 'tracker'), pose=pose_type(position=point, orientation=quat))
+        header=_header(t_ns, 'tracker'), pose=pose_type(position=point, orientation=quat)
+    )
 
 
 def _gait_command(t_ns, crank_hz, theta, enable):
     return STORE.types['mmir_msgs/msg/GaitCommand'](
-        header=_header(t_ns), crank_hz=crank_hz, theta_rad=theta, enable=enable)
+        header=_header(t_ns), crank_hz=crank_hz, theta_rad=theta, enable=enable
+    )
 
 
 def _imu(t_ns, k):
     cov = np.zeros(9)
     quat = STORE.types['geometry_msgs/msg/Quaternion'](x=0.0, y=0.0, z=0.0, w=1.0)
     return STORE.types['sensor_msgs/msg/Imu'](
-        header=_header(t_ns, 'imu_link'), orientation=quat,
+        header=_header(t_ns, 'imu_link'),
+        orientation=quat,
         orientation_covariance=np.array([-1.0, *cov[1:]]),
-        angular_velocity=_vector(0.0, 0.0, 1e-3 * k), angular_velocity_covariance=cov,
-        linear_acceleration=_vector(0.1, 0.0, 9.81), linear_acceleration_covariance=cov)
+        angular_velocity=_vector(0.0, 0.0, 1e-3 * k),
+        angular_velocity_covariance=cov,
+        linear_acceleration=_vector(0.1, 0.0, 9.81),
+        linear_acceleration_covariance=cov,
+    )
 
 
 def _mag(t_ns, k):
     return STORE.types['sensor_msgs/msg/MagneticField'](
-        header=_header(t_ns, 'imu_link'), magnetic_field=_vector(2e-5 + 1e-9 * k, 0.0, -4e-5),
-        magnetic_field_covariance=np.zeros(9))
+        header=_header(t_ns, 'imu_link'),
+        magnetic_field=_vector(2e-5 + 1e-9 * k, 0.0, -4e-5),
+        magnetic_field_covariance=np.zeros(9),
+    )
 
 
 # Commands (time from the first pose, s; crank_hz; theta rad; enable).
 COMMANDS = ((0.5, 6.0, 0.0, True), (1.0, 6.0, 0.2, True), (1.5, 6.0, 0.3, False))
 
 
-def write_bag(path, storage=StoragePlugin.MCAP, tracking=False, custom=None,
-              topics=('poses', 'commands', 'imu', 'mag')):
+def write_bag(
+    path,
+    storage=StoragePlugin.MCAP,
+    tracking=False,
+    custom=None,
+    topics=('poses', 'commands', 'imu', 'mag'),
+):
     """A 2 s bag: poses at 200 Hz, IMU at 200 Hz, mag at 100 Hz, COMMANDS."""
     period_ns = int(1e9 / RATE_HZ)
     messages = []  # (receive ns, topic, type, message)
@@ -80,14 +102,31 @@ def write_bag(path, storage=StoragePlugin.MCAP, tracking=False, custom=None,
         t_ns = T0_NS + k * period_ns
         receive = t_ns + 700_000
         if 'poses' in topics and not tracking:
-            messages.append((receive, '/ground_truth/module_poses', 'mmir_msgs/msg/ModulePoses',
-                             _module_poses(t_ns, k)))
+            messages.append(
+                (
+                    receive,
+                    '/ground_truth/module_poses',
+                    'mmir_msgs/msg/ModulePoses',
+                    _module_poses(t_ns, k),
+                )
+            )
         if 'poses' in topics and tracking:
-            messages.append((receive, '/tracking/electronics/pose',
-                             'geometry_msgs/msg/PoseStamped',
-                             _pose_stamped(t_ns, 0.052 + 1e-4 * k, 3.1 + 0.001 * k)))
-            messages.append((receive + 1, '/tracking/motor/pose', 'geometry_msgs/msg/PoseStamped',
-                             _pose_stamped(t_ns + 2_500_000, 1e-4 * k + 0.5e-4, 0.0)))
+            messages.append(
+                (
+                    receive,
+                    '/tracking/electronics/pose',
+                    'geometry_msgs/msg/PoseStamped',
+                    _pose_stamped(t_ns, 0.052 + 1e-4 * k, 3.1 + 0.001 * k),
+                )
+            )
+            messages.append(
+                (
+                    receive + 1,
+                    '/tracking/motor/pose',
+                    'geometry_msgs/msg/PoseStamped',
+                    _pose_stamped(t_ns + 2_500_000, 1e-4 * k + 0.5e-4, 0.0),
+                )
+            )
         if 'imu' in topics:
             messages.append((receive, '/imu/data_raw', 'sensor_msgs/msg/Imu', _imu(t_ns, k)))
         if 'mag' in topics and k % 2 == 0:
@@ -95,12 +134,19 @@ def write_bag(path, storage=StoragePlugin.MCAP, tracking=False, custom=None,
     if 'commands' in topics:
         for t_s, crank_hz, theta, enable in COMMANDS:
             t_ns = T0_NS + round(t_s * 1e9)
-            messages.append((t_ns + 300_000, '/gait_command', 'mmir_msgs/msg/GaitCommand',
-                             _gait_command(t_ns, crank_hz, theta, enable)))
+            messages.append(
+                (
+                    t_ns + 300_000,
+                    '/gait_command',
+                    'mmir_msgs/msg/GaitCommand',
+                    _gait_command(t_ns, crank_hz, theta, enable),
+                )
+            )
     messages.sort(key=lambda m: m[0])
     with Writer(path, version=9, storage_plugin=storage) as writer:
-        for key, value in (custom if custom is not None else
-                           {'robot': 'mmir_v2', 'surface': 'carpet'}).items():
+        for key, value in (
+            custom if custom is not None else {'robot': 'mmir_v2', 'surface': 'carpet'}
+        ).items():
             writer.set_custom_data(key, value)
         connections = {}
         for receive, topic, msgtype, message in messages:
@@ -176,8 +222,9 @@ def test_bag_to_csv_round_trip(tmp_path, capsys):
     from_csv = read_trajectory(csv_path)
     assert read_trajectory_csv(csv_path).metadata['format'] == 'mmir-trajectory-v1'
     for column in ('t', 'x1', 'y1', 'phi1', 'x2', 'y2', 'phi2', 'crank_hz', 'theta_cmd'):
-        np.testing.assert_allclose(getattr(from_csv, column), getattr(from_bag, column),
-                                   rtol=1e-8, atol=1e-12)
+        np.testing.assert_allclose(
+            getattr(from_csv, column), getattr(from_bag, column), rtol=1e-8, atol=1e-12
+        )
     assert from_csv.robot == 'mmir_v2'
 
 
@@ -230,8 +277,9 @@ def test_tracking_without_commands(tmp_path):
 def test_unknown_storage(tmp_path):
     bag = write_bag(tmp_path / 'bag')
     meta = bag / 'metadata.yaml'
-    meta.write_text(meta.read_text().replace('storage_identifier: mcap',
-                                             'storage_identifier: hdf5'))
+    meta.write_text(
+        meta.read_text().replace('storage_identifier: mcap', 'storage_identifier: hdf5')
+    )
     with pytest.raises(BagError) as info:
         read_trajectory(bag)
     assert 'hdf5' in _error_line(info)
@@ -280,9 +328,12 @@ def test_csv_non_numeric_cell(tmp_path):
 
 def test_bag_to_csv_prints_one_line_without_traceback(tmp_path):
     bag = write_bag(tmp_path / 'bag', topics=('imu',))
-    result = subprocess.run([sys.executable, '-m', 'mmir_bag.bag_to_csv', str(bag),
-                             str(tmp_path / 'out.csv')], capture_output=True, text=True,
-                            timeout=60)
+    result = subprocess.run(
+        [sys.executable, '-m', 'mmir_bag.bag_to_csv', str(bag), str(tmp_path / 'out.csv')],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert result.returncode == 1
     assert 'Traceback' not in result.stderr
     lines = result.stderr.strip().splitlines()
@@ -303,8 +354,7 @@ def cut_bag(path, source):
     return path
 
 
-def test_a_repair_on_a_full_disk_leaves_the_bag_as_it_was_and_can_run_again(tmp_path,
-                                                                            monkeypatch):
+def test_a_repair_on_a_full_disk_leaves_the_bag_as_it_was_and_can_run_again(tmp_path, monkeypatch):
     import errno
 
     source = read_trajectory(write_bag(tmp_path / 'source'))
@@ -318,8 +368,10 @@ def test_a_repair_on_a_full_disk_leaves_the_bag_as_it_was_and_can_run_again(tmp_
     monkeypatch.setattr(Writer, 'write', full_disk)
     with pytest.raises(BagError) as info:
         repair_bag(bag)
-    assert _error_line(info) == (f'{bag}: cannot write the repaired bag: No space left on '
-                                 'device (disk full?); the bag is unchanged')
+    assert _error_line(info) == (
+        f'{bag}: cannot write the repaired bag: No space left on '
+        'device (disk full?); the bag is unchanged'
+    )
     assert sorted(p.name for p in bag.iterdir()) == before  # no .repair/ left behind
     monkeypatch.setattr(Writer, 'write', real_write)
     (bag / '.repair' / 'bag').mkdir(parents=True)  # as a killed repair would leave it

@@ -39,8 +39,11 @@ def test_list_regex_and_all():
 
 def test_qos_follows_the_publishers():
     reliable = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
-    latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    latched = QoSProfile(
+        depth=1,
+        reliability=ReliabilityPolicy.RELIABLE,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL,
+    )
     assert subscription_qos([reliable], 1000).reliability == ReliabilityPolicy.RELIABLE
     mixed = subscription_qos([reliable, qos_profile_sensor_data], 1000)
     assert mixed.reliability == ReliabilityPolicy.BEST_EFFORT

@@ -37,36 +37,66 @@ UNSET = ''  # a backend parameter left at the node's own default (or the params 
 def _stack(context):
     """The nodes for the arguments given (launch configurations that are set)."""
     names = set(STACK_ARGUMENTS) | {
-        spec.name for key in ('sim', 'hardware') for spec in backend_parameters(key) or ()}
-    given = {name: value for name, value in context.launch_configurations.items()
-             if name in names and value != UNSET}
+        spec.name for key in ('sim', 'hardware') for spec in backend_parameters(key) or ()
+    }
+    given = {
+        name: value
+        for name, value in context.launch_configurations.items()
+        if name in names and value != UNSET
+    }
     args = parse_arguments([f'{name}:={value}' for name, value in given.items()])
     official = starts_robot_state_publisher(args)
-    nodes = [Node(package=child.package, executable=child.executable, output='screen',
-                  ros_arguments=list(child.ros_args))
-             for child in plan(args, robot_state_publisher=official)]
+    nodes = [
+        Node(
+            package=child.package,
+            executable=child.executable,
+            output='screen',
+            ros_arguments=list(child.ros_args),
+        )
+        for child in plan(args, robot_state_publisher=official)
+    ]
     if not official:
         return nodes
-    description = os.path.join(get_package_share_directory('mmir_description'), 'launch',
-                               'description.launch.py')
-    urdf_args = {'robot': args.parameters.get('robot', 'mmir_v2'),
-                 'use_sim_time': args.use_sim_time or 'false'}
-    return [*nodes, IncludeLaunchDescription(PythonLaunchDescriptionSource(description),
-                                             launch_arguments=urdf_args.items())]
+    description = os.path.join(
+        get_package_share_directory('mmir_description'), 'launch', 'description.launch.py'
+    )
+    urdf_args = {
+        'robot': args.parameters.get('robot', 'mmir_v2'),
+        'use_sim_time': args.use_sim_time or 'false',
+    }
+    return [
+        *nodes,
+        IncludeLaunchDescription(
+            PythonLaunchDescriptionSource(description), launch_arguments=urdf_args.items()
+        ),
+    ]
 
 
 def generate_launch_description():
     """Every stack argument and backend parameter as a launch argument; the nodes they ask for."""
-    declared = [DeclareLaunchArgument('backend', default_value='sim', choices=['sim', 'hardware'],
-                                      description=STACK_ARGUMENTS['backend'])]
-    declared += [DeclareLaunchArgument(name, default_value=UNSET, description=text)
-                 for name, text in STACK_ARGUMENTS.items() if name != 'backend']
+    declared = [
+        DeclareLaunchArgument(
+            'backend',
+            default_value='sim',
+            choices=['sim', 'hardware'],
+            description=STACK_ARGUMENTS['backend'],
+        )
+    ]
+    declared += [
+        DeclareLaunchArgument(name, default_value=UNSET, description=text)
+        for name, text in STACK_ARGUMENTS.items()
+        if name != 'backend'
+    ]
     seen = set(STACK_ARGUMENTS)
     for key in ('sim', 'hardware'):
         for spec in backend_parameters(key) or ():
             if spec.name not in seen:
                 seen.add(spec.name)
-                declared.append(DeclareLaunchArgument(
-                    spec.name, default_value=UNSET,
-                    description=f'{spec.described} (default: {spec.default!r})'))
+                declared.append(
+                    DeclareLaunchArgument(
+                        spec.name,
+                        default_value=UNSET,
+                        description=f'{spec.described} (default: {spec.default!r})',
+                    )
+                )
     return LaunchDescription([*declared, OpaqueFunction(function=_stack)])

@@ -59,8 +59,9 @@ def find_executable(package: str, executable: str) -> str | None:
     return str(path)
 
 
-def commands(children: list[Child], find=find_executable
-             ) -> tuple[list[tuple[Child, list[str]]], list[str]]:
+def commands(
+    children: list[Child], find=find_executable
+) -> tuple[list[tuple[Child, list[str]]], list[str]]:
     """The children that are installed with their command lines, and notes on the others.
 
     BringupError if a required child (the backend) is not installed.
@@ -71,8 +72,9 @@ def commands(children: list[Child], find=find_executable
         if path is not None:
             started.append((child, [path, '--ros-args', *child.ros_args]))
         elif child.required:
-            raise BringupError(f'{child.name} is not installed (build the workspace: bash '
-                               'scripts/setup.sh)')
+            raise BringupError(
+                f'{child.name} is not installed (build the workspace: bash scripts/setup.sh)'
+            )
         else:
             notes.append(f'{child.package} {child.executable} is not installed: not started')
     return started, notes
@@ -96,15 +98,17 @@ def run(names: list[str], cmds: list[list[str]]) -> int:
             for name, proc in zip(names[1:], procs[1:], strict=True):
                 if proc.poll() is not None and proc.pid not in reported:
                     reported.add(proc.pid)
-                    print(f'bringup: {name} exited with {proc.returncode}; the backend '
-                          'keeps running', file=sys.stderr)
+                    print(
+                        f'bringup: {name} exited with {proc.returncode}; the backend '
+                        'keeps running',
+                        file=sys.stderr,
+                    )
             time.sleep(0.1)
         stop_signal = received[0] if received else signal.SIGINT
         _stop(procs, stop_signal)
         if received:
             return 0 if backend.returncode in (0, -stop_signal) else backend.returncode
-        print(f'bringup: {names[0]} exited with {backend.returncode}; stopping',
-              file=sys.stderr)
+        print(f'bringup: {names[0]} exited with {backend.returncode}; stopping', file=sys.stderr)
         return backend.returncode or 1
     finally:
         _stop(procs, signal.SIGINT)
@@ -140,7 +144,7 @@ def main(argv=None) -> int:
     for note in notes:
         print(f'bringup: {note}', file=sys.stderr)
     names = [child.name for child, _ in started]
-    print(f"bringup: starting {', '.join(names)}", file=sys.stderr)
+    print(f'bringup: starting {", ".join(names)}', file=sys.stderr)
     return run(names, [cmd for _, cmd in started])
 
 

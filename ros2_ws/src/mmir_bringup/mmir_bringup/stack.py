@@ -48,18 +48,19 @@ class Backend(Program):
 
 BACKENDS = {
     'sim': Backend('mmir_sim', 'sim_node', 'sim.yaml', 'mmir_sim.sim_settings'),
-    'hardware': Backend('mmir_driver', 'driver_node', 'driver.yaml',
-                        'mmir_driver.driver_settings'),
+    'hardware': Backend(
+        'mmir_driver', 'driver_node', 'driver.yaml', 'mmir_driver.driver_settings'
+    ),
 }
 HEADING = Program('mmir_ahrs', 'ahrs_node', 'ahrs.yaml')
 BRIDGE = Program('mmir_viz', 'foxglove_bridge', 'foxglove_bridge.yaml')
 STACK_ARGUMENTS = {
     'backend': 'sim | hardware (default sim): the simulator node or the robot driver',
     'viz': 'true | false (default false): also the Foxglove bridge (mmir_viz foxglove_bridge, '
-           'ws://127.0.0.1:8765; open ros2_ws/src/mmir_viz/layouts/mmir.json in Foxglove)',
+    'ws://127.0.0.1:8765; open ros2_ws/src/mmir_viz/layouts/mmir.json in Foxglove)',
     'params_file': 'a ROS parameters YAML for the whole stack, given to every node (each '
-                   'reads its section: sim_node, driver_node, ahrs_node, foxglove_bridge or '
-                   '/**)',
+    'reads its section: sim_node, driver_node, ahrs_node, foxglove_bridge or '
+    '/**)',
     'use_sim_time': 'true | false: every node on /clock (the simulator publishes it)',
 }
 
@@ -129,8 +130,12 @@ def _typed_value(spec, item: str, value: str) -> str:
     if expected is float and found is int:
         return f'{value.strip()}.0'
     if found is not expected:
-        kinds = {bool: 'true or false', int: 'an integer', float: 'a number',
-                 list: 'a list such as "[a, b]"'}
+        kinds = {
+            bool: 'true or false',
+            int: 'an integer',
+            float: 'a number',
+            list: 'a list such as "[a, b]"',
+        }
         raise BringupError(f'{item}: expected {kinds[expected]}')
     return value
 
@@ -145,24 +150,24 @@ def check_params_file(path: str) -> None:
     except (yaml.YAMLError, UnicodeDecodeError):
         raise BringupError(f'params_file:={path}: not valid YAML') from None
     if not isinstance(data, dict):
-        raise BringupError(f'params_file:={path}: expected a mapping of node names to '
-                           "'ros__parameters'")
+        raise BringupError(
+            f"params_file:={path}: expected a mapping of node names to 'ros__parameters'"
+        )
 
 
-def parse_arguments(argv: Iterable[str],
-                    parameters_of: Callable[[str], tuple | None] = backend_parameters
-                    ) -> StackArguments:
+def parse_arguments(
+    argv: Iterable[str], parameters_of: Callable[[str], tuple | None] = backend_parameters
+) -> StackArguments:
     """``name:=value`` arguments; BringupError (one line) on anything the stack cannot take."""
     given: dict[str, tuple[str, str]] = {}
     for item in argv:
         name, sep, value = item.partition(':=')
         if not sep or not name:
-            raise BringupError(f"'{item}' is not name:=value (bringup --help lists the "
-                               'arguments)')
+            raise BringupError(f"'{item}' is not name:=value (bringup --help lists the arguments)")
         given[name] = (item, value)
     backend = given.pop('backend', ('', 'sim'))[1]
     if backend not in BACKENDS:
-        raise BringupError(f"backend:={backend}: expected one of {', '.join(BACKENDS)}")
+        raise BringupError(f'backend:={backend}: expected one of {", ".join(BACKENDS)}')
     params_file = given.pop('params_file', ('', ''))[1]
     if params_file:
         check_params_file(params_file)
@@ -175,14 +180,18 @@ def parse_arguments(argv: Iterable[str],
     specs = parameters_of(backend)
     if specs is None:
         package = BACKENDS[backend].package
-        raise BringupError(f'backend:={backend}: {package} is not installed (build the '
-                           'workspace: bash scripts/setup.sh)')
+        raise BringupError(
+            f'backend:={backend}: {package} is not installed (build the '
+            'workspace: bash scripts/setup.sh)'
+        )
     by_name = {spec.name: spec for spec in specs}
     parameters = {}
     for name, (item, value) in given.items():
         if name not in by_name:
-            raise BringupError(f"unknown argument '{item}': not a parameter of "
-                               f'{BACKENDS[backend].executable} (bringup --help lists them)')
+            raise BringupError(
+                f"unknown argument '{item}': not a parameter of "
+                f'{BACKENDS[backend].executable} (bringup --help lists them)'
+            )
         parameters[name] = _typed_value(by_name[name], item, value)
     return StackArguments(backend, params_file, use_sim_time, parameters, viz == 'true')
 
@@ -205,8 +214,11 @@ def starts_robot_state_publisher(args: StackArguments) -> bool:
     return args.parameters.get('publish_robot_state', 'false') != 'true'
 
 
-def plan(args: StackArguments, robot_state_publisher: bool = False,
-         config_of: Callable[[str, str], str | None] = installed_config) -> list[Child]:
+def plan(
+    args: StackArguments,
+    robot_state_publisher: bool = False,
+    config_of: Callable[[str, str], str | None] = installed_config,
+) -> list[Child]:
     """The backend, the heading estimator and, with viz, the bridge, with their ROS arguments.
 
     robot_state_publisher: the official one runs beside them (the launch file), so the
@@ -229,10 +241,17 @@ def plan(args: StackArguments, robot_state_publisher: bool = False,
     own = [arg for name, value in parameters.items() for arg in ('-p', f'{name}:={value}')]
     programs = [HEADING, BRIDGE] if args.viz else [HEADING]
     return [
-        Child(f'{backend.package}/{backend.executable}', backend.package, backend.executable,
-              arguments(backend, own), required=True),
-        *(Child(f'{p.package}/{p.executable}', p.package, p.executable, arguments(p))
-          for p in programs),
+        Child(
+            f'{backend.package}/{backend.executable}',
+            backend.package,
+            backend.executable,
+            arguments(backend, own),
+            required=True,
+        ),
+        *(
+            Child(f'{p.package}/{p.executable}', p.package, p.executable, arguments(p))
+            for p in programs
+        ),
     ]
 
 
@@ -243,17 +262,25 @@ def _wrapped(entry: str) -> str:
 
 def help_text(parameters_of: Callable[[str], tuple | None] = backend_parameters) -> str:
     """What ``bringup --help`` prints: the arguments and every backend's parameters."""
-    lines = ['usage: ros2 run mmir_bringup bringup [backend:=sim|hardware] [viz:=true|false]',
-             '                                     [params_file:=FILE] [use_sim_time:=true|false]',
-             '                                     [NAME:=VALUE ...]',
-             '', 'Starts one backend, the heading estimator (mmir_ahrs ahrs_node) and, with '
-             'viz:=true, the Foxglove', 'bridge (mmir_viz foxglove_bridge); the same arguments '
-             'work for', '`ros2 launch mmir_bringup mmir.launch.py`.', '', 'arguments:']
+    lines = [
+        'usage: ros2 run mmir_bringup bringup [backend:=sim|hardware] [viz:=true|false]',
+        '                                     [params_file:=FILE] [use_sim_time:=true|false]',
+        '                                     [NAME:=VALUE ...]',
+        '',
+        'Starts one backend, the heading estimator (mmir_ahrs ahrs_node) and, with '
+        'viz:=true, the Foxglove',
+        'bridge (mmir_viz foxglove_bridge); the same arguments work for',
+        '`ros2 launch mmir_bringup mmir.launch.py`.',
+        '',
+        'arguments:',
+    ]
     lines += [_wrapped(f'{name}:=  {text}') for name, text in STACK_ARGUMENTS.items()]
     for key, backend in BACKENDS.items():
         specs = parameters_of(key)
-        lines += ['', f'backend:={key} ({backend.package} {backend.executable}) parameters, '
-                  'NAME:=VALUE:']
+        lines += [
+            '',
+            f'backend:={key} ({backend.package} {backend.executable}) parameters, NAME:=VALUE:',
+        ]
         if specs is None:
             lines.append(f'  ({backend.package} is not installed)')
             continue

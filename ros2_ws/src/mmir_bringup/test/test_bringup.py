@@ -26,8 +26,9 @@ LAUNCH = SRC / 'mmir_bringup' / 'launch' / 'mmir.launch.py'
 
 
 def fake_find(installed):
-    return lambda package, executable: (f'/opt/{package}/{executable}'
-                                        if (package, executable) in installed else None)
+    return lambda package, executable: (
+        f'/opt/{package}/{executable}' if (package, executable) in installed else None
+    )
 
 
 def no_config(package, file_name):
@@ -39,17 +40,23 @@ def fake_config(package, file_name):
 
 
 def test_sim_plan_passes_only_what_was_given():
-    backend, heading = plan(parse_arguments(['backend:=sim', 'surface:=floor_tiles']),
-                            config_of=no_config)
-    assert (backend.package, backend.executable, backend.required) == ('mmir_sim', 'sim_node',
-                                                                      True)
+    backend, heading = plan(
+        parse_arguments(['backend:=sim', 'surface:=floor_tiles']), config_of=no_config
+    )
+    assert (backend.package, backend.executable, backend.required) == (
+        'mmir_sim',
+        'sim_node',
+        True,
+    )
     assert backend.ros_args == ('-p', 'surface:=floor_tiles')
-    assert (heading.name, heading.ros_args, heading.required) == ('mmir_ahrs/ahrs_node', (),
-                                                                  False)
-    started, notes = commands([backend, heading], fake_find({('mmir_sim', 'sim_node'),
-                                                             ('mmir_ahrs', 'ahrs_node')}))
-    assert started[0] == (backend, ['/opt/mmir_sim/sim_node', '--ros-args', '-p',
-                                    'surface:=floor_tiles'])
+    assert (heading.name, heading.ros_args, heading.required) == ('mmir_ahrs/ahrs_node', (), False)
+    started, notes = commands(
+        [backend, heading], fake_find({('mmir_sim', 'sim_node'), ('mmir_ahrs', 'ahrs_node')})
+    )
+    assert started[0] == (
+        backend,
+        ['/opt/mmir_sim/sim_node', '--ros-args', '-p', 'surface:=floor_tiles'],
+    )
     assert not notes
     started, notes = commands([backend, heading], fake_find({('mmir_sim', 'sim_node')}))
     assert len(started) == 1 and 'ahrs_node is not installed' in notes[0]
@@ -60,17 +67,33 @@ def test_sim_plan_passes_only_what_was_given():
 def test_every_node_gets_its_installed_parameters_file_first(tmp_path):
     params = tmp_path / 'stack.yaml'
     params.write_text('foxglove_bridge:\n  ros__parameters:\n    port: 0\n')
-    children = plan(parse_arguments(['viz:=true', f'params_file:={params}', 'robot:=mmir_v1']),
-                    config_of=fake_config)
-    assert [c.name for c in children] == ['mmir_sim/sim_node', 'mmir_ahrs/ahrs_node',
-                                          'mmir_viz/foxglove_bridge']
+    children = plan(
+        parse_arguments(['viz:=true', f'params_file:={params}', 'robot:=mmir_v1']),
+        config_of=fake_config,
+    )
+    assert [c.name for c in children] == [
+        'mmir_sim/sim_node',
+        'mmir_ahrs/ahrs_node',
+        'mmir_viz/foxglove_bridge',
+    ]
     stack_file = ('--params-file', str(params))
-    assert children[0].ros_args == ('--params-file', '/share/mmir_sim/config/sim.yaml',
-                                    *stack_file, '-p', 'robot:=mmir_v1')
-    assert children[1].ros_args == ('--params-file', '/share/mmir_ahrs/config/ahrs.yaml',
-                                    *stack_file)
-    assert children[2].ros_args == ('--params-file',
-                                    '/share/mmir_viz/config/foxglove_bridge.yaml', *stack_file)
+    assert children[0].ros_args == (
+        '--params-file',
+        '/share/mmir_sim/config/sim.yaml',
+        *stack_file,
+        '-p',
+        'robot:=mmir_v1',
+    )
+    assert children[1].ros_args == (
+        '--params-file',
+        '/share/mmir_ahrs/config/ahrs.yaml',
+        *stack_file,
+    )
+    assert children[2].ros_args == (
+        '--params-file',
+        '/share/mmir_viz/config/foxglove_bridge.yaml',
+        *stack_file,
+    )
     assert not children[2].required
     assert len(plan(parse_arguments(['viz:=false']), config_of=fake_config)) == 2
 
@@ -84,27 +107,47 @@ def test_where_robot_state_publisher_runs_the_backend_publishes_no_frames():
     asked = parse_arguments(['backend:=sim', 'publish_robot_state:=true'])
     assert not starts_robot_state_publisher(asked)
     assert plan(asked, robot_state_publisher=False, config_of=no_config)[0].ros_args == (
-        '-p', 'publish_robot_state:=true')
+        '-p',
+        'publish_robot_state:=true',
+    )
 
 
 def test_hardware_takes_robot_surface_and_every_driver_parameter(tmp_path):
     params = tmp_path / 'stack.yaml'
     params.write_text('driver_node:\n  ros__parameters:\n    robot_host: 192.168.4.1\n')
-    values = {'robot': 'mmir_v1', 'surface': 'floor_tiles', 'robot_host': '10.0.0.7',
-              'psk_file': '/etc/mmir/robot.psk', 'transport': 'serial',
-              'serial_port': '/dev/ttyACM0', 'status_rate_hz': '20', 'publish_tf': 'false'}
-    argv = ['backend:=hardware', f'params_file:={params}', 'use_sim_time:=false',
-            *(f'{k}:={v}' for k, v in values.items())]
+    values = {
+        'robot': 'mmir_v1',
+        'surface': 'floor_tiles',
+        'robot_host': '10.0.0.7',
+        'psk_file': '/etc/mmir/robot.psk',
+        'transport': 'serial',
+        'serial_port': '/dev/ttyACM0',
+        'status_rate_hz': '20',
+        'publish_tf': 'false',
+    }
+    argv = [
+        'backend:=hardware',
+        f'params_file:={params}',
+        'use_sim_time:=false',
+        *(f'{k}:={v}' for k, v in values.items()),
+    ]
     backend, heading = plan(parse_arguments(argv), config_of=no_config)
     assert (backend.package, backend.executable) == ('mmir_driver', 'driver_node')
     expected = ['--params-file', str(params), '-p', 'use_sim_time:=false']
     for name, value in values.items():  # a double given as an integer gets its decimal point
-        expected += ['-p', f"{name}:={'20.0' if name == 'status_rate_hz' else value}"]
+        expected += ['-p', f'{name}:={"20.0" if name == "status_rate_hz" else value}']
     assert list(backend.ros_args) == expected
     assert heading.ros_args == ('--params-file', str(params), '-p', 'use_sim_time:=false')
-    every = parse_arguments(['backend:=hardware', *(f'{s.name}:={s.default}'.lower()
-                                                    for s in DRIVER_PARAMETERS
-                                                    if s.default not in ('',))])
+    every = parse_arguments(
+        [
+            'backend:=hardware',
+            *(
+                f'{s.name}:={s.default}'.lower()
+                for s in DRIVER_PARAMETERS
+                if s.default not in ('',)
+            ),
+        ]
+    )
     assert set(every.parameters) == {s.name for s in DRIVER_PARAMETERS if s.default != ''}
 
 
@@ -113,18 +156,23 @@ def test_hardware_without_the_driver_installed_is_one_line():
         parse_arguments(['backend:=hardware'], parameters_of=lambda backend: None)
 
 
-@pytest.mark.parametrize('argv, message', [
-    (['backend:=gazebo'], 'backend:=gazebo: expected one of sim, hardware'),
-    (['speed:=3'], "unknown argument 'speed:=3': not a parameter of sim_node"),
-    (['backend:=hardware', 'effects:=[a]'], 'not a parameter of driver_node'),
-    (['use_sim_time:=yes'], 'use_sim_time:=yes: expected true or false'),
-    (['viz:=1'], 'viz:=1: expected true or false'),
-    (['backend:=hardware', 'robot_port:=abc'], 'robot_port:=abc: expected an integer'),
-    (['backend:=hardware', 'publish_tf:=2'], 'publish_tf:=2: expected true or false'),
-    (['robot'], "'robot' is not name:=value"),
-    (['params_file:=/nonexistent/stack.yaml'], 'params_file:=/nonexistent/stack.yaml: cannot '
-                                               'read it'),
-])
+@pytest.mark.parametrize(
+    'argv, message',
+    [
+        (['backend:=gazebo'], 'backend:=gazebo: expected one of sim, hardware'),
+        (['speed:=3'], "unknown argument 'speed:=3': not a parameter of sim_node"),
+        (['backend:=hardware', 'effects:=[a]'], 'not a parameter of driver_node'),
+        (['use_sim_time:=yes'], 'use_sim_time:=yes: expected true or false'),
+        (['viz:=1'], 'viz:=1: expected true or false'),
+        (['backend:=hardware', 'robot_port:=abc'], 'robot_port:=abc: expected an integer'),
+        (['backend:=hardware', 'publish_tf:=2'], 'publish_tf:=2: expected true or false'),
+        (['robot'], "'robot' is not name:=value"),
+        (
+            ['params_file:=/nonexistent/stack.yaml'],
+            'params_file:=/nonexistent/stack.yaml: cannot read it',
+        ),
+    ],
+)
 def test_bad_arguments(argv, message):
     with pytest.raises(BringupError, match=re.escape(message)):
         parse_arguments(argv)
@@ -139,7 +187,8 @@ def test_help_lists_every_argument_and_backend_parameter():
         assert f'  {spec.name} (default ' in text, spec.name
     assert 'status_rate_hz (default 10.0, > 0, <= 50)' in text
     assert '(mmir_sim is not installed)' in help_text(
-        lambda key: None if key == 'sim' else DRIVER_PARAMETERS)
+        lambda key: None if key == 'sim' else DRIVER_PARAMETERS
+    )
 
 
 def load_launch_file(monkeypatch):
@@ -151,9 +200,10 @@ def load_launch_file(monkeypatch):
 
     fakes = {
         'launch': {'LaunchDescription': lambda actions: actions},
-        'launch.actions': {name: type(name, (Action,), {}) for name in
-                           ('DeclareLaunchArgument', 'IncludeLaunchDescription',
-                            'OpaqueFunction')},
+        'launch.actions': {
+            name: type(name, (Action,), {})
+            for name in ('DeclareLaunchArgument', 'IncludeLaunchDescription', 'OpaqueFunction')
+        },
         'launch.launch_description_sources': {'PythonLaunchDescriptionSource': Action},
         'launch_ros': {},
         'launch_ros.actions': {'Node': type('Node', (Action,), {})},
@@ -172,26 +222,45 @@ def test_launch_file_declares_every_parameter_and_runs_the_same_plan(monkeypatch
     declared = {a.args[0] for a in actions if type(a).__name__ == 'DeclareLaunchArgument'}
     assert {'backend', 'params_file', 'use_sim_time'} <= declared
     assert {s.name for s in DRIVER_PARAMETERS} <= declared
-    opaque, = [a for a in actions if type(a).__name__ == 'OpaqueFunction']
-    given = {'backend': 'hardware', 'robot': 'mmir_v1', 'robot_host': '10.0.0.7',
-             'psk_file': '/etc/robot.psk', 'surface': '', 'params_file': ''}
+    (opaque,) = [a for a in actions if type(a).__name__ == 'OpaqueFunction']
+    given = {
+        'backend': 'hardware',
+        'robot': 'mmir_v1',
+        'robot_host': '10.0.0.7',
+        'psk_file': '/etc/robot.psk',
+        'surface': '',
+        'params_file': '',
+    }
     context = types.SimpleNamespace(launch_configurations=given)
     nodes = opaque.kwargs['function'](context)
-    started = [(n.kwargs['package'], n.kwargs['executable'], n.kwargs['ros_arguments'])
-               for n in nodes if type(n).__name__ == 'Node']
-    expected = plan(parse_arguments(['backend:=hardware', 'robot:=mmir_v1',
-                                     'robot_host:=10.0.0.7', 'psk_file:=/etc/robot.psk']),
-                    robot_state_publisher=True)
+    started = [
+        (n.kwargs['package'], n.kwargs['executable'], n.kwargs['ros_arguments'])
+        for n in nodes
+        if type(n).__name__ == 'Node'
+    ]
+    expected = plan(
+        parse_arguments(
+            [
+                'backend:=hardware',
+                'robot:=mmir_v1',
+                'robot_host:=10.0.0.7',
+                'psk_file:=/etc/robot.psk',
+            ]
+        ),
+        robot_state_publisher=True,
+    )
     assert started == [(c.package, c.executable, list(c.ros_args)) for c in expected]
     assert started[0][2][-2:] == ['-p', 'publish_robot_state:=false']
-    include, = [n for n in nodes if type(n).__name__ == 'IncludeLaunchDescription']
+    (include,) = [n for n in nodes if type(n).__name__ == 'IncludeLaunchDescription']
     assert dict(include.kwargs['launch_arguments'])['robot'] == 'mmir_v1'
     # viz:=true adds the bridge; the backend's own frames instead of robot_state_publisher's
-    context.launch_configurations = {'backend': 'sim', 'viz': 'true',
-                                     'publish_robot_state': 'true'}
+    context.launch_configurations = {
+        'backend': 'sim',
+        'viz': 'true',
+        'publish_robot_state': 'true',
+    }
     nodes = opaque.kwargs['function'](context)
-    assert [n.kwargs['executable'] for n in nodes] == ['sim_node', 'ahrs_node',
-                                                       'foxglove_bridge']
+    assert [n.kwargs['executable'] for n in nodes] == ['sim_node', 'ahrs_node', 'foxglove_bridge']
     assert 'viz' in declared
     for backend in BACKENDS.values():
         text = (SRC / backend.package / 'setup.py').read_text(encoding='utf-8')
@@ -216,11 +285,21 @@ def test_bringup_hardware_passes_robot_surface_and_link_parameters(ros_run, tmp_
     """The driver gets every argument: here it reports the robot and surface it was given."""
     params = tmp_path / 'stack.yaml'
     params.write_text('driver_node:\n  ros__parameters:\n    telemetry_rate_hz: 100\n')
-    stack = ros_run('mmir_bringup', 'bringup', 'backend:=hardware', 'robot:=mmir_v1',
-                    'surface:=floor_tiles', 'robot_port:=9', 'local_port:=0',
-                    f'params_file:={params}')
-    stack.wait_for_output(r'\[driver_node\]: ready: udp://127\.0\.0\.1:9 .*robot mmir_v1 on '
-                          r'floor_tiles, telemetry 100 Hz', timeout=60.0)
+    stack = ros_run(
+        'mmir_bringup',
+        'bringup',
+        'backend:=hardware',
+        'robot:=mmir_v1',
+        'surface:=floor_tiles',
+        'robot_port:=9',
+        'local_port:=0',
+        f'params_file:={params}',
+    )
+    stack.wait_for_output(
+        r'\[driver_node\]: ready: udp://127\.0\.0\.1:9 .*robot mmir_v1 on '
+        r'floor_tiles, telemetry 100 Hz',
+        timeout=60.0,
+    )
     stack.send_signal(signal.SIGINT)
     assert stack.wait(15.0) == 0, stack.tail()
 

@@ -14,13 +14,17 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 OK, WARN, ERROR = DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR
 
 
-def diagnostic_status(node, task: str, hardware_id: str, level: bytes, message: str,
-                      values: Mapping[str, object]) -> DiagnosticStatus:
+def diagnostic_status(
+    node, task: str, hardware_id: str, level: bytes, message: str, values: Mapping[str, object]
+) -> DiagnosticStatus:
     """One status ``<node name>: <task>``; values as key/value text pairs."""
     return DiagnosticStatus(
-        level=level, name=f'{node.get_name()}: {task}', message=message,
+        level=level,
+        name=f'{node.get_name()}: {task}',
+        message=message,
         hardware_id=hardware_id,
-        values=[KeyValue(key=str(key), value=str(value)) for key, value in values.items()])
+        values=[KeyValue(key=str(key), value=str(value)) for key, value in values.items()],
+    )
 
 
 def diagnostic_array(stamp: Time, *statuses: DiagnosticStatus) -> DiagnosticArray:

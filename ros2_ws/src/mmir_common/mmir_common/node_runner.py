@@ -62,6 +62,7 @@ def declare_parameters(
         values[spec.name] = spec.value_when_unset if value is None else value
     changeable = {spec.name: spec for spec in specs if not spec.read_only}
     if changeable:
+
         def check(parameters: list[Parameter]) -> SetParametersResult:
             for parameter in parameters:
                 spec = changeable.get(parameter.name)
@@ -72,6 +73,7 @@ def declare_parameters(
 
         node.add_on_set_parameters_callback(check)
         if on_change is not None:
+
             def apply(parameters: list[Parameter]) -> None:
                 for parameter in parameters:
                     if parameter.name in changeable:
@@ -131,8 +133,13 @@ def run_node(
             if not rclpy.ok():  # a caller may have initialised it to check the arguments first
                 init_rclpy(args)
             node = create()
-        except (RosArgumentsError, *bad_parameter_errors, ParameterException,
-                InvalidQosOverridesError, RuntimeError) as error:
+        except (
+            RosArgumentsError,
+            *bad_parameter_errors,
+            ParameterException,
+            InvalidQosOverridesError,
+            RuntimeError,
+        ) as error:
             if type(error) is RuntimeError and not str(error).startswith(BAD_QOS_OVERRIDE):
                 raise
             print(f'{name}: error: {error}', file=sys.stderr)

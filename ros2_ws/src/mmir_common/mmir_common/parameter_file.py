@@ -37,7 +37,7 @@ def parameters_yaml(node_name: str, specs: Iterable[ParameterSpec], usage: str) 
     lines = [
         f'# Parameters of {node_name}, at their defaults (README.md documents each).',
         f'# Copy and edit, then: {usage} --ros-args --params-file FILE',
-        '# Generated from the node\'s parameter specs by scripts/parameter_files.py --write.',
+        "# Generated from the node's parameter specs by scripts/parameter_files.py --write.",
         f'{node_name}:',
         '  ros__parameters:',
     ]

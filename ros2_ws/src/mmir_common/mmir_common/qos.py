@@ -21,9 +21,12 @@ OVERRIDABLE = QoSOverridingOptions.with_default_policies()
 
 def sensor_data_qos(depth: int) -> QoSProfile:
     """Best effort, volatile, keep-last ``depth``: matches every publisher of a stream."""
-    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
-                      reliability=ReliabilityPolicy.BEST_EFFORT,
-                      durability=DurabilityPolicy.VOLATILE)
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST,
+        depth=depth,
+        reliability=ReliabilityPolicy.BEST_EFFORT,
+        durability=DurabilityPolicy.VOLATILE,
+    )
 
 
 def subscription_qos(publisher_profiles: list[QoSProfile], depth: int) -> QoSProfile:
@@ -35,9 +38,11 @@ def subscription_qos(publisher_profiles: list[QoSProfile], depth: int) -> QoSPro
     they find (the recorder, the Foxglove bridge).
     """
     reliable = bool(publisher_profiles) and all(
-        p.reliability == ReliabilityPolicy.RELIABLE for p in publisher_profiles)
+        p.reliability == ReliabilityPolicy.RELIABLE for p in publisher_profiles
+    )
     latched = bool(publisher_profiles) and all(
-        p.durability == DurabilityPolicy.TRANSIENT_LOCAL for p in publisher_profiles)
+        p.durability == DurabilityPolicy.TRANSIENT_LOCAL for p in publisher_profiles
+    )
     return QoSProfile(
         history=HistoryPolicy.KEEP_LAST,
         depth=depth,

@@ -70,8 +70,9 @@ def test_read_only_unless_the_spec_says_the_node_applies_it(ros_env):
     changed = []
     try:
         node = Node('spec_probe', context=context)
-        quality = ParameterSpec('quality', 80, '', 'JPEG quality', minimum=1, maximum=95,
-                                read_only=False)
+        quality = ParameterSpec(
+            'quality', 80, '', 'JPEG quality', minimum=1, maximum=95, read_only=False
+        )
         declare_parameters(node, (*SPECS, quality), on_change=lambda *c: changed.append(c))
         assert node.describe_parameter('rate_hz').read_only
         assert not node.describe_parameter('quality').read_only

@@ -32,8 +32,8 @@ from dataclasses import dataclass, field
 MAX_SPEED, EFFICIENCY = 'max_speed', 'efficiency'
 TARGETS = (MAX_SPEED, EFFICIENCY)
 WAITING, SEARCHING, SETTLED = 'waiting', 'searching', 'settled'
-SAME_FREQUENCY = 0.03     # a cycle counts for a probe if its frequency is this close (relative)
-WATCH_CYCLES = 5          # cycles whose median is watched once settled
+SAME_FREQUENCY = 0.03  # a cycle counts for a probe if its frequency is this close (relative)
+WATCH_CYCLES = 5  # cycles whose median is watched once settled
 
 
 @dataclass(frozen=True)
@@ -51,7 +51,7 @@ class AdapterConfig:
 
     def __post_init__(self):
         if self.target not in TARGETS:
-            raise ValueError(f"target: must be one of {', '.join(TARGETS)}, got {self.target!r}")
+            raise ValueError(f'target: must be one of {", ".join(TARGETS)}, got {self.target!r}')
         checks = {
             'min_crank_hz': self.min_crank_hz > 0.0,
             'max_crank_hz': self.min_crank_hz <= self.max_crank_hz,
@@ -96,7 +96,7 @@ class GaitAdapter:
         self.ceiling_hz = 0.0
         self.crank_hz = 0.0
         self.reason = 'waiting for the operator to start the crank'
-        self.results: dict[float, float] = {}   # frequency -> objective, this search
+        self.results: dict[float, float] = {}  # frequency -> objective, this search
         self.stroke_m = math.nan
         self.settled_objective = math.nan
         self._probe: _Probe | None = None
@@ -122,8 +122,10 @@ class GaitAdapter:
         if self.phase == WAITING or abs(ceiling - self.ceiling_hz) > 1e-9:
             self.ceiling_hz = ceiling
             start = ceiling if self._settled_hz is None else min(self._settled_hz, ceiling)
-            self._start_search(start, 'operator started' if self.phase == WAITING
-                               else f'ceiling now {ceiling:.2f} Hz')
+            self._start_search(
+                start,
+                'operator started' if self.phase == WAITING else f'ceiling now {ceiling:.2f} Hz',
+            )
         return self.crank_hz
 
     def on_cycle(self, cycle: CycleMeasure) -> float:
@@ -195,33 +197,46 @@ class GaitAdapter:
 
     def _next_efficiency(self) -> None:
         cfg = self.config
-        reference = max([self.stroke_m if math.isfinite(self.stroke_m) else 0.0,
-                         *self.results.values()])
-        good = {f for f, d in self.results.items() if d >= (1.0 - cfg.efficiency_tolerance)
-                * reference}
+        reference = max(
+            [self.stroke_m if math.isfinite(self.stroke_m) else 0.0, *self.results.values()]
+        )
+        good = {
+            f for f, d in self.results.items() if d >= (1.0 - cfg.efficiency_tolerance) * reference
+        }
         bad = set(self.results) - good
         lowest = min(self.results)
         if not good:
             if lowest <= cfg.min_crank_hz * (1.0 + 1e-9):
                 f, _ = self.best()
-                self._settle(f, f'no frequency down to {lowest:.2f} Hz keeps the distance per '
-                             f'cycle within {cfg.efficiency_tolerance:.0%} of '
-                             f'{reference * 1e3:.1f} mm: settled at the best, {f:.2f} Hz')
+                self._settle(
+                    f,
+                    f'no frequency down to {lowest:.2f} Hz keeps the distance per '
+                    f'cycle within {cfg.efficiency_tolerance:.0%} of '
+                    f'{reference * 1e3:.1f} mm: settled at the best, {f:.2f} Hz',
+                )
                 return
             ratio = max(self.results[lowest], 0.0) / reference
             guess = max(lowest * ratio, lowest / 4.0, cfg.min_crank_hz)
-            self._try(guess, f'{lowest:.2f} Hz gives {ratio:.0%} of the stroke per cycle: '
-                      f'trying {guess:.2f} Hz')
+            self._try(
+                guess,
+                f'{lowest:.2f} Hz gives {ratio:.0%} of the stroke per cycle: '
+                f'trying {guess:.2f} Hz',
+            )
             return
         top_good = max(good)
         above = [f for f in bad if f > top_good]
         if not above or min(above) / top_good <= cfg.resolution:
-            self._settle(top_good, f'{top_good:.2f} Hz keeps {self.results[top_good] * 1e3:.1f}'
-                         f' mm per cycle, within {cfg.efficiency_tolerance:.0%} of the best')
+            self._settle(
+                top_good,
+                f'{top_good:.2f} Hz keeps {self.results[top_good] * 1e3:.1f}'
+                f' mm per cycle, within {cfg.efficiency_tolerance:.0%} of the best',
+            )
             return
         middle = math.sqrt(top_good * min(above))
-        self._try(middle, f'good at {top_good:.2f} Hz, slipping at {min(above):.2f} Hz: '
-                  f'trying {middle:.2f} Hz')
+        self._try(
+            middle,
+            f'good at {top_good:.2f} Hz, slipping at {min(above):.2f} Hz: trying {middle:.2f} Hz',
+        )
 
     def _next_speed(self) -> None:
         cfg = self.config
@@ -231,22 +246,28 @@ class GaitAdapter:
         lowest = tried[0]
         # The ladder: halve while a slip-free cycle at half the frequency could still be faster.
         half = max(lowest / 2.0, cfg.min_crank_hz)
-        if lowest > cfg.min_crank_hz * 1.001 and stroke * half > best_v \
-                and self._untried(half):
-            self._try(half, f'best {best_v * 1e3:.1f} mm/s at {best_f:.2f} Hz: trying {half:.2f}'
-                      ' Hz')
+        if lowest > cfg.min_crank_hz * 1.001 and stroke * half > best_v and self._untried(half):
+            self._try(
+                half, f'best {best_v * 1e3:.1f} mm/s at {best_f:.2f} Hz: trying {half:.2f} Hz'
+            )
             return
         # One geometric step either side of the best, where it could still be better.
         index = tried.index(best_f)
-        for neighbour in (tried[index + 1] if index + 1 < len(tried) else None,
-                          tried[index - 1] if index > 0 else None):
-            if neighbour is None or max(best_f, neighbour) / min(best_f, neighbour) \
-                    <= cfg.resolution:
+        for neighbour in (
+            tried[index + 1] if index + 1 < len(tried) else None,
+            tried[index - 1] if index > 0 else None,
+        ):
+            if (
+                neighbour is None
+                or max(best_f, neighbour) / min(best_f, neighbour) <= cfg.resolution
+            ):
                 continue
             middle = math.sqrt(best_f * neighbour)
             if self._untried(middle) and stroke * middle > best_v:
-                self._try(middle, f'best {best_v * 1e3:.1f} mm/s at {best_f:.2f} Hz: trying '
-                          f'{middle:.2f} Hz')
+                self._try(
+                    middle,
+                    f'best {best_v * 1e3:.1f} mm/s at {best_f:.2f} Hz: trying {middle:.2f} Hz',
+                )
                 return
         self._settle(best_f, f'{best_f:.2f} Hz is the fastest found: {best_v * 1e3:.1f} mm/s')
 
@@ -257,7 +278,7 @@ class GaitAdapter:
         change is measured against a slip-free cycle's objective (the stroke, or the stroke
         times the frequency), so a near-zero objective does not make every wobble a change.
         """
-        self._watch = [*self._watch[-(WATCH_CYCLES - 1):], value]
+        self._watch = [*self._watch[-(WATCH_CYCLES - 1) :], value]
         if len(self._watch) < WATCH_CYCLES:
             return
         recent = sorted(self._watch)[WATCH_CYCLES // 2]
@@ -268,6 +289,9 @@ class GaitAdapter:
         if not math.isfinite(ideal):
             ideal = abs(self.settled_objective)
         if abs(recent - self.settled_objective) > self.config.retune_change * ideal:
-            self._start_search(self.ceiling_hz, f'objective moved from '
-                               f'{self.settled_objective:.4g} to {recent:.4g} at '
-                               f'{self.crank_hz:.2f} Hz')
+            self._start_search(
+                self.ceiling_hz,
+                f'objective moved from '
+                f'{self.settled_objective:.4g} to {recent:.4g} at '
+                f'{self.crank_hz:.2f} Hz',
+            )

@@ -50,14 +50,20 @@ class CommandOutput:
     def _check(self) -> None:
         infos = self.node.get_publishers_info_by_topic(self.publisher.topic_name)
         me = (self.node.get_name(), self.node.get_namespace())
-        others = sorted({f'{i.node_namespace.rstrip("/")}/{i.node_name}' for i in infos
-                         if (i.node_name, i.node_namespace) != me})
+        others = sorted(
+            {
+                f'{i.node_namespace.rstrip("/")}/{i.node_name}'
+                for i in infos
+                if (i.node_name, i.node_namespace) != me
+            }
+        )
         yielding = bool(others)
         if yielding and not self.yielding:
             self.node.get_logger().error(
-                f"another node publishes {self.publisher.topic_name} ({', '.join(others)}): "
+                f'another node publishes {self.publisher.topic_name} ({", ".join(others)}): '
                 'yielding to it; run key_teleop with -r gait_command:=teleop/gait_command so '
-                'that the controller can take its commands')
+                'that the controller can take its commands'
+            )
         elif self.yielding and not yielding:
             self.node.get_logger().info(f'{self.publisher.topic_name} is ours again')
         self.yielding, self.others = yielding, others
@@ -66,7 +72,10 @@ class CommandOutput:
         """Send the command now (nothing while yielding)."""
         if self.yielding:
             return
-        msg = GaitCommand(crank_hz=float(command.crank_hz) if command.enable else 0.0,
-                          theta_rad=float(command.theta_rad), enable=bool(command.enable))
+        msg = GaitCommand(
+            crank_hz=float(command.crank_hz) if command.enable else 0.0,
+            theta_rad=float(command.theta_rad),
+            enable=bool(command.enable),
+        )
         msg.header.stamp = self.node.get_clock().now().to_msg()
         self.publisher.publish(msg)

@@ -43,8 +43,10 @@ class GaitAdapterNode(Node):
         self._operator = STOP
         self._operator_at = None
         self._last_reason = None
-        self.get_logger().info(f"ready: target {values['target']}, crank "
-                               f"{values['min_crank_hz']:g}-{values['max_crank_hz']:g} Hz")
+        self.get_logger().info(
+            f'ready: target {values["target"]}, crank '
+            f'{values["min_crank_hz"]:g}-{values["max_crank_hz"]:g} Hz'
+        )
 
     def _now(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9
@@ -59,17 +61,24 @@ class GaitAdapterNode(Node):
 
     def _on_estimate(self, msg: SlipEstimate) -> None:
         before = self.adapter.crank_hz
-        self.adapter.on_cycle(CycleMeasure(stamp_s(msg), msg.crank_hz, msg.duration_s,
-                                           msg.distance_m, msg.stroke_m, msg.valid))
+        self.adapter.on_cycle(
+            CycleMeasure(
+                stamp_s(msg), msg.crank_hz, msg.duration_s, msg.distance_m, msg.stroke_m, msg.valid
+            )
+        )
         self._publish_state(stamp_s(msg))
         if self.adapter.crank_hz != before:
             self._send()
 
     def _tick(self) -> None:
-        if self._operator_at is not None and self._now() - self._operator_at \
-                > self.operator_timeout_s and self._operator.moving:
-            self.get_logger().warning(f'no {OPERATOR_TOPIC} for {self.operator_timeout_s:g} s: '
-                                      'stopping')
+        if (
+            self._operator_at is not None
+            and self._now() - self._operator_at > self.operator_timeout_s
+            and self._operator.moving
+        ):
+            self.get_logger().warning(
+                f'no {OPERATOR_TOPIC} for {self.operator_timeout_s:g} s: stopping'
+            )
             self._operator = STOP
             self.adapter.operator(False, 0.0)
         self._send()
@@ -88,8 +97,11 @@ class GaitAdapterNode(Node):
         a = self.adapter
         msg = GaitAdapterState()
         msg.header.stamp.sec, msg.header.stamp.nanosec = stamp_parts(t_s)
-        msg.target = (GaitAdapterState.TARGET_EFFICIENCY if a.config.target == EFFICIENCY
-                      else GaitAdapterState.TARGET_MAX_SPEED)
+        msg.target = (
+            GaitAdapterState.TARGET_EFFICIENCY
+            if a.config.target == EFFICIENCY
+            else GaitAdapterState.TARGET_MAX_SPEED
+        )
         msg.phase = PHASES.get(a.phase, GaitAdapterState.WAITING)
         msg.crank_hz = float(a.crank_hz)
         msg.ceiling_hz = float(a.ceiling_hz)

@@ -32,8 +32,9 @@ class SliderCrank:
     def __post_init__(self):
         r, l = self.crank_radius_m, self.coupler_length_m
         if not (math.isfinite(r) and math.isfinite(l) and 0.0 < r < l):
-            raise ValueError(f'slider-crank: need 0 < crank radius < coupler length, got r={r}, '
-                             f'l={l}')
+            raise ValueError(
+                f'slider-crank: need 0 < crank radius < coupler length, got r={r}, l={l}'
+            )
 
     @property
     def stroke_m(self) -> float:

@@ -43,14 +43,14 @@ from .kinematics import SliderCrank, wrap_angle
 IDLE, HOLDING, DRIVING, OVERRIDE, REACHED, FAILED, STOPPED = range(7)
 STATE_NAMES = ('idle', 'holding', 'driving', 'override', 'reached', 'failed', 'stopped')
 SENSORS = ('heading', 'imu', 'odom')
-ALIGN_GAIN = 0.01   # share of the heading-to-odom difference taken per odom sample at rest
+ALIGN_GAIN = 0.01  # share of the heading-to-odom difference taken per odom sample at rest
 ODOM_HISTORY = 600  # odom samples kept to compare with measured cycles (12 s at 50 Hz)
 STRAIGHT_RAD = 0.1  # cycles with less steering than this calibrate odometry's distance
-MIN_CALIBRATION_M = 0.002   # cycles shorter than this (odometry) do not calibrate
-CALIBRATION_GAIN = 0.2      # share of a cycle's ratio taken into the distance scale
-TRIM_ERROR_RAD = 0.1        # the trim integrates heading errors smaller than this only
-HOLD_SETTLE_S = 0.3         # heading hold takes the heading up to this long after centring ...
-SERVO_STILL_RAD_S = 0.1     # ... while the servo still turns faster than this
+MIN_CALIBRATION_M = 0.002  # cycles shorter than this (odometry) do not calibrate
+CALIBRATION_GAIN = 0.2  # share of a cycle's ratio taken into the distance scale
+TRIM_ERROR_RAD = 0.1  # the trim integrates heading errors smaller than this only
+HOLD_SETTLE_S = 0.3  # heading hold takes the heading up to this long after centring ...
+SERVO_STILL_RAD_S = 0.1  # ... while the servo still turns faster than this
 
 
 @dataclass(frozen=True)
@@ -77,19 +77,35 @@ class NavigatorConfig:
     calibrate_distance: bool = True
 
     def __post_init__(self):
-        positive = ('goal_tolerance_m', 'cruise_crank_hz', 'approach_crank_hz', 'slow_radius_m',
-                    'max_steer_rad', 'turn_radius_m', 'goal_timeout_s', 'progress_window_s',
-                    'sensor_timeout_s', 'operator_timeout_s')
-        non_negative = ('steer_gain', 'trim_gain', 'max_trim_rad', 'steer_deadband_rad',
-                        'progress_min_m')
+        positive = (
+            'goal_tolerance_m',
+            'cruise_crank_hz',
+            'approach_crank_hz',
+            'slow_radius_m',
+            'max_steer_rad',
+            'turn_radius_m',
+            'goal_timeout_s',
+            'progress_window_s',
+            'sensor_timeout_s',
+            'operator_timeout_s',
+        )
+        non_negative = (
+            'steer_gain',
+            'trim_gain',
+            'max_trim_rad',
+            'steer_deadband_rad',
+            'progress_min_m',
+        )
         for name in positive + non_negative:
             value = getattr(self, name)
             bound = '> 0' if name in positive else '>= 0'
             if not math.isfinite(value) or value < 0.0 or (name in positive and value == 0.0):
                 raise ValueError(f'{name}: must be finite and {bound}, got {value}')
         if self.approach_crank_hz > self.cruise_crank_hz:
-            raise ValueError(f'approach_crank_hz: must not exceed cruise_crank_hz '
-                             f'({self.cruise_crank_hz}), got {self.approach_crank_hz}')
+            raise ValueError(
+                f'approach_crank_hz: must not exceed cruise_crank_hz '
+                f'({self.cruise_crank_hz}), got {self.approach_crank_hz}'
+            )
 
 
 @dataclass(frozen=True)
@@ -130,31 +146,31 @@ class Navigator:
     def __init__(self, config: NavigatorConfig | None = None, crank: SliderCrank | None = None):
         self.config = config or NavigatorConfig()
         self.crank = crank
-        self._module_lead = 0.0          # electronics module ahead of odom's point (m)
+        self._module_lead = 0.0  # electronics module ahead of odom's point (m)
         self.state = IDLE
         self.reason = ''
         self.goal: tuple[float, float] | None = None
-        self.last_goal: tuple[float, float] | None = None   # shown after it ends
-        self.x = self.y = None           # position estimate (m), odom frame
-        self.yaw = None                  # heading in odom's frame (rad)
+        self.last_goal: tuple[float, float] | None = None  # shown after it ends
+        self.x = self.y = None  # position estimate (m), odom frame
+        self.yaw = None  # heading in odom's frame (rad)
         self.trim = 0.0
         self.setpoint: float | None = None
         self.error = math.nan
         self.theta_cmd = 0.0
-        self._yaw_offset = None          # odom yaw minus heading yaw (rad)
-        self._moved = False              # has odometry moved since the start?
-        self._travelled = []             # (time, odometry's distance so far), recent samples
-        self.distance_scale = 1.0        # measured distance per odometry distance
-        self._heading = None             # last heading yaw (heading frame)
+        self._yaw_offset = None  # odom yaw minus heading yaw (rad)
+        self._moved = False  # has odometry moved since the start?
+        self._travelled = []  # (time, odometry's distance so far), recent samples
+        self.distance_scale = 1.0  # measured distance per odometry distance
+        self._heading = None  # last heading yaw (heading frame)
         self._odom_xy = None
         self._odom_yaw = None
-        self._last = dict.fromkeys(SENSORS)   # when each sensor was last heard (caller's clock)
+        self._last = dict.fromkeys(SENSORS)  # when each sensor was last heard (caller's clock)
         self._operator = STOP
         self._operator_t = None
-        self._frozen_operator = None     # the operator's command when the robot was stopped
+        self._frozen_operator = None  # the operator's command when the robot was stopped
         self._goal_t = 0.0
         self._hold_since = 0.0
-        self._servo = None               # (time, servo angle) of the last gait state
+        self._servo = None  # (time, servo angle) of the last gait state
         self._servo_moving = False
         self._driving_s = 0.0
         self._last_t = None
@@ -184,19 +200,26 @@ class Navigator:
         if self._odom_xy is None:
             self.x, self.y = x_m, y_m
         elif self.yaw is not None:
-            step = self.distance_scale * math.hypot(x_m - self._odom_xy[0],
-                                                    y_m - self._odom_xy[1])
+            step = self.distance_scale * math.hypot(x_m - self._odom_xy[0], y_m - self._odom_xy[1])
             self.x += step * math.cos(self.yaw)
             self.y += step * math.sin(self.yaw)
             # The trim learns only near the setpoint: not from a turn towards a new goal.
-            if (self.setpoint is not None and math.isfinite(self.error)
-                    and abs(self.error) < TRIM_ERROR_RAD):
+            if (
+                self.setpoint is not None
+                and math.isfinite(self.error)
+                and abs(self.error) < TRIM_ERROR_RAD
+            ):
                 limit = self.config.max_trim_rad
-                self.trim = min(max(self.trim + self.config.trim_gain * self.error * step,
-                                    -limit), limit)
+                self.trim = min(
+                    max(self.trim + self.config.trim_gain * self.error * step, -limit), limit
+                )
         moved = self._odom_xy is not None and (x_m, y_m) != self._odom_xy
-        so_far = 0.0 if self._odom_xy is None else self._travelled[-1][1] + math.hypot(
-            x_m - self._odom_xy[0], y_m - self._odom_xy[1])
+        so_far = (
+            0.0
+            if self._odom_xy is None
+            else self._travelled[-1][1]
+            + math.hypot(x_m - self._odom_xy[0], y_m - self._odom_xy[1])
+        )
         self._travelled.append((t, so_far))
         del self._travelled[:-ODOM_HISTORY]
         self._moved = self._moved or moved
@@ -204,38 +227,46 @@ class Navigator:
         self._odom_yaw = yaw_rad
         self._align(moved)
 
-    def on_cycle(self, t_start: float, t_end: float, distance_m: float,
-                 servo_angle_rad: float) -> None:
+    def on_cycle(
+        self, t_start: float, t_end: float, distance_m: float, servo_angle_rad: float
+    ) -> None:
         """A crank cycle's distance measured from the IMU (mmir_control.slip): calibrates odom.
 
         Odometry's distance per cycle comes from a speed-frequency curve that knows nothing of
         this floor; the ratio of the measured distance to odometry's over straight cycles
         scales odometry's steps from then on (times are those of the odom messages).
         """
-        if not (self.config.calibrate_distance and math.isfinite(distance_m)
-                and abs(servo_angle_rad) < STRAIGHT_RAD and len(self._travelled) > 1):
+        if not (
+            self.config.calibrate_distance
+            and math.isfinite(distance_m)
+            and abs(servo_angle_rad) < STRAIGHT_RAD
+            and len(self._travelled) > 1
+        ):
             return
         times = [p[0] for p in self._travelled]
         if t_start < times[0] or t_end > times[-1]:
             return
         odometer = [p[1] for p in self._travelled]
-        odom_distance = float(np.interp(t_end, times, odometer)
-                              - np.interp(t_start, times, odometer))
+        odom_distance = float(
+            np.interp(t_end, times, odometer) - np.interp(t_start, times, odometer)
+        )
         if odom_distance < MIN_CALIBRATION_M or distance_m <= 0.0:
             return
         ratio = min(max(distance_m / odom_distance, 0.5), 2.0)
         self.distance_scale += CALIBRATION_GAIN * (ratio - self.distance_scale)
 
-    def on_crank(self, t: float, crank_angle_rad: float,
-                 servo_angle_rad: float | None = None) -> None:
+    def on_crank(
+        self, t: float, crank_angle_rad: float, servo_angle_rad: float | None = None
+    ) -> None:
         """The gait state: crank angle and servo angle (rad).
 
         The crank angle says where the electronics module is within the cycle, the servo angle
         whether the servo is still moving.
         """
         if math.isfinite(crank_angle_rad) and self.crank is not None:
-            self._module_lead = 0.5 * float(self.crank.extension(crank_angle_rad)
-                                            - self.crank.extension(0.0))
+            self._module_lead = 0.5 * float(
+                self.crank.extension(crank_angle_rad) - self.crank.extension(0.0)
+            )
         if servo_angle_rad is not None and math.isfinite(servo_angle_rad):
             if self._servo is not None and t > self._servo[0]:
                 rate = abs(servo_angle_rad - self._servo[1]) / (t - self._servo[0])
@@ -278,8 +309,9 @@ class Navigator:
         if self._yaw_offset is None:
             self._yaw_offset = difference
         elif not moved and not self._moved:
-            self._yaw_offset = wrap_angle(self._yaw_offset + ALIGN_GAIN
-                                          * wrap_angle(difference - self._yaw_offset))
+            self._yaw_offset = wrap_angle(
+                self._yaw_offset + ALIGN_GAIN * wrap_angle(difference - self._yaw_offset)
+            )
         self.yaw = wrap_angle(self._heading + self._yaw_offset)
 
     # ------------------------------------------------------------------ decisions
@@ -294,8 +326,9 @@ class Navigator:
         self._set(FAILED, reason)
 
     def _operator_command(self, t: float) -> Command:
-        fresh = (self._operator_t is not None
-                 and t - self._operator_t <= self.config.operator_timeout_s)
+        fresh = (
+            self._operator_t is not None and t - self._operator_t <= self.config.operator_timeout_s
+        )
         return self._operator if fresh else STOP
 
     def _sensor_problem(self, t: float) -> tuple[bool, str] | None:
@@ -321,7 +354,7 @@ class Navigator:
             if operator == self._frozen_operator or not operator.moving:
                 self._command = STOP
                 return self._command
-            self._frozen_operator = None   # the operator changed the command: it passes
+            self._frozen_operator = None  # the operator changed the command: it passes
             if self.state in (FAILED, STOPPED, REACHED):
                 self._set(IDLE)
         if self.goal is not None:
@@ -332,14 +365,15 @@ class Navigator:
             self.setpoint = None
             self.error = math.nan
             if self.state in (HOLDING, OVERRIDE, DRIVING) or (
-                    self.state in (REACHED, FAILED, STOPPED) and operator.moving):
+                self.state in (REACHED, FAILED, STOPPED) and operator.moving
+            ):
                 self._set(IDLE)
             self._command = operator if operator.moving or self.state == IDLE else STOP
         return self._command
 
     def _hold_command(self, t: float, operator: Command) -> Command:
         if abs(operator.theta_rad) > self.config.steer_deadband_rad:
-            self.setpoint = None   # the operator steers; the hold starts when they let go
+            self.setpoint = None  # the operator steers; the hold starts when they let go
             self.error = math.nan
             self._set(IDLE, 'the operator steers')
             return operator
@@ -377,8 +411,10 @@ class Navigator:
             return None
         if self.yaw is None:
             return self.x, self.y
-        return (self.x + self._module_lead * math.cos(self.yaw),
-                self.y + self._module_lead * math.sin(self.yaw))
+        return (
+            self.x + self._module_lead * math.cos(self.yaw),
+            self.y + self._module_lead * math.sin(self.yaw),
+        )
 
     def remaining(self, goal: tuple[float, float] | None = None) -> float:
         """Distance to the goal (or another point) (m), NaN without one or a position."""
@@ -407,14 +443,15 @@ class Navigator:
             goal = self.goal
             self.goal = None
             self.setpoint = None
-            self._set(REACHED, f'reached ({goal[0]:.3f}, {goal[1]:.3f}) m: {remaining:.3f} m '
-                      'left')
+            self._set(REACHED, f'reached ({goal[0]:.3f}, {goal[1]:.3f}) m: {remaining:.3f} m left')
             return STOP
         if remaining < self._best_remaining - cfg.progress_min_m:
             self._best_remaining, self._best_t = remaining, t
         elif t - self._best_t > cfg.progress_window_s:
-            self._fail(f'no progress: {remaining:.3f} m left, no closer by '
-                       f'{cfg.progress_min_m:g} m in {cfg.progress_window_s:g} s')
+            self._fail(
+                f'no progress: {remaining:.3f} m left, no closer by '
+                f'{cfg.progress_min_m:g} m in {cfg.progress_window_s:g} s'
+            )
             return STOP
         if self._driving_s > cfg.goal_timeout_s:
             self._fail(f'timed out after {cfg.goal_timeout_s:g} s with {remaining:.3f} m left')
@@ -426,8 +463,9 @@ class Navigator:
         radius = cfg.turn_radius_m
         inside = min(math.hypot(ahead, left - radius), math.hypot(ahead, left + radius)) < radius
         if inside and (ahead <= 0.0 or abs(left) > cfg.goal_tolerance_m):
-            self._fail(f'goal unreachable: {remaining:.3f} m away, inside the '
-                       f'{radius:g} m turning circle')
+            self._fail(
+                f'goal unreachable: {remaining:.3f} m away, inside the {radius:g} m turning circle'
+            )
             return STOP
         self.setpoint = math.atan2(dy, dx)
         self._set(DRIVING, f'{remaining:.3f} m to go')
@@ -437,7 +475,14 @@ class Navigator:
 
     def status(self) -> Status:
         """The navigator's state, for the state message."""
-        return Status(self.state, self.reason, self.last_goal, self.position(),
-                      self.remaining(self.last_goal),
-                      math.nan if self.setpoint is None else self.setpoint, self.error,
-                      self._command.theta_rad, self.trim)
+        return Status(
+            self.state,
+            self.reason,
+            self.last_goal,
+            self.position(),
+            self.remaining(self.last_goal),
+            math.nan if self.setpoint is None else self.setpoint,
+            self.error,
+            self._command.theta_rad,
+            self.trim,
+        )

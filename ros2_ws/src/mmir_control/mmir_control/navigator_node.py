@@ -44,8 +44,7 @@ class NavigatorNode(Node):
         values = declare_parameters(self, NAVIGATOR_PARAMETERS)
         config = navigator_config(values)
         robot = load_robot(values['robot'])
-        crank = SliderCrank(robot.slider_crank.crank_radius_m,
-                            robot.slider_crank.coupler_length_m)
+        crank = SliderCrank(robot.slider_crank.crank_radius_m, robot.slider_crank.coupler_length_m)
         self.navigator = Navigator(config, crank)
         self.goal_frame = values['goal_frame_id']
         depth = values['qos_depth']
@@ -61,11 +60,12 @@ class NavigatorNode(Node):
         self.create_service(Trigger, '~/stop', self._on_stop)
         self.create_timer(1.0 / values['command_rate_hz'], self._tick)
         self.create_timer(1.0 / values['state_rate_hz'], self._publish_state)
-        self._odom_stamps: list[tuple[float, float]] = []   # (stamp, node time) of odom
+        self._odom_stamps: list[tuple[float, float]] = []  # (stamp, node time) of odom
         self._shown = None
         self.get_logger().info(
-            f"ready: heading hold {'on' if config.heading_hold else 'off'}, goals in "
-            f"'{self.goal_frame}' within {config.goal_tolerance_m:g} m")
+            f'ready: heading hold {"on" if config.heading_hold else "off"}, goals in '
+            f"'{self.goal_frame}' within {config.goal_tolerance_m:g} m"
+        )
 
     def _now(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9
@@ -76,8 +76,9 @@ class NavigatorNode(Node):
         frame = msg.header.frame_id
         p = msg.pose.position
         if frame and frame != self.goal_frame:
-            self.navigator.stop(self._now(), f"goal ignored: frame '{frame}', expected "
-                                             f"'{self.goal_frame}'")
+            self.navigator.stop(
+                self._now(), f"goal ignored: frame '{frame}', expected '{self.goal_frame}'"
+            )
         elif not (math.isfinite(p.x) and math.isfinite(p.y)):
             self.navigator.stop(self._now(), 'goal ignored: NaN or inf position')
         else:
@@ -110,8 +111,9 @@ class NavigatorNode(Node):
         # The estimate's times are stamps; the navigator's are this node's clock.
         end = stamp_s(msg)
         offset = self._odom_stamps[-1][1] - self._odom_stamps[-1][0]
-        self.navigator.on_cycle(end - msg.duration_s + offset, end + offset, msg.distance_m,
-                                msg.servo_angle_rad)
+        self.navigator.on_cycle(
+            end - msg.duration_s + offset, end + offset, msg.distance_m, msg.servo_angle_rad
+        )
 
     def _on_stop(self, request, response):
         self.navigator.stop(self._now())

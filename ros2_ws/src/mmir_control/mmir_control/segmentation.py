@@ -52,8 +52,9 @@ class Segment:
         return self.beta + c * np.asarray(g, dtype=float)
 
 
-def segment(a: np.ndarray, g: np.ndarray, c: float, penalty: float,
-            skip_penalty: float) -> list[Segment]:
+def segment(
+    a: np.ndarray, g: np.ndarray, c: float, penalty: float, skip_penalty: float
+) -> list[Segment]:
     """The least-cost segmentation of accelerations a (m/s^2) given slider accelerations g.
 
     c: the slide law's slope (mass ratio m2 / M); penalty: the cost of one more segment and
@@ -86,11 +87,17 @@ def segment(a: np.ndarray, g: np.ndarray, c: float, penalty: float,
         entry = np.where(from_skip, skipped, kept)
         length = j - starts
         slide_sum = sum_slide[j] - sum_slide[starts]
-        costs = np.vstack([
-            sq_stick_1[j] - sq_stick_1[starts],
-            sq_stick_2[j] - sq_stick_2[starts],
-            sq_slide[j] - sq_slide[starts] - slide_sum * slide_sum / length,
-        ]) + entry + penalty
+        costs = (
+            np.vstack(
+                [
+                    sq_stick_1[j] - sq_stick_1[starts],
+                    sq_stick_2[j] - sq_stick_2[starts],
+                    sq_slide[j] - sq_slide[starts] - slide_sum * slide_sum / length,
+                ]
+            )
+            + entry
+            + penalty
+        )
         kind, index = np.unravel_index(np.argmin(costs), costs.shape)
         best[j] = costs[kind, index]
         choice[j] = (int(starts[index]), int(kind), bool(from_skip[index]))

@@ -35,12 +35,12 @@ from .kinematics import TWO_PI, SliderCrank, wrap_angle
 from .segmentation import SLIDE, STICK_1, locate_change, segment
 
 MODULE_1, MODULE_2 = 1, 2
-BIAS_MIN_SAMPLES = 6   # stick segments shorter than this (30 ms) do not update the bias
+BIAS_MIN_SAMPLES = 6  # stick segments shorter than this (30 ms) do not update the bias
 PULSE_MAX_SAMPLES = 3  # slide segments this short between two alike ones are a pulse
 CLEAN_STEP_SAMPLES = 4  # a step between segments this long is clean (its size is learned)
-JUMP_MEMORY = 20        # clean steps remembered
-MIN_JUMPS_LEARNED = 3   # clean steps needed before their size places pulses
-STICK_ANCHOR_VAR = (0.5e-3) ** 2   # (m/s)^2: a stuck module's velocity is zero
+JUMP_MEMORY = 20  # clean steps remembered
+MIN_JUMPS_LEARNED = 3  # clean steps needed before their size places pulses
+STICK_ANCHOR_VAR = (0.5e-3) ** 2  # (m/s)^2: a stuck module's velocity is zero
 CHANGE_ANCHOR_VAR = (2.0e-3) ** 2  # (m/s)^2: a reversal placed within its sample
 
 
@@ -184,12 +184,12 @@ class SlipEstimator:
         self.crank = SliderCrank(self.config.crank_radius_m, self.config.coupler_length_m)
         self.mass_ratio = self.config.mass_ratio
         self.accel_bias = 0.0
-        self._slope_stats = [0.0, 0.0]   # pooled sums (g - mean)^2, (g - mean)(a - mean)
+        self._slope_stats = [0.0, 0.0]  # pooled sums (g - mean)^2, (g - mean)(a - mean)
         self._imu_t: list[float] = []
         self._imu_a: list[float] = []
-        self._imu_var = self.config.accel_noise_m_s2 ** 2
+        self._imu_var = self.config.accel_noise_m_s2**2
         self._crank_t: list[float] = []
-        self._crank_psi: list[float] = []   # unwrapped
+        self._crank_psi: list[float] = []  # unwrapped
         self._crank_rate: list[float] = []  # rad/s
         self._crank_theta: list[float] = []
         self._boundaries: list[float] = []  # times of full extension not yet closed
@@ -198,8 +198,9 @@ class SlipEstimator:
 
     # ------------------------------------------------------------------ input
 
-    def add_crank(self, t_s: float, crank_angle_rad: float, crank_hz: float,
-                  servo_angle_rad: float = 0.0) -> None:
+    def add_crank(
+        self, t_s: float, crank_angle_rad: float, crank_hz: float, servo_angle_rad: float = 0.0
+    ) -> None:
         """One gait-state sample: crank angle (rad, any wrap), its frequency (Hz), servo angle."""
         values = (t_s, crank_angle_rad, crank_hz, servo_angle_rad)
         if not all(math.isfinite(v) for v in values):
@@ -220,8 +221,9 @@ class SlipEstimator:
         self._crank_rate.append(TWO_PI * crank_hz)
         self._crank_theta.append(servo_angle_rad)
 
-    def add_imu(self, t_s: float, accel_x_m_s2: float,
-                accel_variance: float | None = None) -> list[CycleSlip]:
+    def add_imu(
+        self, t_s: float, accel_x_m_s2: float, accel_variance: float | None = None
+    ) -> list[CycleSlip]:
         """One IMU sample (forward specific force, m/s^2); returns the cycles now complete."""
         if not (math.isfinite(t_s) and math.isfinite(accel_x_m_s2)):
             return []
@@ -247,29 +249,47 @@ class SlipEstimator:
             else:
                 results.append(self._estimate(b0, b1, b0 - margin, b1 + margin))
             self._boundaries.pop(0)
-            self._trim(self._boundaries[0] - self.config.max_cycle_s
-                       * self.config.window_margin)
+            self._trim(self._boundaries[0] - self.config.max_cycle_s * self.config.window_margin)
         if len(self._boundaries) < 2 and self._crank_t:
             # Crank stopped or slow: keep no more than the longest window needs.
-            self._trim(self._crank_t[-1] - self.config.max_cycle_s
-                       * (1.0 + 2.0 * self.config.window_margin))
+            self._trim(
+                self._crank_t[-1]
+                - self.config.max_cycle_s * (1.0 + 2.0 * self.config.window_margin)
+            )
         return results
 
     def _trim(self, before_s: float) -> None:
-        for times, columns in ((self._imu_t, (self._imu_a,)),
-                               (self._crank_t, (self._crank_psi, self._crank_rate,
-                                                self._crank_theta))):
+        for times, columns in (
+            (self._imu_t, (self._imu_a,)),
+            (self._crank_t, (self._crank_psi, self._crank_rate, self._crank_theta)),
+        ):
             cut = max(0, bisect_left(times, before_s) - 2)
             if cut:
                 del times[:cut]
                 for column in columns:
                     del column[:cut]
 
-    def _invalid(self, b0: float, b1: float, problem: str, crank_hz: float = math.nan,
-                 found: int = 0) -> CycleSlip:
+    def _invalid(
+        self, b0: float, b1: float, problem: str, crank_hz: float = math.nan, found: int = 0
+    ) -> CycleSlip:
         nan = math.nan
-        result = CycleSlip(self.cycles_done, b0, b1, crank_hz, nan, nan, nan, nan,
-                           self.crank.stroke_m, nan, nan, found, 0, False, problem)
+        result = CycleSlip(
+            self.cycles_done,
+            b0,
+            b1,
+            crank_hz,
+            nan,
+            nan,
+            nan,
+            nan,
+            self.crank.stroke_m,
+            nan,
+            nan,
+            found,
+            0,
+            False,
+            problem,
+        )
         self.cycles_done += 1
         return result
 
@@ -279,14 +299,16 @@ class SlipEstimator:
         first = max(0, bisect_left(self._imu_t, w0) - 1)
         last = bisect_left(self._imu_t, w1) + 1
         t = imu_t[first:last]
-        a = np.asarray(self._imu_a[first + 1:last]) - self.accel_bias
+        a = np.asarray(self._imu_a[first + 1 : last]) - self.accel_bias
         crank_t = np.asarray(self._crank_t)
         if t.size < 8 or t[0] > b0 or t[-1] < b1 or crank_t[0] > t[0]:
             return self._invalid(b0, b1, 'IMU or crank data do not cover the cycle')
         dt = np.diff(t)
-        if dt.max() > cfg.max_gap_s or np.diff(crank_t[(crank_t >= t[0])
-                                                   & (crank_t <= t[-1])]).max(
-                                                       initial=0.0) > 2.0 * cfg.max_gap_s:
+        if (
+            dt.max() > cfg.max_gap_s
+            or np.diff(crank_t[(crank_t >= t[0]) & (crank_t <= t[-1])]).max(initial=0.0)
+            > 2.0 * cfg.max_gap_s
+        ):
             return self._invalid(b0, b1, 'gap in the IMU or crank data')
         psi = np.interp(t, crank_t, self._crank_psi)
         rate = np.interp(t, crank_t, self._crank_rate)
@@ -294,31 +316,37 @@ class SlipEstimator:
         in_cycle = (crank_t >= b0) & (crank_t <= b1)
         cycle_rate = np.asarray(self._crank_rate)[in_cycle]
         crank_hz = 1.0 / (b1 - b0)
-        if cycle_rate.size and (cycle_rate.max() - cycle_rate.min()
-                                > cfg.max_frequency_change * TWO_PI * crank_hz):
+        if cycle_rate.size and (
+            cycle_rate.max() - cycle_rate.min() > cfg.max_frequency_change * TWO_PI * crank_hz
+        ):
             return self._invalid(b0, b1, 'crank frequency changed within the cycle', crank_hz)
-        k_rate = self.crank.extension_rate(psi) * rate       # dK/dt at the points (m/s)
-        g = np.diff(k_rate) / dt                             # slider acceleration per sample
+        k_rate = self.crank.extension_rate(psi) * rate  # dK/dt at the points (m/s)
+        g = np.diff(k_rate) / dt  # slider acceleration per sample
         cos_theta = np.cos(theta)
         velocity = np.concatenate([[0.0], np.cumsum(a * dt)])
 
-        variance = self._imu_var + cfg.model_noise_m_s2 ** 2
-        segments = segment(a, g, self.mass_ratio, cfg.change_penalty * variance,
-                           cfg.skip_penalty * variance)
+        variance = self._imu_var + cfg.model_noise_m_s2**2
+        segments = segment(
+            a, g, self.mass_ratio, cfg.change_penalty * variance, cfg.skip_penalty * variance
+        )
         anchors = self._anchors(segments, a, g, t, velocity, k_rate / cos_theta, variance)
         offset, support = self._consensus(anchors)
         if offset is None:
             return self._invalid(b0, b1, 'no velocity anchors agree', crank_hz, len(anchors))
-        measurements = [(point, value, anchor.variance) for anchor, values in support
-                        for point, value in zip(anchor.points, values, strict=True)]
-        process = (self._imu_var * dt * dt)
+        measurements = [
+            (point, value, anchor.variance)
+            for anchor, values in support
+            for point, value in zip(anchor.points, values, strict=True)
+        ]
+        process = self._imu_var * dt * dt
         mean, var = _smooth_offset(t.size, process, measurements)
         v1 = velocity + mean
         v2 = v1 * cos_theta - k_rate
         self._learn(segments, a, g)
 
-        t_half = float(np.interp(math.floor(np.interp(b0, t, psi) / TWO_PI + 0.5) * TWO_PI
-                                 + math.pi, psi, t))
+        t_half = float(
+            np.interp(math.floor(np.interp(b0, t, psi) / TWO_PI + 0.5) * TWO_PI + math.pi, psi, t)
+        )
         slip_1 = _integral(t, v1, b0, t_half, negative_only=True)
         slip_2 = _integral(t, v2, t_half, b1, negative_only=True)
         distance = _integral(t, v1, b0, b1)
@@ -329,9 +357,25 @@ class SlipEstimator:
         slip_std = max(_std_times_duration(std, back_1, dt), _std_times_duration(std, back_2, dt))
         distance_std = float(np.mean(std[in_window])) * (b1 - b0)
         result = CycleSlip(
-            self.cycles_done, b0, b1, crank_hz, float(np.mean(theta[in_window])),
-            slip_1, slip_2, distance, self.crank.stroke_m, slip_std, distance_std,
-            len(anchors), len(support), True, '', t, v1, v2)
+            self.cycles_done,
+            b0,
+            b1,
+            crank_hz,
+            float(np.mean(theta[in_window])),
+            slip_1,
+            slip_2,
+            distance,
+            self.crank.stroke_m,
+            slip_std,
+            distance_std,
+            len(anchors),
+            len(support),
+            True,
+            '',
+            t,
+            v1,
+            v2,
+        )
         self.cycles_done += 1
         return result
 
@@ -346,17 +390,26 @@ class SlipEstimator:
             points = np.arange(seg.start + 1, seg.stop)
             rest = 0.0 if seg.kind == STICK_1 else module2_rest[points]
             module = MODULE_1 if seg.kind == STICK_1 else MODULE_2
-            anchors.append(_Anchor(points, [(module, rest - velocity[points])],
-                                   2.0 if points.size > 3 else 1.0, STICK_ANCHOR_VAR))
+            anchors.append(
+                _Anchor(
+                    points,
+                    [(module, rest - velocity[points])],
+                    2.0 if points.size > 3 else 1.0,
+                    STICK_ANCHOR_VAR,
+                )
+            )
         jump_min = 10.0 * math.sqrt(variance)
         for before, region, after in _changes(segments, jump_min):
             if region:
                 changes = self._pulse(before, region, a, g, t, velocity, jump_min)
             else:
                 t_change, v_change = self._step(before, after, a, g, t, velocity)
-                modules = self._reversing(after.beta - before.beta,
-                                          0.5 * (before.beta + after.beta),
-                                          g[min(before.stop, g.size - 1)], jump_min)
+                modules = self._reversing(
+                    after.beta - before.beta,
+                    0.5 * (before.beta + after.beta),
+                    g[min(before.stop, g.size - 1)],
+                    jump_min,
+                )
                 changes = [(t_change, v_change, modules, 1.0)]
                 if min(before.stop - before.start, after.stop - after.start) >= CLEAN_STEP_SAMPLES:
                     self._jumps.append(abs(after.beta - before.beta))
@@ -368,9 +421,14 @@ class SlipEstimator:
                 rest = float(np.interp(t_change, t, module2_rest))
                 # The velocity offset is the same at the change and at the nearest point.
                 offsets = {MODULE_1: -v_change, MODULE_2: rest - v_change}
-                anchors.append(_Anchor(np.array([point]),
-                                       [(m, np.array([offsets[m]])) for m in modules],
-                                       weight, CHANGE_ANCHOR_VAR))
+                anchors.append(
+                    _Anchor(
+                        np.array([point]),
+                        [(m, np.array([offsets[m]])) for m in modules],
+                        weight,
+                        CHANGE_ANCHOR_VAR,
+                    )
+                )
         return anchors
 
     def _step(self, before, after, a, g, t, velocity):
@@ -379,8 +437,8 @@ class SlipEstimator:
         if after.start == j:
             return t[j], velocity[j]
         # The mixed sample j was left out: place the change inside it.
-        pred_before = before.predicted(g[j:j + 1], self.mass_ratio)[0]
-        pred_after = after.predicted(g[j:j + 1], self.mass_ratio)[0]
+        pred_before = before.predicted(g[j : j + 1], self.mass_ratio)[0]
+        pred_after = after.predicted(g[j : j + 1], self.mass_ratio)[0]
         frac = locate_change(a[j], pred_before, pred_after)
         t_change = t[j + 1] - frac * (t[j + 1] - t[j])
         return t_change, velocity[j] + pred_before * (t_change - t[j])
@@ -399,7 +457,7 @@ class SlipEstimator:
         """
         start, stop = region
         pred = before.predicted(g[start:stop], self.mass_ratio)
-        dt = t[start + 1:stop + 1] - t[start:stop]
+        dt = t[start + 1 : stop + 1] - t[start:stop]
         deviation = a[start:stop] - pred
         if np.max(np.abs(deviation)) < jump_min:
             return []
@@ -412,28 +470,40 @@ class SlipEstimator:
             delta = math.copysign(largest, total)
         else:
             delta = math.inf
-        covered = np.clip(excess / delta, 0.0, dt)     # time of each sample inside the pulse
+        covered = np.clip(excess / delta, 0.0, dt)  # time of each sample inside the pulse
         inside = np.flatnonzero(covered > 1e-4 * dt)
         if inside.size >= 2:
             first, last = inside[0], inside[-1]
             t1 = t[start + first + 1] - covered[first]
             t2 = t[start + last] + covered[last]
             v_at = {t1: velocity[start + first] + pred[first] * (t1 - t[start + first])}
-            v_at[t2] = (velocity[start + last] + pred[last] * (t2 - t[start + last])
-                        + total)
+            v_at[t2] = velocity[start + last] + pred[last] * (t2 - t[start + last]) + total
             mean_a = float(np.mean(pred))
             g_mid = float(np.mean(g[start:stop]))
-            return [(t1, v_at[t1], self._reversing(delta, mean_a - self.mass_ratio * g_mid
-                                                   + 0.0, g_mid, jump_min), 1.0),
-                    (t2, v_at[t2], self._reversing(-delta, mean_a - self.mass_ratio * g_mid,
-                                                   g_mid, jump_min), 1.0)]
+            return [
+                (
+                    t1,
+                    v_at[t1],
+                    self._reversing(
+                        delta, mean_a - self.mass_ratio * g_mid + 0.0, g_mid, jump_min
+                    ),
+                    1.0,
+                ),
+                (
+                    t2,
+                    v_at[t2],
+                    self._reversing(-delta, mean_a - self.mass_ratio * g_mid, g_mid, jump_min),
+                    1.0,
+                ),
+            ]
         t_change = self._slider_reversal(t[start], t[stop])
         if t_change is None:
-            middles = 0.5 * (t[start:stop] + t[start + 1:stop + 1])
+            middles = 0.5 * (t[start:stop] + t[start + 1 : stop + 1])
             t_change = float(np.sum(middles * np.abs(excess)) / np.sum(np.abs(excess)))
         k = max(min(int(np.searchsorted(t, t_change)) - 1, stop - 1), start)
-        gained = float(np.sum(pred[:k - start] * dt[:k - start]) + pred[k - start]
-                       * (t_change - t[k]))
+        gained = float(
+            np.sum(pred[: k - start] * dt[: k - start]) + pred[k - start] * (t_change - t[k])
+        )
         return [(t_change, velocity[start] + gained + 0.5 * total, (MODULE_1, MODULE_2), 0.5)]
 
     def _reversing(self, step: float, beta: float, g_change: float, tolerance: float) -> tuple:
@@ -446,8 +516,9 @@ class SlipEstimator:
         """
         a1 = beta + self.mass_ratio * g_change
         slopes = {MODULE_1: a1, MODULE_2: a1 - g_change}
-        return tuple(m for m, slope in slopes.items()
-                     if (-slope if step > 0.0 else slope) > -tolerance)
+        return tuple(
+            m for m, slope in slopes.items() if (-slope if step > 0.0 else slope) > -tolerance
+        )
 
     def _slider_reversal(self, t0: float, t1: float) -> float | None:
         """The instant in [t0, t1] at which the crank passes 0 or pi, or None."""
@@ -460,12 +531,18 @@ class SlipEstimator:
     def _consensus(self, anchors):
         """The offset most anchors agree on, and (anchor, offsets) of those that do."""
         tol = self.config.anchor_tolerance_m_s
-        candidates = [(float(np.mean(values)), i) for i, anchor in enumerate(anchors)
-                      for _, values in anchor.candidates]
+        candidates = [
+            (float(np.mean(values)), i)
+            for i, anchor in enumerate(anchors)
+            for _, values in anchor.candidates
+        ]
         best, best_support = None, 0.0
         for value, _ in candidates:
-            support = sum(anchor.weight for anchor in anchors
-                          if any(abs(np.mean(v) - value) <= tol for _, v in anchor.candidates))
+            support = sum(
+                anchor.weight
+                for anchor in anchors
+                if any(abs(np.mean(v) - value) <= tol for _, v in anchor.candidates)
+            )
             if support > best_support + 1e-9:
                 best, best_support = value, support
         if best is None:
@@ -478,8 +555,11 @@ class SlipEstimator:
                 chosen.append((anchor, values))
         if len(chosen) < 2 and not any(anchor.points.size > 3 for anchor, _ in chosen):
             return None, []
-        refined = float(np.average([np.mean(v) for _, v in chosen],
-                                   weights=[anchor.weight for anchor, _ in chosen]))
+        refined = float(
+            np.average(
+                [np.mean(v) for _, v in chosen], weights=[anchor.weight for anchor, _ in chosen]
+            )
+        )
         return refined, chosen
 
     def _learn(self, segments, a, g) -> None:
@@ -487,7 +567,7 @@ class SlipEstimator:
         sxx, sxy = 0.0, 0.0
         bias_sum, bias_n = 0.0, 0
         for seg in segments:
-            ga, aa = g[seg.start:seg.stop], a[seg.start:seg.stop]
+            ga, aa = g[seg.start : seg.stop], a[seg.start : seg.stop]
             if seg.kind == SLIDE and ga.size >= 4:
                 dg = ga - ga.mean()
                 sxx += float(dg @ dg)
@@ -501,9 +581,14 @@ class SlipEstimator:
         keep = 0.9
         self._slope_stats = [keep * self._slope_stats[0] + sxx, keep * self._slope_stats[1] + sxy]
         prior = 1.0  # (m/s^2)^2 of pseudo-data at the configured mass ratio
-        self.mass_ratio = float(np.clip(
-            (self._slope_stats[1] + prior * self.config.mass_ratio)
-            / (self._slope_stats[0] + prior), 0.05, 0.95))
+        self.mass_ratio = float(
+            np.clip(
+                (self._slope_stats[1] + prior * self.config.mass_ratio)
+                / (self._slope_stats[0] + prior),
+                0.05,
+                0.95,
+            )
+        )
         if bias_n >= 4:
             self.accel_bias += 0.1 * bias_sum / bias_n
 
@@ -520,16 +605,22 @@ def _changes(segments, jump_min):
     while i < len(segments) - 1:
         before = segments[i]
         k = i + 1
-        while (k < len(segments) - 1 and segments[k].kind == SLIDE
-               and segments[k].stop - segments[k].start <= PULSE_MAX_SAMPLES):
+        while (
+            k < len(segments) - 1
+            and segments[k].kind == SLIDE
+            and segments[k].stop - segments[k].start <= PULSE_MAX_SAMPLES
+        ):
             k += 1
         after = segments[k]
-        similar = (before.kind == SLIDE and after.kind == SLIDE
-                   and abs(after.beta - before.beta) < jump_min)
+        similar = (
+            before.kind == SLIDE
+            and after.kind == SLIDE
+            and abs(after.beta - before.beta) < jump_min
+        )
         # One short segment with a left-out (mixed) sample on each side holds two clean steps,
         # each placed within its sample; without them the steps' places are not known.
         middle = segments[i + 1]
-        clean = (k == i + 2 and middle.start > before.stop and after.start > middle.stop)
+        clean = k == i + 2 and middle.start > before.stop and after.start > middle.stop
         if k > i + 1 and similar and not clean:
             yield before, (before.stop, after.start), after
             i = k

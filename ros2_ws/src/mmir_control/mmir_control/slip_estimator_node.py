@@ -34,8 +34,9 @@ class SlipEstimatorNode(Node):
         robot = load_robot(values['robot'])
         crank = robot.slider_crank
         ratio = robot.motor.mass_kg / (robot.motor.mass_kg + robot.electronics.mass_kg)
-        self.estimator = SlipEstimator(slip_config(values, crank.crank_radius_m,
-                                                   crank.coupler_length_m, ratio))
+        self.estimator = SlipEstimator(
+            slip_config(values, crank.crank_radius_m, crank.coupler_length_m, ratio)
+        )
         # Forward axis of the module in the IMU's frame: body x = R[0] . imu.
         self._forward = Rotation.from_euler('xyz', robot.imu.rpy_rad).as_matrix()[0]
         self.frame_id = values['frame_id']
@@ -46,18 +47,21 @@ class SlipEstimatorNode(Node):
         self.published = 0
         self.get_logger().info(
             f'ready: {robot.name}, stroke {crank.stroke_m * 1e3:.1f} mm, mass ratio prior '
-            f'{self.estimator.mass_ratio:.3f}')
+            f'{self.estimator.mass_ratio:.3f}'
+        )
 
     def _on_gait_state(self, msg: GaitState) -> None:
-        self.estimator.add_crank(stamp_s(msg), msg.crank_angle_rad, msg.crank_hz,
-                                 msg.servo_angle_rad)
+        self.estimator.add_crank(
+            stamp_s(msg), msg.crank_angle_rad, msg.crank_hz, msg.servo_angle_rad
+        )
 
     def _on_imu(self, msg: Imu) -> None:
         a = msg.linear_acceleration
         forward = float(np.dot(self._forward, (a.x, a.y, a.z)))
         variance = msg.linear_acceleration_covariance[0]
-        for cycle in self.estimator.add_imu(stamp_s(msg), forward,
-                                            variance if variance > 0.0 else None):
+        for cycle in self.estimator.add_imu(
+            stamp_s(msg), forward, variance if variance > 0.0 else None
+        ):
             self._publish(cycle)
 
     def _publish(self, cycle) -> None:
@@ -80,8 +84,10 @@ class SlipEstimatorNode(Node):
         self.publisher.publish(msg)
         self.published += 1
         if not cycle.valid:
-            self.get_logger().warning(f'cycle {cycle.cycle} not estimated: {cycle.problem}',
-                                      throttle_duration_sec=LOG_PERIOD_S)
+            self.get_logger().warning(
+                f'cycle {cycle.cycle} not estimated: {cycle.problem}',
+                throttle_duration_sec=LOG_PERIOD_S,
+            )
 
 
 def main(args=None) -> int:

@@ -84,8 +84,9 @@ def test_bad_configuration_names_the_setting():
         AdapterConfig(resolution=1.0)
 
 
-@pytest.mark.parametrize(('surface', 'target'), [('polished_wood', EFFICIENCY),
-                                                 ('floor_tiles', MAX_SPEED)])
+@pytest.mark.parametrize(
+    ('surface', 'target'), [('polished_wood', EFFICIENCY), ('floor_tiles', MAX_SPEED)]
+)
 def test_closed_loop_on_the_model(surface, target):
     """Slip estimator and adapter on the model: settles within 20 s at a good frequency."""
     from mmir_control.slip import SlipEstimator
@@ -100,17 +101,22 @@ def test_closed_loop_on_the_model(surface, target):
         if sample.crank:
             estimator.add_crank(sample.t_s, *sample.crank)
         for c in estimator.add_imu(sample.t_s, float(sample.accel[0]), rig.accel_variance):
-            f = adapter.on_cycle(CycleMeasure(c.t_end_s, c.crank_hz, c.duration_s,
-                                              c.distance_m, c.stroke_m, c.valid))
+            f = adapter.on_cycle(
+                CycleMeasure(
+                    c.t_end_s, c.crank_hz, c.duration_s, c.distance_m, c.stroke_m, c.valid
+                )
+            )
     assert adapter.phase == SETTLED
 
     params = ModelParameters.load('mmir_v2', surface)
 
     def measured(crank_hz):
-        run = simulate(params, CommandSchedule.constant(crank_hz), max(4.0, 6.0 / crank_hz),
-                       sample_hz=100.0)
-        v = average_forward_velocity(run.t, run.poses[:, 0], run.poses[:, 3],
-                                     np.full(run.t.size, crank_hz))
+        run = simulate(
+            params, CommandSchedule.constant(crank_hz), max(4.0, 6.0 / crank_hz), sample_hz=100.0
+        )
+        v = average_forward_velocity(
+            run.t, run.poses[:, 0], run.poses[:, 3], np.full(run.t.size, crank_hz)
+        )
         return v / crank_hz if target == EFFICIENCY else v
 
     best = max(measured(hz) for hz in (0.5, 1.0, 2.0, 3.0, 4.0, 6.0))

@@ -52,7 +52,7 @@ def test_goal_to_the_left_steers_left():
 
 def test_goal_inside_the_turning_circle_is_reported_not_looped():
     nav = fed(Navigator(NavigatorConfig(turn_radius_m=0.12)), 0.0)
-    nav.set_goal(0.0, 0.0, 0.1)   # 10 cm to the left: inside the left circle
+    nav.set_goal(0.0, 0.0, 0.1)  # 10 cm to the left: inside the left circle
     assert nav.update(0.0) == Command(False, 0.0, 0.0)
     assert nav.state == FAILED and 'turning circle' in nav.reason
 
@@ -80,7 +80,7 @@ def test_operator_overrides_and_hands_back():
     nav.on_operator(0.05, operator)
     assert nav.update(0.05) == operator
     assert nav.state == OVERRIDE
-    nav.on_operator(0.1, Command(False, 0.0, -0.3))   # released (key_teleop's dead-man)
+    nav.on_operator(0.1, Command(False, 0.0, -0.3))  # released (key_teleop's dead-man)
     assert nav.update(0.1).crank_hz == 6.0
     assert nav.state == DRIVING
 
@@ -110,7 +110,7 @@ def test_losing_a_sensor_stops_and_says_which(lost):
         command = nav.update(t)
     assert command == Command(False, 0.0, 0.0)
     assert nav.state == FAILED and f'no {lost} for' in nav.reason
-    nav.on_operator(1.0, DRIVE)     # the same command keeps the robot stopped ...
+    nav.on_operator(1.0, DRIVE)  # the same command keeps the robot stopped ...
     nav.update(1.0)
     nav.on_operator(1.1, DRIVE)
     assert nav.update(1.1) == DRIVE  # ... a new one (after the failure) drives it
@@ -122,18 +122,18 @@ def test_heading_hold_engages_when_the_steering_is_centred():
     assert nav.update(0.0) == Command(True, 4.0, 0.2) and nav.state == IDLE
     nav.on_operator(0.1, Command(True, 4.0, 0.0))
     nav.on_crank(0.08, 0.0, 0.2)
-    nav.on_crank(0.1, 0.0, 0.1)   # the servo centres and swings the module: the hold waits
+    nav.on_crank(0.1, 0.0, 0.1)  # the servo centres and swings the module: the hold waits
     fed(nav, 0.1, yaw=0.25)
     nav.update(0.1)
     nav.on_crank(0.2, 0.0, 0.0)
     fed(nav, 0.2, yaw=0.3)
     nav.update(0.2)
-    nav.on_crank(0.3, 0.0, 0.0)   # the servo stands: the heading held is the one it left
+    nav.on_crank(0.3, 0.0, 0.0)  # the servo stands: the heading held is the one it left
     fed(nav, 0.3, yaw=0.31)
     nav.update(0.3)
     assert nav.state == HOLDING and nav.setpoint == pytest.approx(0.3, abs=0.005)
     nav.on_operator(0.4, Command(True, 4.0, 0.0))
-    fed(nav, 0.5, 0.01, 0.0, yaw=0.4)   # turned left of the held heading: steer right
+    fed(nav, 0.5, 0.01, 0.0, yaw=0.4)  # turned left of the held heading: steer right
     command = nav.update(0.5)
     assert command.crank_hz == 4.0 and command.theta_rad < -0.05
 
@@ -148,13 +148,12 @@ def test_bad_configuration_names_the_setting():
 def test_heading_hold_against_hidden_effects():
     from mmir_closed_loop import run_navigator
 
-    run = run_navigator(NavigatorConfig(heading_hold=True), 20.0, operator=DRIVE,
-                        effects=HIDDEN)
+    run = run_navigator(NavigatorConfig(heading_hold=True), 20.0, operator=DRIVE, effects=HIDDEN)
     truth = np.array(run.truth)[:, 1:]
     heading_error = np.degrees(np.unwrap(truth[:, 2]) - truth[0, 2])
-    assert np.sqrt(np.mean(heading_error ** 2)) < 2.0
+    assert np.sqrt(np.mean(heading_error**2)) < 2.0
     assert math.degrees(run.navigator.trim) == pytest.approx(-2.0, abs=0.5)  # learned the offset
-    held = truth[0, 2]   # the true heading when the hold began
+    held = truth[0, 2]  # the true heading when the hold began
     dx, dy = truth[-1, 0] - truth[0, 0], truth[-1, 1] - truth[0, 1]
     along = dx * math.cos(held) + dy * math.sin(held)
     lateral = -dx * math.sin(held) + dy * math.cos(held)

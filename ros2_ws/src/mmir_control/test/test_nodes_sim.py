@@ -13,7 +13,7 @@ from mmir_testing import spin_until
 pytestmark = pytest.mark.ros
 
 SIM = {'use_sim_time': True, 'camera_rate_hz': 0.0, 'ground_truth_rate_hz': 200.0}
-START_X = 0.056          # base_link at start: the slider at full extension, l + r
+START_X = 0.056  # base_link at start: the slider at full extension, l + r
 
 
 def stamp(msg):
@@ -48,15 +48,23 @@ def test_slip_estimator_on_the_simulator(ros_run, ros_node):
     estimates, truth = [], {}
     ros_node.create_subscription(SlipEstimate, 'slip_estimate', estimates.append, 50)
     ros_node.create_subscription(
-        ModulePoses, 'ground_truth/module_poses',
-        lambda m: truth.__setitem__(round(stamp(m), 3), m.x1), 500)
+        ModulePoses,
+        'ground_truth/module_poses',
+        lambda m: truth.__setitem__(round(stamp(m), 3), m.x1),
+        500,
+    )
     command = ros_node.create_publisher(GaitCommand, 'gait_command', 10)
-    assert spin_publishing(ros_node, command, gait_command(6.0),
-                           lambda: sum(e.valid and stamp(e) > 1.5 for e in estimates) >= 8,
-                           timeout=60.0), estimator.tail()
+    assert spin_publishing(
+        ros_node,
+        command,
+        gait_command(6.0),
+        lambda: sum(e.valid and stamp(e) > 1.5 for e in estimates) >= 8,
+        timeout=60.0,
+    ), estimator.tail()
     late = [e for e in estimates if stamp(e) > 1.5]
-    assert [e.cycle for e in estimates] == list(range(estimates[0].cycle,
-                                                      estimates[0].cycle + len(estimates)))
+    assert [e.cycle for e in estimates] == list(
+        range(estimates[0].cycle, estimates[0].cycle + len(estimates))
+    )
     for before, after in itertools.pairwise(late):
         # Each estimate is stamped at its cycle's end: one cycle after the one before.
         assert stamp(after) - stamp(before) == pytest.approx(after.duration_s, abs=0.006)
@@ -64,11 +72,13 @@ def test_slip_estimator_on_the_simulator(ros_run, ros_node):
     for e in late:
         start, end = stamp(e) - e.duration_s, stamp(e)
         # The poses on the 5 ms grid nearest the cycle's ends.
-        moved = truth[min(truth, key=lambda s: abs(s - end))] - \
-            truth[min(truth, key=lambda s: abs(s - start))]
+        moved = (
+            truth[min(truth, key=lambda s: abs(s - end))]
+            - truth[min(truth, key=lambda s: abs(s - start))]
+        )
         assert e.valid
         assert e.distance_m == pytest.approx(moved, abs=1.5e-3)
-        assert e.module1_slip_m > 3e-3 and e.module2_slip_m > 3e-3   # wood slips at 6 Hz
+        assert e.module1_slip_m > 3e-3 and e.module2_slip_m > 3e-3  # wood slips at 6 Hz
         assert e.stroke_m == pytest.approx(0.024)
     assert estimator.stop() == 0
 
@@ -88,23 +98,27 @@ def test_navigator_reaches_a_goal_yields_to_the_operator_and_stops(ros_run, ros_
     states, commands, truth, gait = [], [], [None], [None]
     ros_node.create_subscription(NavigatorState, 'navigator/state', states.append, 50)
     ros_node.create_subscription(GaitCommand, 'gait_command', commands.append, 50)
-    ros_node.create_subscription(ModulePoses, 'ground_truth/module_poses',
-                                 lambda m: truth.__setitem__(0, m), 10)
+    ros_node.create_subscription(
+        ModulePoses, 'ground_truth/module_poses', lambda m: truth.__setitem__(0, m), 10
+    )
     ros_node.create_subscription(GaitState, 'gait_state', lambda m: gait.__setitem__(0, m), 10)
     goal_pub = ros_node.create_publisher(PoseStamped, 'goal_pose', 10)
     operator = ros_node.create_publisher(GaitCommand, 'teleop/gait_command', 10)
     # At rest for 3 s of simulated time: the heading estimate settles.
-    assert spin_until(ros_node, lambda: truth[0] is not None and stamp(truth[0]) > 3.0
-                      and states, timeout=60.0)
+    assert spin_until(
+        ros_node, lambda: truth[0] is not None and stamp(truth[0]) > 3.0 and states, timeout=60.0
+    )
     assert states[-1].state == NavigatorState.IDLE
 
     goal = PoseStamped()
     goal.header.frame_id = 'odom'
     goal.pose.position.x, goal.pose.position.y = START_X + 0.25, 0.05
-    assert spin_publishing(ros_node, goal_pub, goal,
-                           lambda: states[-1].state == NavigatorState.DRIVING, timeout=10.0)
-    assert spin_until(ros_node, lambda: states[-1].state == NavigatorState.REACHED,
-                      timeout=60.0), (states[-1].reason, navigator.tail())
+    assert spin_publishing(
+        ros_node, goal_pub, goal, lambda: states[-1].state == NavigatorState.DRIVING, timeout=10.0
+    )
+    assert spin_until(
+        ros_node, lambda: states[-1].state == NavigatorState.REACHED, timeout=60.0
+    ), (states[-1].reason, navigator.tail())
     error = math.hypot(truth[0].x1 - (START_X + 0.25), truth[0].y1 - 0.05)
     assert error < 0.03
     assert states[-1].remaining_distance_m <= 0.02
@@ -113,30 +127,45 @@ def test_navigator_reaches_a_goal_yields_to_the_operator_and_stops(ros_run, ros_
     # A farther goal; while the navigator drives, the operator takes over.
     goal.pose.position.x = START_X + 1.0
     goal_pub.publish(goal)
-    assert spin_until(ros_node, lambda: states[-1].state == NavigatorState.DRIVING
-                      and commands[-1].crank_hz > 1.0, timeout=20.0)
+    assert spin_until(
+        ros_node,
+        lambda: states[-1].state == NavigatorState.DRIVING and commands[-1].crank_hz > 1.0,
+        timeout=20.0,
+    )
     seen = len(commands)
     operator.publish(gait_command(2.0, 0.2))
+
     def taken():
         return [c.crank_hz == 2.0 and c.theta_rad == pytest.approx(0.2) for c in commands[seen:]]
 
     # The operator's command goes out (how soon depends on delivery, not asserted), and every
     # command after it is the operator's.
     assert spin_until(ros_node, lambda: taken().count(True) >= 3, timeout=10.0)
-    assert all(taken()[taken().index(True):])
-    assert spin_until(ros_node, lambda: states[-1].state == NavigatorState.OVERRIDE,
-                      timeout=5.0)
+    assert all(taken()[taken().index(True) :])
+    assert spin_until(ros_node, lambda: states[-1].state == NavigatorState.OVERRIDE, timeout=5.0)
     # Released (key_teleop's dead-man stop): the navigator drives again.
-    assert spin_publishing(ros_node, operator, gait_command(0.0, 0.2, enable=False),
-                           lambda: states[-1].state == NavigatorState.DRIVING, timeout=10.0)
+    assert spin_publishing(
+        ros_node,
+        operator,
+        gait_command(0.0, 0.2, enable=False),
+        lambda: states[-1].state == NavigatorState.DRIVING,
+        timeout=10.0,
+    )
 
     # A stop request stops the robot.
     client = ros_node.create_client(Trigger, 'navigator/stop')
     assert client.wait_for_service(timeout_sec=10.0)
     future = client.call_async(Trigger.Request())
     assert spin_until(ros_node, future.done, timeout=10.0) and future.result().success
-    assert spin_until(ros_node, lambda: states[-1].state == NavigatorState.STOPPED
-                      and not commands[-1].enable and gait[0].crank_hz == 0.0, timeout=10.0)
+    assert spin_until(
+        ros_node,
+        lambda: (
+            states[-1].state == NavigatorState.STOPPED
+            and not commands[-1].enable
+            and gait[0].crank_hz == 0.0
+        ),
+        timeout=10.0,
+    )
     for process in (navigator, ahrs):
         assert process.stop() == 0, process.tail()
 
@@ -154,9 +183,11 @@ def test_navigator_stops_when_a_sensor_goes_silent(ros_run, ros_node, lost):
     states, commands = [], []
     ros_node.create_subscription(NavigatorState, 'navigator/state', states.append, 50)
     ros_node.create_subscription(GaitCommand, 'gait_command', commands.append, 50)
-    publishers = {'heading': ros_node.create_publisher(Heading, 'heading', 10),
-                  'imu': ros_node.create_publisher(Imu, 'imu/data_raw', 10),
-                  'odom': ros_node.create_publisher(Odometry, 'odom', 10)}
+    publishers = {
+        'heading': ros_node.create_publisher(Heading, 'heading', 10),
+        'imu': ros_node.create_publisher(Imu, 'imu/data_raw', 10),
+        'odom': ros_node.create_publisher(Odometry, 'odom', 10),
+    }
     messages = {'heading': Heading(), 'imu': Imu(), 'odom': Odometry()}
     goal_pub = ros_node.create_publisher(PoseStamped, 'goal_pose', 10)
     goal = PoseStamped()
@@ -168,6 +199,7 @@ def test_navigator_stops_when_a_sensor_goes_silent(ros_run, ros_node, lost):
             for name in topics:
                 publishers[name].publish(messages[name])
             return until()
+
         return spin_until(ros_node, predicate, timeout=timeout, step=0.02)
 
     everything = ('heading', 'imu', 'odom')
@@ -175,7 +207,7 @@ def test_navigator_stops_when_a_sensor_goes_silent(ros_run, ros_node, lost):
 
     def driving():
         if not (states and states[-1].state == NavigatorState.DRIVING):
-            goal_pub.publish(goal)   # until the navigator has it (discovery takes a moment)
+            goal_pub.publish(goal)  # until the navigator has it (discovery takes a moment)
             return False
         return bool(commands) and commands[-1].enable
 
@@ -201,9 +233,13 @@ def test_gait_adapter_settles_on_the_simulator(ros_run, ros_node):
     ros_node.create_subscription(GaitAdapterState, 'gait_adapter/state', states.append, 50)
     ros_node.create_subscription(GaitCommand, 'gait_command', commands.append, 50)
     operator = ros_node.create_publisher(GaitCommand, 'teleop/gait_command', 10)
-    assert spin_publishing(ros_node, operator, gait_command(6.0, 0.05),
-                           lambda: states and states[-1].phase == GaitAdapterState.SETTLED,
-                           timeout=90.0), adapter.tail()
+    assert spin_publishing(
+        ros_node,
+        operator,
+        gait_command(6.0, 0.05),
+        lambda: states and states[-1].phase == GaitAdapterState.SETTLED,
+        timeout=90.0,
+    ), adapter.tail()
     settled = states[-1]
     # Polished wood slips above about 2.5 Hz (docs/control.md): the adapter went down there,
     # within 20 s of simulated time, measuring and not told the surface.
@@ -224,11 +260,12 @@ def test_a_controller_yields_to_another_commander(ros_run, ros_node):
     received = []
     ros_node.create_subscription(GaitCommand, 'gait_command', received.append, 50)
     other = ros_node.create_publisher(GaitCommand, 'gait_command', 10)
-    assert spin_publishing(ros_node, other, gait_command(1.0),
-                           lambda: 'yielding' in navigator.output, timeout=20.0)
+    assert spin_publishing(
+        ros_node, other, gait_command(1.0), lambda: 'yielding' in navigator.output, timeout=20.0
+    )
     received.clear()
     spin_publishing(ros_node, other, gait_command(1.0), lambda: False, timeout=1.0)
-    assert received and all(m.crank_hz == 1.0 for m in received)   # only the other's
+    assert received and all(m.crank_hz == 1.0 for m in received)  # only the other's
 
 
 def test_bad_parameter_is_one_line_and_exit_2(ros_run):

@@ -26,8 +26,7 @@ def run_estimator(surface, crank_hz, duration_s, effects=None, drop=None, stop_a
         if sample.crank:
             estimator.add_crank(sample.t_s, *sample.crank)
         if drop is None or not drop(sample.t_s):
-            estimates += estimator.add_imu(sample.t_s, float(sample.accel[0]),
-                                           rig.accel_variance)
+            estimates += estimator.add_imu(sample.t_s, float(sample.accel[0]), rig.accel_variance)
     return estimator, estimates, truth
 
 
@@ -47,15 +46,19 @@ def test_slip_within_a_millimetre_at_6_hz(surface):
     pairs = paired(estimates, truth)
     assert len(pairs) >= 25
     assert all(e.valid for e, _ in pairs), [e.problem for e, _ in pairs if not e.valid]
-    errors = np.array([(e.module1_slip_m - c.module1_slip_m, e.module2_slip_m - c.module2_slip_m)
-                       for e, c in pairs])
+    errors = np.array(
+        [
+            (e.module1_slip_m - c.module1_slip_m, e.module2_slip_m - c.module2_slip_m)
+            for e, c in pairs
+        ]
+    )
     true_slip = np.array([(c.module1_slip_m, c.module2_slip_m) for _, c in pairs])
     # The slip is there to be found: more than the 1 mm target on at least one module ...
     assert true_slip.mean(axis=0).max() > 1.0e-3
     # ... and found to well within it.
-    assert np.sqrt(np.mean(errors ** 2)) < 0.3e-3
+    assert np.sqrt(np.mean(errors**2)) < 0.3e-3
     distance = np.array([e.distance_m - c.distance_m for e, c in pairs])
-    assert np.sqrt(np.mean(distance ** 2)) < 0.5e-3
+    assert np.sqrt(np.mean(distance**2)) < 0.5e-3
     assert all(e.stroke_m == pytest.approx(0.024) for e, _ in pairs)
     assert all(0.0 < e.slip_stddev_m < 1e-3 for e, _ in pairs)
 
@@ -72,8 +75,7 @@ def test_velocity_trace_follows_the_truth():
         velocities.append(sample.velocities[0])
         if sample.crank:
             estimator.add_crank(sample.t_s, *sample.crank)
-        for estimate in estimator.add_imu(sample.t_s, float(sample.accel[0]),
-                                          rig.accel_variance):
+        for estimate in estimator.add_imu(sample.t_s, float(sample.accel[0]), rig.accel_variance):
             last = estimate
     true_v1 = np.interp(last.t_s, times, velocities)
     assert np.max(np.abs(last.v1_m_s - true_v1)) < 3e-3
@@ -81,8 +83,9 @@ def test_velocity_trace_follows_the_truth():
 
 
 def test_mass_split_is_learned():
-    estimator, estimates, truth = run_estimator('carpet', 6.0, 5.0,
-                                                effects={'mass_split': {'front_fraction': 0.45}})
+    estimator, estimates, truth = run_estimator(
+        'carpet', 6.0, 5.0, effects={'mass_split': {'front_fraction': 0.45}}
+    )
     assert estimator.mass_ratio == pytest.approx(0.55, abs=0.01)
     errors = [abs(e.module2_slip_m - c.module2_slip_m) for e, c in paired(estimates, truth, 3.0)]
     assert max(errors) < 0.3e-3
@@ -137,7 +140,7 @@ def test_segmentation_finds_the_laws():
     g = 10.0 * np.sin(np.linspace(0.0, 6.0, 60))
     a = np.concatenate([np.zeros(15), g[15:30], 0.8 + 0.5 * g[30:45], -1.5 + 0.5 * g[45:]])
     a += rng.normal(0.0, 0.02, a.size)
-    segments = segment(a, g, 0.5, penalty=25 * 0.02 ** 2, skip_penalty=4 * 0.02 ** 2)
+    segments = segment(a, g, 0.5, penalty=25 * 0.02**2, skip_penalty=4 * 0.02**2)
     assert [s.kind for s in segments] == [STICK_1, STICK_2, SLIDE, SLIDE]
     assert [s.start for s in segments] == pytest.approx([0, 15, 30, 45], abs=1)
     assert segments[2].beta == pytest.approx(0.8, abs=0.05)

@@ -20,16 +20,26 @@ def _state_publisher(context):
     with open(path, encoding='utf-8') as stream:
         description = stream.read()
     use_sim_time = LaunchConfiguration('use_sim_time').perform(context) == 'true'
-    return [Node(package='robot_state_publisher', executable='robot_state_publisher',
-                 parameters=[{'robot_description': description, 'use_sim_time': use_sim_time}],
-                 output='screen')]
+    return [
+        Node(
+            package='robot_state_publisher',
+            executable='robot_state_publisher',
+            parameters=[{'robot_description': description, 'use_sim_time': use_sim_time}],
+            output='screen',
+        )
+    ]
 
 
 def generate_launch_description():
     """Arguments robot and use_sim_time, then robot_state_publisher."""
-    return LaunchDescription([
-        DeclareLaunchArgument('robot', default_value='mmir_v2', description='robot name'),
-        DeclareLaunchArgument('use_sim_time', default_value='false',
-                              description='use /clock (true with the simulator on sim time)'),
-        OpaqueFunction(function=_state_publisher),
-    ])
+    return LaunchDescription(
+        [
+            DeclareLaunchArgument('robot', default_value='mmir_v2', description='robot name'),
+            DeclareLaunchArgument(
+                'use_sim_time',
+                default_value='false',
+                description='use /clock (true with the simulator on sim time)',
+            ),
+            OpaqueFunction(function=_state_publisher),
+        ]
+    )

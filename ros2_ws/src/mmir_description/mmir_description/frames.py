@@ -33,10 +33,14 @@ MOVING_TYPES = ('revolute', 'continuous', 'prismatic')
 def quaternion_product(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Hamilton product a * b of quaternions (x, y, z, w): the rotation b, then a."""
     (ax, ay, az, aw), (bx, by, bz, bw) = a, b
-    return np.array([aw * bx + ax * bw + ay * bz - az * by,
-                     aw * by - ax * bz + ay * bw + az * bx,
-                     aw * bz + ax * by - ay * bx + az * bw,
-                     aw * bw - ax * bx - ay * by - az * bz])
+    return np.array(
+        [
+            aw * bx + ax * bw + ay * bz - az * by,
+            aw * by - ax * bz + ay * bw + az * bx,
+            aw * bz + ax * by - ay * bx + az * bw,
+            aw * bw - ax * bx - ay * by - az * bz,
+        ]
+    )
 
 
 def axis_angle_quaternion(axis: np.ndarray, angle_rad: float) -> np.ndarray:
@@ -49,16 +53,23 @@ def rpy_quaternion(rpy: tuple[float, float, float]) -> np.ndarray:
     roll, pitch, yaw = rpy
     return quaternion_product(
         axis_angle_quaternion((0.0, 0.0, 1.0), yaw),
-        quaternion_product(axis_angle_quaternion((0.0, 1.0, 0.0), pitch),
-                           axis_angle_quaternion((1.0, 0.0, 0.0), roll)))
+        quaternion_product(
+            axis_angle_quaternion((0.0, 1.0, 0.0), pitch),
+            axis_angle_quaternion((1.0, 0.0, 0.0), roll),
+        ),
+    )
 
 
 def quaternion_matrix(q) -> np.ndarray:
     """3x3 rotation matrix of a unit quaternion (x, y, z, w)."""
     x, y, z, w = q
-    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ]
+    )
 
 
 class UrdfError(ValueError):
@@ -105,8 +116,12 @@ class Joint:
             translation = translation + quaternion_matrix(rotation) @ (axis * position)
         if rotation[3] < 0.0:  # -q is the same rotation: keep w >= 0
             rotation = -rotation
-        return Transform(self.parent, self.child, tuple(float(v) for v in translation),
-                         tuple(float(v) for v in rotation))
+        return Transform(
+            self.parent,
+            self.child,
+            tuple(float(v) for v in translation),
+            tuple(float(v) for v in rotation),
+        )
 
 
 def _floats(text: str | None, default: tuple[float, ...], where: str) -> tuple[float, ...]:
@@ -152,17 +167,34 @@ class JointTree:
                 raise UrdfError(f'joint {name}: needs a parent and a child link')
             origin = element.find('origin')
             axis = element.find('axis')
-            axis_xyz = np.array(_floats(None if axis is None else axis.get('xyz'), (1.0, 0.0, 0.0),
-                                        f'joint {name} axis'))
+            axis_xyz = np.array(
+                _floats(
+                    None if axis is None else axis.get('xyz'),
+                    (1.0, 0.0, 0.0),
+                    f'joint {name} axis',
+                )
+            )
             if kind != 'fixed' and not np.linalg.norm(axis_xyz) > 0.0:
                 raise UrdfError(f'joint {name}: axis is zero')
-            joints.append(Joint(
-                name, kind, parent.get('link', ''), child.get('link', ''),
-                _floats(None if origin is None else origin.get('xyz'), (0.0, 0.0, 0.0),
-                        f'joint {name} origin xyz'),
-                _floats(None if origin is None else origin.get('rpy'), (0.0, 0.0, 0.0),
-                        f'joint {name} origin rpy'),
-                tuple(float(v) for v in axis_xyz / (np.linalg.norm(axis_xyz) or 1.0))))
+            joints.append(
+                Joint(
+                    name,
+                    kind,
+                    parent.get('link', ''),
+                    child.get('link', ''),
+                    _floats(
+                        None if origin is None else origin.get('xyz'),
+                        (0.0, 0.0, 0.0),
+                        f'joint {name} origin xyz',
+                    ),
+                    _floats(
+                        None if origin is None else origin.get('rpy'),
+                        (0.0, 0.0, 0.0),
+                        f'joint {name} origin rpy',
+                    ),
+                    tuple(float(v) for v in axis_xyz / (np.linalg.norm(axis_xyz) or 1.0)),
+                )
+            )
         return cls(joints)
 
     def static_transforms(self) -> list[Transform]:
@@ -171,8 +203,11 @@ class JointTree:
 
     def moving_transforms(self, positions: Mapping[str, float]) -> list[Transform]:
         """The moving joints named in positions, at those positions (rad, m), for /tf."""
-        return [j.transform(float(positions[name])) for name, j in self.joints.items()
-                if j.kind in MOVING_TYPES and name in positions]
+        return [
+            j.transform(float(positions[name]))
+            for name, j in self.joints.items()
+            if j.kind in MOVING_TYPES and name in positions
+        ]
 
     def pose(self, frame: str, positions: Mapping[str, float] | None = None) -> np.ndarray:
         """4x4 pose of ``frame`` in the root link; moving joints not given are at 0."""

@@ -10,8 +10,9 @@ import sys
 from pathlib import Path
 
 
-def emit(prog: str, text: str, out: str | None, check: str | None, source: str,
-         regenerate: str) -> int:
+def emit(
+    prog: str, text: str, out: str | None, check: str | None, source: str, regenerate: str
+) -> int:
     """Write ``text`` to ``out``, compare it with ``check``, or print it; the exit status.
 
     0: written, printed, or ``check`` is identical; 1: ``check`` differs (one line on stderr
@@ -24,8 +25,10 @@ def emit(prog: str, text: str, out: str | None, check: str | None, source: str,
             print(f'{prog}: error: {check}: {error.strerror}', file=sys.stderr)
             return 2
         if not same:
-            print(f'{prog}: {check} differs from {source}: regenerate with {regenerate}',
-                  file=sys.stderr)
+            print(
+                f'{prog}: {check} differs from {source}: regenerate with {regenerate}',
+                file=sys.stderr,
+            )
             return 1
         return 0
     if out:

@@ -65,7 +65,7 @@ class ModuleSpec:
     @property
     def yaw_inertia_kg_m2(self) -> float:
         """Moment of inertia about the vertical axis, as a uniform box (kg m^2)."""
-        return self.mass_kg * (self.length_m ** 2 + self.width_m ** 2) / 12.0
+        return self.mass_kg * (self.length_m**2 + self.width_m**2) / 12.0
 
 
 @dataclass(frozen=True)
@@ -227,8 +227,9 @@ class _Fields:
             self.fail('expected a non-empty string', key)
         return value
 
-    def number(self, key: str, minimum: float | None = 0.0, strict: bool = False,
-               value: Any = None) -> float:
+    def number(
+        self, key: str, minimum: float | None = 0.0, strict: bool = False, value: Any = None
+    ) -> float:
         value = self.raw(key) if value is None else value
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             self.fail(f'expected a number, got {value!r}', key)
@@ -275,13 +276,20 @@ def _check_format(fields: _Fields, expected: str) -> None:
 
 
 def _module(fields: _Fields) -> ModuleSpec:
-    return ModuleSpec(fields.positive('mass_kg'), fields.positive('length_m'),
-                      fields.positive('width_m'), fields.positive('height_m'))
+    return ModuleSpec(
+        fields.positive('mass_kg'),
+        fields.positive('length_m'),
+        fields.positive('width_m'),
+        fields.positive('height_m'),
+    )
 
 
 def _mount(fields: _Fields) -> dict:
-    return {'frame_id': fields.text('frame_id'), 'xyz_m': fields.vector('xyz_m', 3),
-            'rpy_rad': fields.vector('rpy_rad', 3)}
+    return {
+        'frame_id': fields.text('frame_id'),
+        'xyz_m': fields.vector('xyz_m', 3),
+        'rpy_rad': fields.vector('rpy_rad', 3),
+    }
 
 
 def robot_names() -> list[str]:
@@ -312,12 +320,13 @@ def load_robot(name_or_path: str | os.PathLike) -> RobotSpec:
     _check_format(fields, ROBOT_FORMAT)
     modules = fields.section('modules')
     crank = fields.section('slider_crank')
-    slider_crank = SliderCrankSpec(crank.positive('crank_radius_m'),
-                                   crank.positive('coupler_length_m'),
-                                   crank.positive('max_crank_hz'))
+    slider_crank = SliderCrankSpec(
+        crank.positive('crank_radius_m'),
+        crank.positive('coupler_length_m'),
+        crank.positive('max_crank_hz'),
+    )
     if slider_crank.coupler_length_m <= slider_crank.crank_radius_m:
-        crank.fail('must be longer than crank_radius_m for the crank to turn',
-                   'coupler_length_m')
+        crank.fail('must be longer than crank_radius_m for the crank to turn', 'coupler_length_m')
     motor = fields.section('dc_motor', optional=True)
     servo = fields.section('servo', optional=True)
     imu = fields.section('imu')
@@ -329,15 +338,23 @@ def load_robot(name_or_path: str | os.PathLike) -> RobotSpec:
         electronics=_module(modules.section('electronics')),
         motor=_module(modules.section('motor')),
         slider_crank=slider_crank,
-        dc_motor=None if motor is None else DcMotorSpec(
-            motor.positive('stall_torque_N_m'), motor.positive('no_load_speed_rpm')),
-        servo=None if servo is None else ServoSpec(
-            servo.positive('torque_N_m'), servo.positive('max_speed_deg_s'),
-            servo.number('max_angle_deg')),
+        dc_motor=None
+        if motor is None
+        else DcMotorSpec(motor.positive('stall_torque_N_m'), motor.positive('no_load_speed_rpm')),
+        servo=None
+        if servo is None
+        else ServoSpec(
+            servo.positive('torque_N_m'),
+            servo.positive('max_speed_deg_s'),
+            servo.number('max_angle_deg'),
+        ),
         imu=ImuSpec(**_mount(imu), rate_hz=imu.positive('rate_hz')),
-        camera=CameraSpec(**_mount(camera), width_px=int(camera.positive('width_px')),
-                          height_px=int(camera.positive('height_px')),
-                          horizontal_fov_deg=camera.positive('horizontal_fov_deg')),
+        camera=CameraSpec(
+            **_mount(camera),
+            width_px=int(camera.positive('width_px')),
+            height_px=int(camera.positive('height_px')),
+            horizontal_fov_deg=camera.positive('horizontal_fov_deg'),
+        ),
         battery=BatterySpec(battery.positive('voltage_V'), battery.positive('capacity_mAh')),
         source=str(path),
     )
@@ -372,7 +389,8 @@ def load_surface(name: str, path: str | os.PathLike | None = None) -> SurfaceSpe
     file, table = _surfaces_table(path)
     if name not in table:
         raise ParameterError(
-            f"{file}: surfaces: unknown surface '{name}' (known: {', '.join(sorted(table))})")
+            f"{file}: surfaces: unknown surface '{name}' (known: {', '.join(sorted(table))})"
+        )
     fields = _Fields(str(file), table[name], f'surfaces.{name}')
     static = _directional(fields.section('static'), 0.0)
     for direction in DIRECTIONS:

@@ -31,8 +31,9 @@ from mmir_common.qos import OVERRIDABLE
 
 from .frames import JointTree, Transform
 
-LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
+LATCHED = QoSProfile(
+    depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
+)
 TF_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 
 
@@ -54,24 +55,31 @@ class StatePublisher:
     def __init__(self, node: Node, urdf_text: str):
         self.node = node
         self.tree = JointTree.from_urdf(urdf_text)
-        self._description = node.create_publisher(String, 'robot_description', LATCHED,
-                                                  qos_overriding_options=OVERRIDABLE)
-        self._static = node.create_publisher(TFMessage, '/tf_static', LATCHED,
-                                             qos_overriding_options=OVERRIDABLE)
-        self.tf = node.create_publisher(TFMessage, '/tf', TF_QOS,
-                                        qos_overriding_options=OVERRIDABLE)
+        self._description = node.create_publisher(
+            String, 'robot_description', LATCHED, qos_overriding_options=OVERRIDABLE
+        )
+        self._static = node.create_publisher(
+            TFMessage, '/tf_static', LATCHED, qos_overriding_options=OVERRIDABLE
+        )
+        self.tf = node.create_publisher(
+            TFMessage, '/tf', TF_QOS, qos_overriding_options=OVERRIDABLE
+        )
         self._description.publish(String(data=urdf_text))
         now = node.get_clock().now().to_msg()
-        self._static.publish(TFMessage(transforms=[
-            transform_message(t, now) for t in self.tree.static_transforms()]))
+        self._static.publish(
+            TFMessage(
+                transforms=[transform_message(t, now) for t in self.tree.static_transforms()]
+            )
+        )
 
     def publish_positions(self, stamp: Time, positions: Mapping[str, float]) -> None:
         """Publish the moving joints among ``positions`` (rad, m) on /tf; NaN ones skipped."""
         finite = {name: value for name, value in positions.items() if math.isfinite(value)}
         transforms = self.tree.moving_transforms(finite)
         if transforms:
-            self.tf.publish(TFMessage(transforms=[
-                transform_message(t, stamp) for t in transforms]))
+            self.tf.publish(
+                TFMessage(transforms=[transform_message(t, stamp) for t in transforms])
+            )
 
     def publish_joint_state(self, msg: JointState) -> None:
         """Publish /tf for one sensor_msgs/JointState (its stamp, its positions)."""

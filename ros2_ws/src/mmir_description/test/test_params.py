@@ -16,8 +16,14 @@ from mmir_description.params import (
     surface_names,
 )
 
-PAPER_SURFACES = {'anodized_aluminum', 'floor_tiles', 'polished_wood', 'carpet',
-                  'composite_wood', 'concrete_brick'}
+PAPER_SURFACES = {
+    'anodized_aluminum',
+    'floor_tiles',
+    'polished_wood',
+    'carpet',
+    'composite_wood',
+    'concrete_brick',
+}
 
 
 def test_robots_and_surfaces_load():
@@ -42,12 +48,16 @@ def test_surfaces_match_the_paper_tables():
     for name, row in table.items():
         surface = load_surface(name)
         for d in 'FTB':
-            assert [getattr(surface.static, d), getattr(surface.static, d + '_std')] == \
-                row[f'mu_{d}']
-            assert [getattr(surface.intercept, d), getattr(surface.intercept, d + '_std')] == \
-                row[f'b_{d}']
-            assert [getattr(surface.slope_N_s_per_m, d),
-                    getattr(surface.slope_N_s_per_m, d + '_std')] == row[f'm_{d}']
+            assert [getattr(surface.static, d), getattr(surface.static, d + '_std')] == row[
+                f'mu_{d}'
+            ]
+            assert [getattr(surface.intercept, d), getattr(surface.intercept, d + '_std')] == row[
+                f'b_{d}'
+            ]
+            assert [
+                getattr(surface.slope_N_s_per_m, d),
+                getattr(surface.slope_N_s_per_m, d + '_std'),
+            ] == row[f'm_{d}']
 
 
 def _robot_copy(tmp_path, edit):
@@ -59,17 +69,29 @@ def _robot_copy(tmp_path, edit):
     return path
 
 
-@pytest.mark.parametrize('edit, key, problem', [
-    (lambda d: d['modules']['motor'].pop('mass_kg'), 'modules.motor.mass_kg', 'missing key'),
-    (lambda d: d['modules']['electronics'].update(mass_kg=-0.1),
-     'modules.electronics.mass_kg', 'must be > 0'),
-    (lambda d: d['slider_crank'].update(crank_radius_m=float('nan')),
-     'slider_crank.crank_radius_m', 'finite'),
-    (lambda d: d['slider_crank'].update(coupler_length_m=0.01),
-     'slider_crank.coupler_length_m', 'longer than crank_radius_m'),
-    (lambda d: d['imu'].update(xyz_m=[0, 0]), 'imu.xyz_m', 'list of 3'),
-    (lambda d: d.update(format='other'), 'format', 'expected'),
-])
+@pytest.mark.parametrize(
+    'edit, key, problem',
+    [
+        (lambda d: d['modules']['motor'].pop('mass_kg'), 'modules.motor.mass_kg', 'missing key'),
+        (
+            lambda d: d['modules']['electronics'].update(mass_kg=-0.1),
+            'modules.electronics.mass_kg',
+            'must be > 0',
+        ),
+        (
+            lambda d: d['slider_crank'].update(crank_radius_m=float('nan')),
+            'slider_crank.crank_radius_m',
+            'finite',
+        ),
+        (
+            lambda d: d['slider_crank'].update(coupler_length_m=0.01),
+            'slider_crank.coupler_length_m',
+            'longer than crank_radius_m',
+        ),
+        (lambda d: d['imu'].update(xyz_m=[0, 0]), 'imu.xyz_m', 'list of 3'),
+        (lambda d: d.update(format='other'), 'format', 'expected'),
+    ],
+)
 def test_bad_robot_files(tmp_path, edit, key, problem):
     path = _robot_copy(tmp_path, edit)
     with pytest.raises(ParameterError) as error:

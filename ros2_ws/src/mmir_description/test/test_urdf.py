@@ -22,7 +22,8 @@ def floats(text):
 def test_checked_in_and_installed_urdf_equal_the_generated(name):
     generated = robot_urdf(load_robot(name))
     assert (SOURCE_URDF / f'{name}.urdf').read_text(encoding='utf-8') == generated, (
-        f'regenerate: generate_urdf --robot {name} --out urdf/{name}.urdf')
+        f'regenerate: generate_urdf --robot {name} --out urdf/{name}.urdf'
+    )
     assert (urdf_dir() / f'{name}.urdf').read_text(encoding='utf-8') == generated
 
 
@@ -31,17 +32,31 @@ def test_urdf_structure_follows_the_data():
     root = ET.fromstring(robot_urdf(robot))
     links = {link.get('name'): link for link in root.iter('link')}
     joints = {joint.get('name'): joint for joint in root.iter('joint')}
-    assert set(links) == {'base_link', 'slider_link', 'motor_module_link', 'crank_link',
-                          'imu_link', 'camera_link', 'camera_optical_frame'}
+    assert set(links) == {
+        'base_link',
+        'slider_link',
+        'motor_module_link',
+        'crank_link',
+        'imu_link',
+        'camera_link',
+        'camera_optical_frame',
+    }
     assert {n: j.get('type') for n, j in joints.items()} == {
-        'servo_joint': 'revolute', 'slider_joint': 'prismatic', 'crank_joint': 'continuous',
-        'imu_joint': 'fixed', 'camera_joint': 'fixed', 'camera_optical_joint': 'fixed'}
+        'servo_joint': 'revolute',
+        'slider_joint': 'prismatic',
+        'crank_joint': 'continuous',
+        'imu_joint': 'fixed',
+        'camera_joint': 'fixed',
+        'camera_optical_joint': 'fixed',
+    }
     # One tree rooted at base_link.
     children = [j.find('child').get('link') for j in joints.values()]
     assert sorted(children) == sorted(set(links) - {'base_link'})
 
-    for link_name, module in (('base_link', robot.electronics),
-                              ('motor_module_link', robot.motor)):
+    for link_name, module in (
+        ('base_link', robot.electronics),
+        ('motor_module_link', robot.motor),
+    ):
         link = links[link_name]
         for tag in ('visual', 'collision'):
             size = floats(link.find(f'{tag}/geometry/box').get('size'))
@@ -56,10 +71,12 @@ def test_urdf_structure_follows_the_data():
     assert float(servo.get('velocity')) == pytest.approx(robot.servo.max_speed_rad_s)
     slider = joints['slider_joint'].find('limit')
     crank = robot.slider_crank
-    assert float(slider.get('lower')) == pytest.approx(crank.coupler_length_m
-                                                       - crank.crank_radius_m)
-    assert float(slider.get('upper')) == pytest.approx(crank.coupler_length_m
-                                                       + crank.crank_radius_m)
+    assert float(slider.get('lower')) == pytest.approx(
+        crank.coupler_length_m - crank.crank_radius_m
+    )
+    assert float(slider.get('upper')) == pytest.approx(
+        crank.coupler_length_m + crank.crank_radius_m
+    )
     for mount in (robot.imu, robot.camera):
         origin = joints[mount.frame_id.removesuffix('_link') + '_joint'].find('origin')
         assert floats(origin.get('xyz')) == pytest.approx(list(mount.xyz_m))
@@ -79,15 +96,20 @@ def test_every_moving_link_has_mass_and_inertia(name):
         assert inertial is not None, link_name
         mass = float(inertial.find('mass').get('value'))
         i = inertial.find('inertia')
-        tensor = np.array([[float(i.get('ixx')), float(i.get('ixy')), float(i.get('ixz'))],
-                           [float(i.get('ixy')), float(i.get('iyy')), float(i.get('iyz'))],
-                           [float(i.get('ixz')), float(i.get('iyz')), float(i.get('izz'))]])
+        tensor = np.array(
+            [
+                [float(i.get('ixx')), float(i.get('ixy')), float(i.get('ixz'))],
+                [float(i.get('ixy')), float(i.get('iyy')), float(i.get('iyz'))],
+                [float(i.get('ixz')), float(i.get('iyz')), float(i.get('izz'))],
+            ]
+        )
         eigen = np.linalg.eigvalsh(tensor)
         assert mass > 0.0 and eigen.min() > 0.0, link_name
         assert eigen.max() <= eigen.sum() - eigen.max() + 1e-15, link_name  # triangle rule
     # The stand-ins are tokens: the modules keep the robot's mass.
-    stand_ins = sum(float(links[n].find('inertial/mass').get('value'))
-                    for n in ('slider_link', 'crank_link'))
+    stand_ins = sum(
+        float(links[n].find('inertial/mass').get('value')) for n in ('slider_link', 'crank_link')
+    )
     assert stand_ins < 0.02 * (robot.electronics.mass_kg + robot.motor.mass_kg)
 
 

@@ -15,16 +15,28 @@ from mmir_description.frames import JointTree
 from mmir_description.params import load_robot, robot_names
 from mmir_description.urdf import urdf_dir
 
-FRAMES = ('base_link', 'slider_link', 'motor_module_link', 'crank_link', 'imu_link',
-          'camera_link', 'camera_optical_frame')
+FRAMES = (
+    'base_link',
+    'slider_link',
+    'motor_module_link',
+    'crank_link',
+    'imu_link',
+    'camera_link',
+    'camera_optical_frame',
+)
 
 
 def expected_joints(robot):
     """Moving joints of the model: name -> (type, lower, upper); None = no limit."""
     crank = robot.slider_crank
-    joints = {'slider_joint': ('prismatic', crank.coupler_length_m - crank.crank_radius_m,
-                               crank.coupler_length_m + crank.crank_radius_m),
-              'crank_joint': ('continuous', None, None)}
+    joints = {
+        'slider_joint': (
+            'prismatic',
+            crank.coupler_length_m - crank.crank_radius_m,
+            crank.coupler_length_m + crank.crank_radius_m,
+        ),
+        'crank_joint': ('continuous', None, None),
+    }
     if robot.servo is not None:
         joints['servo_joint'] = ('revolute', -robot.servo.max_angle_rad, robot.servo.max_angle_rad)
     return joints
@@ -63,8 +75,9 @@ def test_yourdfpy_reads_the_models_joints_and_frames(name):
         positions = sample_positions(robot, rng)
         model.update_cfg(positions)
         for frame in FRAMES:
-            np.testing.assert_allclose(model.get_transform(frame, 'base_link'),
-                                       tree.pose(frame, positions), atol=1e-12)
+            np.testing.assert_allclose(
+                model.get_transform(frame, 'base_link'), tree.pose(frame, positions), atol=1e-12
+            )
 
 
 @pytest.mark.parametrize('name', robot_names())
@@ -74,8 +87,10 @@ def test_mujoco_compiles_with_the_same_joints_limits_and_frames(name):
     spec.compiler.fusestatic = False  # keep the sensor frames as bodies, to check them
     model = spec.compile()  # refused massless moving bodies before they had an inertia
     data = mujoco.MjData(model)
-    kinds = {mujoco.mjtJoint.mjJNT_HINGE: ('revolute', 'continuous'),
-             mujoco.mjtJoint.mjJNT_SLIDE: ('prismatic',)}
+    kinds = {
+        mujoco.mjtJoint.mjJNT_HINGE: ('revolute', 'continuous'),
+        mujoco.mjtJoint.mjJNT_SLIDE: ('prismatic',),
+    }
     expected = expected_joints(robot)
     assert {model.joint(k).name for k in range(model.njnt)} == set(expected)
     for joint_name, (kind, lower, upper) in expected.items():
@@ -103,5 +118,6 @@ def test_mujoco_compiles_with_the_same_joints_limits_and_frames(name):
             pose = np.eye(4)
             pose[:3, :3] = data.xmat[body].reshape(3, 3)
             pose[:3, 3] = data.xpos[body]
-            np.testing.assert_allclose(np.linalg.inv(world_from_base) @ pose,
-                                       tree.pose(frame, positions), atol=1e-9)
+            np.testing.assert_allclose(
+                np.linalg.inv(world_from_base) @ pose, tree.pose(frame, positions), atol=1e-9
+            )

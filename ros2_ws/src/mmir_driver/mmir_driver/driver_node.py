@@ -80,8 +80,9 @@ class DriverNode(Node):
         except CurvesError as error:
             raise SettingsError(f'parameter command_curves: {error}') from None
         crank = robot.slider_crank
-        self.mapper = CommandMapper(curves, crank.max_crank_hz, robot.max_theta_rad,
-                                    self._report_command)
+        self.mapper = CommandMapper(
+            curves, crank.max_crank_hz, robot.max_theta_rad, self._report_command
+        )
         self.camera_fov_rad = math.radians(robot.camera.horizontal_fov_deg)
         frames = RobotFrames(
             v['odom_frame_id'], v['base_frame_id'], v['imu_frame_id'], v['camera_frame_id']
@@ -89,24 +90,40 @@ class DriverNode(Node):
         rate = float(v['telemetry_rate_hz'])
         gyro_variance = v['gyro_noise_density'] ** 2 * rate
         noise = ImuNoise(v['accel_noise_density'] ** 2 * rate, gyro_variance, v['mag_noise'] ** 2)
-        self.topics = RobotTopics(self, frames, noise, publish_tf=v['publish_tf'],
-                                  urdf=settings.loaded.urdf if v['publish_robot_state'] else None)
-        odometry = CrankOdometry(curves.speed.frequencies_hz, curves.speed.speeds_m_s,
-                                 v['odom_distance_stddev_fraction'], gyro_variance)
+        self.topics = RobotTopics(
+            self,
+            frames,
+            noise,
+            publish_tf=v['publish_tf'],
+            urdf=settings.loaded.urdf if v['publish_robot_state'] else None,
+        )
+        odometry = CrankOdometry(
+            curves.speed.frequencies_hz,
+            curves.speed.speeds_m_s,
+            v['odom_distance_stddev_fraction'],
+            gyro_variance,
+        )
         self.telemetry = TelemetryPublisher(
-            self.topics, odometry, crank_radius_m=crank.crank_radius_m,
-            coupler_length_m=crank.coupler_length_m, imu_rpy_rad=robot.imu.rpy_rad,
-            telemetry_rate_hz=rate, mag_rate_hz=v['mag_rate_hz'],
-            state_rate_hz=v['state_rate_hz'], theta_cmd=self._held_theta)
-        self.status_pub = self.create_publisher(LinkStatus, 'link_status', 10,
-                                                qos_overriding_options=OVERRIDABLE)
-        self.diagnostics_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10,
-                                                     qos_overriding_options=OVERRIDABLE)
+            self.topics,
+            odometry,
+            crank_radius_m=crank.crank_radius_m,
+            coupler_length_m=crank.coupler_length_m,
+            imu_rpy_rad=robot.imu.rpy_rad,
+            telemetry_rate_hz=rate,
+            mag_rate_hz=v['mag_rate_hz'],
+            state_rate_hz=v['state_rate_hz'],
+            theta_cmd=self._held_theta,
+        )
+        self.status_pub = self.create_publisher(
+            LinkStatus, 'link_status', 10, qos_overriding_options=OVERRIDABLE
+        )
+        self.diagnostics_pub = self.create_publisher(
+            DiagnosticArray, '/diagnostics', 10, qos_overriding_options=OVERRIDABLE
+        )
 
         self.transport = self._open_transport(v)
         psk = self._load_key(v, self._is_loopback(v))
-        self.link = DriverLink(psk, settings.link_config,
-                               command_timeout_s=v['command_timeout_s'])
+        self.link = DriverLink(psk, settings.link_config, command_timeout_s=v['command_timeout_s'])
         self._lock = threading.Lock()  # the link and the transport's sending side
         self._events: queue.SimpleQueue = queue.SimpleQueue()  # (event, arrival ns), None
         self.stale_dropped = 0  # telemetry frames and stills too old to publish
@@ -118,10 +135,14 @@ class DriverNode(Node):
         self._wake = threading.Event()  # the receiver tells the sender to look again
         self._link_threads = [
             threading.Thread(target=target, name=name, daemon=True)
-            for target, name in ((self._run_sender, 'mcu_send'),
-                                 (self._run_receiver, 'mcu_receive'))]
-        self._publish_thread = threading.Thread(target=self._run_publisher, name='mcu_topics',
-                                                daemon=True)
+            for target, name in (
+                (self._run_sender, 'mcu_send'),
+                (self._run_receiver, 'mcu_receive'),
+            )
+        ]
+        self._publish_thread = threading.Thread(
+            target=self._run_publisher, name='mcu_topics', daemon=True
+        )
         self._publish_thread.start()
         for thread in self._link_threads:
             thread.start()
@@ -185,8 +206,9 @@ class DriverNode(Node):
             try:
                 frames = self.link.send_command(crank_hz, theta_rad, enable, now)
             except ValueError as err:  # beyond the protocol's limits (a robot file beyond 6 Hz)
-                self.get_logger().warning(f'{topic}: command not sent: {err}',
-                                          throttle_duration_sec=2.0)
+                self.get_logger().warning(
+                    f'{topic}: command not sent: {err}', throttle_duration_sec=2.0
+                )
                 return
             dropped = not frames
             for frame in frames:
@@ -232,7 +254,7 @@ class DriverNode(Node):
                 events = []
                 with self._lock:
                     now = time.monotonic()
-                    for frame in frames[start:start + RECEIVE_BATCH]:
+                    for frame in frames[start : start + RECEIVE_BATCH]:
                         events.extend(self.link.receive(frame, now))
                 self._queue(events)
             self._wake.set()  # a handshake or a failsafe report may have made frames due
@@ -289,10 +311,15 @@ class DriverNode(Node):
         elif change is LinkChange.REFUSED:
             log.error(f'robot refused: {event.detail}')
         elif change is LinkChange.WAITING:
-            check = ('robot_host and robot_port' if self.values['transport'] == 'udp'
-                     else 'serial_port and serial_baud')
-            log.warning(f'waiting for the MCU at {self.transport.description}: {event.detail}; '
-                        f'is the robot on, and are {check} right?')
+            check = (
+                'robot_host and robot_port'
+                if self.values['transport'] == 'udp'
+                else 'serial_port and serial_baud'
+            )
+            log.warning(
+                f'waiting for the MCU at {self.transport.description}: {event.detail}; '
+                f'is the robot on, and are {check} right?'
+            )
         else:
             log.warning(event.detail)
         self._publish_status()

@@ -40,24 +40,50 @@ LINK_PARAMETERS = (
     ParameterSpec('transport', 'udp', '', "link to the MCU: 'udp' (Wi-Fi) or 'serial' (UART)"),
     ParameterSpec('robot_host', '127.0.0.1', '', "robot's IPv4 address or host name (udp)"),
     ParameterSpec('robot_port', 47600, '', "robot's UDP port (udp)", minimum=1, maximum=65535),
-    ParameterSpec('local_port', 47601, '', 'local UDP port of the driver, 0 = any free one',
-                  minimum=0, maximum=65535),
-    ParameterSpec('serial_port', '/dev/ttyUSB0', '', 'serial device (serial)'),
-    ParameterSpec('serial_baud', 921600, 'baud', 'serial line rate (serial)', minimum=1,
-                  maximum=12_000_000),
     ParameterSpec(
-        'psk_file', '', '',
+        'local_port',
+        47601,
+        '',
+        'local UDP port of the driver, 0 = any free one',
+        minimum=0,
+        maximum=65535,
+    ),
+    ParameterSpec('serial_port', '/dev/ttyUSB0', '', 'serial device (serial)'),
+    ParameterSpec(
+        'serial_baud', 921600, 'baud', 'serial line rate (serial)', minimum=1, maximum=12_000_000
+    ),
+    ParameterSpec(
+        'psk_file',
+        '',
+        '',
         "file holding the robot's pre-shared key as hex text; empty = the public test key, "
-        'accepted only on loopback or a pseudo-terminal (MCU emulator), with a warning'),
-    ParameterSpec('command_curves', '', '',
-                  "command curve table (mmir-model curves); empty = mmir_description's for "
-                  'robot'),
-    ParameterSpec('telemetry_rate_hz', 200, 'Hz', 'telemetry (= imu/data_raw) rate',
-                  minimum=1, maximum=MAX_TELEMETRY_HZ),
-    ParameterSpec('failsafe_timeout_ms', 250, 'ms', 'MCU stops the crank this long without a '
-                  'frame', minimum=MIN_FAILSAFE_TIMEOUT_MS, maximum=MAX_FAILSAFE_TIMEOUT_MS),
-    rate('status_rate_hz', 10.0, 'link_status rate (also on every link change)',
-         MAX_STATUS_RATE_HZ),
+        'accepted only on loopback or a pseudo-terminal (MCU emulator), with a warning',
+    ),
+    ParameterSpec(
+        'command_curves',
+        '',
+        '',
+        "command curve table (mmir-model curves); empty = mmir_description's for robot",
+    ),
+    ParameterSpec(
+        'telemetry_rate_hz',
+        200,
+        'Hz',
+        'telemetry (= imu/data_raw) rate',
+        minimum=1,
+        maximum=MAX_TELEMETRY_HZ,
+    ),
+    ParameterSpec(
+        'failsafe_timeout_ms',
+        250,
+        'ms',
+        'MCU stops the crank this long without a frame',
+        minimum=MIN_FAILSAFE_TIMEOUT_MS,
+        maximum=MAX_FAILSAFE_TIMEOUT_MS,
+    ),
+    rate(
+        'status_rate_hz', 10.0, 'link_status rate (also on every link change)', MAX_STATUS_RATE_HZ
+    ),
 )
 
 PARAMETERS = (*BACKEND_PARAMETERS, *LINK_PARAMETERS)

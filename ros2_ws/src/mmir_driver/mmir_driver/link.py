@@ -192,8 +192,9 @@ class DriverLink:
         if isinstance(message, HelloAck):
             self.refusal = None
             self._session_opened(now_s)
-            events.append(LinkEvent(LinkChange.UP, f'session v{message.version} opened',
-                                    new_session=True))
+            events.append(
+                LinkEvent(LinkChange.UP, f'session v{message.version} opened', new_session=True)
+            )
             self.connected = True
             return events
         if not self.connected:
@@ -274,8 +275,13 @@ class DriverLink:
         self._next_waiting_s = now_s + WAITING_REPORT_S
         waited = now_s - self._down_since_s
         why = f'; {self.refusal}' if self.refusal else ''
-        return [LinkEvent(LinkChange.WAITING, f'no answer from the MCU for {waited:.0f} s '
-                          f'({self.hellos_sent} HELLO sent so far{why})')]
+        return [
+            LinkEvent(
+                LinkChange.WAITING,
+                f'no answer from the MCU for {waited:.0f} s '
+                f'({self.hellos_sent} HELLO sent so far{why})',
+            )
+        ]
 
     def _session_opened(self, now_s: float):
         self._command = None  # a new session never inherits motion

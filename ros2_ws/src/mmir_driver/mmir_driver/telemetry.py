@@ -35,10 +35,19 @@ class TelemetryPublisher:
     now (rad), which gait_state reports.
     """
 
-    def __init__(self, topics, odometry: CrankOdometry, *, crank_radius_m: float,
-                 coupler_length_m: float, imu_rpy_rad, telemetry_rate_hz: float,
-                 mag_rate_hz: float, state_rate_hz: float,
-                 theta_cmd: Callable[[], float] = lambda: 0.0):
+    def __init__(
+        self,
+        topics,
+        odometry: CrankOdometry,
+        *,
+        crank_radius_m: float,
+        coupler_length_m: float,
+        imu_rpy_rad,
+        telemetry_rate_hz: float,
+        mag_rate_hz: float,
+        state_rate_hz: float,
+        theta_cmd: Callable[[], float] = lambda: 0.0,
+    ):
         self.topics = topics
         self.odometry = odometry
         self.clock = McuClock()

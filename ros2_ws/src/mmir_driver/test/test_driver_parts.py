@@ -52,22 +52,25 @@ def test_driver_parameters_defaults_valid_and_config_derived():
     assert settings.loaded.robot.name == 'mmir_v2' and settings.loaded.surface.name == 'carpet'
 
 
-@pytest.mark.parametrize('name, value, message', [
-    ('transport', 'can', 'transport'),
-    ('robot_port', 0, 'robot_port: 0 outside >= 1, <= 65,535'),
-    ('telemetry_rate_hz', 400, 'telemetry_rate_hz: 400 outside >= 1, <= 200'),
-    ('failsafe_timeout_ms', 500, 'failsafe_timeout_ms'),
-    ('camera_rate_hz', 50.0, 'camera_rate_hz: 50 outside >= 0, <= 10'),
-    ('camera_rate_hz', 0.001, 'camera_rate_hz: 0.001 Hz outside'),
-    ('mag_rate_hz', 300.0, 'mag_rate_hz: 300 Hz exceeds telemetry_rate_hz'),
-    ('status_rate_hz', 1e9, r'status_rate_hz: 1e\+09 outside > 0, <= 50'),
-    ('command_timeout_s', float('nan'), 'command_timeout_s: must be finite'),
-    ('imu_frame_id', ' ', 'imu_frame_id'),
-    ('robot', 'nope', "parameter robot: .*unknown robot 'nope'"),
-    ('surface', 'nope', "parameter surface: .*unknown surface 'nope'"),
-    ('robot_host', '127.0.0.300', "robot_host: '127.0.0.300' is not an IPv4 address"),
-    ('robot_host', '10.0.0', "robot_host: '10.0.0' is not an IPv4 address"),
-])
+@pytest.mark.parametrize(
+    'name, value, message',
+    [
+        ('transport', 'can', 'transport'),
+        ('robot_port', 0, 'robot_port: 0 outside >= 1, <= 65,535'),
+        ('telemetry_rate_hz', 400, 'telemetry_rate_hz: 400 outside >= 1, <= 200'),
+        ('failsafe_timeout_ms', 500, 'failsafe_timeout_ms'),
+        ('camera_rate_hz', 50.0, 'camera_rate_hz: 50 outside >= 0, <= 10'),
+        ('camera_rate_hz', 0.001, 'camera_rate_hz: 0.001 Hz outside'),
+        ('mag_rate_hz', 300.0, 'mag_rate_hz: 300 Hz exceeds telemetry_rate_hz'),
+        ('status_rate_hz', 1e9, r'status_rate_hz: 1e\+09 outside > 0, <= 50'),
+        ('command_timeout_s', float('nan'), 'command_timeout_s: must be finite'),
+        ('imu_frame_id', ' ', 'imu_frame_id'),
+        ('robot', 'nope', "parameter robot: .*unknown robot 'nope'"),
+        ('surface', 'nope', "parameter surface: .*unknown surface 'nope'"),
+        ('robot_host', '127.0.0.300', "robot_host: '127.0.0.300' is not an IPv4 address"),
+        ('robot_host', '10.0.0', "robot_host: '10.0.0' is not an IPv4 address"),
+    ],
+)
 def test_bad_driver_parameters_name_themselves(name, value, message):
     values = defaults()
     values[name] = value
@@ -95,8 +98,9 @@ class FakeTopics:
 
 def telemetry_frame(mcu_s, crank_rad=0.0):
     header = Header(1, 0x90, 0, 1, round(mcu_s * 1e6) % WRAP_US, 0)
-    telemetry = Telemetry((0.0, 0.0, 9.8), (0.0, 0.0, 0.0), (0.0, 2e-5, -4e-5), crank_rad, 0.0,
-                          7.4, 0, 0)
+    telemetry = Telemetry(
+        (0.0, 0.0, 9.8), (0.0, 0.0, 0.0), (0.0, 2e-5, -4e-5), crank_rad, 0.0, 7.4, 0, 0
+    )
     return header, telemetry
 
 
@@ -104,9 +108,16 @@ def telemetry_frame(mcu_s, crank_rad=0.0):
 def publisher():
     curves = load_command_curves('mmir_v2', 'carpet')
     odometry = CrankOdometry(curves.speed.frequencies_hz, curves.speed.speeds_m_s)
-    return TelemetryPublisher(FakeTopics(), odometry, crank_radius_m=0.012,
-                              coupler_length_m=0.044, imu_rpy_rad=(0.0, 0.0, 0.0),
-                              telemetry_rate_hz=200.0, mag_rate_hz=100.0, state_rate_hz=50.0)
+    return TelemetryPublisher(
+        FakeTopics(),
+        odometry,
+        crank_radius_m=0.012,
+        coupler_length_m=0.044,
+        imu_rpy_rad=(0.0, 0.0, 0.0),
+        telemetry_rate_hz=200.0,
+        mag_rate_hz=100.0,
+        state_rate_hz=50.0,
+    )
 
 
 def feed(publisher, start_s, seconds, arrival0_ns):

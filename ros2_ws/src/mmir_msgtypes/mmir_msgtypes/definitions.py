@@ -45,8 +45,10 @@ def ensure_type(store: Typestore, msgtype: str) -> None:
             raise UnknownTypeError(f'{name}: not a pkg/msg/Name message type')
         path = _share_msg_file(name)
         if path is None:
-            raise UnknownTypeError(f'{name}: no definition in the Jazzy type store or in an '
-                                   'installed package share/ folder')
+            raise UnknownTypeError(
+                f'{name}: no definition in the Jazzy type store or in an '
+                'installed package share/ folder'
+            )
         types = get_types_from_msg(path.read_text(encoding='utf-8'), name)
         store.register(types)
         for _, (_, fields) in types.items():
@@ -66,8 +68,9 @@ def _referenced_types(fieldtype) -> list[str]:
     return []
 
 
-def make_typestore(extra_types: tuple[str, ...] = ('mmir_msgs/msg/ModulePoses',
-                                                   'mmir_msgs/msg/GaitCommand')) -> Typestore:
+def make_typestore(
+    extra_types: tuple[str, ...] = ('mmir_msgs/msg/ModulePoses', 'mmir_msgs/msg/GaitCommand'),
+) -> Typestore:
     """The Jazzy type store with ``extra_types`` registered from installed packages.
 
     Types that are not installed are skipped (a bag's own definitions can still supply them).

@@ -34,11 +34,21 @@ class CommandInput:
         self.mapper = mapper
         self._apply = apply
         self._held_theta = held_theta
-        node.create_subscription(GaitCommand, 'gait_command', self._on_gait, COMMAND_QOS_DEPTH,
-                                 qos_overriding_options=OVERRIDABLE)
+        node.create_subscription(
+            GaitCommand,
+            'gait_command',
+            self._on_gait,
+            COMMAND_QOS_DEPTH,
+            qos_overriding_options=OVERRIDABLE,
+        )
         twist_type = TwistStamped if stamped else Twist
-        node.create_subscription(twist_type, 'cmd_vel', self._on_twist, COMMAND_QOS_DEPTH,
-                                 qos_overriding_options=OVERRIDABLE)
+        node.create_subscription(
+            twist_type,
+            'cmd_vel',
+            self._on_twist,
+            COMMAND_QOS_DEPTH,
+            qos_overriding_options=OVERRIDABLE,
+        )
 
     def _on_gait(self, msg: GaitCommand) -> None:
         command = self.mapper.gait(msg.crank_hz, msg.theta_rad, msg.enable, self._held_theta())

@@ -179,6 +179,6 @@ def check_urdf_frames(values: dict, urdf_frames: list[str]) -> None:
         if values[name] not in urdf_frames:
             raise SettingsError(
                 f"parameter {name}: '{values[name]}' is not a frame of the robot's URDF "
-                f"({', '.join(urdf_frames)}); set publish_robot_state:=false to publish "
+                f'({", ".join(urdf_frames)}); set publish_robot_state:=false to publish '
                 'another tree'
             )

@@ -239,15 +239,20 @@ class RobotTopics:
     time base.
     """
 
-    def __init__(self, node, frames: RobotFrames, noise: ImuNoise, publish_tf: bool = True,
-                 urdf: str | None = None):
+    def __init__(
+        self,
+        node,
+        frames: RobotFrames,
+        noise: ImuNoise,
+        publish_tf: bool = True,
+        urdf: str | None = None,
+    ):
         self.frames = frames
         self.noise = noise
         depth = SENSOR_QOS_DEPTH
 
         def publisher(msg_type, topic, qos):
-            return node.create_publisher(msg_type, topic, qos,
-                                         qos_overriding_options=OVERRIDABLE)
+            return node.create_publisher(msg_type, topic, qos, qos_overriding_options=OVERRIDABLE)
 
         self.imu = publisher(Imu, 'imu/data_raw', depth)
         self.mag = publisher(MagneticField, 'imu/mag', depth)

@@ -55,7 +55,7 @@ def test_crank_odometry_straight_run_matches_the_curve(curves):
 def test_crank_odometry_heading_integrates_gyro(curves):
     speed = curves.speed
     odom = CrankOdometry(speed.frequencies_hz, speed.speeds_m_s, gyro_variance_rad2_s2=1e-6)
-    for _ in range(200):   # every sample turns it, the first too (the servo's first move)
+    for _ in range(200):  # every sample turns it, the first too (the servo's first move)
         odom.update(0.005, 0.0, 0.5)
     est = odom.estimate()
     assert est.yaw_rad == pytest.approx(0.5, rel=1e-9)
@@ -71,7 +71,7 @@ def test_after_a_gap_the_first_sample_only_records_the_crank(curves):
     odom = CrankOdometry(speed.frequencies_hz, speed.speeds_m_s)
     odom.update(0.005, 0.0, 0.5)
     odom.skip_gap()
-    odom.update(2.0, 0.1, 0.5)      # 2 s since the last sample: the gap's turn is unknown
+    odom.update(2.0, 0.1, 0.5)  # 2 s since the last sample: the gap's turn is unknown
     assert odom.estimate().yaw_rad == pytest.approx(0.0025, rel=1e-9)
 
 

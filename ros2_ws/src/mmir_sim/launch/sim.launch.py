@@ -18,13 +18,30 @@ from launch_ros.parameter_descriptions import ParameterValue
 def generate_launch_description():
     """Arguments params_file and use_sim_time; the sim_node."""
     default_params = os.path.join(get_package_share_directory('mmir_sim'), 'config', 'sim.yaml')
-    return LaunchDescription([
-        DeclareLaunchArgument('params_file', default_value=default_params,
-                              description='YAML file of sim_node parameters'),
-        DeclareLaunchArgument('use_sim_time', default_value='false',
-                              description='stamp with simulated time and publish /clock'),
-        Node(package='mmir_sim', executable='sim_node', output='screen',
-             parameters=[LaunchConfiguration('params_file'),
-                         {'use_sim_time': ParameterValue(LaunchConfiguration('use_sim_time'),
-                                                         value_type=bool)}]),
-    ])
+    return LaunchDescription(
+        [
+            DeclareLaunchArgument(
+                'params_file',
+                default_value=default_params,
+                description='YAML file of sim_node parameters',
+            ),
+            DeclareLaunchArgument(
+                'use_sim_time',
+                default_value='false',
+                description='stamp with simulated time and publish /clock',
+            ),
+            Node(
+                package='mmir_sim',
+                executable='sim_node',
+                output='screen',
+                parameters=[
+                    LaunchConfiguration('params_file'),
+                    {
+                        'use_sim_time': ParameterValue(
+                            LaunchConfiguration('use_sim_time'), value_type=bool
+                        )
+                    },
+                ],
+            ),
+        ]
+    )

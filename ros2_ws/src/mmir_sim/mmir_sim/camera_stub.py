@@ -27,9 +27,16 @@ class FloorCamera:
     few milliseconds and does not stall the node's 200 Hz loop.
     """
 
-    def __init__(self, width_px: int, height_px: int, horizontal_fov_rad: float,
-                 mount_xyz_m=(0.0, 0.0, 0.01), mount_rpy_rad=(0.0, 0.0, 0.0),
-                 tile_m: float = 0.05, block_px: int = 4):
+    def __init__(
+        self,
+        width_px: int,
+        height_px: int,
+        horizontal_fov_rad: float,
+        mount_xyz_m=(0.0, 0.0, 0.01),
+        mount_rpy_rad=(0.0, 0.0, 0.0),
+        tile_m: float = 0.05,
+        block_px: int = 4,
+    ):
         self.width_px, self.height_px = int(width_px), int(height_px)
         self.tile_m = tile_m
         self.block_px = int(block_px)
@@ -57,4 +64,4 @@ class FloorCamera:
         blocks = FLOOR_COLOURS[parity]
         blocks[~down] = SKY_COLOUR
         image = np.repeat(np.repeat(blocks, self.block_px, axis=0), self.block_px, axis=1)
-        return np.ascontiguousarray(image[:self.height_px, :self.width_px])
+        return np.ascontiguousarray(image[: self.height_px, : self.width_px])

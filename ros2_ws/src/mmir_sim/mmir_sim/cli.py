@@ -30,12 +30,27 @@ EXPECTED_ERRORS = (ValueError, OSError)
 
 
 def _add_model_options(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument('--effect', action='append', default=[], metavar='NAME',
-                        help='switch on an effect (repeatable); see "mmir-model effects"')
-    parser.add_argument('--param', action='append', default=[], metavar='[EFFECT.]NAME=VALUE',
-                        help="set an effect's parameter (repeatable)")
-    parser.add_argument('--effect-file', action='append', default=[], metavar='FILE.py',
-                        help='load effects defined in a Python file (repeatable)')
+    parser.add_argument(
+        '--effect',
+        action='append',
+        default=[],
+        metavar='NAME',
+        help='switch on an effect (repeatable); see "mmir-model effects"',
+    )
+    parser.add_argument(
+        '--param',
+        action='append',
+        default=[],
+        metavar='[EFFECT.]NAME=VALUE',
+        help="set an effect's parameter (repeatable)",
+    )
+    parser.add_argument(
+        '--effect-file',
+        action='append',
+        default=[],
+        metavar='FILE.py',
+        help='load effects defined in a Python file (repeatable)',
+    )
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -47,39 +62,70 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument('--robot', default='mmir_v2', help='robot name in mmir_description')
     sim.add_argument('--surface', default='carpet', help='surface name (Table I)')
     sim.add_argument('--crank-hz', type=float, default=6.0, help='crank frequency (Hz)')
-    sim.add_argument('--theta-deg', type=float, default=0.0,
-                     help='relative angle between the modules (deg, positive turns left)')
-    sim.add_argument('--commands', metavar='CSV',
-                     help='time-varying commands: a CSV with columns t, crank_hz, theta_cmd '
-                          '(s, Hz, rad), such as a trajectory file; replaces --crank-hz and '
-                          '--theta-deg')
+    sim.add_argument(
+        '--theta-deg',
+        type=float,
+        default=0.0,
+        help='relative angle between the modules (deg, positive turns left)',
+    )
+    sim.add_argument(
+        '--commands',
+        metavar='CSV',
+        help='time-varying commands: a CSV with columns t, crank_hz, theta_cmd '
+        '(s, Hz, rad), such as a trajectory file; replaces --crank-hz and '
+        '--theta-deg',
+    )
     sim.add_argument('--duration', type=float, default=10.0, help='simulated time (s)')
     sim.add_argument('--out', required=True, help='output CSV (mmir-trajectory-v1)')
     sim.add_argument('--sample-hz', type=float, default=200.0, help='output rate (Hz)')
-    sim.add_argument('--steps-per-sample', type=int, default=4,
-                     help='integrator steps per output sample')
-    sim.add_argument('--noise-m', type=float, default=0.0,
-                     help='standard deviation of tracking noise added to x, y (m)')
-    sim.add_argument('--noise-rad', type=float, default=None,
-                     help='tracking noise on phi (rad); default noise-m / 0.1 m')
+    sim.add_argument(
+        '--steps-per-sample', type=int, default=4, help='integrator steps per output sample'
+    )
+    sim.add_argument(
+        '--noise-m',
+        type=float,
+        default=0.0,
+        help='standard deviation of tracking noise added to x, y (m)',
+    )
+    sim.add_argument(
+        '--noise-rad',
+        type=float,
+        default=None,
+        help='tracking noise on phi (rad); default noise-m / 0.1 m',
+    )
     sim.add_argument('--seed', type=int, default=0, help='seed of the tracking noise')
     _add_model_options(sim)
 
     listing = commands.add_parser('effects', help='list the effects and their parameters')
-    listing.add_argument('--effect-file', action='append', default=[], metavar='FILE.py',
-                         help="list this file's effects instead of the catalogue (repeatable)")
+    listing.add_argument(
+        '--effect-file',
+        action='append',
+        default=[],
+        metavar='FILE.py',
+        help="list this file's effects instead of the catalogue (repeatable)",
+    )
 
     curves = commands.add_parser(
-        'curves', help="a robot's command curves (speed; yaw rate) on each surface, as the "
-        "table mmir_description ships (config/command_curves/ROBOT.yaml)")
+        'curves',
+        help="a robot's command curves (speed; yaw rate) on each surface, as the "
+        'table mmir_description ships (config/command_curves/ROBOT.yaml)',
+    )
     curves.add_argument('--robot', default='mmir_v2', help='robot name in mmir_description')
-    curves.add_argument('--surface', action='append', default=[], metavar='NAME',
-                        help='only this surface (repeatable; default: every surface)')
+    curves.add_argument(
+        '--surface',
+        action='append',
+        default=[],
+        metavar='NAME',
+        help='only this surface (repeatable; default: every surface)',
+    )
     target = curves.add_mutually_exclusive_group(required=True)
     target.add_argument('--out', metavar='FILE', help='write the table')
-    target.add_argument('--check', metavar='FILE',
-                        help="exit 1 if FILE's numbers differ from the model's by more than "
-                             f'{CURVES_RTOL:g} relative + {CURVES_ATOL:g}')
+    target.add_argument(
+        '--check',
+        metavar='FILE',
+        help="exit 1 if FILE's numbers differ from the model's by more than "
+        f'{CURVES_RTOL:g} relative + {CURVES_ATOL:g}',
+    )
     add_batch_options(curves)
     add_sweep_parser(commands, _add_model_options)
     add_parsers(commands, _add_model_options)
@@ -93,9 +139,11 @@ def main(argv: list[str] | None = None) -> int:
         if args.command in ('simulate', 'effects', 'curves'):
             from . import model_commands
 
-            return {'simulate': model_commands.run_simulate,
-                    'effects': model_commands.run_effects,
-                    'curves': model_commands.run_curves}[args.command](args)
+            return {
+                'simulate': model_commands.run_simulate,
+                'effects': model_commands.run_effects,
+                'curves': model_commands.run_curves,
+            }[args.command](args)
         if args.command == 'sweep':
             from .sweep.command import run_sweep
 
@@ -108,7 +156,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f'mmir-model: error: {error}', file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        print('mmir-model: interrupted', file=sys.stderr)      # workers stopped on the way out
+        print('mmir-model: interrupted', file=sys.stderr)  # workers stopped on the way out
         return 130
 
 

@@ -60,14 +60,18 @@ def check_run_size(duration_s: float, sample_hz: float, steps_per_sample: int) -
         raise ValueError(f'--steps-per-sample must be >= 1, got {steps_per_sample}')
     samples = duration_s * sample_hz + 1.0
     if samples > MAX_SAMPLES:
-        raise ValueError(f'--duration {duration_s:g} s at --sample-hz {sample_hz:g} is '
-                         f'{samples:,.0f} samples, more than the {MAX_SAMPLES:,} simulate '
-                         'writes: shorten the run or lower --sample-hz')
+        raise ValueError(
+            f'--duration {duration_s:g} s at --sample-hz {sample_hz:g} is '
+            f'{samples:,.0f} samples, more than the {MAX_SAMPLES:,} simulate '
+            'writes: shorten the run or lower --sample-hz'
+        )
     steps = samples * steps_per_sample
     if steps > MAX_STEPS:
-        raise ValueError(f'{samples:,.0f} samples x --steps-per-sample {steps_per_sample} is '
-                         f'{steps:,.0f} integrator steps, more than the {MAX_STEPS:,} allowed: '
-                         'lower --steps-per-sample or --sample-hz')
+        raise ValueError(
+            f'{samples:,.0f} samples x --steps-per-sample {steps_per_sample} is '
+            f'{steps:,.0f} integrator steps, more than the {MAX_STEPS:,} allowed: '
+            'lower --steps-per-sample or --sample-hz'
+        )
 
 
 def run_simulate(args: argparse.Namespace) -> int:
@@ -77,30 +81,45 @@ def run_simulate(args: argparse.Namespace) -> int:
     if args.commands:
         schedule = CommandSchedule.from_csv(args.commands)
     else:
-        schedule = CommandSchedule.constant(_finite('--crank-hz', args.crank_hz),
-                                            math.radians(_finite('--theta-deg', args.theta_deg,
-                                                                 -math.inf)))
+        schedule = CommandSchedule.constant(
+            _finite('--crank-hz', args.crank_hz),
+            math.radians(_finite('--theta-deg', args.theta_deg, -math.inf)),
+        )
     effects = effects_from_args(args)
-    run = simulate(params, schedule, args.duration, effects=effects,
-                   sample_hz=args.sample_hz, steps_per_sample=args.steps_per_sample)
+    run = simulate(
+        params,
+        schedule,
+        args.duration,
+        effects=effects,
+        sample_hz=args.sample_hz,
+        steps_per_sample=args.steps_per_sample,
+    )
     trajectory = run.to_trajectory()
     noise_m = _finite('--noise-m', args.noise_m)
     if noise_m > 0.0 or args.noise_rad:
-        noise_rad = noise_m / 0.1 if args.noise_rad is None else _finite('--noise-rad',
-                                                                         args.noise_rad)
+        noise_rad = (
+            noise_m / 0.1 if args.noise_rad is None else _finite('--noise-rad', args.noise_rad)
+        )
         add_tracking_noise(trajectory, noise_m, noise_rad, args.seed)
     write_trajectory_csv(trajectory, args.out)
-    speed = average_forward_velocity(run.t, run.poses[:, 0], run.poses[:, 3],
-                                     schedule.at(run.t)[0])
+    speed = average_forward_velocity(
+        run.t, run.poses[:, 0], run.poses[:, 3], schedule.at(run.t)[0]
+    )
     slipping = np.mean(run.modes != 0, axis=0)
-    print(f'{args.out}: {len(trajectory)} samples over {run.t[-1]:.2f} s, '
-          f'{run.params.robot} on {run.params.surface}, effects: '
-          f'{", ".join(map(repr, effects)) or "none"}')
-    print(f'  electronics module moved {run.poses[-1, 0] - run.poses[0, 0]:+.4f} m in x, '
-          f'{run.poses[-1, 1] - run.poses[0, 1]:+.4f} m in y, heading '
-          f'{math.degrees(run.poses[-1, 2]):+.1f} deg')
-    print(f'  average forward velocity {speed * 1000:.1f} mm/s; longitudinal slip share '
-          f'electronics {slipping[0]:.0%}, motor {slipping[2]:.0%}')
+    print(
+        f'{args.out}: {len(trajectory)} samples over {run.t[-1]:.2f} s, '
+        f'{run.params.robot} on {run.params.surface}, effects: '
+        f'{", ".join(map(repr, effects)) or "none"}'
+    )
+    print(
+        f'  electronics module moved {run.poses[-1, 0] - run.poses[0, 0]:+.4f} m in x, '
+        f'{run.poses[-1, 1] - run.poses[0, 1]:+.4f} m in y, heading '
+        f'{math.degrees(run.poses[-1, 2]):+.1f} deg'
+    )
+    print(
+        f'  average forward velocity {speed * 1000:.1f} mm/s; longitudinal slip share '
+        f'electronics {slipping[0]:.0%}, motor {slipping[2]:.0%}'
+    )
     return 0
 
 
@@ -116,27 +135,30 @@ def run_effects(args: argparse.Namespace) -> int:
         per_step = f' (per step: {", ".join(functions)})' if functions else ''
         print(f'{name}: {cls.summary}{per_step}')
         for p in cls.parameters:
-            print(f'  {p.name} [{p.unit}] neutral {p.neutral:g}, bounds '
-                  f'[{p.lower:g}, {p.upper:g}], one per {p.scope}: {p.description}')
+            print(
+                f'  {p.name} [{p.unit}] neutral {p.neutral:g}, bounds '
+                f'[{p.lower:g}, {p.upper:g}], one per {p.scope}: {p.description}'
+            )
     return 0
 
 
 def _curves_difference(table: CommandCurves, model: CommandCurves) -> str | None:
     """The first value of table that differs from the model's beyond the tolerance, or None."""
-    pairs = (('speed.crank_hz', table.speed.frequencies_hz, model.speed.frequencies_hz),
-             ('speed.speed_m_s', table.speed.speeds_m_s, model.speed.speeds_m_s),
-             ('turn.crank_hz', table.turn.frequencies_hz, model.turn.frequencies_hz),
-             ('turn.theta_rad', table.turn.thetas_rad, model.turn.thetas_rad),
-             ('turn.yaw_rate_left_rad_s', table.turn.left, model.turn.left),
-             ('turn.yaw_rate_right_rad_s', table.turn.right, model.turn.right))
+    pairs = (
+        ('speed.crank_hz', table.speed.frequencies_hz, model.speed.frequencies_hz),
+        ('speed.speed_m_s', table.speed.speeds_m_s, model.speed.speeds_m_s),
+        ('turn.crank_hz', table.turn.frequencies_hz, model.turn.frequencies_hz),
+        ('turn.theta_rad', table.turn.thetas_rad, model.turn.thetas_rad),
+        ('turn.yaw_rate_left_rad_s', table.turn.left, model.turn.left),
+        ('turn.yaw_rate_right_rad_s', table.turn.right, model.turn.right),
+    )
     for name, ours, theirs in pairs:
         if ours.shape != theirs.shape:
             return f'{name} has shape {ours.shape}, the model gives {theirs.shape}'
         bad = np.flatnonzero(np.abs(ours - theirs) > CURVES_ATOL + CURVES_RTOL * np.abs(theirs))
         if bad.size:
             k = int(bad[0])
-            return (f'{name}[{k}] is {ours.ravel()[k]:.6g}, the model gives '
-                    f'{theirs.ravel()[k]:.6g}')
+            return f'{name}[{k}] is {ours.ravel()[k]:.6g}, the model gives {theirs.ravel()[k]:.6g}'
     return None
 
 
@@ -159,8 +181,11 @@ def model_curves(robot: str, surfaces: list[str], batch) -> list[CommandCurves]:
     for s in surfaces:
         speeds = [next(values) for _ in speed[s]]
         rates = [next(values) for _ in turn[s]]
-        out.append(CommandCurves(robot, s, speed_curve_from(params[s], speeds),
-                                 turn_curves_from(params[s], rates)))
+        out.append(
+            CommandCurves(
+                robot, s, speed_curve_from(params[s], speeds), turn_curves_from(params[s], rates)
+            )
+        )
     return out
 
 
@@ -168,7 +193,7 @@ def run_curves(args: argparse.Namespace) -> int:
     """The curves subcommand."""
     surfaces = args.surface or surface_names()
     for surface in surfaces:
-        ModelParameters.load(args.robot, surface)       # an unknown name fails before the batch
+        ModelParameters.load(args.robot, surface)  # an unknown name fails before the batch
     with batch_from_args(args) as batch:
         computed = model_curves(args.robot, surfaces, batch)
     if args.out:
@@ -179,11 +204,13 @@ def run_curves(args: argparse.Namespace) -> int:
     table = read_curves_file(args.check)
     for model in computed:
         ours = table.surfaces.get(model.surface)
-        problem = ('missing' if ours is None else _curves_difference(ours, model))
+        problem = 'missing' if ours is None else _curves_difference(ours, model)
         if problem:
-            print(f'mmir-model: {args.check}: surfaces.{model.surface}: {problem}; regenerate '
-                  f'with mmir-model curves --robot {args.robot} --out {args.check}',
-                  file=sys.stderr)
+            print(
+                f'mmir-model: {args.check}: surfaces.{model.surface}: {problem}; regenerate '
+                f'with mmir-model curves --robot {args.robot} --out {args.check}',
+                file=sys.stderr,
+            )
             return 1
     print(f'{args.check}: matches the model on {", ".join(surfaces)}')
     return 0

@@ -37,8 +37,13 @@ class ImuNoiseSpec:
 class InertialSensor:
     """One 3-axis sensor: true value in the module frame -> noisy reading in the sensor frame."""
 
-    def __init__(self, spec: ImuNoiseSpec, rate_hz: float, mount_rpy_rad=(0.0, 0.0, 0.0),
-                 rng: np.random.Generator | None = None):
+    def __init__(
+        self,
+        spec: ImuNoiseSpec,
+        rate_hz: float,
+        mount_rpy_rad=(0.0, 0.0, 0.0),
+        rng: np.random.Generator | None = None,
+    ):
         self.spec = spec
         self.rate_hz = rate_hz
         self.stddev = spec.sample_stddev(rate_hz)
@@ -50,7 +55,7 @@ class InertialSensor:
     @property
     def variance(self) -> float:
         """Variance of one sample's white noise (units^2)."""
-        return self.stddev ** 2
+        return self.stddev**2
 
     def measure(self, true_body: np.ndarray) -> np.ndarray:
         """One reading of a true vector given in the module frame (x fwd, y left, z up)."""
@@ -68,8 +73,14 @@ class Magnetometer:
     sensor frame (T); noise_t: standard deviation of one sample per axis (T).
     """
 
-    def __init__(self, earth_field_t, hard_iron_t=(0.0, 0.0, 0.0), noise_t: float = 0.0,
-                 mount_rpy_rad=(0.0, 0.0, 0.0), rng: np.random.Generator | None = None):
+    def __init__(
+        self,
+        earth_field_t,
+        hard_iron_t=(0.0, 0.0, 0.0),
+        noise_t: float = 0.0,
+        mount_rpy_rad=(0.0, 0.0, 0.0),
+        rng: np.random.Generator | None = None,
+    ):
         self.earth_field = np.asarray(earth_field_t, dtype=float)
         self.hard_iron = np.asarray(hard_iron_t, dtype=float)
         self.noise_t = float(noise_t)
@@ -79,7 +90,7 @@ class Magnetometer:
     @property
     def variance(self) -> float:
         """Variance of one sample per axis (T^2)."""
-        return self.noise_t ** 2
+        return self.noise_t**2
 
     def measure(self, yaw_rad: float) -> np.ndarray:
         """One reading (T, sensor frame) with the module at heading yaw_rad in odom."""

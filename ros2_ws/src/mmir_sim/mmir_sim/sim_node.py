@@ -73,64 +73,102 @@ class SimNode(Node):
         self.use_sim_time = bool(self.get_parameter('use_sim_time').value)
         self.rtf = v['real_time_factor']
         self.dt = 1.0 / v['imu_rate_hz']
-        self.frames = RobotFrames(v['odom_frame_id'], v['base_frame_id'], v['imu_frame_id'],
-                                  v['camera_frame_id'])
+        self.frames = RobotFrames(
+            v['odom_frame_id'], v['base_frame_id'], v['imu_frame_id'], v['camera_frame_id']
+        )
 
         model = settings.model
         self.curves = command_curves(model, settings.effects)
-        self.mapper = CommandMapper(self.curves, model.max_crank_hz, model.max_theta_rad,
-                                    self._report_command)
+        self.mapper = CommandMapper(
+            self.curves, model.max_crank_hz, model.max_theta_rad, self._report_command
+        )
         yaw0 = v['initial_yaw_rad']
-        ext0 = float(extension(0.0, settings.model.crank_radius_m,
-                               settings.model.coupler_length_m))
-        motor_pose = (v['initial_x_m'] - ext0 * math.cos(yaw0),
-                      v['initial_y_m'] - ext0 * math.sin(yaw0), yaw0)
-        self.stepper = ModelStepper(settings.model, settings.effects, initial_pose=motor_pose,
-                                    imu_lever_arm_m=robot.imu.xyz_m[:2])
+        ext0 = float(
+            extension(0.0, settings.model.crank_radius_m, settings.model.coupler_length_m)
+        )
+        motor_pose = (
+            v['initial_x_m'] - ext0 * math.cos(yaw0),
+            v['initial_y_m'] - ext0 * math.sin(yaw0),
+            yaw0,
+        )
+        self.stepper = ModelStepper(
+            settings.model,
+            settings.effects,
+            initial_pose=motor_pose,
+            imu_lever_arm_m=robot.imu.xyz_m[:2],
+        )
 
         rng = np.random.default_rng(v['imu_seed'])
         rate = v['imu_rate_hz']
         mount = robot.imu.rpy_rad
-        self.accel = InertialSensor(ImuNoiseSpec(v['accel_noise_density'], tuple(v['accel_bias']),
-                                                 v['accel_bias_random_walk']), rate, mount, rng)
-        self.gyro = InertialSensor(ImuNoiseSpec(v['gyro_noise_density'], tuple(v['gyro_bias']),
-                                                v['gyro_bias_random_walk']), rate, mount, rng)
+        self.accel = InertialSensor(
+            ImuNoiseSpec(
+                v['accel_noise_density'], tuple(v['accel_bias']), v['accel_bias_random_walk']
+            ),
+            rate,
+            mount,
+            rng,
+        )
+        self.gyro = InertialSensor(
+            ImuNoiseSpec(
+                v['gyro_noise_density'], tuple(v['gyro_bias']), v['gyro_bias_random_walk']
+            ),
+            rate,
+            mount,
+            rng,
+        )
         self.mag = Magnetometer(v['mag_field'], v['mag_hard_iron'], v['mag_noise'], mount, rng)
         self._imu_to_body = rotation_from_rpy(*mount)
         noise = ImuNoise(self.accel.variance, self.gyro.variance, self.mag.variance)
-        self.topics = RobotTopics(self, self.frames, noise, publish_tf=v['publish_tf'],
-                                  urdf=settings.urdf if v['publish_robot_state'] else None)
-        self.odometry = CrankOdometry(self.curves.speed.frequencies_hz,
-                                      self.curves.speed.speeds_m_s,
-                                      v['odom_distance_stddev_fraction'], self.gyro.variance,
-                                      (v['initial_x_m'], v['initial_y_m'], yaw0))
-        self.camera = FloorCamera(robot.camera.width_px, robot.camera.height_px,
-                                  math.radians(robot.camera.horizontal_fov_deg),
-                                  robot.camera.xyz_m, robot.camera.rpy_rad)
+        self.topics = RobotTopics(
+            self,
+            self.frames,
+            noise,
+            publish_tf=v['publish_tf'],
+            urdf=settings.urdf if v['publish_robot_state'] else None,
+        )
+        self.odometry = CrankOdometry(
+            self.curves.speed.frequencies_hz,
+            self.curves.speed.speeds_m_s,
+            v['odom_distance_stddev_fraction'],
+            self.gyro.variance,
+            (v['initial_x_m'], v['initial_y_m'], yaw0),
+        )
+        self.camera = FloorCamera(
+            robot.camera.width_px,
+            robot.camera.height_px,
+            math.radians(robot.camera.horizontal_fov_deg),
+            robot.camera.xyz_m,
+            robot.camera.rpy_rad,
+        )
         self.camera_fov = math.radians(robot.camera.horizontal_fov_deg)
-        self.ground_truth = self.create_publisher(ModulePoses, 'ground_truth/module_poses', 50,
-                                                  qos_overriding_options=OVERRIDABLE)
-        self.clock_pub = self.create_publisher(ClockMsg, '/clock', 10,
-                                               qos_overriding_options=OVERRIDABLE) \
-            if self.use_sim_time else None
-        self._schedule = RateSchedule({name: v[f'{name}_rate_hz']
-                                       for name in ('mag', 'state', 'ground_truth', 'camera')})
+        self.ground_truth = self.create_publisher(
+            ModulePoses, 'ground_truth/module_poses', 50, qos_overriding_options=OVERRIDABLE
+        )
+        self.clock_pub = (
+            self.create_publisher(ClockMsg, '/clock', 10, qos_overriding_options=OVERRIDABLE)
+            if self.use_sim_time
+            else None
+        )
+        self._schedule = RateSchedule(
+            {name: v[f'{name}_rate_hz'] for name in ('mag', 'state', 'ground_truth', 'camera')}
+        )
 
         self.crank_hz = 0.0
         self.theta_cmd = 0.0
         self._timeout = CommandTimeout(v['command_timeout_s'])
         self._skipped_s = 0.0
         self._command_source = 'none'
-        CommandInput(self, self.mapper, v['cmd_vel_stamped'], self._accept,
-                     lambda: self.theta_cmd)
+        CommandInput(self, self.mapper, v['cmd_vel_stamped'], self._accept, lambda: self.theta_cmd)
 
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._mono0 = time.monotonic()
         self._system0_ns = time.time_ns()
         self._wall_origin = None
         self._sim_origin = 0.0
-        self.diagnostics = self.create_publisher(DiagnosticArray, '/diagnostics', 10,
-                                                 qos_overriding_options=OVERRIDABLE)
+        self.diagnostics = self.create_publisher(
+            DiagnosticArray, '/diagnostics', 10, qos_overriding_options=OVERRIDABLE
+        )
         self._skipped_reported = 0.0
         self.create_timer(1.0, self._publish_diagnostics, clock=steady)
         self.failed = False
@@ -138,9 +176,10 @@ class SimNode(Node):
         self._loop = threading.Thread(target=self._run_loop, name='sim_loop', daemon=True)
         self._loop.start()
         self.get_logger().info(
-            f"ready: {robot.name} on {settings.model.surface}, effects "
-            f"[{', '.join(map(repr, settings.effects))}], IMU {rate:g} Hz, real-time factor "
-            f"{self.rtf:g}, {'sim' if self.use_sim_time else 'wall'} time stamps")
+            f'ready: {robot.name} on {settings.model.surface}, effects '
+            f'[{", ".join(map(repr, settings.effects))}], IMU {rate:g} Hz, real-time factor '
+            f'{self.rtf:g}, {"sim" if self.use_sim_time else "wall"} time stamps'
+        )
 
     # ------------------------------------------------------------------ commands
 
@@ -159,19 +198,26 @@ class SimNode(Node):
         """
         stalled = self._skipped_s > self._skipped_reported
         self._skipped_reported = self._skipped_s
-        values = {'simulated_time_s': f'{self.stepper.t:.3f}',
-                  'real_time_factor': f'{self.rtf:g}',
-                  'skipped_total_s': f'{self._skipped_s:.3f}',
-                  'last_command_topic': self._command_source,
-                  'command_timed_out': str(self._timeout.timed_out).lower(),
-                  'crank_hz': f'{self.crank_hz:.3f}', 'theta_cmd_rad': f'{self.theta_cmd:.4f}'}
+        values = {
+            'simulated_time_s': f'{self.stepper.t:.3f}',
+            'real_time_factor': f'{self.rtf:g}',
+            'skipped_total_s': f'{self._skipped_s:.3f}',
+            'last_command_topic': self._command_source,
+            'command_timed_out': str(self._timeout.timed_out).lower(),
+            'crank_hz': f'{self.crank_hz:.3f}',
+            'theta_cmd_rad': f'{self.theta_cmd:.4f}',
+        }
         status = diagnostic_status(
-            self, 'simulation', f'simulator/{self.settings.robot.name}',
+            self,
+            'simulation',
+            f'simulator/{self.settings.robot.name}',
             WARN if stalled else OK,
-            'fell behind real time: simulated time skipped' if stalled
-            else 'running in real time', values)
-        stamp = time_from_ns(self._stamp_ns(self.stepper.t)
-                             if self._wall_origin is not None else 0)
+            'fell behind real time: simulated time skipped' if stalled else 'running in real time',
+            values,
+        )
+        stamp = time_from_ns(
+            self._stamp_ns(self.stepper.t) if self._wall_origin is not None else 0
+        )
         self.diagnostics.publish(diagnostic_array(stamp, status))
 
     def _check_timeout(self, now: float) -> None:
@@ -179,7 +225,8 @@ class SimNode(Node):
             return
         if self.crank_hz > 0.0:
             self.get_logger().warning(
-                f'no command for {self._timeout.timeout_s:g} s: crank stopped, servo holding')
+                f'no command for {self._timeout.timeout_s:g} s: crank stopped, servo holding'
+            )
         self.crank_hz = 0.0
 
     # ------------------------------------------------------------------ time stepping
@@ -230,7 +277,8 @@ class SimNode(Node):
             self.get_logger().warning(
                 f'fell {lag:.3f} s behind real time (machine stalled?): skipped '
                 f'{skipped:.3f} s of simulated time ({self._skipped_s:.3f} s in total)',
-                throttle_duration_sec=5.0)
+                throttle_duration_sec=5.0,
+            )
             self._sim_origin = self.stepper.t
             self._wall_origin = now - self.dt / self.rtf
             target = self.stepper.t + self.dt
@@ -252,16 +300,26 @@ class SimNode(Node):
             self.topics.publish_mag(stamp, self.mag.measure(poses[2]))
         if 'state' in due:
             self.topics.publish_odometry(stamp, self.odometry.estimate())
-            self.topics.publish_joints(stamp, sample.slider_extension_m, sample.theta,
-                                       sample.crank_angle, sample.crank_rate)
+            self.topics.publish_joints(
+                stamp,
+                sample.slider_extension_m,
+                sample.theta,
+                sample.crank_angle,
+                sample.crank_rate,
+            )
             self.topics.publish_gait_state(
-                stamp, crank_angle_rad=sample.crank_angle,
+                stamp,
+                crank_angle_rad=sample.crank_angle,
                 crank_hz=sample.crank_rate / (2.0 * math.pi),
-                slider_extension_m=sample.slider_extension_m, servo_angle_rad=sample.theta,
+                slider_extension_m=sample.slider_extension_m,
+                servo_angle_rad=sample.theta,
                 theta_cmd_rad=self.theta_cmd,
                 contacts=(contact_state(sample.modes, 0), contact_state(sample.modes, 1)),
-                friction_force_n=(sample.friction_n[layout.CONTACT_1L],
-                                  sample.friction_n[layout.CONTACT_2L]))
+                friction_force_n=(
+                    sample.friction_n[layout.CONTACT_1L],
+                    sample.friction_n[layout.CONTACT_2L],
+                ),
+            )
         if 'ground_truth' in due:
             msg = ModulePoses()
             msg.header.stamp = time_from_ns(stamp)
@@ -271,8 +329,9 @@ class SimNode(Node):
             msg.theta_cmd_rad = float(self.theta_cmd)
             self.ground_truth.publish(msg)
         if 'camera' in due:
-            self.topics.publish_camera(stamp, self.camera.render(poses[0], poses[1], poses[2]),
-                                       self.camera_fov)
+            self.topics.publish_camera(
+                stamp, self.camera.render(poses[0], poses[1], poses[2]), self.camera_fov
+            )
 
 
 def main(args=None) -> int:

@@ -6,8 +6,11 @@ import pytest
 
 from mmir_sim.cli import main
 
-TABLES = sorted((Path(__file__).resolve().parents[2] / 'mmir_description' / 'config'
-                 / 'command_curves').glob('*.yaml'))
+TABLES = sorted(
+    (Path(__file__).resolve().parents[2] / 'mmir_description' / 'config' / 'command_curves').glob(
+        '*.yaml'
+    )
+)
 
 
 def test_there_is_a_table_for_every_robot():
@@ -17,8 +20,9 @@ def test_there_is_a_table_for_every_robot():
 
 @pytest.mark.parametrize('table', TABLES, ids=lambda p: p.stem)
 def test_checked_in_table_matches_the_model(table, capsys):
-    assert main(['curves', '--robot', table.stem, '--check', str(table)]) == 0, \
+    assert main(['curves', '--robot', table.stem, '--check', str(table)]) == 0, (
         capsys.readouterr().err
+    )
 
 
 def test_a_table_that_differs_from_the_model_fails_the_check(tmp_path, capsys):
@@ -30,8 +34,9 @@ def test_a_table_that_differs_from_the_model_fails_the_check(tmp_path, capsys):
     end = text.index(',', speed)
     value = float(text[speed:end])
     changed.write_text(text[:speed] + f'{value * 1.01:.6g}' + text[end:], encoding='utf-8')
-    assert main(['curves', '--robot', 'mmir_v2', '--surface', 'carpet', '--check',
-                 str(changed)]) == 1
+    assert (
+        main(['curves', '--robot', 'mmir_v2', '--surface', 'carpet', '--check', str(changed)]) == 1
+    )
     err = capsys.readouterr().err
     assert 'surfaces.carpet: speed.speed_m_s[1]' in err and '--out' in err
 

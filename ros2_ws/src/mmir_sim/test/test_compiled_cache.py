@@ -11,13 +11,13 @@ def test_cache_is_dropped_only_when_a_source_changes(tmp_path):
     old = cache / 'kernel.integrate-1.py311.nbi'
     old.write_text('stale')
     sources = ('kernel.py', 'layout.py')
-    assert drop_stale_cache(tmp_path, sources)           # no stamp yet: unknown sources
+    assert drop_stale_cache(tmp_path, sources)  # no stamp yet: unknown sources
     assert not old.exists() and (cache / STAMP).exists()
     fresh = cache / 'kernel.integrate-1.py311.nbc'
     fresh.write_text('compiled from these sources')
-    assert not drop_stale_cache(tmp_path, sources)       # nothing changed: cache kept
+    assert not drop_stale_cache(tmp_path, sources)  # nothing changed: cache kept
     assert fresh.exists()
-    (tmp_path / 'layout.py').write_text('N = 5\n')        # a file numba does not track
+    (tmp_path / 'layout.py').write_text('N = 5\n')  # a file numba does not track
     assert drop_stale_cache(tmp_path, sources)
     assert not fresh.exists()
 

@@ -30,9 +30,22 @@ CATALOGUE = [name for name in effect_names() if name not in PER_STEP]
 
 
 def _campaign(surface, crank_hz, theta_deg, name, values, seed):
-    return Campaign([run_from_trajectory(synthetic_run(
-        'mmir_v2', surface, crank_hz, math.radians(theta_deg), 12.0,
-        [create_effect(name, **values)], seed=seed, steps_per_sample=7))])
+    return Campaign(
+        [
+            run_from_trajectory(
+                synthetic_run(
+                    'mmir_v2',
+                    surface,
+                    crank_hz,
+                    math.radians(theta_deg),
+                    12.0,
+                    [create_effect(name, **values)],
+                    seed=seed,
+                    steps_per_sample=7,
+                )
+            )
+        ]
+    )
 
 
 @pytest.fixture(scope='module')
@@ -61,8 +74,11 @@ def _not_explained(result):
 
 def test_a_slope_shows_in_the_residual_against_the_heading(slope):
     result = diagnose(slope, CATALOGUE)
-    forward = [t for t in result.localization_before.trends
-               if t.kind == 'heading' and t.direction == 'forward']
+    forward = [
+        t
+        for t in result.localization_before.trends
+        if t.kind == 'heading' and t.direction == 'forward'
+    ]
     assert forward, result.localization_before.trend_lines
     # downhill is +x: the robot goes further than the model when it heads +x
     assert abs(math.remainder(forward[0].heading_rad, 2 * math.pi)) < math.radians(30)
@@ -76,8 +92,10 @@ def test_a_gait_driven_load_shows_in_the_stroke_and_is_mimicked_by_a_stribeck_la
     # more weight on the front module while the modules draw together: it anchors better
     top = result.localization_before.largest()
     assert (top.stroke, top.direction) == ('contraction', 'longitudinal')
-    assert 'during contraction the electronics module slips back' in \
-        result.localization_before.summary
+    assert (
+        'during contraction the electronics module slips back'
+        in result.localization_before.summary
+    )
     # On this run a Stribeck law (kinetic ratio about 0.3, a fall-off speed of about 0.2 m/s)
     # mimics the moving load to near the noise floor; its intervals are wide, and whether it
     # is offered depends on them. Either the tools offer that one mimic or nothing.
@@ -88,13 +106,16 @@ def test_a_gait_driven_load_shows_in_the_stroke_and_is_mimicked_by_a_stribeck_la
 
 def test_a_patch_shows_as_a_step_where_it_starts(patch, tmp_path):
     result = diagnose(patch, CATALOGUE)
-    steps = [t for t in result.localization_before.trends if t.kind == 'step'
-             and t.direction == 'forward']
+    steps = [
+        t
+        for t in result.localization_before.trends
+        if t.kind == 'step' and t.direction == 'forward'
+    ]
     assert steps, result.localization_before.trend_lines
     places = result.localization_before.table.places
     start_x = places.x_m[steps[0].at_index]
     assert 0.5 <= start_x <= 0.7, start_x
-    assert steps[0].size < 0.0        # less anisotropy: less forward motion per cycle
+    assert steps[0].size < 0.0  # less anisotropy: less forward motion per cycle
     _not_explained(result)
     page = write_report(result, tmp_path).read_text(encoding='utf-8')
     assert html.escape(steps[0].sentence) in page
@@ -103,11 +124,14 @@ def test_a_patch_shows_as_a_step_where_it_starts(patch, tmp_path):
         assert image.size[0] >= 800 and len(image.convert('RGB').getcolors(1 << 20)) > 50
 
 
-@pytest.mark.parametrize('kind, values', [
-    ('slope', {'angle_deg': 2.0, 'downhill_deg': 0.0}),
-    ('pitch', {'transfer': 0.15}),
-    ('patch', {'start_m': 0.6, 'hook': 0.7}),
-])
+@pytest.mark.parametrize(
+    'kind, values',
+    [
+        ('slope', {'angle_deg': 2.0, 'downhill_deg': 0.0}),
+        ('pitch', {'transfer': 0.15}),
+        ('patch', {'start_m': 0.6, 'hook': 0.7}),
+    ],
+)
 def test_with_the_effect_file_the_hidden_effect_is_selected(kind, values, request):
     campaign = request.getfixturevalue(kind)
     name = {'slope': 'slope', 'pitch': 'pitch', 'patch': 'dusty_patch'}[kind]

@@ -25,10 +25,20 @@ DURATION_S = 10.0
 HIDDEN = [
     ('mass_split', {'front_fraction': 0.45}, 'carpet', 6.0, 10.0),
     ('mass_split', {'front_fraction': 0.55}, 'concrete_brick', 5.0, 0.0),
-    ('motor_torque_speed', {'torque_scale': 1.0, 'crank_inertia_kg_m2': 2e-5},
-     'composite_wood', 6.0, 0.0),
-    ('motor_torque_speed', {'torque_scale': 0.8, 'crank_inertia_kg_m2': 3e-5},
-     'carpet', 5.0, -15.0),
+    (
+        'motor_torque_speed',
+        {'torque_scale': 1.0, 'crank_inertia_kg_m2': 2e-5},
+        'composite_wood',
+        6.0,
+        0.0,
+    ),
+    (
+        'motor_torque_speed',
+        {'torque_scale': 0.8, 'crank_inertia_kg_m2': 3e-5},
+        'carpet',
+        5.0,
+        -15.0,
+    ),
     ('viscous_friction', {'mu_per_speed_s_per_m': 1.0}, 'carpet', 6.0, 0.0),
     ('viscous_friction', {'mu_per_speed_s_per_m': 0.8}, 'floor_tiles', 6.0, 10.0),
     ('bristle_compliance', {'compliance_m': 0.0008}, 'carpet', 6.0, 0.0),
@@ -36,25 +46,36 @@ HIDDEN = [
     ('crank_backlash', {'gap_m': 0.0006}, 'carpet', 4.0, -15.0),
     ('crank_backlash', {'gap_m': 0.001}, 'polished_wood', 6.0, 0.0),
     ('servo_misalignment', {'offset_deg': 3.0, 'asymmetry': 0.1}, 'carpet', 6.0, 15.0),
-    ('servo_misalignment', {'offset_deg': -2.0, 'asymmetry': 0.0}, 'concrete_brick', 5.0,
-     0.0),
+    ('servo_misalignment', {'offset_deg': -2.0, 'asymmetry': 0.0}, 'concrete_brick', 5.0, 0.0),
     ('friction_drift', {'anisotropy_loss_per_s': 0.02}, 'carpet', 6.0, 0.0),
-    ('friction_drift', {'anisotropy_loss_per_s': 0.01, 'scale_rate_per_s': -0.01},
-     'concrete_brick', 5.0, 10.0),
+    (
+        'friction_drift',
+        {'anisotropy_loss_per_s': 0.01, 'scale_rate_per_s': -0.01},
+        'concrete_brick',
+        5.0,
+        10.0,
+    ),
     ('stribeck', {'kinetic_ratio': 0.8, 'stribeck_speed_m_s': 0.02}, 'carpet', 6.0, 0.0),
-    ('stribeck', {'kinetic_ratio': 0.85, 'stribeck_speed_m_s': 0.05}, 'concrete_brick', 6.0,
-     -10.0),
+    (
+        'stribeck',
+        {'kinetic_ratio': 0.85, 'stribeck_speed_m_s': 0.05},
+        'concrete_brick',
+        6.0,
+        -10.0,
+    ),
 ]
 
 
 def _diagnose(effects, surface, crank_hz, theta_deg, seed=1):
-    trajectory = synthetic_run('mmir_v2', surface, crank_hz, math.radians(theta_deg),
-                               DURATION_S, effects, seed=seed)
+    trajectory = synthetic_run(
+        'mmir_v2', surface, crank_hz, math.radians(theta_deg), DURATION_S, effects, seed=seed
+    )
     return diagnose(Campaign([run_from_trajectory(trajectory)]))
 
 
-@pytest.mark.parametrize('name, values, surface, crank_hz, theta_deg', HIDDEN,
-                         ids=[f'{h[0]}-{h[2]}' for h in HIDDEN])
+@pytest.mark.parametrize(
+    'name, values, surface, crank_hz, theta_deg', HIDDEN, ids=[f'{h[0]}-{h[2]}' for h in HIDDEN]
+)
 def test_hidden_effect_is_found(name, values, surface, crank_hz, theta_deg):
     result = _diagnose([create_effect(name, **values)], surface, crank_hz, theta_deg)
     assert result.ranking[0].effect == name, [c.effect for c in result.ranking]
@@ -63,8 +84,9 @@ def test_hidden_effect_is_found(name, values, surface, crank_hz, theta_deg):
     assert final <= 0.2 * result.baseline.heldout_rmse_m, (final, result.baseline)
 
 
-@pytest.mark.parametrize('surface, crank_hz, theta_deg',
-                         [('carpet', 6.0, 0.0), ('polished_wood', 5.0, 15.0)])
+@pytest.mark.parametrize(
+    'surface, crank_hz, theta_deg', [('carpet', 6.0, 0.0), ('polished_wood', 5.0, 15.0)]
+)
 def test_nothing_hidden_nothing_selected(surface, crank_hz, theta_deg):
     result = _diagnose([], surface, crank_hz, theta_deg)
     assert result.selected == []

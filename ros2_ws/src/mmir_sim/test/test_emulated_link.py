@@ -48,11 +48,14 @@ class Bench:
         rng = random.Random(seed)
         self.to_pc = FaultChannel(faults, rng)
         self.to_mcu = FaultChannel(faults, rng)
-        self.link = DriverLink(TEST_KEY, config, clock_us=lambda: int(self.t * 1e6),
-                               **link_kwargs)
+        self.link = DriverLink(TEST_KEY, config, clock_us=lambda: int(self.t * 1e6), **link_kwargs)
         self.mcu = EmulatedFirmware(
-            TEST_KEY, ModelStepper(params), now_s=self.t,
-            magnetometer=Magnetometer(DEFAULT_MAG_FIELD_T), camera=GrayCamera())
+            TEST_KEY,
+            ModelStepper(params),
+            now_s=self.t,
+            magnetometer=Magnetometer(DEFAULT_MAG_FIELD_T),
+            camera=GrayCamera(),
+        )
         if layouts is not None:
             self.mcu.codec = Codec(TEST_KEY, Role.MCU, layouts=layouts)
         self.events = []
@@ -210,8 +213,9 @@ def test_mcu_failsafe_is_not_undone_by_the_repeated_command(params):
 
 
 def test_counters_match_injected_loss_reordering_and_corruption(params):
-    faults = FaultSettings(loss_pct=10.0, reorder_pct=10.0, corrupt_pct=2.0, start_s=0.5,
-                           duration_s=3.0)
+    faults = FaultSettings(
+        loss_pct=10.0, reorder_pct=10.0, corrupt_pct=2.0, start_s=0.5, duration_s=3.0
+    )
     bench = Bench(params, faults, config=Config(200, 250, 100))  # stills too
     bench.drive(4.0, 3.0)
     bench.run(0.3)
@@ -239,8 +243,14 @@ def test_spoofed_and_replayed_commands_are_rejected_by_the_mcu(params):
     assert not bench.mcu.running
     recorded = next(f for f in bench.sniffed if f[2] == MsgType.GAIT_COMMAND)
     wrong_key = Signer(bytes(32))
-    spoofed = seal(1, MsgType.GAIT_COMMAND, bench.link.codec.tx_seq + 10, 0,
-                   GaitCommand(6.0, 0.0, True).pack(), wrong_key.tag)
+    spoofed = seal(
+        1,
+        MsgType.GAIT_COMMAND,
+        bench.link.codec.tx_seq + 10,
+        0,
+        GaitCommand(6.0, 0.0, True).pack(),
+        wrong_key.tag,
+    )
     accepted = bench.mcu.counters.commands_accepted
     bench.mcu.receive(spoofed, bench.t)
     bench.mcu.receive(recorded, bench.t)

@@ -47,7 +47,7 @@ def test_corruption_changes_one_byte_after_the_header():
     channel = FaultChannel(FaultSettings(corrupt_pct=100.0), random.Random(5))
     original = frame(7)
     channel.push(original, 0.0)
-    (damaged, _), = channel.due(0.0)
+    ((damaged, _),) = channel.due(0.0)
     diff = [i for i, (a, b) in enumerate(zip(original, damaged, strict=True)) if a != b]
     assert len(diff) == 1 and 14 <= diff[0] < len(original) - 2
 
@@ -63,8 +63,6 @@ def test_delay_keeps_order():
 def test_bad_fault_settings_are_refused():
     with pytest.raises(ValueError, match='loss_pct'):
         FaultChannel(FaultSettings(loss_pct=120.0), random.Random(0))
-
-
 
 
 def test_a_datagram_too_short_to_corrupt_passes_untouched():
@@ -85,14 +83,17 @@ def test_faults_are_active_only_when_some_are_set():
     assert not FaultSettings(loss_pct=1.0, start_s=2.0).active(1.0)
 
 
-@pytest.mark.parametrize('args, message', [
-    (['--battery-v', 'nan'], 'argument --battery-v: nan V outside 0..20 V'),
-    (['--battery-v', '-3'], 'argument --battery-v: -3.0 V outside 0..20 V'),
-    (['--battery-v', '25'], 'argument --battery-v: 25.0 V outside 0..20 V'),
-    (['--udp-port', '70000'], 'argument --udp-port: 70000 outside 0..65535'),
-    (['--mag-noise-t', 'nan'], 'argument --mag-noise-t: nan is not finite'),
-    (['--loss-pct', '120'], 'fault settings: loss_pct = 120.0 outside [0, 100]'),
-])
+@pytest.mark.parametrize(
+    'args, message',
+    [
+        (['--battery-v', 'nan'], 'argument --battery-v: nan V outside 0..20 V'),
+        (['--battery-v', '-3'], 'argument --battery-v: -3.0 V outside 0..20 V'),
+        (['--battery-v', '25'], 'argument --battery-v: 25.0 V outside 0..20 V'),
+        (['--udp-port', '70000'], 'argument --udp-port: 70000 outside 0..65535'),
+        (['--mag-noise-t', 'nan'], 'argument --mag-noise-t: nan is not finite'),
+        (['--loss-pct', '120'], 'fault settings: loss_pct = 120.0 outside [0, 100]'),
+    ],
+)
 def test_bad_options_are_one_line_and_exit_2(args, message, capsys):
     from mmir_sim.emulator.mcu_emulator import main
 
@@ -109,16 +110,27 @@ def test_the_emulated_robot_carries_the_effects_given(tmp_path):
     from mmir_sim.emulator.mcu_emulator import _robot, build_parser
 
     kinds = Path(__file__).parent / 'data' / 'per_step_effects.py'
-    args = build_parser().parse_args(['--camera', 'off', '--effect-file', str(kinds),
-                                      '--effect', 'slope', '--param', 'angle_deg=3',
-                                      '--param', 'downhill_deg=180'])
+    args = build_parser().parse_args(
+        [
+            '--camera',
+            'off',
+            '--effect-file',
+            str(kinds),
+            '--effect',
+            'slope',
+            '--param',
+            'angle_deg=3',
+            '--param',
+            'downhill_deg=180',
+        ]
+    )
     stepper, _, _ = _robot(args)
     plain, _, _ = _robot(build_parser().parse_args(['--camera', 'off']))
     for robot in (stepper, plain):
         for _ in range(400):
             sample = robot.advance(0.005, 6.0, 0.0)
         robot.final_x = sample.poses[3]
-    assert stepper.final_x < 0.95 * plain.final_x      # uphill: slower
+    assert stepper.final_x < 0.95 * plain.final_x  # uphill: slower
 
 
 def test_an_unknown_effect_is_one_line_and_exit_2(capsys):
@@ -129,16 +141,35 @@ def test_an_unknown_effect_is_one_line_and_exit_2(capsys):
     assert err[-1].startswith("mcu_emulator: error: unknown effect 'no_such_effect'")
 
 
-@pytest.mark.parametrize('blackout, said', [
-    ([], 'SIGUSR1 ignored: give --blackout-s (the length of the cut) to use it'),
-    (['--blackout-s', '0.5'], 'SIGUSR1: link cut both ways for 0.5 s from now (no session yet)'),
-])
+@pytest.mark.parametrize(
+    'blackout, said',
+    [
+        ([], 'SIGUSR1 ignored: give --blackout-s (the length of the cut) to use it'),
+        (
+            ['--blackout-s', '0.5'],
+            'SIGUSR1: link cut both ways for 0.5 s from now (no session yet)',
+        ),
+    ],
+)
 def test_sigusr1_says_what_it_does(tmp_path, blackout, said):
     report = tmp_path / 'report.json'
-    proc = subprocess.Popen([sys.executable, '-m', 'mmir_sim.emulator.mcu_emulator',
-                             '--udp-port', '0', '--camera', 'off', '--report', str(report),
-                             *blackout], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                            text=True)
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            '-m',
+            'mmir_sim.emulator.mcu_emulator',
+            '--udp-port',
+            '0',
+            '--camera',
+            'off',
+            '--report',
+            str(report),
+            *blackout,
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
     try:
         lines = iter(proc.stdout.readline, '')
         assert any('listening on udp://' in line for line in lines)

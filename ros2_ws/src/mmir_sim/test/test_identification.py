@@ -34,7 +34,7 @@ from mmir_sim.analysis.synthetic import synthetic_run
 from mmir_sim.model import EffectError, create_effect, write_trajectory_csv
 from mmir_sim.model.effects import effect_class, load_effect_file
 
-DATA_STEPS = 7          # 0.71 ms steps for the data
+DATA_STEPS = 7  # 0.71 ms steps for the data
 SKIN_EFFECTS = '''
 """Two hand-written effects that mimic each other on a straight run."""
 from mmir_sim.model import Effect, EffectParameter
@@ -65,9 +65,18 @@ class RearForwardSlip(Effect):
 
 
 def _run(surface, crank_hz, theta_deg, effects, seed, duration_s=10.0):
-    return run_from_trajectory(synthetic_run(
-        'mmir_v2', surface, crank_hz, math.radians(theta_deg), duration_s, effects, seed=seed,
-        steps_per_sample=DATA_STEPS))
+    return run_from_trajectory(
+        synthetic_run(
+            'mmir_v2',
+            surface,
+            crank_hz,
+            math.radians(theta_deg),
+            duration_s,
+            effects,
+            seed=seed,
+            steps_per_sample=DATA_STEPS,
+        )
+    )
 
 
 def _planner(campaign, rivals):
@@ -75,6 +84,7 @@ def _planner(campaign, rivals):
 
 
 # ---- the paired test and the joint region (no model runs)
+
 
 def _held_out(mse):
     mse = np.asarray(mse, dtype=float)
@@ -102,11 +112,13 @@ def test_a_steadily_growing_error_is_worse():
 
 
 def test_neutral_is_judged_jointly_not_value_by_value():
-    labels = [('friction_drift', 'scale_rate_per_s', None),
-              ('friction_drift', 'anisotropy_loss_per_s', None)]
-    z = np.array([0.4, 0.6])            # 0.5 is neutral for both (bounds -0.05, 0.05)
+    labels = [
+        ('friction_drift', 'scale_rate_per_s', None),
+        ('friction_drift', 'anisotropy_loss_per_s', None),
+    ]
+    z = np.array([0.4, 0.6])  # 0.5 is neutral for both (bounds -0.05, 0.05)
     sigma = 0.08
-    covariance = sigma ** 2 * np.array([[1.0, 0.99], [0.99, 1.0]])
+    covariance = sigma**2 * np.array([[1.0, 0.99], [0.99, 1.0]])
     uncertainty = Uncertainty(labels, z, covariance, np.array([True, True]), {})
     # each value alone is within 1.96 sigma of neutral ...
     assert all(abs(v - 0.5) < 1.96 * sigma for v in z)
@@ -119,8 +131,10 @@ def test_surface_scoped_parameters_get_one_value_per_surface():
     specs = effect_class('viscous_friction').parameters
     assert specs[0].scope == 'surface'
     assert effect_class('mass_split').parameters[0].scope == 'robot'
-    model = [EffectFit.neutral('viscous_friction', ['carpet', 'floor_tiles']),
-             EffectFit.neutral('mass_split', ['carpet', 'floor_tiles'])]
+    model = [
+        EffectFit.neutral('viscous_friction', ['carpet', 'floor_tiles']),
+        EffectFit.neutral('mass_split', ['carpet', 'floor_tiles']),
+    ]
     free = FreeParameters(model, [0, 1])
     assert [label[2] for label in free.labels()] == ['carpet', 'floor_tiles', None]
     assert free.n_tied == 2
@@ -150,12 +164,16 @@ def test_a_ratio_is_printed_without_its_unit():
 
 
 def test_slips_back_only_where_the_module_moved_backwards():
-    forward_less = StrokeResidual('expansion', 'electronics', 'longitudinal', -0.002, 1e-4, 40,
-                                  0.0, measured_mean=0.010)
-    back_more = StrokeResidual('expansion', 'motor', 'longitudinal', -0.002, 1e-4, 40, 1.0,
-                               measured_mean=-0.001)
-    assert describe([forward_less]) == ('during expansion the electronics module moves forward '
-                                        '2.0 mm per cycle less than the model predicts')
+    forward_less = StrokeResidual(
+        'expansion', 'electronics', 'longitudinal', -0.002, 1e-4, 40, 0.0, measured_mean=0.010
+    )
+    back_more = StrokeResidual(
+        'expansion', 'motor', 'longitudinal', -0.002, 1e-4, 40, 1.0, measured_mean=-0.001
+    )
+    assert describe([forward_less]) == (
+        'during expansion the electronics module moves forward '
+        '2.0 mm per cycle less than the model predicts'
+    )
     assert 'motor module slips back 2.0 mm per cycle more' in describe([back_more])
     both = describe([back_more, forward_less])
     assert 'motor module slips back' in both and 'electronics module moves forward' in both
@@ -163,19 +181,34 @@ def test_slips_back_only_where_the_module_moved_backwards():
 
 # ---- direct checks
 
+
 def test_direct_checks_rule_out_what_the_data_contradicts():
     control = _run('carpet', 5.0, 10.0, [], 1, duration_s=6.0)
-    play = _run('carpet', 5.0, 10.0, [create_effect('crank_backlash', gap_m=0.0008)], 1,
-                duration_s=6.0)
-    servo = _run('carpet', 5.0, 10.0, [create_effect('servo_misalignment', offset_deg=1.5)], 1,
-                 duration_s=6.0)
-    motor = _run('carpet', 5.0, 10.0, [create_effect('motor_torque_speed', torque_scale=0.8)],
-                 1, duration_s=6.0)
+    play = _run(
+        'carpet', 5.0, 10.0, [create_effect('crank_backlash', gap_m=0.0008)], 1, duration_s=6.0
+    )
+    servo = _run(
+        'carpet',
+        5.0,
+        10.0,
+        [create_effect('servo_misalignment', offset_deg=1.5)],
+        1,
+        duration_s=6.0,
+    )
+    motor = _run(
+        'carpet',
+        5.0,
+        10.0,
+        [create_effect('motor_torque_speed', torque_scale=0.8)],
+        1,
+        duration_s=6.0,
+    )
     checks = check_runs([control])
-    assert set(checks.ruled_out) == {'crank_backlash', 'servo_misalignment',
-                                     'motor_torque_speed'}
-    assert 'crank_backlash ruled out: the module distance follows K(psi)' in \
-        checks.ruled_out['crank_backlash']
+    assert set(checks.ruled_out) == {'crank_backlash', 'servo_misalignment', 'motor_torque_speed'}
+    assert (
+        'crank_backlash ruled out: the module distance follows K(psi)'
+        in checks.ruled_out['crank_backlash']
+    )
     assert 'crank_backlash' not in check_runs([play]).ruled_out
     found = check_runs([servo])
     assert 'servo_misalignment' not in found.ruled_out
@@ -188,6 +221,7 @@ def test_direct_checks_rule_out_what_the_data_contradicts():
 
 
 # ---- (a) a tie on one run, (b) the planned run resolves it
+
 
 def test_a_tie_is_reported_and_the_planned_run_resolves_it():
     # At 3 Hz the gait is nearly quasi-static: friction growing with sliding speed and a
@@ -206,17 +240,23 @@ def test_a_tie_is_reported_and_the_planned_run_resolves_it():
     assert f'next run: {alone.next_run.describe(alone.noise_floor_m)}' in text
     data = alone.as_dict()
     assert data['identified'] is False and data['next_run']['surface'] == 'floor_tiles'
-    assert {tuple(r['effects']) for r in data['rivals']} >= {('viscous_friction',),
-                                                             ('stribeck',)}
+    assert {tuple(r['effects']) for r in data['rivals']} >= {('viscous_friction',), ('stribeck',)}
     proposal = alone.next_run
     assert proposal.separation_m > 10 * alone.noise_floor_m
-    planned = _run(proposal.surface, proposal.crank_hz, proposal.theta_deg, [truth], 6,
-                   duration_s=proposal.duration_s)
+    planned = _run(
+        proposal.surface,
+        proposal.crank_hz,
+        proposal.theta_deg,
+        [truth],
+        6,
+        duration_s=proposal.duration_s,
+    )
     joint = diagnose(Campaign([slow, planned]), candidates, planner=_planner)
     assert joint.identified
     assert [f.name for f in joint.selected] == ['viscous_friction']
-    low, high = joint.rivals[0].intervals[('viscous_friction', 'mu_per_speed_s_per_m',
-                                           'floor_tiles')]
+    low, high = joint.rivals[0].intervals[
+        ('viscous_friction', 'mu_per_speed_s_per_m', 'floor_tiles')
+    ]
     assert low <= 1.0 <= high
     assert joint.as_dict()['next_run'] is None
 
@@ -244,6 +284,7 @@ def test_two_hand_written_effects_are_told_apart_where_they_differ(skins):
 
 # ---- (c) controls select nothing, alone and in groups
 
+
 def test_controls_select_nothing_alone_and_together():
     runs = [_run('carpet', 6.0, 0.0, [], 21), _run('polished_wood', 4.0, 30.0, [], 22)]
     for campaign in (Campaign(runs[:1]), Campaign(runs[1:]), Campaign(runs)):
@@ -270,17 +311,21 @@ def test_intervals_cover_the_truth_in_nine_cases_out_of_ten():
     misses = []
     for seed in range(4):
         for name, values, surface, crank_hz, theta_deg in COVERAGE_CASES:
-            run = _run(surface, crank_hz, theta_deg, [create_effect(name, **values)],
-                       100 + seed, duration_s=8.0)
+            run = _run(
+                surface,
+                crank_hz,
+                theta_deg,
+                [create_effect(name, **values)],
+                100 + seed,
+                duration_s=8.0,
+            )
             campaign = Campaign([run])
             evaluator = Evaluator(campaign, split_campaign(campaign))
             score = fit_effect(evaluator, [], name)
             intervals = parameter_uncertainty(evaluator, score).intervals
             for parameter, truth in values.items():
-                scope = next(p.scope for p in effect_class(name).parameters
-                             if p.name == parameter)
-                low, high = intervals[(name, parameter, surface if scope == 'surface'
-                                       else None)]
+                scope = next(p.scope for p in effect_class(name).parameters if p.name == parameter)
+                low, high = intervals[(name, parameter, surface if scope == 'surface' else None)]
                 cases += 1
                 if low <= truth <= high:
                     covered += 1
@@ -293,21 +338,26 @@ def test_intervals_cover_the_truth_in_nine_cases_out_of_ten():
 
 # ---- (e) three runs identify what one cannot
 
+
 def test_three_runs_at_three_frequencies_identify_what_one_cannot():
     truth = create_effect('viscous_friction', mu_per_speed_s_per_m=1.0)
     slow = _run('floor_tiles', 3.0, 0.0, [truth], 31)
     alone = diagnose(Campaign([slow]))
     assert not alone.identified
     assert any(r.names == ['viscous_friction'] for r in alone.rivals)
-    runs = [slow, _run('floor_tiles', 5.0, 0.0, [truth], 32),
-            _run('floor_tiles', 6.0, -20.0, [truth], 33)]
+    runs = [
+        slow,
+        _run('floor_tiles', 5.0, 0.0, [truth], 32),
+        _run('floor_tiles', 6.0, -20.0, [truth], 33),
+    ]
     joint = diagnose(Campaign(runs))
     assert joint.identified
     assert [f.name for f in joint.selected] == ['viscous_friction']
     data = joint.as_dict()
     assert len(data['runs']) == 3
-    assert all(r['heldout_rmse_position_m'] < 0.2 * r['baseline_rmse_position_m']
-               for r in data['runs'])
+    assert all(
+        r['heldout_rmse_position_m'] < 0.2 * r['baseline_rmse_position_m'] for r in data['runs']
+    )
     value = data['selected_params']['viscous_friction']['mu_per_speed_s_per_m']
     low, high = data['rivals'][0]['intervals']['viscous_friction']['mu_per_speed_s_per_m']
     assert low <= 1.0 <= high and low <= value <= high
@@ -315,9 +365,14 @@ def test_three_runs_at_three_frequencies_identify_what_one_cannot():
 
 # ---- the command line
 
+
 def _cli(*args, timeout=600):
-    return subprocess.run([sys.executable, '-m', 'mmir_sim.cli', *map(str, args)],
-                          capture_output=True, text=True, timeout=timeout)
+    return subprocess.run(
+        [sys.executable, '-m', 'mmir_sim.cli', *map(str, args)],
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+    )
 
 
 @pytest.fixture(scope='module')
@@ -325,20 +380,32 @@ def two_runs(tmp_path_factory):
     folder = tmp_path_factory.mktemp('runs')
     effect = [create_effect('mass_split', front_fraction=0.46)]
     paths = []
-    for number, (surface, hz, theta) in enumerate((('carpet', 6.0, 0.0),
-                                                   ('floor_tiles', 4.0, 15.0))):
+    for number, (surface, hz, theta) in enumerate(
+        (('carpet', 6.0, 0.0), ('floor_tiles', 4.0, 15.0))
+    ):
         path = folder / f'run{number}.csv'
-        write_trajectory_csv(synthetic_run('mmir_v2', surface, hz, math.radians(theta), 6.0,
-                                           effect, seed=40 + number,
-                                           steps_per_sample=DATA_STEPS), path)
+        write_trajectory_csv(
+            synthetic_run(
+                'mmir_v2',
+                surface,
+                hz,
+                math.radians(theta),
+                6.0,
+                effect,
+                seed=40 + number,
+                steps_per_sample=DATA_STEPS,
+            ),
+            path,
+        )
         paths.append(path)
     return paths
 
 
 def test_diagnose_of_two_runs_writes_the_joint_json(tmp_path, two_runs):
     out = tmp_path / 'result.json'
-    done = _cli('diagnose', *two_runs, '--candidates', 'mass_split,viscous_friction',
-                '--json', out)
+    done = _cli(
+        'diagnose', *two_runs, '--candidates', 'mass_split,viscous_friction', '--json', out
+    )
     assert done.returncode == 0, done.stderr
     data = json.loads(out.read_text())
     assert data['identified'] is True and data['selected'] == ['mass_split']
@@ -349,14 +416,23 @@ def test_diagnose_of_two_runs_writes_the_joint_json(tmp_path, two_runs):
     viscous = next(c for c in data['ranking'] if c['effect'] == 'viscous_friction')
     assert set(viscous['params']['mu_per_speed_s_per_m']) == {'carpet', 'floor_tiles'}
     assert data['next_run'] is None and len(data['rivals']) == 1
-    assert 'about' in done.stderr and 's left' in done.stderr     # progress with an estimate
+    assert 'about' in done.stderr and 's left' in done.stderr  # progress with an estimate
     assert '2 runs, analysed jointly' in done.stdout
 
 
 def test_fit_holds_a_parameter_given_with_param(tmp_path, two_runs):
     out = tmp_path / 'fit.json'
-    done = _cli('fit', two_runs[0], '--effect', 'stribeck', '--param', 'kinetic_ratio=0.9',
-                '--json', out, '--quiet')
+    done = _cli(
+        'fit',
+        two_runs[0],
+        '--effect',
+        'stribeck',
+        '--param',
+        'kinetic_ratio=0.9',
+        '--json',
+        out,
+        '--quiet',
+    )
     assert done.returncode == 0, done.stderr
     data = json.loads(out.read_text())
     assert data['held'] == {'stribeck': {'kinetic_ratio': 0.9}}
@@ -368,10 +444,26 @@ def test_plan_writes_its_experiments(tmp_path):
     out = tmp_path / 'plan.json'
     truth = create_effect('viscous_friction', mu_per_speed_s_per_m=1.0)
     run = tmp_path / 'slow.csv'
-    write_trajectory_csv(synthetic_run('mmir_v2', 'floor_tiles', 3.0, 0.0, 12.0, [truth],
-                                       seed=8, steps_per_sample=DATA_STEPS), run)
-    done = _cli('plan', run, '--candidates', 'viscous_friction,stribeck', '--surfaces',
-                'floor_tiles', 'carpet', '--max-hz', '5', '--json', out, '--quiet')
+    write_trajectory_csv(
+        synthetic_run(
+            'mmir_v2', 'floor_tiles', 3.0, 0.0, 12.0, [truth], seed=8, steps_per_sample=DATA_STEPS
+        ),
+        run,
+    )
+    done = _cli(
+        'plan',
+        run,
+        '--candidates',
+        'viscous_friction,stribeck',
+        '--surfaces',
+        'floor_tiles',
+        'carpet',
+        '--max-hz',
+        '5',
+        '--json',
+        out,
+        '--quiet',
+    )
     assert done.returncode == 0, done.stderr
     data = json.loads(out.read_text())
     assert data['identified'] is False
@@ -385,10 +477,13 @@ def test_plan_writes_its_experiments(tmp_path):
     assert f'{experiments[0]["separation_m"] * 1000:.1f} mm apart' in done.stdout
 
 
-@pytest.mark.parametrize('args, message', [
-    (['--surfaces', 'ice'], "unknown surface 'ice'"),
-    (['--max-hz', '60'], 'above mmir_v2'),
-])
+@pytest.mark.parametrize(
+    'args, message',
+    [
+        (['--surfaces', 'ice'], "unknown surface 'ice'"),
+        (['--max-hz', '60'], 'above mmir_v2'),
+    ],
+)
 def test_plan_options_are_checked_before_fitting(two_runs, args, message):
     done = _cli('diagnose', two_runs[0], *args, '--quiet', timeout=60)
     assert done.returncode == 2
@@ -397,8 +492,7 @@ def test_plan_options_are_checked_before_fitting(two_runs, args, message):
 
 def test_runs_of_two_robot_designs_are_refused(tmp_path, two_runs):
     other = tmp_path / 'v1.csv'
-    text = two_runs[0].read_text().replace('# coupler_length_m: 0.044',
-                                           '# coupler_length_m: 0.05')
+    text = two_runs[0].read_text().replace('# coupler_length_m: 0.044', '# coupler_length_m: 0.05')
     other.write_text(text)
     done = _cli('diagnose', two_runs[0], other, '--quiet', timeout=60)
     assert done.returncode == 2

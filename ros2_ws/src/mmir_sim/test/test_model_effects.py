@@ -27,22 +27,23 @@ def test_mass_split_keeps_total_and_moves_load():
     assert split.mass2_kg == pytest.approx(0.55 * total)
     assert split.normal1_n / split.normal2_n == pytest.approx(0.45 / 0.55)
     assert split.inertia1_kg_m2 / params.inertia1_kg_m2 == pytest.approx(0.9)
-    assert params.mass1_kg == pytest.approx(0.195)          # the original is untouched
+    assert params.mass1_kg == pytest.approx(0.195)  # the original is untouched
 
 
 def test_mass_split_changes_the_gait_and_neutral_does_not():
     params = ModelParameters.load('mmir_v2', 'carpet')
     base = paper_check.forward_speed(params, 6.0, 4.0)
-    neutral = paper_check.forward_speed(params, 6.0, 4.0,
-                                        effects=[create_effect('mass_split')])
-    uneven = paper_check.forward_speed(params, 6.0, 4.0,
-                                       effects=[create_effect('mass_split', front_fraction=0.4)])
+    neutral = paper_check.forward_speed(params, 6.0, 4.0, effects=[create_effect('mass_split')])
+    uneven = paper_check.forward_speed(
+        params, 6.0, 4.0, effects=[create_effect('mass_split', front_fraction=0.4)]
+    )
     assert neutral == base
     assert uneven < base - 0.005
 
 
-@pytest.mark.parametrize('name', [n for n in effect_names()
-                                  if effect_class(n).neutral_is_identity])
+@pytest.mark.parametrize(
+    'name', [n for n in effect_names() if effect_class(n).neutral_is_identity]
+)
 def test_every_effect_is_neutral_at_its_neutral_values(name):
     params = ModelParameters.load('mmir_v2', 'concrete_brick')
     schedule = CommandSchedule.constant(5.0, math.radians(10))
@@ -59,11 +60,14 @@ def test_effect_parameters_have_units_and_bounds():
             assert p.lower <= p.neutral <= p.upper
 
 
-@pytest.mark.parametrize('values, message', [
-    ({'front_fraction': 0.9}, 'outside'),
-    ({'front_fraction': float('nan')}, 'finite'),
-    ({'back_fraction': 0.5}, 'unknown parameter'),
-])
+@pytest.mark.parametrize(
+    'values, message',
+    [
+        ({'front_fraction': 0.9}, 'outside'),
+        ({'front_fraction': float('nan')}, 'finite'),
+        ({'back_fraction': 0.5}, 'unknown parameter'),
+    ],
+)
 def test_bad_effect_values_are_clear_errors(values, message):
     with pytest.raises(EffectError, match=message):
         create_effect('mass_split', **values)
@@ -83,7 +87,8 @@ def test_stribeck_lowers_sliding_friction():
 
 def test_user_effect_file_plugs_in(tmp_path):
     source = tmp_path / 'heavy_front.py'
-    source.write_text(textwrap.dedent('''
+    source.write_text(
+        textwrap.dedent("""
         from mmir_sim.model.effects import Effect, EffectParameter
 
         class HeavyFront(Effect):
@@ -94,7 +99,8 @@ def test_user_effect_file_plugs_in(tmp_path):
             def apply(self, model):
                 model.set_module_masses(model.mass1_kg + self.values['payload_kg'],
                                         model.mass2_kg)
-    '''))
+    """)
+    )
     assert load_effect_file(source) == ['heavy_front_test']
     params = ModelParameters.load('mmir_v2', 'carpet')
     model = apply_effects(params, [create_effect('heavy_front_test', payload_kg=0.05)])
@@ -109,10 +115,10 @@ def test_broken_effect_file_is_one_line(tmp_path):
 
 
 def test_parameter_assignments():
-    values = parse_assignments(['front_fraction=0.45', 'stribeck.kinetic_ratio=0.9'],
-                               ['mass_split', 'stribeck'])
-    assert values == {'mass_split': {'front_fraction': 0.45},
-                      'stribeck': {'kinetic_ratio': 0.9}}
+    values = parse_assignments(
+        ['front_fraction=0.45', 'stribeck.kinetic_ratio=0.9'], ['mass_split', 'stribeck']
+    )
+    assert values == {'mass_split': {'front_fraction': 0.45}, 'stribeck': {'kinetic_ratio': 0.9}}
     with pytest.raises(EffectError, match='not switched on'):
         parse_assignments(['viscous_friction.mu_per_speed_s_per_m=1'], ['mass_split'])
 
@@ -120,10 +126,12 @@ def test_parameter_assignments():
 def test_motor_slows_the_crank_under_load():
     params = ModelParameters.load('mmir_v2', 'composite_wood')
     schedule = CommandSchedule.constant(6.0)
-    weak = simulate(params, schedule, 3.0,
-                    effects=[create_effect('motor_torque_speed', torque_scale=0.7)])
-    strong = simulate(params, schedule, 3.0,
-                      effects=[create_effect('motor_torque_speed', torque_scale=3.0)])
+    weak = simulate(
+        params, schedule, 3.0, effects=[create_effect('motor_torque_speed', torque_scale=0.7)]
+    )
+    strong = simulate(
+        params, schedule, 3.0, effects=[create_effect('motor_torque_speed', torque_scale=3.0)]
+    )
     mean_hz = [run.crank_rate[run.t > 1.0].mean() / (2 * math.pi) for run in (weak, strong)]
     assert mean_hz[0] < mean_hz[1] < 6.0
     assert mean_hz[0] < 5.8
@@ -133,8 +141,7 @@ def test_backlash_delays_the_stroke():
     params = ModelParameters.load('mmir_v2', 'carpet')
     schedule = CommandSchedule.constant(6.0)
     base = simulate(params, schedule, 2.0)
-    loose = simulate(params, schedule, 2.0,
-                     effects=[create_effect('crank_backlash', gap_m=0.001)])
+    loose = simulate(params, schedule, 2.0, effects=[create_effect('crank_backlash', gap_m=0.001)])
     distance = lambda run: abs(run.poses[:, 0] - run.poses[:, 3])  # noqa: E731
     # the play lets the modules sit up to the gap off the crank's own extension
     assert 0.0003 < abs(distance(loose) - distance(base)).max() < 0.0011
@@ -143,8 +150,14 @@ def test_backlash_delays_the_stroke():
 def test_bristle_compliance_lets_a_stuck_module_creep():
     params = ModelParameters.load('mmir_v2', 'carpet')
     schedule = CommandSchedule.constant(2.0)
-    run = simulate(params, schedule, 2.0, sample_hz=1000.0, steps_per_sample=1,
-                   effects=[create_effect('bristle_compliance', compliance_m=0.001)])
+    run = simulate(
+        params,
+        schedule,
+        2.0,
+        sample_hz=1000.0,
+        steps_per_sample=1,
+        effects=[create_effect('bristle_compliance', compliance_m=0.001)],
+    )
     stuck = run.modes[:, L.CONTACT_2L] == L.STICK
     creep = abs(run.velocities[stuck, 3]).max()
-    assert creep > 1e-4        # the rigid model keeps it at exactly zero
+    assert creep > 1e-4  # the rigid model keeps it at exactly zero

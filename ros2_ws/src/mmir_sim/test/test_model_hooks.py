@@ -31,35 +31,72 @@ REFERENCE = [
     ('carpet', 6.0, 0.0, [], '2177f2874f5a2a63'),
     ('carpet', 5.0, 0.3, [('motor_torque_speed', {'torque_scale': 0.8})], '5f5a73b91fbcbba6'),
     ('floor_tiles', 4.0, -0.2, [('crank_backlash', {'gap_m': 0.0008})], '24aa1052b018b595'),
-    ('concrete_brick', 6.0, 0.1, [('stribeck', {'kinetic_ratio': 0.8}),
-                                  ('bristle_compliance', {'compliance_m': 0.001})],
-     'd8606bd39987267c'),
-    ('anodized_aluminum', 6.0, 0.0, [('motor_torque_speed', {}),
-                                     ('crank_backlash', {'gap_m': 0.0005})], '871e267d882f9e45'),
-    ('polished_wood', 3.0, 0.4, [('friction_drift', {'anisotropy_loss_per_s': 0.02}),
-                                 ('viscous_friction', {'mu_per_speed_s_per_m': 1.0}),
-                                 ('mass_split', {'front_fraction': 0.45})], '8d65f861e0828357'),
+    (
+        'concrete_brick',
+        6.0,
+        0.1,
+        [('stribeck', {'kinetic_ratio': 0.8}), ('bristle_compliance', {'compliance_m': 0.001})],
+        'd8606bd39987267c',
+    ),
+    (
+        'anodized_aluminum',
+        6.0,
+        0.0,
+        [('motor_torque_speed', {}), ('crank_backlash', {'gap_m': 0.0005})],
+        '871e267d882f9e45',
+    ),
+    (
+        'polished_wood',
+        3.0,
+        0.4,
+        [
+            ('friction_drift', {'anisotropy_loss_per_s': 0.02}),
+            ('viscous_friction', {'mu_per_speed_s_per_m': 1.0}),
+            ('mass_split', {'front_fraction': 0.45}),
+        ],
+        '8d65f861e0828357',
+    ),
 ]
 
 
 def _digest(run) -> str:
-    data = np.concatenate([run.poses.ravel(), run.velocities.ravel(), run.crank_angle,
-                           run.friction_n.ravel(), run.modes.ravel().astype(float)])
+    data = np.concatenate(
+        [
+            run.poses.ravel(),
+            run.velocities.ravel(),
+            run.crank_angle,
+            run.friction_n.ravel(),
+            run.modes.ravel().astype(float),
+        ]
+    )
     return hashlib.sha256(data.tobytes()).hexdigest()[:16]
 
 
 def _run(effects, surface='carpet', crank_hz=6.0, theta=0.0, duration=4.0, **kwargs):
-    return simulate(ModelParameters.load('mmir_v2', surface),
-                    CommandSchedule.constant(crank_hz, theta), duration, effects=effects,
-                    **kwargs)
+    return simulate(
+        ModelParameters.load('mmir_v2', surface),
+        CommandSchedule.constant(crank_hz, theta),
+        duration,
+        effects=effects,
+        **kwargs,
+    )
 
 
-@pytest.mark.parametrize('surface, crank_hz, theta, effects, digest', REFERENCE,
-                         ids=[f'{r[0]}-{len(r[3])}' for r in REFERENCE])
-def test_without_per_step_effects_results_are_bit_identical(surface, crank_hz, theta, effects,
-                                                            digest):
-    run = _run([create_effect(name, **values) for name, values in effects], surface, crank_hz,
-               theta, duration=3.0)
+@pytest.mark.parametrize(
+    'surface, crank_hz, theta, effects, digest',
+    REFERENCE,
+    ids=[f'{r[0]}-{len(r[3])}' for r in REFERENCE],
+)
+def test_without_per_step_effects_results_are_bit_identical(
+    surface, crank_hz, theta, effects, digest
+):
+    run = _run(
+        [create_effect(name, **values) for name, values in effects],
+        surface,
+        crank_hz,
+        theta,
+        duration=3.0,
+    )
     assert _digest(run) == digest
 
 
@@ -122,8 +159,14 @@ class WorldPush(Effect):
     @staticmethod
     def forces(t, state, values, model):
         f = values[0]
-        return (f * math.cos(state[L.STATE_PHI1]), f * math.sin(state[L.STATE_PHI1]), 0.0,
-                f * math.cos(state[L.STATE_PHI2]), f * math.sin(state[L.STATE_PHI2]), 0.0)
+        return (
+            f * math.cos(state[L.STATE_PHI1]),
+            f * math.sin(state[L.STATE_PHI1]),
+            0.0,
+            f * math.cos(state[L.STATE_PHI2]),
+            f * math.sin(state[L.STATE_PHI2]),
+            0.0,
+        )
 
 
 def test_module_frame_forces_are_rotated_by_each_module_heading():
@@ -187,7 +230,7 @@ def test_a_patch_changes_the_motion_only_beyond_its_line():
     assert abs(patch.poses[-1, 3] - nominal.poses[-1, 3]) > 0.02
 
 
-BAD_EFFECTS = '''
+BAD_EFFECTS = """
 import math
 from mmir_sim.model import layout as L
 from mmir_sim.model.effects import Effect, EffectParameter
@@ -246,7 +289,7 @@ class PythonOnly(Effect):
     def forces(t, state, values, model):
         d = {'a': object()}
         return (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-'''
+"""
 
 
 @pytest.fixture(scope='module')
@@ -257,42 +300,80 @@ def bad_file(tmp_path_factory):
 
 
 def _cli(*args):
-    return subprocess.run([sys.executable, '-m', 'mmir_sim.cli', *map(str, args)],
-                          capture_output=True, text=True, timeout=300)
+    return subprocess.run(
+        [sys.executable, '-m', 'mmir_sim.cli', *map(str, args)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
 
 
 def _line_of(text: str) -> int:
     return next(n for n, line in enumerate(BAD_EFFECTS.splitlines(), start=1) if text in line)
 
 
-@pytest.mark.parametrize('effect, message', [
-    ('nan_force', 'effect nan_force: function forces returned NaN or inf at simulated time '
-                  't = 1.00'),
-    ('raises', 'effect raises: function normal_load raised ValueError: the floor ended at '
-               'simulated time t = 0.50'),
-    ('short', 'effect short: function forces must return 6 numbers (fx1, fy1, tau1, fx2, fy2, '
-              'tau2), it returns UniTuple(float64 x 5)'),
-    ('wrong_layout', f"bad_effects.py, line {_line_of('STATE_X9')}: module "
-                     "'mmir_sim.model.layout' has no attribute 'STATE_X9'"),
-    ('python_only', 'effect python_only: function forces cannot be compiled: bad_effects.py, '
-                    f"line {_line_of('object()')}:"),
-])
+@pytest.mark.parametrize(
+    'effect, message',
+    [
+        (
+            'nan_force',
+            'effect nan_force: function forces returned NaN or inf at simulated time t = 1.00',
+        ),
+        (
+            'raises',
+            'effect raises: function normal_load raised ValueError: the floor ended at '
+            'simulated time t = 0.50',
+        ),
+        (
+            'short',
+            'effect short: function forces must return 6 numbers (fx1, fy1, tau1, fx2, fy2, '
+            'tau2), it returns UniTuple(float64 x 5)',
+        ),
+        (
+            'wrong_layout',
+            f'bad_effects.py, line {_line_of("STATE_X9")}: module '
+            "'mmir_sim.model.layout' has no attribute 'STATE_X9'",
+        ),
+        (
+            'python_only',
+            'effect python_only: function forces cannot be compiled: bad_effects.py, '
+            f'line {_line_of("object()")}:',
+        ),
+    ],
+)
 def test_a_failing_function_is_one_line_and_exit_2(tmp_path, bad_file, effect, message):
-    done = _cli('simulate', '--effect-file', bad_file, '--effect', effect, '--duration', '2',
-                '--out', tmp_path / 'run.csv')
+    done = _cli(
+        'simulate',
+        '--effect-file',
+        bad_file,
+        '--effect',
+        effect,
+        '--duration',
+        '2',
+        '--out',
+        tmp_path / 'run.csv',
+    )
     assert done.returncode == 2
     assert len(done.stderr.strip().splitlines()) == 1, done.stderr
     assert message in done.stderr
     assert not (tmp_path / 'run.csv').exists()
 
 
-@pytest.mark.parametrize('source, message', [
-    ('import math\nclass X(:\n    pass\n', 'broken.py, line 2: SyntaxError'),
-    ('import math\nimport numpyy\n', "broken.py, line 2: failed to import: ModuleNotFoundError"),
-    ('from mmir_sim.model import layout as L\nSIZE = L.NOPE\n',
-     "broken.py, line 2: failed to import: AttributeError: module 'mmir_sim.model.layout' has "
-     "no attribute 'NOPE'"),
-])
+@pytest.mark.parametrize(
+    'source, message',
+    [
+        ('import math\nclass X(:\n    pass\n', 'broken.py, line 2: SyntaxError'),
+        (
+            'import math\nimport numpyy\n',
+            'broken.py, line 2: failed to import: ModuleNotFoundError',
+        ),
+        (
+            'from mmir_sim.model import layout as L\nSIZE = L.NOPE\n',
+            'broken.py, line 2: failed to import: AttributeError: '
+            "module 'mmir_sim.model.layout' has no attribute 'NOPE'",
+        ),
+    ],
+)
 def test_an_effect_file_that_fails_to_load_is_one_line_with_its_line(tmp_path, source, message):
     path = tmp_path / 'broken.py'
     path.write_text(source, encoding='utf-8')
@@ -313,18 +394,39 @@ def test_effects_lists_a_files_effects_with_their_per_step_functions():
     assert done.returncode == 0, done.stderr
     lines = done.stdout.splitlines()
     assert [line.split(':')[0] for line in lines if not line.startswith(' ')] == [
-        'dusty_patch', 'pitch', 'slope']
-    assert 'slope: tilted floor: gravity along it pulls both modules downhill (per step: forces)' \
+        'dusty_patch',
+        'pitch',
+        'slope',
+    ]
+    assert (
+        'slope: tilted floor: gravity along it pulls both modules downhill (per step: forces)'
         in lines
+    )
     assert '  angle_deg [deg] neutral 0, bounds [0, 10], one per robot: tilt of the floor' in lines
 
 
 def test_make_synthetic_run_takes_an_effect_file(tmp_path):
     out = tmp_path / 'run.csv'
-    done = subprocess.run([sys.executable, '-m', 'mmir_sim.analysis.synthetic', '--effect-file',
-                           str(KINDS), '--effect', 'pitch', '--param', 'transfer=0.15',
-                           '--duration', '3', '--out', str(out)],
-                          capture_output=True, text=True, timeout=300)
+    done = subprocess.run(
+        [
+            sys.executable,
+            '-m',
+            'mmir_sim.analysis.synthetic',
+            '--effect-file',
+            str(KINDS),
+            '--effect',
+            'pitch',
+            '--param',
+            'transfer=0.15',
+            '--duration',
+            '3',
+            '--out',
+            str(out),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert done.returncode == 0, done.stderr
     assert 'hidden: pitch(transfer=0.15)' in done.stdout
-    assert 'pitch' not in out.read_text().split('t,x1')[0]      # hidden, not in the header
+    assert 'pitch' not in out.read_text().split('t,x1')[0]  # hidden, not in the header

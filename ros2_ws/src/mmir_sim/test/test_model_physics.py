@@ -22,7 +22,7 @@ from mmir_sim.paper import check as paper_check
 def test_slider_crank_matches_eq1():
     r, l_c = 0.012, 0.044
     psi = np.linspace(0.0, 2 * np.pi, 50)
-    expected = r * np.cos(psi) + np.sqrt(l_c ** 2 - r ** 2 * np.sin(psi) ** 2)
+    expected = r * np.cos(psi) + np.sqrt(l_c**2 - r**2 * np.sin(psi) ** 2)
     assert np.allclose([extension(p, r, l_c) for p in psi], expected, atol=1e-15)
     # dK/dpsi against a central difference
     d = 1e-6
@@ -36,7 +36,7 @@ def test_v2_table_ii_column():
     assert by_surface['anodized_aluminum'].model_mm_s < 5.0
     errors = [abs(r.error_percent) for r in rows if r.paper_sim_mm_s > 0.0]
     assert max(errors) < 20.0, errors
-    within10 = sum(e < 10.0 for e in errors) + 1   # aluminium counts: under 5 mm/s
+    within10 = sum(e < 10.0 for e in errors) + 1  # aluminium counts: under 5 mm/s
     assert within10 >= 4, errors
 
 
@@ -50,8 +50,10 @@ def test_v1_matches_carpet_and_reports_the_rest():
 
 @pytest.fixture(scope='module')
 def turns():
-    return {theta: paper_check.turning(theta, duration_s=6.0)
-            for theta in (0.0, 15.0, -15.0, 30.0, -30.0)}
+    return {
+        theta: paper_check.turning(theta, duration_s=6.0)
+        for theta in (0.0, 15.0, -15.0, 30.0, -30.0)
+    }
 
 
 def test_straight_at_zero_theta(turns):
@@ -96,8 +98,12 @@ def test_peak_speeds_and_slip_on_carpet():
     assert slow['electronics_slip_percent'] < 0.5 and slow['motor_slip_percent'] < 0.5
     params = ModelParameters.load('mmir_v2', 'carpet')
     psi = np.linspace(0, 2 * np.pi, 2000)
-    crank_peak = max(abs(extension_rate(p, params.crank_radius_m, params.coupler_length_m))
-                     for p in psi) * 2 * np.pi * 2.0
+    crank_peak = (
+        max(abs(extension_rate(p, params.crank_radius_m, params.coupler_length_m)) for p in psi)
+        * 2
+        * np.pi
+        * 2.0
+    )
     assert slow['peak_speed_m_s'] == pytest.approx(crank_peak, rel=0.02)
 
 
@@ -127,15 +133,16 @@ def test_work_counts_steps_events_and_probes():
 
 def test_stuck_module_does_not_creep():
     params = ModelParameters.load('mmir_v2', 'carpet')
-    run = simulate(params, CommandSchedule.constant(2.0), 3.0, sample_hz=1000.0,
-                   steps_per_sample=1)
+    run = simulate(
+        params, CommandSchedule.constant(2.0), 3.0, sample_hz=1000.0, steps_per_sample=1
+    )
     stuck = np.all(run.modes[:, [L.CONTACT_2L, L.CONTACT_2T]] == L.STICK, axis=1)
     # the longest stretch of samples with the motor module stuck
     edges = np.flatnonzero(np.diff(np.concatenate([[0], stuck.astype(int), [0]])))
     starts, stops = edges[::2], edges[1::2]
     longest = np.argmax(stops - starts)
     stance = slice(starts[longest] + 1, stops[longest])
-    assert stops[longest] - starts[longest] > 100   # a real stance, > 0.1 s
+    assert stops[longest] - starts[longest] > 100  # a real stance, > 0.1 s
     # no creep beyond round-off (a regularised friction law would creep micrometres)
     assert np.ptp(run.poses[stance, 3]) < 1e-12
     assert np.ptp(run.poses[stance, 4]) < 1e-12
@@ -152,11 +159,9 @@ def test_robot_at_rest_stays_at_rest():
 def test_anisotropy_drives_the_robot_forward():
     forward = paper_check.forward_speed(ModelParameters.load('mmir_v2', 'carpet'), 6.0, 4.0)
     swapped = ModelParameters.load('mmir_v2', 'carpet')
-    swapped.friction[:, [L.MU_STATIC_POS, L.MU_STATIC_NEG, L.MU_KINETIC_POS,
-                         L.MU_KINETIC_NEG]] = swapped.friction[:, [L.MU_STATIC_NEG,
-                                                                   L.MU_STATIC_POS,
-                                                                   L.MU_KINETIC_NEG,
-                                                                   L.MU_KINETIC_POS]]
+    swapped.friction[:, [L.MU_STATIC_POS, L.MU_STATIC_NEG, L.MU_KINETIC_POS, L.MU_KINETIC_NEG]] = (
+        swapped.friction[:, [L.MU_STATIC_NEG, L.MU_STATIC_POS, L.MU_KINETIC_NEG, L.MU_KINETIC_POS]]
+    )
     backward = paper_check.forward_speed(swapped, 6.0, 4.0)
     # Mirror image up to the slider-crank's own fore-aft asymmetry.
     assert forward > 0.1 and backward == pytest.approx(-forward, rel=1e-3)

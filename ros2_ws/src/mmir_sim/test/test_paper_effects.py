@@ -38,10 +38,10 @@ class LinearSpeeds(pe.SpeedModel):
 def test_paper_accuracy_is_computed_from_table_ii_and_matches_its_quoted_range():
     v2 = numbers.paper_accuracy(numbers.SIM_V2, EXP_V2)
     v1 = numbers.paper_accuracy(numbers.SIM_V1, numbers.EXP_V1)
-    assert 'anodized_aluminum' not in v2                     # 0 measured: no accuracy
+    assert 'anodized_aluminum' not in v2  # 0 measured: no accuracy
     assert v2['polished_wood'] == pytest.approx(100 - 100 * (86.9 - 69.5) / 86.9)
     both = list(v1.values()) + list(v2.values())
-    assert round(min(both)) == 73                            # the paper's "73-98.5 %"
+    assert round(min(both)) == 73  # the paper's "73-98.5 %"
     assert max(both) == pytest.approx(98.5, abs=0.1)
 
 
@@ -63,7 +63,8 @@ def test_leave_one_out_fits_exclude_the_held_out_surface():
         others = [ideal[s] for s in SURFACES if s != held_out]
         assert loso_fit.unit_x[0] == pytest.approx(np.mean(others), abs=1e-4)
         assert report.loso_mm_s[held_out] == pytest.approx(
-            model.speed(report.candidate, loso_fit.unit_x, held_out))
+            model.speed(report.candidate, loso_fit.unit_x, held_out)
+        )
     # Carpet's own ideal (0.9) is far from the others': out of sample it is predicted worse.
     assert report.loso_accuracy()['carpet'] < report.in_sample_accuracy()['carpet']
 
@@ -71,8 +72,11 @@ def test_leave_one_out_fits_exclude_the_held_out_surface():
 def test_a_pair_starts_from_its_members_and_does_no_worse_than_either():
     model = LinearSpeeds()
     single = pe.evaluate(model, pe.Candidate(('mass_split',)))
-    pair = pe.fit(model, pe.Candidate(('mass_split', 'crank_backlash')),
-                  starts=[np.array([single.full.unit_x[0], 0.0])])
+    pair = pe.fit(
+        model,
+        pe.Candidate(('mass_split', 'crank_backlash')),
+        starts=[np.array([single.full.unit_x[0], 0.0])],
+    )
     assert pair.cost <= single.full.cost + 1e-12
 
 
@@ -116,6 +120,7 @@ def test_fitted_mass_split_lowers_the_in_sample_error_of_the_real_model():
 
 def test_path_speed_is_the_forward_speed_on_a_straight_run():
     from mmir_sim.paper.check import forward_speed
+
     model = pe.SpeedModel(duration_s=3.0)
     for surface in ('floor_tiles', 'carpet'):
         along_x = forward_speed(model.params[surface], pe.CRANK_HZ, 3.0)
@@ -143,4 +148,4 @@ def test_the_page_is_the_generators_output_for_the_current_code():
 
 def _row_speeds(text, title):
     row = next(line for line in text.splitlines() if line.startswith(f'| {title} |'))
-    return [float(cell.split()[0]) for cell in row.split('|')[2:2 + len(SURFACES)]]
+    return [float(cell.split()[0]) for cell in row.split('|')[2 : 2 + len(SURFACES)]]

@@ -19,8 +19,16 @@ from mmir_sim.analysis.synthetic import synthetic_run
 from mmir_sim.model import create_effect, write_trajectory_csv
 
 CANDIDATES = ['mass_split', 'crank_backlash']
-EXPECTED_PLOTS = {'displacement.png', 'displacement_run.png', 'residual.png', 'phase.png',
-                  'trends.png', 'trajectory.png', 'ladder.png', 'ranking.png'}
+EXPECTED_PLOTS = {
+    'displacement.png',
+    'displacement_run.png',
+    'residual.png',
+    'phase.png',
+    'trends.png',
+    'trajectory.png',
+    'ladder.png',
+    'ranking.png',
+}
 
 
 def _trajectory(effects):
@@ -86,13 +94,32 @@ def test_report_without_selection_says_none(tmp_path):
 def test_report_command_without_display(tmp_path, hidden_mass_split):
     data_path = tmp_path / 'run.csv'
     write_trajectory_csv(hidden_mass_split, data_path)
-    env = {k: v for k, v in os.environ.items() if k not in ('DISPLAY', 'WAYLAND_DISPLAY',
-                                                            'MPLBACKEND')}
+    env = {
+        k: v
+        for k, v in os.environ.items()
+        if k not in ('DISPLAY', 'WAYLAND_DISPLAY', 'MPLBACKEND')
+    }
     out = tmp_path / 'out'
     done = subprocess.run(
-        [sys.executable, '-m', 'mmir_sim.cli', 'report', str(data_path), '--out', str(out),
-         '--json', str(tmp_path / 'result.json'), '--candidates', 'mass_split', '--quiet'],
-        env=env, capture_output=True, text=True, timeout=300)
+        [
+            sys.executable,
+            '-m',
+            'mmir_sim.cli',
+            'report',
+            str(data_path),
+            '--out',
+            str(out),
+            '--json',
+            str(tmp_path / 'result.json'),
+            '--candidates',
+            'mass_split',
+            '--quiet',
+        ],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert done.returncode == 0, done.stderr
     assert f'report: {out / "index.html"}' in done.stdout
     data = json.loads((tmp_path / 'result.json').read_text())
@@ -105,16 +132,35 @@ def test_report_command_without_display(tmp_path, hidden_mass_split):
 
 
 def test_report_of_two_runs_has_a_section_and_plots_per_run(tmp_path):
-    runs = [run_from_trajectory(synthetic_run('mmir_v2', surface, hz, 0.0, 5.0,
-                                              [create_effect('viscous_friction',
-                                                             mu_per_speed_s_per_m=1.0)],
-                                              seed=9 + n))
-            for n, (surface, hz) in enumerate((('floor_tiles', 3.0), ('carpet', 5.0)))]
+    runs = [
+        run_from_trajectory(
+            synthetic_run(
+                'mmir_v2',
+                surface,
+                hz,
+                0.0,
+                5.0,
+                [create_effect('viscous_friction', mu_per_speed_s_per_m=1.0)],
+                seed=9 + n,
+            )
+        )
+        for n, (surface, hz) in enumerate((('floor_tiles', 3.0), ('carpet', 5.0)))
+    ]
     diagnosis = diagnose(Campaign(runs), ['viscous_friction', 'stribeck'])
     page_path = write_report(diagnosis, tmp_path)
     page, images = _images(page_path)
-    per_run = {f'{stem}_{n}.png' for n in (1, 2) for stem in
-               ('displacement', 'displacement_run', 'residual', 'phase', 'trends', 'trajectory')}
+    per_run = {
+        f'{stem}_{n}.png'
+        for n in (1, 2)
+        for stem in (
+            'displacement',
+            'displacement_run',
+            'residual',
+            'phase',
+            'trends',
+            'trajectory',
+        )
+    }
     assert set(images) == per_run | {'ladder.png', 'ranking.png'}
     assert page.count('<h2>Run ') == 2
     for index in range(2):

@@ -19,9 +19,13 @@ from mmir_testing import spin_until
 pytestmark = pytest.mark.ros
 
 TOPICS = {
-    'imu/data_raw': Imu, 'imu/mag': MagneticField, 'odom': Odometry,
-    'joint_states': JointState, 'gait_state': GaitState,
-    'ground_truth/module_poses': ModulePoses, 'camera/image_raw': Image,
+    'imu/data_raw': Imu,
+    'imu/mag': MagneticField,
+    'odom': Odometry,
+    'joint_states': JointState,
+    'gait_state': GaitState,
+    'ground_truth/module_poses': ModulePoses,
+    'camera/image_raw': Image,
     'camera/camera_info': CameraInfo,
 }
 
@@ -77,10 +81,15 @@ def test_topics_rates_frames_and_stamps(ros_run, ros_node):
     rec = Recorder(ros_node, {**TOPICS, '/diagnostics': DiagnosticArray})
     spin_until(ros_node, lambda: False, 2.5)
 
-    frames = {'imu/data_raw': 'imu_link', 'imu/mag': 'imu_link', 'odom': 'odom',
-              'gait_state': 'base_link', 'ground_truth/module_poses': 'odom',
-              'camera/image_raw': 'camera_optical_frame',
-              'camera/camera_info': 'camera_optical_frame'}
+    frames = {
+        'imu/data_raw': 'imu_link',
+        'imu/mag': 'imu_link',
+        'odom': 'odom',
+        'gait_state': 'base_link',
+        'ground_truth/module_poses': 'odom',
+        'camera/image_raw': 'camera_optical_frame',
+        'camera/camera_info': 'camera_optical_frame',
+    }
     for topic, frame in frames.items():
         assert rec.messages[topic], topic
         assert {m.header.frame_id for m in rec.messages[topic]} == {frame}, topic
@@ -105,9 +114,12 @@ def test_topics_rates_frames_and_stamps(ros_run, ros_node):
     assert imu.orientation_covariance[0] == -1.0
     assert imu.angular_velocity_covariance[0] > 0.0
     assert imu.linear_acceleration.z == pytest.approx(9.80665, abs=0.5)
-    assert np.linalg.norm([rec.messages['imu/mag'][-1].magnetic_field.x,
-                           rec.messages['imu/mag'][-1].magnetic_field.y]) == pytest.approx(
-        2.2e-5, rel=0.2)
+    assert np.linalg.norm(
+        [
+            rec.messages['imu/mag'][-1].magnetic_field.x,
+            rec.messages['imu/mag'][-1].magnetic_field.y,
+        ]
+    ) == pytest.approx(2.2e-5, rel=0.2)
 
     image = rec.messages['camera/image_raw'][-1]
     assert (image.width, image.height, image.encoding, image.step) == (640, 480, 'rgb8', 1920)
@@ -158,12 +170,14 @@ def test_gait_command_moves_at_the_model_speed_then_times_out(ros_run, ros_node)
     start = next(i for i, m in enumerate(truth) if m.crank_hz > 0.0)
     t = np.array([stamp_s(m) for m in truth[start:]]) - stamp_s(truth[start])
     x1 = np.array([m.x1 for m in truth[start:]])
-    ref = simulate(ModelParameters.load('mmir_v2', 'carpet'),
-                   CommandSchedule.constant(crank_hz), 4.0)
+    ref = simulate(
+        ModelParameters.load('mmir_v2', 'carpet'), CommandSchedule.constant(crank_hz), 4.0
+    )
     span = (1.0, 3.5)
     moved = np.interp(span[1], t, x1) - np.interp(span[0], t, x1)
-    expected = np.interp(span[1], ref.t, ref.poses[:, 0]) - np.interp(span[0], ref.t,
-                                                                      ref.poses[:, 0])
+    expected = np.interp(span[1], ref.t, ref.poses[:, 0]) - np.interp(
+        span[0], ref.t, ref.poses[:, 0]
+    )
     assert expected > 0.1 * (span[1] - span[0]) * 0.05
     assert moved == pytest.approx(expected, rel=0.03), sim.tail()
     assert abs(truth[-1].y1) < 1e-3
@@ -185,8 +199,11 @@ def test_gait_command_moves_at_the_model_speed_then_times_out(ros_run, ros_node)
 
 
 def test_cmd_vel_twist_steers_and_clamps(ros_run, ros_node):
-    topics = {'gait_state': GaitState, 'ground_truth/module_poses': ModulePoses,
-              'imu/data_raw': Imu}
+    topics = {
+        'gait_state': GaitState,
+        'ground_truth/module_poses': ModulePoses,
+        'imu/data_raw': Imu,
+    }
     sim, rec = start_sim(ros_run, ros_node, topics)
     pub = ros_node.create_publisher(Twist, 'cmd_vel', 10)
 
@@ -214,11 +231,24 @@ def test_cmd_vel_twist_steers_and_clamps(ros_run, ros_node):
 
 
 def test_cmd_vel_twist_stamped_with_sim_time(ros_run, ros_node):
-    topics = {'gait_state': GaitState, 'imu/data_raw': Imu, '/clock': Clock,
-              'ground_truth/module_poses': ModulePoses, 'odom': Odometry}
-    sim, rec = start_sim(ros_run, ros_node, topics, cmd_vel_stamped=True, use_sim_time=True,
-                         real_time_factor=2.0, initial_x_m=1.0, initial_y_m=-0.5,
-                         initial_yaw_rad=0.5)
+    topics = {
+        'gait_state': GaitState,
+        'imu/data_raw': Imu,
+        '/clock': Clock,
+        'ground_truth/module_poses': ModulePoses,
+        'odom': Odometry,
+    }
+    sim, rec = start_sim(
+        ros_run,
+        ros_node,
+        topics,
+        cmd_vel_stamped=True,
+        use_sim_time=True,
+        real_time_factor=2.0,
+        initial_x_m=1.0,
+        initial_y_m=-0.5,
+        initial_yaw_rad=0.5,
+    )
     # The initial pose is base_link's (electronics module), in odom, for truth and odometry.
     assert spin_until(ros_node, lambda: rec.messages['ground_truth/module_poses'], 5.0)
     first = rec.messages['ground_truth/module_poses'][0]  # at rest: no command yet
@@ -235,8 +265,9 @@ def test_cmd_vel_twist_stamped_with_sim_time(ros_run, ros_node):
     assert rec.messages['gait_state'][-1].crank_hz == pytest.approx(expected_hz, rel=1e-3)
     # Stamps are simulated time, from 0, the same as /clock. The two topics arrive
     # separately: wait for /clock to reach the last IMU stamp before comparing.
-    imu = [m.header.stamp.sec * 10**9 + m.header.stamp.nanosec
-           for m in rec.messages['imu/data_raw']][-50:]
+    imu = [
+        m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for m in rec.messages['imu/data_raw']
+    ][-50:]
 
     def clock_stamps():
         return {m.clock.sec * 10**9 + m.clock.nanosec for m in rec.messages['/clock']}
@@ -247,11 +278,14 @@ def test_cmd_vel_twist_stamped_with_sim_time(ros_run, ros_node):
     assert sim.stop() == 0
 
 
-@pytest.mark.parametrize(('params', 'words'), [
-    ({'surface': 'ice'}, ['surface', 'ice']),
-    ({'imu_rate_hz': -200.0}, ['imu_rate_hz', '> 0']),
-    ({'real_time_factor': '.nan'}, ['real_time_factor', 'finite']),
-])
+@pytest.mark.parametrize(
+    ('params', 'words'),
+    [
+        ({'surface': 'ice'}, ['surface', 'ice']),
+        ({'imu_rate_hz': -200.0}, ['imu_rate_hz', '> 0']),
+        ({'real_time_factor': '.nan'}, ['real_time_factor', 'finite']),
+    ],
+)
 def test_bad_parameter_fails_in_one_line(ros_run, params, words):
     sim = ros_run('mmir_sim', 'sim_node', params=params)
     assert sim.wait(30.0) == 2

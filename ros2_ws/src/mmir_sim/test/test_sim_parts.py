@@ -80,8 +80,9 @@ def test_camera_image_axes_are_the_optical_frames_x_right_y_down(pose):
     fov = math.radians(cam.horizontal_fov_deg)
     camera = FloorCamera(cam.width_px, cam.height_px, fov, cam.xyz_m, cam.rpy_rad)
     image = camera.render(*pose)
-    k = np.array(camera_info_message(0, 'camera_optical_frame', cam.width_px, cam.height_px,
-                                     fov).k).reshape(3, 3)
+    k = np.array(
+        camera_info_message(0, 'camera_optical_frame', cam.width_px, cam.height_px, fov).k
+    ).reshape(3, 3)
     x, y, yaw = pose
     odom_base = np.eye(4)
     odom_base[:2, :2] = [[math.cos(yaw), -math.sin(yaw)], [math.sin(yaw), math.cos(yaw)]]
@@ -90,8 +91,10 @@ def test_camera_image_axes_are_the_optical_frames_x_right_y_down(pose):
 
     def agreement(flip_x=1.0, flip_y=1.0):
         block = camera.block_px
-        u, v = np.meshgrid(np.arange(block // 2, cam.width_px, block) - 0.5,
-                           np.arange(block // 2, cam.height_px, block) - 0.5)
+        u, v = np.meshgrid(
+            np.arange(block // 2, cam.width_px, block) - 0.5,
+            np.arange(block // 2, cam.height_px, block) - 0.5,
+        )
         rays = np.linalg.solve(k, np.stack([u.ravel(), v.ravel(), np.ones(u.size)]))
         rays[0] *= flip_x
         rays[1] *= flip_y
@@ -110,7 +113,7 @@ def test_camera_image_axes_are_the_optical_frames_x_right_y_down(pose):
 
 
 def test_contact_codes():
-    assert contact_state(np.array([0, 0, 1, 0]), 1) == 1   # motor slides forward
+    assert contact_state(np.array([0, 0, 1, 0]), 1) == 1  # motor slides forward
     assert contact_state(np.array([2, 0, 0, 0]), 0) == 2
     assert contact_state(np.array([0, 1, 0, 0]), 0) == 3
     assert contact_state(np.array([0, 0, 0, 0]), 0) == 0
@@ -135,20 +138,25 @@ def test_the_shipped_table_is_the_model_without_effects(params):
     assert table.turn.left == pytest.approx(live.turn.left, rel=1e-3, abs=1e-6)
 
 
-@pytest.mark.parametrize(('change', 'words'), [
-    ({'surface': 'ice'}, ['surface', "'ice'", 'carpet']),
-    ({'robot': 'mmir_v9'}, ['robot', 'mmir_v9']),
-    ({'imu_rate_hz': -5.0}, ['imu_rate_hz', '> 0']),
-    ({'imu_rate_hz': 1e9}, ['imu_rate_hz', '<= 1,000']),
-    ({'imu_seed': -1}, ['imu_seed', '>= 0']),
-    ({'camera_rate_hz': 1e6}, ['camera_rate_hz', '<= 10']),
-    ({'real_time_factor': math.nan}, ['real_time_factor', 'finite']),
-    ({'state_rate_hz': 400.0}, ['state_rate_hz', 'exceeds']),
-    ({'gyro_bias': [0.0, 0.1]}, ['gyro_bias', '3 numbers']),
-    ({'effects': ['no_such_effect']}, ['effects', 'no_such_effect']),
-    ({'effects': ['mass_split'], 'effect_params': ['mass_split.front_fraction=2']},
-     ['front_fraction']),
-])
+@pytest.mark.parametrize(
+    ('change', 'words'),
+    [
+        ({'surface': 'ice'}, ['surface', "'ice'", 'carpet']),
+        ({'robot': 'mmir_v9'}, ['robot', 'mmir_v9']),
+        ({'imu_rate_hz': -5.0}, ['imu_rate_hz', '> 0']),
+        ({'imu_rate_hz': 1e9}, ['imu_rate_hz', '<= 1,000']),
+        ({'imu_seed': -1}, ['imu_seed', '>= 0']),
+        ({'camera_rate_hz': 1e6}, ['camera_rate_hz', '<= 10']),
+        ({'real_time_factor': math.nan}, ['real_time_factor', 'finite']),
+        ({'state_rate_hz': 400.0}, ['state_rate_hz', 'exceeds']),
+        ({'gyro_bias': [0.0, 0.1]}, ['gyro_bias', '3 numbers']),
+        ({'effects': ['no_such_effect']}, ['effects', 'no_such_effect']),
+        (
+            {'effects': ['mass_split'], 'effect_params': ['mass_split.front_fraction=2']},
+            ['front_fraction'],
+        ),
+    ],
+)
 def test_bad_settings_name_the_parameter(change, words):
     with pytest.raises(SettingsError) as error:
         validate(defaults(**change))
@@ -159,8 +167,9 @@ def test_bad_settings_name_the_parameter(change, words):
 
 
 def test_effects_are_applied():
-    settings = validate(defaults(effects=['mass_split'],
-                                 effect_params=['mass_split.front_fraction=0.45']))
+    settings = validate(
+        defaults(effects=['mass_split'], effect_params=['mass_split.front_fraction=0.45'])
+    )
     assert [e.name for e in settings.effects] == ['mass_split']
     assert settings.effects[0].values['front_fraction'] == 0.45
 
@@ -169,15 +178,18 @@ PER_STEP = str(Path(__file__).parent / 'data' / 'per_step_effects.py')
 
 
 def test_effect_files_are_loaded_before_effects():
-    settings = validate(defaults(effect_files=[PER_STEP], effects=['pitch'],
-                                 effect_params=['pitch.transfer=0.2']))
+    settings = validate(
+        defaults(effect_files=[PER_STEP], effects=['pitch'], effect_params=['pitch.transfer=0.2'])
+    )
     assert [e.name for e in settings.effects] == ['pitch']
     assert settings.effects[0].values['transfer'] == 0.2
 
 
 def test_a_missing_effect_file_names_the_parameter_and_the_file():
-    message = ('parameter effect_files/effects/effect_params: /nonexistent/effects.py: no such '
-               'Python file')
+    message = (
+        'parameter effect_files/effects/effect_params: /nonexistent/effects.py: no such '
+        'Python file'
+    )
     with pytest.raises(SettingsError, match=re.escape(message)):
         validate(defaults(effect_files=['/nonexistent/effects.py']))
 

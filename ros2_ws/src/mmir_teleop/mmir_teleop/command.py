@@ -55,8 +55,9 @@ class CommandLimits:
     crank_step_hz: float
     theta_step_rad: float
 
-    def clamped_to(self, robot_max_crank_hz: float,
-                   robot_max_theta_rad: float) -> tuple[CommandLimits, list[str]]:
+    def clamped_to(
+        self, robot_max_crank_hz: float, robot_max_theta_rad: float
+    ) -> tuple[CommandLimits, list[str]]:
         """These limits within the robot's, steps within the limits; and a line per change.
 
         Raises ValueError (one line naming the parameter) for a negative, zero or non-finite
@@ -74,10 +75,12 @@ class CommandLimits:
                 return bound
             return value
 
-        max_crank = clamp('max_crank_hz', self.max_crank_hz, robot_max_crank_hz,
-                          "the robot's max_crank_hz")
-        max_theta = clamp('max_theta_rad', self.max_theta_rad, robot_max_theta_rad,
-                          "the robot's max_theta_rad")
+        max_crank = clamp(
+            'max_crank_hz', self.max_crank_hz, robot_max_crank_hz, "the robot's max_crank_hz"
+        )
+        max_theta = clamp(
+            'max_theta_rad', self.max_theta_rad, robot_max_theta_rad, "the robot's max_theta_rad"
+        )
         crank_step = clamp('crank_step_hz', self.crank_step_hz, max_crank, 'max_crank_hz')
         theta_step = clamp('theta_step_rad', self.theta_step_rad, max_theta, 'max_theta_rad')
         if max_crank > 0.0 and crank_step == 0.0:
@@ -112,11 +115,11 @@ class HeldCommand:
         elif action is Action.SLOWER:
             c = Command(max(c.crank_hz - lim.crank_step_hz, 0.0), c.theta_rad, True)
         elif action is Action.LEFT:
-            c = Command(c.crank_hz, min(c.theta_rad + lim.theta_step_rad, lim.max_theta_rad),
-                        True)
+            c = Command(c.crank_hz, min(c.theta_rad + lim.theta_step_rad, lim.max_theta_rad), True)
         elif action is Action.RIGHT:
-            c = Command(c.crank_hz, max(c.theta_rad - lim.theta_step_rad, -lim.max_theta_rad),
-                        True)
+            c = Command(
+                c.crank_hz, max(c.theta_rad - lim.theta_step_rad, -lim.max_theta_rad), True
+            )
         elif action is Action.STOP:
             c = Command(0.0, c.theta_rad, False)
         self._command = c

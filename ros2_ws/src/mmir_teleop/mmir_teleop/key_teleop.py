@@ -61,8 +61,13 @@ class KeyTeleopNode(Node):
     clock: monotonic seconds, for key timing (the dead-man is about wall time, not ROS time).
     """
 
-    def __init__(self, ui, ui_lost_errors: tuple[type[Exception], ...] = (),
-                 clock: Callable[[], float] = time.monotonic, **node_kwargs):
+    def __init__(
+        self,
+        ui,
+        ui_lost_errors: tuple[type[Exception], ...] = (),
+        clock: Callable[[], float] = time.monotonic,
+        **node_kwargs,
+    ):
         super().__init__('key_teleop', **node_kwargs)
         self._ui = ui
         self._ui_lost_errors = ui_lost_errors
@@ -102,8 +107,7 @@ class KeyTeleopNode(Node):
         self._gait_pub = self.create_publisher(GaitCommand, 'gait_command', 10, **overridable)
         self.observed = RobotObservations()
         qos = qos_profile_sensor_data  # best effort: matches reliable and best-effort publishers
-        self.create_subscription(GaitState, 'gait_state', self._on_gait_state, qos,
-                                 **overridable)
+        self.create_subscription(GaitState, 'gait_state', self._on_gait_state, qos, **overridable)
         self.create_subscription(Odometry, 'odom', self._on_odom, qos, **overridable)
         self.create_subscription(Heading, 'heading', self._on_heading, qos, **overridable)
         self.create_subscription(LinkStatus, 'link_status', self._on_link, qos, **overridable)
@@ -117,16 +121,18 @@ class KeyTeleopNode(Node):
 
     def _setup_cmd_vel(self, values: dict) -> None:
         try:
-            curves = load_command_curves(values['robot'], values['surface'],
-                                         values['command_curves'])
+            curves = load_command_curves(
+                values['robot'], values['surface'], values['command_curves']
+            )
         except CurvesError as error:
             raise ValueError(f'command_curves: {error}') from None
         self._cmd_vel_frame = values['cmd_vel_frame_id']
         self._twist_map = TwistMap(curves)
         msg_type = TwistStamped if values['cmd_vel_stamped'] else Twist
         self._cmd_vel_type = msg_type.__name__
-        self._cmd_vel_pub = self.create_publisher(msg_type, 'cmd_vel', 10,
-                                                  qos_overriding_options=OVERRIDABLE)
+        self._cmd_vel_pub = self.create_publisher(
+            msg_type, 'cmd_vel', 10, qos_overriding_options=OVERRIDABLE
+        )
 
     # -- observations ---------------------------------------------------------------------
     def _on_gait_state(self, msg: GaitState) -> None:
@@ -137,20 +143,26 @@ class KeyTeleopNode(Node):
 
     def _on_heading(self, msg: Heading) -> None:
         ref = 'ENU' if msg.reference == Heading.REFERENCE_ENU else 'from start'
-        self.observed.heading.update(HeadingReading(msg.yaw_rad, f'heading, {ref}'),
-                                     self._monotonic())
+        self.observed.heading.update(
+            HeadingReading(msg.yaw_rad, f'heading, {ref}'), self._monotonic()
+        )
 
     def _on_imu(self, msg: Imu) -> None:
         if msg.orientation_covariance[0] == -1.0:  # REP-145: no orientation in this message
             return
         q = msg.orientation
-        self.observed.imu.update(HeadingReading(yaw_from_quaternion(q.x, q.y, q.z, q.w),
-                                                'imu/data orientation'), self._monotonic())
+        self.observed.imu.update(
+            HeadingReading(yaw_from_quaternion(q.x, q.y, q.z, q.w), 'imu/data orientation'),
+            self._monotonic(),
+        )
 
     def _on_link(self, msg: LinkStatus) -> None:
         self.observed.link.update(
-            LinkSummary(msg.connected, msg.transport, msg.rtt_ms, msg.packets_lost,
-                        msg.last_packet_age_s), self._monotonic())
+            LinkSummary(
+                msg.connected, msg.transport, msg.rtt_ms, msg.packets_lost, msg.last_packet_age_s
+            ),
+            self._monotonic(),
+        )
 
     def _refresh_graph(self) -> None:
         obs = self.observed
@@ -158,9 +170,13 @@ class KeyTeleopNode(Node):
             reading.publishers = self.count_publishers(reading.topic)
         want_imu = obs.heading.publishers == 0 and obs.imu.publishers > 0
         if want_imu and self._imu_sub is None:
-            self._imu_sub = self.create_subscription(Imu, 'imu/data', self._on_imu,
-                                                     qos_profile_sensor_data,
-                                                     qos_overriding_options=OVERRIDABLE)
+            self._imu_sub = self.create_subscription(
+                Imu,
+                'imu/data',
+                self._on_imu,
+                qos_profile_sensor_data,
+                qos_overriding_options=OVERRIDABLE,
+            )
         elif not want_imu and self._imu_sub is not None:
             self.destroy_subscription(self._imu_sub)
             self._imu_sub = None
@@ -194,20 +210,32 @@ class KeyTeleopNode(Node):
         tripped = self._held.deadman_tripped and not self._deadman_shown
         self._deadman_shown = self._held.deadman_tripped
         if tripped:
-            self._notice = (f'dead-man: no key for {self._held.deadman_s:g} s, '
-                            'robot stopped; press a key to drive again')
+            self._notice = (
+                f'dead-man: no key for {self._held.deadman_s:g} s, '
+                'robot stopped; press a key to drive again'
+            )
         if not (keys or tripped) and now - self._drawn_s < REDRAW_S:
             return
         self._drawn_s = now
         if now - self._graph_checked_s >= GRAPH_REFRESH_S:
             self._graph_checked_s = now
             self._refresh_graph()
-        self._ui.show(screen_lines(TeleopView(
-            robot=self._robot, command=command, limits=self._held.limits,
-            publish_rate_hz=self._rate_hz, cmd_vel=self._cmd_vel_type,
-            seconds_to_deadman=self._held.seconds_to_deadman(now),
-            deadman_s=self._held.deadman_s, observed=self.observed, now_s=now,
-            notice='   '.join(text for text in (self._notice, self._param_notes) if text))))
+        self._ui.show(
+            screen_lines(
+                TeleopView(
+                    robot=self._robot,
+                    command=command,
+                    limits=self._held.limits,
+                    publish_rate_hz=self._rate_hz,
+                    cmd_vel=self._cmd_vel_type,
+                    seconds_to_deadman=self._held.seconds_to_deadman(now),
+                    deadman_s=self._held.deadman_s,
+                    observed=self.observed,
+                    now_s=now,
+                    notice='   '.join(text for text in (self._notice, self._param_notes) if text),
+                )
+            )
+        )
 
     def publish_command(self) -> None:
         """Publish the current command (a stop after quitting or a dead-man trip)."""
@@ -274,13 +302,18 @@ def main(args=None) -> int:
     """Run key_teleop in this terminal; return the exit status."""
     from .terminal import CursesTerminal, TerminalError, TerminalLostError
 
-    not_tty = [name for name, stream in (('stdin', sys.stdin), ('stdout', sys.stdout))
-               if stream is None or not stream.isatty()]
+    not_tty = [
+        name
+        for name, stream in (('stdin', sys.stdin), ('stdout', sys.stdout))
+        if stream is None or not stream.isatty()
+    ]
     if not_tty:
         what = 'is not a terminal' if len(not_tty) == 1 else 'are not terminals'
-        print(f'key_teleop: {" and ".join(not_tty)} {what}; run it in an '
-              'interactive terminal (not under a launch file, a pipe or a redirect)',
-              file=sys.stderr)
+        print(
+            f'key_teleop: {" and ".join(not_tty)} {what}; run it in an '
+            'interactive terminal (not under a launch file, a pipe or a redirect)',
+            file=sys.stderr,
+        )
         return EXIT_NO_TERMINAL
     try:
         init_rclpy(args, signal_handler_options=SignalHandlerOptions.NO)

@@ -44,15 +44,15 @@ class KeyDecoder:
         events: list[Action | None] = []
         i = 0
         while i < len(buf):
-            if buf[i:i + 1] != _ESC:
-                events.append(_SEQUENCES.get(buf[i:i + 1]))
+            if buf[i : i + 1] != _ESC:
+                events.append(_SEQUENCES.get(buf[i : i + 1]))
                 i += 1
                 continue
             length = _escape_length(buf[i:])
             if length == 0:  # incomplete: wait for the rest
                 self._pending = buf[i:]
                 break
-            events.append(_SEQUENCES.get(buf[i:i + length]))
+            events.append(_SEQUENCES.get(buf[i : i + length]))
             i += length
         return events
 

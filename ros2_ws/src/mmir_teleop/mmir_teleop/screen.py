@@ -116,8 +116,10 @@ def link_text(obs: RobotObservations, now_s: float) -> str:
         return link.describe(now_s, '')
     state = 'CONNECTED' if s.connected else 'LINK DOWN'
     rtt = 'n/a' if math.isnan(s.rtt_ms) else f'{s.rtt_ms:.1f} ms'
-    text = (f'{state} {s.transport}  rtt {rtt}  lost {s.packets_lost}  '
-            f'last packet {s.last_packet_age_s:.2f} s ago')
+    text = (
+        f'{state} {s.transport}  rtt {rtt}  lost {s.packets_lost}  '
+        f'last packet {s.last_packet_age_s:.2f} s ago'
+    )
     return link.describe(now_s, text)
 
 
@@ -132,8 +134,9 @@ def screen_lines(view: TeleopView) -> list[str]:
     if view.cmd_vel:
         output += f' + cmd_vel ({view.cmd_vel})'
     gait = obs.gait_state.value
-    gait_text = (f'crank {gait[0]:5.2f} Hz   relative angle {_deg(gait[1])}'
-                 if gait is not None else '')
+    gait_text = (
+        f'crank {gait[0]:5.2f} Hz   relative angle {_deg(gait[1])}' if gait is not None else ''
+    )
     speed = obs.odom.value
     speed_text = f'{speed:+.3f} m/s' if speed is not None else ''
     lines = [

@@ -42,8 +42,9 @@ class CursesTerminal:
             self._screen = curses.initscr()
         except curses.error as err:
             term = os.environ.get('TERM', '')
-            raise TerminalError(f'cannot start curses on this terminal (TERM={term!r}): '
-                                f'{err}') from err
+            raise TerminalError(
+                f'cannot start curses on this terminal (TERM={term!r}): {err}'
+            ) from err
         curses.noecho()
         curses.cbreak()  # keys arrive one by one; Ctrl-C still raises SIGINT
         with contextlib.suppress(curses.error):

@@ -24,5 +24,7 @@ class TwistMap:
         """(linear.x, angular.z) for a command; zeros for a stop."""
         if not command.enable:
             return 0.0, 0.0
-        return (self.curves.speed.speed_for(command.crank_hz),
-                self.curves.turn.yaw_rate_for(command.crank_hz, command.theta_rad))
+        return (
+            self.curves.speed.speed_for(command.crank_hz),
+            self.curves.turn.yaw_rate_for(command.crank_hz, command.theta_rad),
+        )

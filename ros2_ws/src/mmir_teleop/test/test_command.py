@@ -6,8 +6,7 @@ import pytest
 
 from mmir_teleop.command import Action, CommandLimits, HeldCommand
 
-LIMITS = CommandLimits(max_crank_hz=6.0, max_theta_rad=0.6, crank_step_hz=0.5,
-                       theta_step_rad=0.2)
+LIMITS = CommandLimits(max_crank_hz=6.0, max_theta_rad=0.6, crank_step_hz=0.5, theta_step_rad=0.2)
 
 
 def held(deadman_s=1.0):
@@ -84,8 +83,9 @@ def test_stop_action_and_stop():
 
 
 def test_limits_clamped_to_robot():
-    wanted = CommandLimits(max_crank_hz=10.0, max_theta_rad=0.5, crank_step_hz=20.0,
-                           theta_step_rad=0.1)
+    wanted = CommandLimits(
+        max_crank_hz=10.0, max_theta_rad=0.5, crank_step_hz=20.0, theta_step_rad=0.1
+    )
     limits, notes = wanted.clamped_to(robot_max_crank_hz=6.0, robot_max_theta_rad=math.pi / 4)
     assert limits == CommandLimits(6.0, 0.5, 6.0, 0.1)
     assert len(notes) == 2
@@ -96,8 +96,13 @@ def test_limits_clamped_to_robot():
 @pytest.mark.parametrize('field', ['max_crank_hz', 'crank_step_hz', 'theta_step_rad'])
 @pytest.mark.parametrize('value', [-1.0, float('nan'), float('inf')])
 def test_bad_limits(field, value):
-    values = {'max_crank_hz': 6.0, 'max_theta_rad': 0.5, 'crank_step_hz': 0.5,
-              'theta_step_rad': 0.1, field: value}
+    values = {
+        'max_crank_hz': 6.0,
+        'max_theta_rad': 0.5,
+        'crank_step_hz': 0.5,
+        'theta_step_rad': 0.1,
+        field: value,
+    }
     with pytest.raises(ValueError, match=field):
         CommandLimits(**values).clamped_to(6.0, 0.7)
 

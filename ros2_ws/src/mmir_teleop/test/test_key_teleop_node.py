@@ -48,10 +48,13 @@ def make_teleop(ros_node):
 
     def make(**params):
         ui, clock = FakeTerminal(), FakeClock()
-        node = KeyTeleopNode(ui, ui_lost_errors=(EOFError,), clock=clock,
-                             context=ros_node.context,
-                             parameter_overrides=[Parameter(k, value=v)
-                                                  for k, v in params.items()])
+        node = KeyTeleopNode(
+            ui,
+            ui_lost_errors=(EOFError,),
+            clock=clock,
+            context=ros_node.context,
+            parameter_overrides=[Parameter(k, value=v) for k, v in params.items()],
+        )
         made.append(node)
         return node, ui, clock
 
@@ -144,11 +147,14 @@ def test_limits_clamped_to_the_robot(make_teleop):
     assert "max_crank_hz 9 clamped to 6 (the robot's max_crank_hz)" in ui.screen
 
 
-@pytest.mark.parametrize(('params', 'match'), [
-    ({'publish_rate_hz': -1.0}, 'publish_rate_hz'),
-    ({'deadman_s': 0.0}, 'deadman_s'),
-    ({'theta_step_rad': float('nan')}, 'theta_step_rad'),
-])
+@pytest.mark.parametrize(
+    ('params', 'match'),
+    [
+        ({'publish_rate_hz': -1.0}, 'publish_rate_hz'),
+        ({'deadman_s': 0.0}, 'deadman_s'),
+        ({'theta_step_rad': float('nan')}, 'theta_step_rad'),
+    ],
+)
 def test_bad_parameters(make_teleop, params, match):
     with pytest.raises(ValueError, match=match):
         make_teleop(**params)
@@ -187,4 +193,5 @@ def test_cmd_vel_twist_stamped(ros_node, make_teleop):
 def test_yaw_from_quaternion():
     half = math.radians(30.0) / 2
     assert yaw_from_quaternion(0.0, 0.0, math.sin(half), math.cos(half)) == pytest.approx(
-        math.radians(30.0))
+        math.radians(30.0)
+    )

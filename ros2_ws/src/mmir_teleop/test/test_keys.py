@@ -6,12 +6,24 @@ from mmir_teleop.keys import BINDINGS, KeyDecoder, key_map_lines
 
 def test_arrows_both_cursor_modes_and_letters():
     d = KeyDecoder()
-    assert d.feed(b'\x1b[A\x1b[B\x1b[D\x1b[C') == [Action.FASTER, Action.SLOWER, Action.LEFT,
-                                                   Action.RIGHT]
+    assert d.feed(b'\x1b[A\x1b[B\x1b[D\x1b[C') == [
+        Action.FASTER,
+        Action.SLOWER,
+        Action.LEFT,
+        Action.RIGHT,
+    ]
     assert d.feed(b'\x1bOA\x1bOD') == [Action.FASTER, Action.LEFT]
-    assert d.feed(b'wsadWq \r\x03') == [Action.FASTER, Action.SLOWER, Action.LEFT, Action.RIGHT,
-                                       Action.FASTER, Action.QUIT, Action.STOP, Action.KEEP,
-                                       Action.QUIT]
+    assert d.feed(b'wsadWq \r\x03') == [
+        Action.FASTER,
+        Action.SLOWER,
+        Action.LEFT,
+        Action.RIGHT,
+        Action.FASTER,
+        Action.QUIT,
+        Action.STOP,
+        Action.KEEP,
+        Action.QUIT,
+    ]
 
 
 def test_sequence_split_across_reads():

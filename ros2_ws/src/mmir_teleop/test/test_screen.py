@@ -18,9 +18,18 @@ DRIVING = Command(1.5, math.radians(10.0), True)
 
 
 def text(obs, now=10.0, command=DRIVING, deadman=0.4):
-    view = TeleopView(robot='mmir_v2', command=command, limits=LIMITS, publish_rate_hz=10.0,
-                      cmd_vel='', seconds_to_deadman=deadman, deadman_s=1.0, observed=obs,
-                      now_s=now, notice='hello')
+    view = TeleopView(
+        robot='mmir_v2',
+        command=command,
+        limits=LIMITS,
+        publish_rate_hz=10.0,
+        cmd_vel='',
+        seconds_to_deadman=deadman,
+        deadman_s=1.0,
+        observed=obs,
+        now_s=now,
+        notice='hello',
+    )
     return '\n'.join(screen_lines(view))
 
 

@@ -15,8 +15,9 @@ from mmir_teleop.twist_map import TwistMap
 def maps():
     curves = load_command_curves('mmir_v2', 'carpet')
     robot = load_robot('mmir_v2')
-    return TwistMap(curves), CommandMapper(curves, robot.slider_crank.max_crank_hz,
-                                           robot.max_theta_rad)
+    return TwistMap(curves), CommandMapper(
+        curves, robot.slider_crank.max_crank_hz, robot.max_theta_rad
+    )
 
 
 @pytest.mark.parametrize(('crank_hz', 'theta_deg'), [(1.0, 0.0), (3.0, 10.0), (2.0, -15.0)])

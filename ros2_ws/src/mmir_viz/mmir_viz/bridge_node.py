@@ -46,18 +46,44 @@ from .schemas import (
 )
 
 PARAMETERS = (
-    ParameterSpec('port', 8765, '', 'TCP port of the WebSocket server (0 = any free port)',
-                  minimum=0, maximum=65535),
-    ParameterSpec('address', '127.0.0.1', '', 'address to listen on; 127.0.0.1 = this machine '
-                  'only, 0.0.0.0 = every interface'),
-    ParameterSpec('topic_whitelist', ['.*'], '', 'regular expressions; a topic is bridged if '
-                  'its full name matches one'),
-    ParameterSpec('jpeg_quality', 80, '', 'JPEG quality of the <image topic>/jpeg channels '
-                  '(may change while running)', minimum=1, maximum=95, read_only=False),
-    ParameterSpec('discovery_period_s', 1.0, 's', 'how often new and vanished topics are '
-                  'looked for', minimum=0.0, above_minimum=True),
-    ParameterSpec('qos_depth', 10, '', 'queue depth of the bridge\'s subscriptions',
-                  minimum=1),
+    ParameterSpec(
+        'port',
+        8765,
+        '',
+        'TCP port of the WebSocket server (0 = any free port)',
+        minimum=0,
+        maximum=65535,
+    ),
+    ParameterSpec(
+        'address',
+        '127.0.0.1',
+        '',
+        'address to listen on; 127.0.0.1 = this machine only, 0.0.0.0 = every interface',
+    ),
+    ParameterSpec(
+        'topic_whitelist',
+        ['.*'],
+        '',
+        'regular expressions; a topic is bridged if its full name matches one',
+    ),
+    ParameterSpec(
+        'jpeg_quality',
+        80,
+        '',
+        'JPEG quality of the <image topic>/jpeg channels (may change while running)',
+        minimum=1,
+        maximum=95,
+        read_only=False,
+    ),
+    ParameterSpec(
+        'discovery_period_s',
+        1.0,
+        's',
+        'how often new and vanished topics are looked for',
+        minimum=0.0,
+        above_minimum=True,
+    ),
+    ParameterSpec('qos_depth', 10, '', "queue depth of the bridge's subscriptions", minimum=1),
 )
 
 
@@ -127,16 +153,22 @@ class FoxgloveBridge(Node):
         self.viewers = _Viewers(self._demand.trigger)
         try:
             self.server = foxglove.start_server(
-                name=self.get_fully_qualified_name(), host=self.values['address'],
-                port=self.values['port'], server_listener=self.viewers,
-                supported_encodings=[MESSAGE_ENCODING])
+                name=self.get_fully_qualified_name(),
+                host=self.values['address'],
+                port=self.values['port'],
+                server_listener=self.viewers,
+                supported_encodings=[MESSAGE_ENCODING],
+            )
         except RuntimeError as error:
-            raise ValueError(f'cannot listen on {self.values["address"]}:'
-                             f'{self.values["port"]}: {error}') from None
+            raise ValueError(
+                f'cannot listen on {self.values["address"]}:{self.values["port"]}: {error}'
+            ) from None
         self.create_timer(self.values['discovery_period_s'], self.discover)
         self.discover()
-        self.get_logger().info(f'ready: ws://{self.values["address"]}:{self.server.port} '
-                               f'({len(self.topics)} topics advertised)')
+        self.get_logger().info(
+            f'ready: ws://{self.values["address"]}:{self.server.port} '
+            f'({len(self.topics)} topics advertised)'
+        )
 
     def values_changed(self, name: str, value) -> None:
         """A parameter that may change while running was set (jpeg_quality: the next frame)."""
@@ -180,11 +212,16 @@ class FoxgloveBridge(Node):
             wanted = self.viewers.viewed(bridged.channel) or self.viewers.viewed(bridged.jpeg)
             if wanted and bridged.subscription is None:
                 publishers = self.get_publishers_info_by_topic(bridged.topic)
-                qos = subscription_qos([p.qos_profile for p in publishers],
-                                       self.values['qos_depth'])
+                qos = subscription_qos(
+                    [p.qos_profile for p in publishers], self.values['qos_depth']
+                )
                 bridged.subscription = self.create_subscription(
-                    message_class(bridged.msgtype), bridged.topic,
-                    lambda data, bridged=bridged: self.forward(bridged, data), qos, raw=True)
+                    message_class(bridged.msgtype),
+                    bridged.topic,
+                    lambda data, bridged=bridged: self.forward(bridged, data),
+                    qos,
+                    raw=True,
+                )
                 self.get_logger().info(f'subscribed to {bridged.topic}')
             elif not wanted and bridged.subscription is not None:
                 self.destroy_subscription(bridged.subscription)
@@ -198,8 +235,10 @@ class FoxgloveBridge(Node):
             bridged.channel.log(data, log_time=now)
         if self.viewers.viewed(bridged.jpeg):
             try:
-                bridged.jpeg.log(jpeg_image(deserialize_message(data, Image),
-                                            self.values['jpeg_quality']), log_time=now)
+                bridged.jpeg.log(
+                    jpeg_image(deserialize_message(data, Image), self.values['jpeg_quality']),
+                    log_time=now,
+                )
             except UnsupportedImageError as error:
                 self.get_logger().warning(f'{bridged.topic}: {error}', once=True)
 

@@ -45,66 +45,136 @@ GRID_CELL_M = 0.05  # the simulator's floor tiles
 
 
 def _plot(title: str, *series: tuple[str, str], y_label: str) -> fl.PlotPanel:
-    return fl.PlotPanel(title=title, config=fl.PlotConfig(
-        paths=[fl.PlotSeries(value=path, label=label, timestamp_method='receiveTime')
-               for path, label in series],
-        y_axis_label=y_label, show_legend=True, time_window_mode='sliding',
-        following_view_width=10.0))
+    return fl.PlotPanel(
+        title=title,
+        config=fl.PlotConfig(
+            paths=[
+                fl.PlotSeries(value=path, label=label, timestamp_method='receiveTime')
+                for path, label in series
+            ],
+            y_axis_label=y_label,
+            show_legend=True,
+            time_window_mode='sliding',
+            following_view_width=10.0,
+        ),
+    )
 
 
 def _column(*panels, proportions=None) -> fl.SplitContainer:
     proportions = proportions or [1] * len(panels)
-    return fl.SplitContainer(direction='column', items=[
-        fl.SplitItem(proportion=p, content=panel)
-        for p, panel in zip(proportions, panels, strict=True)])
+    return fl.SplitContainer(
+        direction='column',
+        items=[
+            fl.SplitItem(proportion=p, content=panel)
+            for p, panel in zip(proportions, panels, strict=True)
+        ],
+    )
 
 
 def mmir_layout() -> fl.Layout:
     """The stack's layout (see the module docstring)."""
-    three_d = fl.ThreeDeePanel(title='robot', config=fl.ThreeDeeConfig(
-        follow_tf=ROBOT_FRAME, fixed_frame=FIXED_FRAME, follow_mode='follow-position',
-        layers={
-            'grid': fl.BaseRendererGridLayerSettings(frame_id=FIXED_FRAME, size=2.0,
-                                                     divisions=int(2.0 / GRID_CELL_M)),
-            'urdf': fl.BaseRendererUrdfLayerSettings(source_type='topic',
-                                                     topic='/robot_description',
-                                                     display_mode='visual', show_axis=False,
-                                                     opacity=0.6),
-        },
-        scene=fl.BaseRendererSceneSettings(
-            transforms=fl.BaseRendererTransforms(visible=True, show_label=True,
-                                                 axis_size=0.02, label_size=0.01))))
-    camera = fl.ImagePanel(title='camera', config=fl.ImageConfig(
-        image_mode=fl.ImageModeConfig(image_topic='/camera/image_raw/jpeg')))
-    contacts = fl.StateTransitionsPanel(title='gait state: contact modes',
-                                        config=fl.StateTransitionsConfig(paths=[fl.StateTransitionsSeries(value='/gait_state.module1_contact',
-                                         label='electronics module'),
-               fl.StateTransitionsSeries(value='/gait_state.module2_contact',
-                                         label='motor module')]))
-    link = fl.IndicatorPanel(title='link', config=fl.IndicatorConfig(
-        path='/link_status.connected', style='background', fallback_label='link down',
-        fallback_color='#c0392b',
-        rules=[fl.IndicatorRule(raw_value='true', operator='=', color='#27ae60',
-                                label='link up')]))
+    three_d = fl.ThreeDeePanel(
+        title='robot',
+        config=fl.ThreeDeeConfig(
+            follow_tf=ROBOT_FRAME,
+            fixed_frame=FIXED_FRAME,
+            follow_mode='follow-position',
+            layers={
+                'grid': fl.BaseRendererGridLayerSettings(
+                    frame_id=FIXED_FRAME, size=2.0, divisions=int(2.0 / GRID_CELL_M)
+                ),
+                'urdf': fl.BaseRendererUrdfLayerSettings(
+                    source_type='topic',
+                    topic='/robot_description',
+                    display_mode='visual',
+                    show_axis=False,
+                    opacity=0.6,
+                ),
+            },
+            scene=fl.BaseRendererSceneSettings(
+                transforms=fl.BaseRendererTransforms(
+                    visible=True, show_label=True, axis_size=0.02, label_size=0.01
+                )
+            ),
+        ),
+    )
+    camera = fl.ImagePanel(
+        title='camera',
+        config=fl.ImageConfig(image_mode=fl.ImageModeConfig(image_topic='/camera/image_raw/jpeg')),
+    )
+    contacts = fl.StateTransitionsPanel(
+        title='gait state: contact modes',
+        config=fl.StateTransitionsConfig(
+            paths=[
+                fl.StateTransitionsSeries(
+                    value='/gait_state.module1_contact', label='electronics module'
+                ),
+                fl.StateTransitionsSeries(
+                    value='/gait_state.module2_contact', label='motor module'
+                ),
+            ]
+        ),
+    )
+    link = fl.IndicatorPanel(
+        title='link',
+        config=fl.IndicatorConfig(
+            path='/link_status.connected',
+            style='background',
+            fallback_label='link down',
+            fallback_color='#c0392b',
+            rules=[
+                fl.IndicatorRule(raw_value='true', operator='=', color='#27ae60', label='link up')
+            ],
+        ),
+    )
     left = _column(three_d, camera, proportions=[3, 2])
     right = _column(
-        _plot('crank frequency', ('/gait_command.crank_hz', 'commanded'),
-              ('/gait_state.crank_hz', 'actual'), y_label='Hz'),
+        _plot(
+            'crank frequency',
+            ('/gait_command.crank_hz', 'commanded'),
+            ('/gait_state.crank_hz', 'actual'),
+            y_label='Hz',
+        ),
         _plot('forward speed', ('/odom.twist.twist.linear.x', 'odometry'), y_label='m/s'),
-        _plot('heading', ('/heading.yaw_rad', 'estimate'),
-              ('/ground_truth/module_poses.phi1', 'ground truth'), y_label='rad'),
-        _plot('IMU', ('/imu/data_raw.angular_velocity.z', 'gyro z (rad/s)'),
-              ('/imu/data_raw.linear_acceleration.x', 'accel x (m/s^2)'),
-              ('/imu/data_raw.linear_acceleration.y', 'accel y (m/s^2)'), y_label=''),
-        fl.SplitContainer(direction='row', items=[
-            fl.SplitItem(proportion=1, content=link),
-            fl.SplitItem(proportion=3, content=_plot(
-                'link', ('/link_status.rtt_ms', 'round trip (ms)'),
-                ('/link_status.packets_lost', 'packets lost'), y_label='')),
-        ]),
-        contacts)
-    return fl.Layout(content=fl.SplitContainer(direction='row', items=[
-        fl.SplitItem(proportion=1, content=left), fl.SplitItem(proportion=1, content=right)]))
+        _plot(
+            'heading',
+            ('/heading.yaw_rad', 'estimate'),
+            ('/ground_truth/module_poses.phi1', 'ground truth'),
+            y_label='rad',
+        ),
+        _plot(
+            'IMU',
+            ('/imu/data_raw.angular_velocity.z', 'gyro z (rad/s)'),
+            ('/imu/data_raw.linear_acceleration.x', 'accel x (m/s^2)'),
+            ('/imu/data_raw.linear_acceleration.y', 'accel y (m/s^2)'),
+            y_label='',
+        ),
+        fl.SplitContainer(
+            direction='row',
+            items=[
+                fl.SplitItem(proportion=1, content=link),
+                fl.SplitItem(
+                    proportion=3,
+                    content=_plot(
+                        'link',
+                        ('/link_status.rtt_ms', 'round trip (ms)'),
+                        ('/link_status.packets_lost', 'packets lost'),
+                        y_label='',
+                    ),
+                ),
+            ],
+        ),
+        contacts,
+    )
+    return fl.Layout(
+        content=fl.SplitContainer(
+            direction='row',
+            items=[
+                fl.SplitItem(proportion=1, content=left),
+                fl.SplitItem(proportion=1, content=right),
+            ],
+        )
+    )
 
 
 # The Foxglove app's names of the panel types whose SDK model is named otherwise.
@@ -125,8 +195,10 @@ def app_layout(model: dict) -> dict:
         kind = APP_PANEL_TYPES.get(panel['panelType'], panel['panelType'])
         name = '_'.join((panel.get('title') or kind).lower().replace(':', ' ').split())
         key = f'{kind}!{name}'
-        config_by_id[key] = {**panel.get('config', {}),
-                             'foxglovePanelTitle': panel.get('title', kind)}
+        config_by_id[key] = {
+            **panel.get('config', {}),
+            'foxglovePanelTitle': panel.get('title', kind),
+        }
         return key
 
     def tree(node: dict):
@@ -138,12 +210,21 @@ def app_layout(model: dict) -> dict:
             return first
         rest = {'type': 'split', 'direction': node['direction'], 'items': items[1:]}
         total = sum(item.get('proportion', 1.0) for item in items)
-        return {'first': first, 'second': tree(rest), 'direction': node['direction'],
-                'splitPercentage': round(100.0 * items[0].get('proportion', 1.0) / total, 3)}
+        return {
+            'first': first,
+            'second': tree(rest),
+            'direction': node['direction'],
+            'splitPercentage': round(100.0 * items[0].get('proportion', 1.0) / total, 3),
+        }
 
     layout = tree(model['content'])
-    return {'configById': config_by_id, 'globalVariables': model.get('variables', {}),
-            'userNodes': {}, 'playbackConfig': {'speed': 1.0}, 'layout': layout}
+    return {
+        'configById': config_by_id,
+        'globalVariables': model.get('variables', {}),
+        'userNodes': {},
+        'playbackConfig': {'speed': 1.0},
+        'layout': layout,
+    }
 
 
 def layout_json() -> str:
@@ -171,8 +252,14 @@ def main(argv=None) -> int:
     group.add_argument('--out', help='write the layout to this file')
     group.add_argument('--check', help='exit 1 if this layout file differs from the generated')
     args = parser.parse_args(argv)
-    return emit('generate_layout', layout_json(), args.out, args.check, 'the generated layout',
-                f'generate_layout --out {args.check}')
+    return emit(
+        'generate_layout',
+        layout_json(),
+        args.out,
+        args.check,
+        'the generated layout',
+        f'generate_layout --out {args.check}',
+    )
 
 
 if __name__ == '__main__':

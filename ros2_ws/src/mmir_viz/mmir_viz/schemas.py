@@ -45,19 +45,21 @@ def ros2msg_schema(store: Typestore, msgtype: str) -> foxglove.Schema:
     """The ``ros2msg`` schema of ``msgtype`` (``pkg/msg/Name``); UnknownTypeError if unknown."""
     ensure_type(store, msgtype)
     definition, _ = store.generate_msgdef(msgtype, ros_version=2)
-    return foxglove.Schema(name=msgtype, encoding=SCHEMA_ENCODING,
-                           data=definition.encode('utf-8'))
+    return foxglove.Schema(name=msgtype, encoding=SCHEMA_ENCODING, data=definition.encode('utf-8'))
 
 
 def jpeg_bytes(image, quality: int) -> bytes:
     """The JPEG file of a sensor_msgs/msg/Image (rclpy message); quality 1..95."""
     formats = PIXEL_FORMATS.get(image.encoding)
     if formats is None:
-        raise UnsupportedImageError(f'image encoding {image.encoding!r} cannot be sent as JPEG '
-                               f'(supported: {", ".join(PIXEL_FORMATS)})')
+        raise UnsupportedImageError(
+            f'image encoding {image.encoding!r} cannot be sent as JPEG '
+            f'(supported: {", ".join(PIXEL_FORMATS)})'
+        )
     mode, raw_mode = formats
-    picture = Image.frombuffer(mode, (image.width, image.height), bytes(image.data), 'raw',
-                               raw_mode, image.step, 1)
+    picture = Image.frombuffer(
+        mode, (image.width, image.height), bytes(image.data), 'raw', raw_mode, image.step, 1
+    )
     if picture.mode == 'RGBA':
         picture = picture.convert('RGB')
     buffer = io.BytesIO()
@@ -68,6 +70,9 @@ def jpeg_bytes(image, quality: int) -> bytes:
 def jpeg_image(image, quality: int) -> CompressedImage:
     """A sensor_msgs/msg/Image as a foxglove.CompressedImage: JPEG, same stamp and frame."""
     stamp = image.header.stamp
-    return CompressedImage(timestamp=Timestamp(stamp.sec, stamp.nanosec),
-                           frame_id=image.header.frame_id, data=jpeg_bytes(image, quality),
-                           format='jpeg')
+    return CompressedImage(
+        timestamp=Timestamp(stamp.sec, stamp.nanosec),
+        frame_id=image.header.frame_id,
+        data=jpeg_bytes(image, quality),
+        format='jpeg',
+    )

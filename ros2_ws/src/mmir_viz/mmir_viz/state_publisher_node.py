@@ -25,10 +25,19 @@ from mmir_description.state_publisher import StatePublisher
 from mmir_description.urdf import robot_urdf
 
 PARAMETERS = (
-    ParameterSpec('robot', 'mmir_v2', '', 'robot name in mmir_description (or a YAML path) '
-                  'whose generated URDF is published'),
-    ParameterSpec('robot_description', '', '', 'URDF text to publish instead of the robot\'s '
-                  'generated one (as robot_state_publisher\'s parameter)'),
+    ParameterSpec(
+        'robot',
+        'mmir_v2',
+        '',
+        'robot name in mmir_description (or a YAML path) whose generated URDF is published',
+    ),
+    ParameterSpec(
+        'robot_description',
+        '',
+        '',
+        "URDF text to publish instead of the robot's "
+        "generated one (as robot_state_publisher's parameter)",
+    ),
 )
 
 
@@ -40,16 +49,25 @@ class StatePublisherNode(Node):
         values = declare_parameters(self, PARAMETERS)
         text = values['robot_description'] or robot_urdf(load_robot(values['robot']))
         self.publisher = StatePublisher(self, text)
-        self.create_subscription(JointState, 'joint_states', self.publisher.publish_joint_state,
-                                 qos_profile_sensor_data, qos_overriding_options=OVERRIDABLE)
+        self.create_subscription(
+            JointState,
+            'joint_states',
+            self.publisher.publish_joint_state,
+            qos_profile_sensor_data,
+            qos_overriding_options=OVERRIDABLE,
+        )
         frames = ', '.join(self.publisher.tree.frames())
         self.get_logger().info(f'ready: frames {frames}')
 
 
 def main(args=None):
     """Run the node; a bad robot name or URDF is one line and exit 2."""
-    return run_node('state_publisher', StatePublisherNode, args,
-                    bad_parameter_errors=(ParameterError, UrdfError))
+    return run_node(
+        'state_publisher',
+        StatePublisherNode,
+        args,
+        bad_parameter_errors=(ParameterError, UrdfError),
+    )
 
 
 if __name__ == '__main__':

@@ -22,13 +22,16 @@ def test_config_file_holds_every_default():
     check_parameters(defaults())
 
 
-@pytest.mark.parametrize(('name', 'value', 'problem'), [
-    ('port', 70000, 'port: 70000 outside >= 0, <= 65,535'),
-    ('jpeg_quality', 0, 'jpeg_quality: 0 outside >= 1, <= 95'),
-    ('discovery_period_s', 0.0, 'discovery_period_s: 0 outside > 0'),
-    ('qos_depth', 0, 'qos_depth: 0 outside >= 1'),
-    ('topic_whitelist', ['/imu/('], "topic_whitelist: '/imu/('"),
-])
+@pytest.mark.parametrize(
+    ('name', 'value', 'problem'),
+    [
+        ('port', 70000, 'port: 70000 outside >= 0, <= 65,535'),
+        ('jpeg_quality', 0, 'jpeg_quality: 0 outside >= 1, <= 95'),
+        ('discovery_period_s', 0.0, 'discovery_period_s: 0 outside > 0'),
+        ('qos_depth', 0, 'qos_depth: 0 outside >= 1'),
+        ('topic_whitelist', ['/imu/('], "topic_whitelist: '/imu/('"),
+    ],
+)
 def test_bad_parameters_are_named(name, value, problem):
     with pytest.raises(ValueError, match=problem.replace('(', r'\(')):
         check_parameters({**defaults(), name: value})
@@ -39,7 +42,9 @@ def test_every_parameter_is_documented_in_the_readme(module):
     if not README.is_file():
         pytest.skip('README.md not beside the workspace (installed elsewhere)')
     text = README.read_text(encoding='utf-8')
-    section = text[text.index('### Live view in Foxglove'):text.index('## How the default')]
+    section = text[text.index('### Live view in Foxglove') : text.index('## How the default')]
     for spec in module.PARAMETERS:
-        assert f'| `{spec.name}` | {spec.default!r} |' in section or \
-            f'| `{spec.name}` | {spec.default} |' in section, spec.name
+        assert (
+            f'| `{spec.name}` | {spec.default!r} |' in section
+            or f'| `{spec.name}` | {spec.default} |' in section
+        ), spec.name

@@ -27,7 +27,8 @@ def _strings(node):
 
 def test_checked_in_and_installed_layout_equal_the_generated():
     assert SOURCE.read_text(encoding='utf-8') == layout_json(), (
-        'regenerate: generate_layout --out layouts/mmir.json')
+        'regenerate: generate_layout --out layouts/mmir.json'
+    )
     assert layout_path().read_text(encoding='utf-8') == layout_json()
 
 
@@ -80,8 +81,7 @@ def _leaves(node):
 
 def test_layout_is_in_the_apps_import_format():
     data = json.loads(layout_json())
-    assert set(data) == {'configById', 'globalVariables', 'userNodes', 'playbackConfig',
-                         'layout'}
+    assert set(data) == {'configById', 'globalVariables', 'userNodes', 'playbackConfig', 'layout'}
     leaves = _leaves(data['layout'])
     assert sorted(leaves) == sorted(data['configById']) and len(set(leaves)) == len(leaves)
     assert len(leaves) == 9

@@ -17,10 +17,13 @@ from mmir_msgtypes.definitions import make_typestore
 from mmir_viz.schemas import UnsupportedImageError, jpeg_bytes, jpeg_image, ros2msg_schema
 
 
-@pytest.mark.parametrize(('msgtype', 'message', 'check'), [
-    ('sensor_msgs/msg/Imu', Imu(), lambda m: m.linear_acceleration.z == 9.81),
-    ('mmir_msgs/msg/GaitState', GaitState(), lambda m: m.crank_hz == 6.0),
-])
+@pytest.mark.parametrize(
+    ('msgtype', 'message', 'check'),
+    [
+        ('sensor_msgs/msg/Imu', Imu(), lambda m: m.linear_acceleration.z == 9.81),
+        ('mmir_msgs/msg/GaitState', GaitState(), lambda m: m.crank_hz == 6.0),
+    ],
+)
 def test_schema_alone_decodes_the_cdr(msgtype, message, check):
     if msgtype.endswith('Imu'):
         message.linear_acceleration.z = 9.81
@@ -50,9 +53,15 @@ def _image(encoding, channels):
     return image, pixels
 
 
-@pytest.mark.parametrize(('encoding', 'channels', 'order'), [
-    ('rgb8', 3, [0, 1, 2]), ('bgr8', 3, [2, 1, 0]), ('rgba8', 4, [0, 1, 2]), ('mono8', 1, [0]),
-])
+@pytest.mark.parametrize(
+    ('encoding', 'channels', 'order'),
+    [
+        ('rgb8', 3, [0, 1, 2]),
+        ('bgr8', 3, [2, 1, 0]),
+        ('rgba8', 4, [0, 1, 2]),
+        ('mono8', 1, [0]),
+    ],
+)
 def test_jpeg_is_the_image(encoding, channels, order):
     image, pixels = _image(encoding, channels)
     jpeg = jpeg_bytes(image, quality=90)
@@ -68,9 +77,14 @@ def test_compressed_image_keeps_stamp_and_frame():
     image, _ = _image('rgb8', 3)
     channel = CompressedImageChannel('/camera/image_raw/jpeg')
     schema = channel.schema()
-    advertised = {'id': 1, 'topic': channel.topic(), 'encoding': channel.message_encoding,
-                  'schemaName': schema.name, 'schemaEncoding': schema.encoding,
-                  'schema': base64.b64encode(schema.data).decode()}
+    advertised = {
+        'id': 1,
+        'topic': channel.topic(),
+        'encoding': channel.message_encoding,
+        'schemaName': schema.name,
+        'schemaEncoding': schema.encoding,
+        'schema': base64.b64encode(schema.data).decode(),
+    }
     message = FoxgloveClient('ws://unused').decode(advertised, jpeg_image(image, 80).encode())
     assert (message.format, message.frame_id) == ('jpeg', 'camera_optical_frame')
     assert (message.timestamp.seconds, message.timestamp.nanos) == (12, 345)

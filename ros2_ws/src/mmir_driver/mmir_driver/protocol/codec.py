@@ -310,8 +310,9 @@ class Codec:
         firmware = VersionRange(ack.min_version, ack.max_version)
         if ack.version not in self.versions or ack.version not in firmware:
             self._session = None
-            return Rejected(Reason.VERSION, version_refusal(self.versions, firmware),
-                            authenticated=True)
+            return Rejected(
+                Reason.VERSION, version_refusal(self.versions, firmware), authenticated=True
+            )
         tx = Signer(derive_key(self._key, PC_TO_MCU, pc_nonce, ack.nonce))
         self._session = _Session(ack.version, pc_nonce, tx, rx, rx_seq=header.seq)
         return Received(header, ack)

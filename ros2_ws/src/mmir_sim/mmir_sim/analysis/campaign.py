@@ -37,18 +37,24 @@ class EffectFit:
     def neutral(cls, name: str, surfaces: list[str]) -> EffectFit:
         """The effect at its neutral values on every surface."""
         specs = effect_class(name).parameters
-        return cls(name, {p.name: p.neutral for p in specs if p.scope == 'robot'},
-                   {s: {p.name: p.neutral for p in specs if p.scope == 'surface'}
-                    for s in surfaces})
+        return cls(
+            name,
+            {p.name: p.neutral for p in specs if p.scope == 'robot'},
+            {s: {p.name: p.neutral for p in specs if p.scope == 'surface'} for s in surfaces},
+        )
 
     @classmethod
     def from_effect(cls, effect: Effect, surfaces: list[str]) -> EffectFit:
         """The same values on every surface."""
         specs = effect_class(effect.name).parameters
-        return cls(effect.name,
-                   {p.name: effect.values[p.name] for p in specs if p.scope == 'robot'},
-                   {s: {p.name: effect.values[p.name] for p in specs if p.scope == 'surface'}
-                    for s in surfaces})
+        return cls(
+            effect.name,
+            {p.name: effect.values[p.name] for p in specs if p.scope == 'robot'},
+            {
+                s: {p.name: effect.values[p.name] for p in specs if p.scope == 'surface'}
+                for s in surfaces
+            },
+        )
 
     def effect(self, surface: str) -> Effect:
         """The effect as it acts on one surface."""
@@ -86,8 +92,11 @@ class EffectFit:
         """'name (a=1, b=2)', surface values as b[carpet]=..."""
         parts = []
         for parameter, surface in self.slots():
-            label = parameter if surface is None or len(self.surface_values) == 1 \
+            label = (
+                parameter
+                if surface is None or len(self.surface_values) == 1
                 else f'{parameter}[{surface}]'
+            )
             parts.append(f'{label}={self.value(parameter, surface):.4g}')
         return f'{self.name} ({", ".join(parts)})'
 
@@ -116,7 +125,7 @@ class Campaign:
     @property
     def noise_m(self) -> float:
         """Tracking noise of x, y pooled over the runs (m, RMS of their estimates)."""
-        return math.sqrt(sum(r.noise_m ** 2 for r in self.runs) / len(self.runs))
+        return math.sqrt(sum(r.noise_m**2 for r in self.runs) / len(self.runs))
 
     @property
     def noise_floor_m(self) -> float:
@@ -130,9 +139,13 @@ class Campaign:
 
 def _design(run: Run) -> dict:
     p = run.params
-    return {'robot': p.robot, 'crank_radius_m': round(p.crank_radius_m, 9),
-            'coupler_length_m': round(p.coupler_length_m, 9),
-            'mass1_kg': round(p.mass1_kg, 9), 'mass2_kg': round(p.mass2_kg, 9)}
+    return {
+        'robot': p.robot,
+        'crank_radius_m': round(p.crank_radius_m, 9),
+        'coupler_length_m': round(p.coupler_length_m, 9),
+        'mass1_kg': round(p.mass1_kg, 9),
+        'mass2_kg': round(p.mass2_kg, 9),
+    }
 
 
 def check_one_design(runs: list[Run]) -> None:
@@ -142,13 +155,16 @@ def check_one_design(runs: list[Run]) -> None:
         design = _design(run)
         for name in DESIGN_FIELDS:
             if design[name] != first[name]:
-                raise RunError(f'{run.source}: {name} is {design[name]}, but '
-                               f'{runs[0].source} has {first[name]}: a joint analysis needs '
-                               'runs of one robot design')
+                raise RunError(
+                    f'{run.source}: {name} is {design[name]}, but '
+                    f'{runs[0].source} has {first[name]}: a joint analysis needs '
+                    'runs of one robot design'
+                )
 
 
-def load_campaign(paths: list[str], robot: str | None = None,
-                  surface: str | None = None) -> Campaign:
+def load_campaign(
+    paths: list[str], robot: str | None = None, surface: str | None = None
+) -> Campaign:
     """Read runs (CSV or bags) of one robot design; RunError on the first bad one."""
     if not paths:
         raise RunError('no run given')

@@ -23,7 +23,7 @@ from .intervals import parameter_uncertainty
 from .plan import plan
 from .progress import Progress
 
-PLAN_SHOWN = 5      # experiments printed by plan
+PLAN_SHOWN = 5  # experiments printed by plan
 
 
 def _progress(args) -> Progress:
@@ -46,8 +46,10 @@ def _candidates(args) -> list[str]:
         known = set(effect_names())
         unknown = [n for n in names if n not in known]
         if unknown:
-            raise ValueError(f'unknown candidate effect(s) {", ".join(unknown)} '
-                             f'(known: {", ".join(sorted(known))})')
+            raise ValueError(
+                f'unknown candidate effect(s) {", ".join(unknown)} '
+                f'(known: {", ".join(sorted(known))})'
+            )
         return names
     return effect_names()
 
@@ -58,7 +60,8 @@ def _campaign(args):
 
 def _comparison_dict(run, result, effects) -> dict:
     return {
-        'run': run.source, 'effects': [repr(e) for e in effects],
+        'run': run.source,
+        'effects': [repr(e) for e in effects],
         'rmse_position_m': result.rmse_position_m,
         'rmse_position_electronics_m': result.module_rmse_m(0),
         'rmse_position_motor_m': result.module_rmse_m(1),
@@ -67,7 +70,8 @@ def _comparison_dict(run, result, effects) -> dict:
         'model_speed_m_s': result.model_speed_m_s,
         'speed_error_percent': result.speed_error_percent,
         'cycle_displacement_m': result.cycle_displacement_m.tolist(),
-        'noise_m': run.noise_m}
+        'noise_m': run.noise_m,
+    }
 
 
 def run_compare(args, effects_from_args) -> int:
@@ -81,7 +85,7 @@ def run_compare(args, effects_from_args) -> int:
         print('\n'.join(result.summary_lines()))
         entries.append(_comparison_dict(run, result, effects))
         covered = int(np.count_nonzero(np.isfinite(result.errors_m[:, 0])))
-        squares += result.rmse_position_m ** 2 * covered
+        squares += result.rmse_position_m**2 * covered
         samples += covered
     if len(entries) == 1:
         _write_json(args.json, entries[0])
@@ -99,32 +103,52 @@ def _print_diagnosis(result) -> None:
     print('ranking (held-out position RMSE; intervals 95 %):')
     for c in result.ranking:
         status = 'accepted' if c.accepted else f'not accepted: {c.reason}'
-        per_run = ('  (per run: ' + ', '.join(f'{r * 1000:.2f}' for r in c.run_rmse_m())
-                   + ' mm)') if len(result.campaign.runs) > 1 else ''
-        print(f'  {c.effect:20s} {c.score.heldout_rmse_m * 1000:7.2f} mm  delta BIC '
-              f'{c.delta_bic:+9.0f}  {status}{per_run}')
+        per_run = (
+            ('  (per run: ' + ', '.join(f'{r * 1000:.2f}' for r in c.run_rmse_m()) + ' mm)')
+            if len(result.campaign.runs) > 1
+            else ''
+        )
+        print(
+            f'  {c.effect:20s} {c.score.heldout_rmse_m * 1000:7.2f} mm  delta BIC '
+            f'{c.delta_bic:+9.0f}  {status}{per_run}'
+        )
         print(f'  {"":20s} {c.describe()}')
     if result.pairs:
         print('pairs:')
         for c in result.pairs:
             status = 'accepted' if c.accepted else f'not accepted: {c.reason}'
-            print(f'  {model_name(c.effects):40s} {c.score.heldout_rmse_m * 1000:7.2f} mm  '
-                  f'{status}')
+            print(
+                f'  {model_name(c.effects):40s} {c.score.heldout_rmse_m * 1000:7.2f} mm  {status}'
+            )
     label = 'ladder' if result.identified else 'ladder of the best rival'
-    print(f'{label}: ' + ' -> '.join(
-        f'{model_name(s.effects)} {s.heldout_rmse_m * 1000:.2f} mm' for s in result.ladder))
+    print(
+        f'{label}: '
+        + ' -> '.join(
+            f'{model_name(s.effects)} {s.heldout_rmse_m * 1000:.2f} mm' for s in result.ladder
+        )
+    )
     if len(result.campaign.runs) > 1:
         for i in range(len(result.campaign.runs)):
-            print(f'  {result.campaign.label(i)}: ' + ' -> '.join(
-                f'{s.heldout.rmse_m(i) * 1000:.2f}' for s in result.ladder) + ' mm')
+            print(
+                f'  {result.campaign.label(i)}: '
+                + ' -> '.join(f'{s.heldout.rmse_m(i) * 1000:.2f}' for s in result.ladder)
+                + ' mm'
+            )
     print(f'{result.model_runs} model runs in {result.seconds:.1f} s')
 
 
 def _planner(args, progress, batch):
     def planner(campaign, rivals):
-        return plan(campaign, [c.effects for c in rivals], [model_name(c.effects) for c in rivals],
-                    surfaces=getattr(args, 'surfaces', None), max_hz=getattr(args, 'max_hz', None),
-                    progress=progress, batch=batch)
+        return plan(
+            campaign,
+            [c.effects for c in rivals],
+            [model_name(c.effects) for c in rivals],
+            surfaces=getattr(args, 'surfaces', None),
+            max_hz=getattr(args, 'max_hz', None),
+            progress=progress,
+            batch=batch,
+        )
+
     return planner
 
 
@@ -135,9 +159,14 @@ def _diagnosis(args):
     _check_plan_options(args, campaign)
     progress = _progress(args)
     with batch_from_args(args, args.effect_file) as batch:
-        return diagnose(campaign, candidates, progress=progress,
-                        planner=_planner(args, progress, batch),
-                        direct_checks=not args.no_direct_checks, batch=batch)
+        return diagnose(
+            campaign,
+            candidates,
+            progress=progress,
+            planner=_planner(args, progress, batch),
+            direct_checks=not args.no_direct_checks,
+            batch=batch,
+        )
 
 
 def _check_plan_options(args, campaign) -> None:
@@ -159,8 +188,11 @@ def _held_values(args) -> dict:
     """{effect: {parameter: value}} that fit keeps fixed (from --param)."""
     from ..model.effects import parse_assignments
 
-    return {name: values for name, values in parse_assignments(args.param, args.effect).items()
-            if values}
+    return {
+        name: values
+        for name, values in parse_assignments(args.param, args.effect).items()
+        if values
+    }
 
 
 def run_fit(args, effects_from_args) -> int:
@@ -175,12 +207,16 @@ def run_fit(args, effects_from_args) -> int:
     progress = _progress(args)
     steps = fit_named(evaluator, names, held, progress=progress)
     intervals = parameter_uncertainty(evaluator, steps[-1], held).intervals
-    print(f'baseline: held-out {baseline.heldout_rmse_m * 1000:.2f} mm, fitted windows '
-          f'{baseline.fit_rmse_m * 1000:.2f} mm')
+    print(
+        f'baseline: held-out {baseline.heldout_rmse_m * 1000:.2f} mm, fitted windows '
+        f'{baseline.fit_rmse_m * 1000:.2f} mm'
+    )
     for step in steps:
         fit = step.effects[-1]
-        print(f'+ {fit.describe()}: held-out {step.heldout_rmse_m * 1000:.2f} mm, fitted '
-              f'windows {step.fit_rmse_m * 1000:.2f} mm')
+        print(
+            f'+ {fit.describe()}: held-out {step.heldout_rmse_m * 1000:.2f} mm, fitted '
+            f'windows {step.fit_rmse_m * 1000:.2f} mm'
+        )
     for name, values in held.items():
         print(f'  held fixed: {name} ' + ', '.join(f'{k}={v:g}' for k, v in values.items()))
     print('intervals (95 %) of the final fit:')
@@ -191,20 +227,36 @@ def run_fit(args, effects_from_args) -> int:
         print(f'  {name}.{parameter}{where}: [{low:.4g}, {high:.4g}]{unit}')
     if len(campaign.runs) > 1:
         for i in range(len(campaign.runs)):
-            print(f'  {campaign.label(i)}: held-out ' + ' -> '.join(
-                f'{s.heldout.rmse_m(i) * 1000:.2f}' for s in [baseline, *steps]) + ' mm')
+            print(
+                f'  {campaign.label(i)}: held-out '
+                + ' -> '.join(f'{s.heldout.rmse_m(i) * 1000:.2f}' for s in [baseline, *steps])
+                + ' mm'
+            )
     print(f'{evaluator.replays} model runs')
-    _write_json(args.json, {
-        'run': campaign.runs[0].source if len(campaign.runs) == 1
-        else [r.source for r in campaign.runs],
-        'held': held,
-        'ladder': [{'effects': s.names, 'params': {e.name: e.as_params() for e in s.effects},
+    _write_json(
+        args.json,
+        {
+            'run': campaign.runs[0].source
+            if len(campaign.runs) == 1
+            else [r.source for r in campaign.runs],
+            'held': held,
+            'ladder': [
+                {
+                    'effects': s.names,
+                    'params': {e.name: e.as_params() for e in s.effects},
                     'heldout_rmse_position_m': s.heldout_rmse_m,
-                    'runs_heldout_rmse_position_m': [s.heldout.rmse_m(i) for i in
-                                                     range(len(campaign.runs))]}
-                   for s in [baseline, *steps]],
-        'intervals': {f'{n}.{p}' + (f'[{s}]' if s and len(campaign.surfaces) > 1 else ''):
-                      [lo, hi] for (n, p, s), (lo, hi) in intervals.items()}})
+                    'runs_heldout_rmse_position_m': [
+                        s.heldout.rmse_m(i) for i in range(len(campaign.runs))
+                    ],
+                }
+                for s in [baseline, *steps]
+            ],
+            'intervals': {
+                f'{n}.{p}' + (f'[{s}]' if s and len(campaign.surfaces) > 1 else ''): [lo, hi]
+                for (n, p, s), (lo, hi) in intervals.items()
+            },
+        },
+    )
     return 0
 
 
@@ -228,16 +280,19 @@ def run_plan(args) -> int:
         what = model_name(result.selected) if result.selected else 'no effect'
         print(f'the runs identify {what}: no further run is needed to tell rivals apart')
     else:
-        print(f'{len(result.rivals)} rivals: ' + '; '.join(
-            c.describe() for c in result.rivals))
+        print(f'{len(result.rivals)} rivals: ' + '; '.join(c.describe() for c in result.rivals))
         print(f'best of {len(result.plan)} feasible runs (separation of the closest rivals):')
         for number, experiment in enumerate(result.plan[:PLAN_SHOWN], start=1):
             print(f'  {number}. {experiment.describe(floor)}')
-    _write_json(args.json, {
-        'identified': result.identified,
-        'rivals': [c.rival_dict() for c in result.rivals],
-        'noise_floor_m': floor,
-        'experiments': [e.as_dict() for e in result.plan]})
+    _write_json(
+        args.json,
+        {
+            'identified': result.identified,
+            'rivals': [c.rival_dict() for c in result.rivals],
+            'noise_floor_m': floor,
+            'experiments': [e.as_dict() for e in result.plan],
+        },
+    )
     return 0
 
 
@@ -252,4 +307,3 @@ def dispatch(args: argparse.Namespace, effects_from_args) -> int:
     if args.command == 'plan':
         return run_plan(args)
     return run_report(args)
-

@@ -40,7 +40,7 @@ class Comparison:
     @property
     def rmse_position_m(self) -> float:
         """RMSE of both modules' planar positions (m)."""
-        return float(np.sqrt(np.nanmean(self.errors_m ** 2)))
+        return float(np.sqrt(np.nanmean(self.errors_m**2)))
 
     def module_rmse_m(self, module: int) -> float:
         """RMSE of one module's planar position (m): 0 electronics, 1 motor."""
@@ -49,15 +49,16 @@ class Comparison:
     @property
     def heading_rmse_rad(self) -> float:
         """RMS heading error over both modules (rad)."""
-        return float(np.sqrt(np.nanmean(self.heading_error_rad ** 2)))
+        return float(np.sqrt(np.nanmean(self.heading_error_rad**2)))
 
     @property
     def speed_error_percent(self) -> float:
         """Model average forward velocity against the measured one (%)."""
         if self.measured_speed_m_s == 0.0:
             return math.nan
-        return 100.0 * (self.model_speed_m_s - self.measured_speed_m_s) / abs(
-            self.measured_speed_m_s)
+        return (
+            100.0 * (self.model_speed_m_s - self.measured_speed_m_s) / abs(self.measured_speed_m_s)
+        )
 
     def summary_lines(self) -> list[str]:
         """What a person wants to read first."""
@@ -103,7 +104,12 @@ def compare(run: Run, params, effects=(), steps_per_sample: int = STEPS_PER_SAMP
             pair.append(math.cos(heading_a) * dx + math.sin(heading_a) * dy)
         displacement.append(pair)
     return Comparison(
-        run=run, replay=replay, errors_m=errors, heading_error_rad=heading,
-        cycle_times_s=np.asarray(starts[:-1]), cycle_displacement_m=np.array(displacement),
+        run=run,
+        replay=replay,
+        errors_m=errors,
+        heading_error_rad=heading,
+        cycle_times_s=np.asarray(starts[:-1]),
+        cycle_displacement_m=np.array(displacement),
         measured_speed_m_s=average_path_velocity(t, measured, crank),
-        model_speed_m_s=average_path_velocity(t, model, crank))
+        model_speed_m_s=average_path_velocity(t, model, crank),
+    )

@@ -53,13 +53,13 @@ from .localize import REPLAYS as LOCALIZE_REPLAYS
 from .localize import Localization, pool
 from .rivals import MISMATCH_SHARE, paired_test
 
-MIN_HELDOUT_GAIN = 0.15     # relative drop of the held-out RMSE an effect must bring
-BIC_MARGIN = 10.0           # ... and of the BIC ("very strong" evidence, Kass & Raftery)
-PAIR_BASES = 3              # rival singles that get a partner
-PAIR_PARTNERS = 3           # best other candidates tried as partners
+MIN_HELDOUT_GAIN = 0.15  # relative drop of the held-out RMSE an effect must bring
+BIC_MARGIN = 10.0  # ... and of the BIC ("very strong" evidence, Kass & Raftery)
+PAIR_BASES = 3  # rival singles that get a partner
+PAIR_PARTNERS = 3  # best other candidates tried as partners
 UNEXPLAINED_WARNING = 0.25  # share of the model error left that is worth a warning
-NEAR_NOISE = 2.0            # a base model within this many noise floors has nothing to explain
-BOUND_SHARE = 0.02          # a value this close to a bound (share of its range) is flagged
+NEAR_NOISE = 2.0  # a base model within this many noise floors has nothing to explain
+BOUND_SHARE = 0.02  # a value this close to a bound (share of its range) is flagged
 
 
 @dataclass
@@ -107,9 +107,13 @@ class Candidate:
 
     def bound_names(self, fit: EffectFit) -> list[str]:
         """Parameters of one effect at a bound ('name[surface]' with several surfaces)."""
-        return [parameter if surface is None or len(fit.surface_values) == 1
-                else f'{parameter}[{surface}]'
-                for (name, parameter, surface) in self.at_bound if name == fit.name]
+        return [
+            parameter
+            if surface is None or len(fit.surface_values) == 1
+            else f'{parameter}[{surface}]'
+            for (name, parameter, surface) in self.at_bound
+            if name == fit.name
+        ]
 
     def describe(self) -> str:
         """'a (x=1 [0.9, 1.1]) + b (...)'."""
@@ -117,8 +121,11 @@ class Candidate:
         for fit in self.effects:
             values = []
             for parameter, surface in fit.slots():
-                label = parameter if surface is None or len(fit.surface_values) == 1 \
+                label = (
+                    parameter
+                    if surface is None or len(fit.surface_values) == 1
                     else f'{parameter}[{surface}]'
+                )
                 text = f'{label}={fit.value(parameter, surface):.4g}'
                 interval = self.intervals.get((fit.name, parameter, surface))
                 if interval:
@@ -130,25 +137,37 @@ class Candidate:
     def as_dict(self) -> dict:
         """The JSON form of a ranking entry."""
         fit = self.effects[-1]
-        return {'effect': fit.name, 'effects': self.names, 'params': fit.as_params(),
-                'heldout_rmse_position_m': self.score.heldout_rmse_m,
-                'runs_heldout_rmse_position_m': self.run_rmse_m(),
-                'fit_rmse_position_m': self.score.fit_rmse_m,
-                'delta_bic': self.delta_bic, 'accepted': self.accepted,
-                'reason': self.reason, 'model_runs': self.score.evaluations,
-                'intervals': self.interval_dict(fit), 'at_bound': self.bound_names(fit)}
+        return {
+            'effect': fit.name,
+            'effects': self.names,
+            'params': fit.as_params(),
+            'heldout_rmse_position_m': self.score.heldout_rmse_m,
+            'runs_heldout_rmse_position_m': self.run_rmse_m(),
+            'fit_rmse_position_m': self.score.fit_rmse_m,
+            'delta_bic': self.delta_bic,
+            'accepted': self.accepted,
+            'reason': self.reason,
+            'model_runs': self.score.evaluations,
+            'intervals': self.interval_dict(fit),
+            'at_bound': self.bound_names(fit),
+        }
 
     def run_rmse_m(self) -> list[float]:
         """Held-out position RMSE of each run (m)."""
-        return [self.score.heldout.rmse_m(i)
-                for i in sorted(set(self.score.heldout.cycle_run.tolist()))]
+        return [
+            self.score.heldout.rmse_m(i)
+            for i in sorted(set(self.score.heldout.cycle_run.tolist()))
+        ]
 
     def rival_dict(self) -> dict:
         """The JSON form of a rival."""
-        return {'effects': self.names, 'heldout_rmse_position_m': self.score.heldout_rmse_m,
-                'params': {f.name: f.as_params() for f in self.effects},
-                'intervals': {f.name: self.interval_dict(f) for f in self.effects},
-                'at_bound': {f.name: self.bound_names(f) for f in self.effects}}
+        return {
+            'effects': self.names,
+            'heldout_rmse_position_m': self.score.heldout_rmse_m,
+            'params': {f.name: f.as_params() for f in self.effects},
+            'intervals': {f.name: self.interval_dict(f) for f in self.effects},
+            'at_bound': {f.name: self.bound_names(f) for f in self.effects},
+        }
 
 
 @dataclass
@@ -190,7 +209,7 @@ class Diagnosis:
 
     def model_error_m(self, rmse_m: float) -> float:
         """The part of an RMSE above the noise floor (m)."""
-        return math.sqrt(max(rmse_m ** 2 - self.noise_floor_m ** 2, 0.0))
+        return math.sqrt(max(rmse_m**2 - self.noise_floor_m**2, 0.0))
 
     @property
     def selected(self) -> list[EffectFit]:
@@ -220,16 +239,23 @@ class Diagnosis:
         for (name, parameter, surface), side in candidate.at_bound.items():
             spec = next(p for p in effect_class(name).parameters if p.name == parameter)
             fit = next(f for f in candidate.effects if f.name == name)
-            label = parameter if surface is None or len(fit.surface_values) == 1 \
+            label = (
+                parameter
+                if surface is None or len(fit.surface_values) == 1
                 else f'{parameter}[{surface}]'
+            )
             value = format_value(fit.value(parameter, surface), spec.unit)
             bound = spec.lower if side == 'lower' else spec.upper
             if bound == spec.neutral and effect_class(name).neutral_is_identity:
-                lines.append(f'{name}: {label}={value} is at its {side} bound ({bound:g}), '
-                             'its neutral value: that part of the effect is off')
+                lines.append(
+                    f'{name}: {label}={value} is at its {side} bound ({bound:g}), '
+                    'its neutral value: that part of the effect is off'
+                )
             else:
-                lines.append(f'{name}: {label}={value} is at its {side} bound '
-                             f'({bound:g}): it may stand in for another effect')
+                lines.append(
+                    f'{name}: {label}={value} is at its {side} bound '
+                    f'({bound:g}): it may stand in for another effect'
+                )
         return lines
 
     def _bic_line(self) -> list[str]:
@@ -240,58 +266,78 @@ class Diagnosis:
         by_bic = min(accepted, key=lambda c: c.delta_bic)
         if by_heldout is by_bic:
             return []
-        return [f'BIC and held-out error disagree: BIC prefers {by_bic.effect} (delta BIC '
-                f'{by_bic.delta_bic:+.0f} against {by_heldout.delta_bic:+.0f}), the held-out '
-                f'cycles prefer {by_heldout.effect} ({by_heldout.score.heldout_rmse_m * 1000:.2f}'
-                f' against {by_bic.score.heldout_rmse_m * 1000:.2f} mm)']
+        return [
+            f'BIC and held-out error disagree: BIC prefers {by_bic.effect} (delta BIC '
+            f'{by_bic.delta_bic:+.0f} against {by_heldout.delta_bic:+.0f}), the held-out '
+            f'cycles prefer {by_heldout.effect} ({by_heldout.score.heldout_rmse_m * 1000:.2f}'
+            f' against {by_bic.score.heldout_rmse_m * 1000:.2f} mm)'
+        ]
 
     def summary_lines(self) -> list[str]:
         """A plain-language account; the last line is what stays unexplained."""
         campaign = self.campaign
         lines = []
         if len(campaign.runs) > 1:
-            lines.append(f'{len(campaign.runs)} runs, analysed jointly: ' + '; '.join(
-                f'{campaign.label(i)} ({r.params.surface}, {r.trajectory.crank_hz.max():g} Hz)'
-                for i, r in enumerate(campaign.runs)))
-        lines.append(f'baseline: held-out position RMSE {self.baseline.heldout_rmse_m * 1000:.2f}'
-                     f' mm (tracking noise alone gives {self.noise_floor_m * 1000:.2f} mm)')
+            lines.append(
+                f'{len(campaign.runs)} runs, analysed jointly: '
+                + '; '.join(
+                    f'{campaign.label(i)} ({r.params.surface}, {r.trajectory.crank_hz.max():g} Hz)'
+                    for i, r in enumerate(campaign.runs)
+                )
+            )
+        lines.append(
+            f'baseline: held-out position RMSE {self.baseline.heldout_rmse_m * 1000:.2f}'
+            f' mm (tracking noise alone gives {self.noise_floor_m * 1000:.2f} mm)'
+        )
         lines += [f'direct check: {line}' for line in self.ruled_out.values()]
         lines += [f'direct check: {line}' for line in self.checks.evidence()]
         lines.append(f'where the base model fails: {self.localization_before.summary}')
         if len(campaign.runs) > 1:
             for i, (before, _) in enumerate(self.run_localizations):
                 lines.append(f'  {campaign.label(i)}: {before.summary}')
-                lines += [f'  {campaign.label(i)}, over the run: {line}'
-                          for line in before.trend_lines]
+                lines += [
+                    f'  {campaign.label(i)}, over the run: {line}' for line in before.trend_lines
+                ]
         else:
             lines += [f'over the run: {line}' for line in self.run_localizations[0][0].trend_lines]
         if self.ranking:
             top = self.ranking[0]
-            lines.append(f'best candidate: {top.describe()}, held-out '
-                         f'{top.score.heldout_rmse_m * 1000:.2f} mm, delta BIC '
-                         f'{top.delta_bic:+.0f}'
-                         f'{"" if top.accepted else f" (not accepted: {top.reason})"}')
+            lines.append(
+                f'best candidate: {top.describe()}, held-out '
+                f'{top.score.heldout_rmse_m * 1000:.2f} mm, delta BIC '
+                f'{top.delta_bic:+.0f}'
+                f'{"" if top.accepted else f" (not accepted: {top.reason})"}'
+            )
         lines += self._bic_line()
         shown = self.rivals or self.ranking[:1]
         for candidate in shown:
             lines += self._bound_lines(candidate)
         if not self.rivals:
             if self.baseline.heldout_rmse_m < NEAR_NOISE * self.noise_floor_m:
-                lines.append(f'selected: none; the base model is within {NEAR_NOISE:g} times '
-                             'the tracking noise on the held-out cycles: nothing to explain')
+                lines.append(
+                    f'selected: none; the base model is within {NEAR_NOISE:g} times '
+                    'the tracking noise on the held-out cycles: nothing to explain'
+                )
             else:
-                lines.append('selected: none; no candidate explains the residual: the missing '
-                             'effect is not in the catalogue (see where the model fails above)')
+                lines.append(
+                    'selected: none; no candidate explains the residual: the missing '
+                    'effect is not in the catalogue (see where the model fails above)'
+                )
         elif not self.identified:
-            how = ('explain the held-out cycles equally well'
-                   if self.unexplained_fraction <= UNEXPLAINED_WARNING else
-                   'cannot be told apart, and none of them explains the run (below)')
-            lines.append(f'selected: none; not identified: {len(self.rivals)} rivals {how} '
-                         '(paired test over held-out cycles, within the tracking noise and the '
-                         'cycle-to-cycle spread):')
-            lines += [f'  rival {n}: {c.describe()}, held-out '
-                      f'{c.score.heldout_rmse_m * 1000:.2f} mm'
-                      for n, c in enumerate(self.rivals, start=1)]
+            how = (
+                'explain the held-out cycles equally well'
+                if self.unexplained_fraction <= UNEXPLAINED_WARNING
+                else 'cannot be told apart, and none of them explains the run (below)'
+            )
+            lines.append(
+                f'selected: none; not identified: {len(self.rivals)} rivals {how} '
+                '(paired test over held-out cycles, within the tracking noise and the '
+                'cycle-to-cycle spread):'
+            )
+            lines += [
+                f'  rival {n}: {c.describe()}, held-out {c.score.heldout_rmse_m * 1000:.2f} mm'
+                for n, c in enumerate(self.rivals, start=1)
+            ]
             if self.next_run is not None:
                 lines.append(f'next run: {self.next_run.describe(self.noise_floor_m)}')
         else:
@@ -307,19 +353,25 @@ class Diagnosis:
         lines = []
         if self.explaining.effects:
             if left > UNEXPLAINED_WARNING:
-                lines.append(f'not fully explained: {whose} leaves {left:.0%} of the model error '
-                             f'({self.model_error_m(final) * 1000:.2f} of '
-                             f'{self.model_error_m(self.baseline.heldout_rmse_m) * 1000:.2f} mm'
-                             ' above noise)')
+                lines.append(
+                    f'not fully explained: {whose} leaves {left:.0%} of the model error '
+                    f'({self.model_error_m(final) * 1000:.2f} of '
+                    f'{self.model_error_m(self.baseline.heldout_rmse_m) * 1000:.2f} mm'
+                    ' above noise)'
+                )
             else:
-                lines.append(f'explained by {whose}: held-out RMSE {final * 1000:.2f} mm, '
-                             f'{final / self.baseline.heldout_rmse_m:.0%} of the baseline; '
-                             f'{left:.0%} of the model error above noise is left')
+                lines.append(
+                    f'explained by {whose}: held-out RMSE {final * 1000:.2f} mm, '
+                    f'{final / self.baseline.heldout_rmse_m:.0%} of the baseline; '
+                    f'{left:.0%} of the model error above noise is left'
+                )
             if len(self.campaign.runs) > 1:
-                lines += [f'  {self.campaign.label(i)}: held-out '
-                          f'{self.explaining.heldout.rmse_m(i) * 1000:.2f} mm '
-                          f'(base {self.baseline.heldout.rmse_m(i) * 1000:.2f} mm)'
-                          for i in range(len(self.campaign.runs))]
+                lines += [
+                    f'  {self.campaign.label(i)}: held-out '
+                    f'{self.explaining.heldout.rmse_m(i) * 1000:.2f} mm '
+                    f'(base {self.baseline.heldout.rmse_m(i) * 1000:.2f} mm)'
+                    for i in range(len(self.campaign.runs))
+                ]
         lines.append(f'unexplained: {self.localization_after.summary}')
         for i, (_, after) in enumerate(self.run_localizations):
             where = f'{self.campaign.label(i)}, ' if len(self.campaign.runs) > 1 else ''
@@ -337,10 +389,12 @@ class Diagnosis:
             'robot': self.run.params.robot,
             'surface': surfaces[0] if len(surfaces) == 1 else surfaces,
             'surfaces': surfaces,
-            'baseline': {'rmse_position_m': self.baseline_rmse_m,
-                         'heldout_rmse_position_m': self.baseline.heldout_rmse_m,
-                         'fit_rmse_position_m': self.baseline.fit_rmse_m,
-                         'noise_floor_m': self.noise_floor_m},
+            'baseline': {
+                'rmse_position_m': self.baseline_rmse_m,
+                'heldout_rmse_position_m': self.baseline.heldout_rmse_m,
+                'fit_rmse_position_m': self.baseline.fit_rmse_m,
+                'noise_floor_m': self.noise_floor_m,
+            },
             'direct_checks': [[c.as_dict() for c in checks] for checks in self.checks.per_run],
             'ruled_out': self.ruled_out,
             'ranking': [c.as_dict() for c in self.ranking],
@@ -349,29 +403,45 @@ class Diagnosis:
             'rivals': [c.rival_dict() for c in self.rivals],
             'selected': [e.name for e in self.selected],
             'selected_params': {e.name: e.as_params() for e in self.selected},
-            'ladder': [{'effects': s.names,
-                        'params': {e.name: e.as_params() for e in s.effects},
-                        'heldout_rmse_position_m': s.heldout_rmse_m,
-                        'runs_heldout_rmse_position_m': [s.heldout.rmse_m(i) for i in
-                                                         range(len(campaign.runs))],
-                        'fit_rmse_position_m': s.fit_rmse_m} for s in self.ladder],
+            'ladder': [
+                {
+                    'effects': s.names,
+                    'params': {e.name: e.as_params() for e in s.effects},
+                    'heldout_rmse_position_m': s.heldout_rmse_m,
+                    'runs_heldout_rmse_position_m': [
+                        s.heldout.rmse_m(i) for i in range(len(campaign.runs))
+                    ],
+                    'fit_rmse_position_m': s.fit_rmse_m,
+                }
+                for s in self.ladder
+            ],
             'unexplained_fraction': self.unexplained_fraction,
             'localization': {
                 'before': self.localization_before.summary,
                 'after': self.localization_after.summary,
                 'strokes': [s.as_dict() for s in self.localization_before.strokes],
-                'trends_before': [t.as_dict() for b, _ in self.run_localizations
-                                  for t in b.trends],
-                'trends_after': [t.as_dict() for _, a in self.run_localizations
-                                 for t in a.trends]},
-            'runs': [{'path': run.source, 'surface': run.params.surface,
-                      'baseline_rmse_position_m': self.baseline.heldout.rmse_m(i),
-                      'heldout_rmse_position_m': final.heldout.rmse_m(i),
-                      'localization': {'before': before.summary, 'after': after.summary,
-                                       'trends_before': [t.as_dict() for t in before.trends],
-                                       'trends_after': [t.as_dict() for t in after.trends]}}
-                     for i, (run, (before, after)) in enumerate(
-                         zip(campaign.runs, self.run_localizations, strict=True))],
+                'trends_before': [
+                    t.as_dict() for b, _ in self.run_localizations for t in b.trends
+                ],
+                'trends_after': [t.as_dict() for _, a in self.run_localizations for t in a.trends],
+            },
+            'runs': [
+                {
+                    'path': run.source,
+                    'surface': run.params.surface,
+                    'baseline_rmse_position_m': self.baseline.heldout.rmse_m(i),
+                    'heldout_rmse_position_m': final.heldout.rmse_m(i),
+                    'localization': {
+                        'before': before.summary,
+                        'after': after.summary,
+                        'trends_before': [t.as_dict() for t in before.trends],
+                        'trends_after': [t.as_dict() for t in after.trends],
+                    },
+                }
+                for i, (run, (before, after)) in enumerate(
+                    zip(campaign.runs, self.run_localizations, strict=True)
+                )
+            ],
             'next_run': None if self.next_run is None else self.next_run.as_dict(),
             'summary': self.summary_lines(),
             'model_runs': self.model_runs,
@@ -385,8 +455,12 @@ def _neutral_within(uncertainty: Uncertainty, fit: EffectFit) -> bool:
     if not cls.neutral_is_identity:
         return False
     specs = {p.name: p for p in cls.parameters}
-    return uncertainty.contains({(fit.name, parameter, surface): specs[parameter].neutral
-                                 for parameter, surface in fit.slots()})
+    return uncertainty.contains(
+        {
+            (fit.name, parameter, surface): specs[parameter].neutral
+            for parameter, surface in fit.slots()
+        }
+    )
 
 
 def _at_bound(fit_values: list[EffectFit]) -> dict:
@@ -427,8 +501,9 @@ class _Search:
         Sent costliest first, so that the last task to finish is a short one.
         """
         order = sorted(range(len(jobs)), key=lambda i: -jobs[i].expected_cost())
-        done = self.batch.map(run_fit_job, [jobs[i] for i in order], self.data, chunk=1,
-                              progress=report)
+        done = self.batch.map(
+            run_fit_job, [jobs[i] for i in order], self.data, chunk=1, progress=report
+        )
         fitted = [done[order.index(i)] for i in range(len(jobs))]
         self.task_replays += sum(f.replays for f in fitted)
         return fitted
@@ -445,7 +520,7 @@ class _Search:
         floor (rivals.paired_test); a model closer than that to the floor is
         not worth extending.
         """
-        excess = math.sqrt(max(score.heldout_rmse_m ** 2 - self.floor ** 2, 0.0))
+        excess = math.sqrt(max(score.heldout_rmse_m**2 - self.floor**2, 0.0))
         return excess >= MISMATCH_SHARE * self.floor
 
     def worse(self, better: Score, other: Score) -> bool:
@@ -460,22 +535,28 @@ class _Search:
         candidate.at_bound = _at_bound(score.effects)
         gain = 1.0 - score.heldout_rmse_m / over.heldout_rmse_m
         if gain < MIN_HELDOUT_GAIN:
-            candidate.reason = f'lowers the held-out error by {gain:.0%}, less than ' \
-                               f'{MIN_HELDOUT_GAIN:.0%}'
+            candidate.reason = (
+                f'lowers the held-out error by {gain:.0%}, less than {MIN_HELDOUT_GAIN:.0%}'
+            )
         elif score.bic - over.bic >= -BIC_MARGIN:
-            candidate.reason = f'delta BIC {score.bic - over.bic:+.0f}, not below ' \
-                               f'{-BIC_MARGIN:g}'
+            candidate.reason = f'delta BIC {score.bic - over.bic:+.0f}, not below {-BIC_MARGIN:g}'
         elif not self.worse(score, over):
-            neutral = ' (its neutral values)' if effect_class(
-                score.effects[-1].name).neutral_is_identity else ''
-            candidate.reason = ('the held-out cycles cannot tell it from '
-                                f'{model_name(over.effects)}{neutral}')
+            neutral = (
+                ' (its neutral values)'
+                if effect_class(score.effects[-1].name).neutral_is_identity
+                else ''
+            )
+            candidate.reason = (
+                f'the held-out cycles cannot tell it from {model_name(over.effects)}{neutral}'
+            )
         elif also_over is not None and not self.worse(score, also_over):
-            candidate.reason = ('the held-out cycles cannot tell it from '
-                                f'{model_name(also_over.effects)} alone')
+            candidate.reason = (
+                f'the held-out cycles cannot tell it from {model_name(also_over.effects)} alone'
+            )
         elif also_over is not None and _neutral_within(uncertainty, score.effects[-1]):
-            candidate.reason = (f"{score.effects[-1].name}'s fitted values are neutral within "
-                                'their uncertainty')
+            candidate.reason = (
+                f"{score.effects[-1].name}'s fitted values are neutral within their uncertainty"
+            )
         else:
             candidate.accepted = True
         return candidate
@@ -491,8 +572,15 @@ def _rivals(search: _Search, models: list[Candidate]) -> list[Candidate]:
     return sorted(kept, key=lambda c: c.score.heldout_rmse_m)
 
 
-def diagnose(campaign: Campaign, candidates: list[str] | None = None, max_effects: int = 3,
-             progress=None, planner=None, direct_checks: bool = True, batch=None) -> Diagnosis:
+def diagnose(
+    campaign: Campaign,
+    candidates: list[str] | None = None,
+    max_effects: int = 3,
+    progress=None,
+    planner=None,
+    direct_checks: bool = True,
+    batch=None,
+) -> Diagnosis:
     """Check, fit, rank and select effects for a campaign; progress(message, done, total).
 
     planner(campaign, rivals) -> list of experiments, best first, is called
@@ -506,13 +594,18 @@ def diagnose(campaign: Campaign, candidates: list[str] | None = None, max_effect
     candidates = candidates or effect_names()
     search = _Search(campaign, report, batch)
     checks = check_runs(campaign.runs)
-    ruled_out = {name: line for name, line in checks.ruled_out.items()
-                 if name in candidates and direct_checks}
+    ruled_out = {
+        name: line
+        for name, line in checks.ruled_out.items()
+        if name in candidates and direct_checks
+    }
     to_fit = [name for name in candidates if name not in ruled_out]
     total = len(to_fit) + PAIR_BASES * PAIR_PARTNERS / 2 + 1
     report(f'fitting {len(to_fit)} candidates on {search.batch.workers} worker(s)', 0, total)
-    fitted = search.fit_all([FitJob([], name) for name in to_fit], lambda done, n: report(
-        f'fitted {done} of {n} candidates', done, total))
+    fitted = search.fit_all(
+        [FitJob([], name) for name in to_fit],
+        lambda done, n: report(f'fitted {done} of {n} candidates', done, total),
+    )
     ranking = [search.judge(f, search.baseline) for f in fitted]
     ranking.sort(key=lambda c: (c.score.heldout_rmse_m, c.delta_bic))
     accepted = [c for c in ranking if c.accepted]
@@ -531,12 +624,18 @@ def diagnose(campaign: Campaign, candidates: list[str] | None = None, max_effect
                 trials.append((base, partner))
         done = len(to_fit)
         fitted = search.fit_all(
-            [FitJob(base.effects, partner.effect, base.score.heldout_rmse_m)
-             for base, partner in trials],
-            lambda finished, n: report(f'fitted {finished} of {n} pairs',
-                                       done + 0.5 * finished, total))
-        pairs = [search.judge(f, base.score, partner.score)
-                 for (base, partner), f in zip(trials, fitted, strict=True)]
+            [
+                FitJob(base.effects, partner.effect, base.score.heldout_rmse_m)
+                for base, partner in trials
+            ],
+            lambda finished, n: report(
+                f'fitted {finished} of {n} pairs', done + 0.5 * finished, total
+            ),
+        )
+        pairs = [
+            search.judge(f, base.score, partner.score)
+            for (base, partner), f in zip(trials, fitted, strict=True)
+        ]
         pairs.sort(key=lambda c: c.score.heldout_rmse_m)
     rivals = _rivals(search, accepted + [c for c in pairs if c.accepted])
     ladder = [search.baseline]
@@ -553,26 +652,40 @@ def diagnose(campaign: Campaign, candidates: list[str] | None = None, max_effect
     report('localising the residual', total - 1, total)
     explaining = ladder[-1].effects
     runs = range(len(campaign.runs))
-    items = ([('localize', i, []) for i in runs]
-             + [('localize', i, explaining) for i in runs if explaining]
-             + [('compare', i) for i in runs])
+    items = (
+        [('localize', i, []) for i in runs]
+        + [('localize', i, explaining) for i in runs if explaining]
+        + [('compare', i) for i in runs]
+    )
     results = search.batch.map(run_residual_task, items, search.data, chunk=1)
-    before = results[:len(runs)]
-    after = results[len(runs):2 * len(runs)] if explaining else before
+    before = results[: len(runs)]
+    after = results[len(runs) : 2 * len(runs)] if explaining else before
     run_localizations = list(zip(before, after, strict=True))
-    comparisons = results[-len(runs):]
-    baseline_rmse = math.sqrt(sum(c.rmse_position_m ** 2 * run.t.size for c, run in
-                                  zip(comparisons, campaign.runs, strict=True))
-                              / sum(run.t.size for run in campaign.runs))
+    comparisons = results[-len(runs) :]
+    baseline_rmse = math.sqrt(
+        sum(
+            c.rmse_position_m**2 * run.t.size
+            for c, run in zip(comparisons, campaign.runs, strict=True)
+        )
+        / sum(run.t.size for run in campaign.runs)
+    )
     noise = campaign.noise_m
     diagnosis = Diagnosis(
-        campaign=campaign, baseline=search.baseline, baseline_rmse_m=baseline_rmse,
-        checks=checks, ruled_out=ruled_out, ranking=ranking, pairs=pairs, rivals=rivals,
-        ladder=ladder, run_localizations=run_localizations,
+        campaign=campaign,
+        baseline=search.baseline,
+        baseline_rmse_m=baseline_rmse,
+        checks=checks,
+        ruled_out=ruled_out,
+        ranking=ranking,
+        pairs=pairs,
+        rivals=rivals,
+        ladder=ladder,
+        run_localizations=run_localizations,
         localization_before=pool([b for b, _ in run_localizations], noise),
         localization_after=pool([a for _, a in run_localizations], noise),
         model_runs=search.replays + len(campaign.runs) * (1 + 2 * LOCALIZE_REPLAYS),
-        seconds=0.0)
+        seconds=0.0,
+    )
     if len(rivals) > 1 and planner is not None:
         report('planning the run that would tell the rivals apart', total - 0.5, total)
         diagnosis.plan = planner(campaign, rivals)
@@ -581,21 +694,25 @@ def diagnose(campaign: Campaign, candidates: list[str] | None = None, max_effect
     return diagnosis
 
 
-def _extend(search: _Search, ranking: list[Candidate], chosen: Candidate, max_effects: int,
-            report) -> list[Candidate]:
+def _extend(
+    search: _Search, ranking: list[Candidate], chosen: Candidate, max_effects: int, report
+) -> list[Candidate]:
     """Further effects added greedily on top of an identified model, while they pass."""
     steps = []
     current = chosen
     while len(current.effects) < max_effects and search.room_left(current.score):
         best = None
         others = [c for c in ranking if c.effect not in current.names][:PAIR_PARTNERS]
-        report(f'fitting {", ".join(o.effect for o in others)} on top of '
-               f'{model_name(current.effects)}')
+        report(
+            f'fitting {", ".join(o.effect for o in others)} on top of '
+            f'{model_name(current.effects)}'
+        )
         fitted = search.fit_all([FitJob(current.effects, other.effect) for other in others])
         for other, f in zip(others, fitted, strict=True):
             candidate = search.judge(f, current.score, other.score)
-            if candidate.accepted and (best is None or f.score.heldout_rmse_m
-                                       < best.score.heldout_rmse_m):
+            if candidate.accepted and (
+                best is None or f.score.heldout_rmse_m < best.score.heldout_rmse_m
+            ):
                 best = candidate
         if best is None:
             break

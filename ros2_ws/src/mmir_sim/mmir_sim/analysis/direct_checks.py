@@ -35,10 +35,10 @@ from scipy.stats import chi2
 from ..model.slider_crank import extension_array
 from .runs import Run
 
-CONSISTENT_SE = 3.0      # standard errors within which a quantity agrees with the model
-CONSISTENT_P = 1e-3      # p-value of the distance's chi-square test below which it departs
-DISTANCE_BINS = 24       # crank-angle bins of the module distance check
-STEADY_S = 0.5           # the command must have been constant this long (s)
+CONSISTENT_SE = 3.0  # standard errors within which a quantity agrees with the model
+CONSISTENT_P = 1e-3  # p-value of the distance's chi-square test below which it departs
+DISTANCE_BINS = 24  # crank-angle bins of the module distance check
+STEADY_S = 0.5  # the command must have been constant this long (s)
 CRANK_TOLERANCE = 0.002  # relative crank-rate error below which the crank keeps its command
 MIN_CYCLES = 3
 
@@ -61,9 +61,14 @@ class CheckResult:
 
     def as_dict(self) -> dict:
         """The JSON form."""
-        return {'check': self.check, 'effect': self.effect, 'estimate': self.estimate,
-                'standard_error': self.standard_error, 'consistent': self.consistent,
-                'line': self.line}
+        return {
+            'check': self.check,
+            'effect': self.effect,
+            'estimate': self.estimate,
+            'standard_error': self.standard_error,
+            'consistent': self.consistent,
+            'line': self.line,
+        }
 
 
 def _mean_se(values: np.ndarray) -> tuple[float, float]:
@@ -84,27 +89,43 @@ def distance_check(run: Run) -> CheckResult | None:
         psi[inside] = 2.0 * math.pi * (t[inside] - starts[k]) / (starts[k + 1] - starts[k])
     inside = np.isfinite(psi)
     residual = np.hypot(traj.x1 - traj.x2, traj.y1 - traj.y2)[inside] - extension_array(
-        psi[inside], r, l_c)
-    bins = np.minimum((psi[inside] / (2.0 * math.pi) * DISTANCE_BINS).astype(int),
-                      DISTANCE_BINS - 1)
+        psi[inside], r, l_c
+    )
+    bins = np.minimum(
+        (psi[inside] / (2.0 * math.pi) * DISTANCE_BINS).astype(int), DISTANCE_BINS - 1
+    )
     means = np.array([residual[bins == b].mean() for b in range(DISTANCE_BINS)])
-    errors = np.array([residual[bins == b].std(ddof=1) / math.sqrt(np.sum(bins == b))
-                       for b in range(DISTANCE_BINS)])
+    errors = np.array(
+        [
+            residual[bins == b].std(ddof=1) / math.sqrt(np.sum(bins == b))
+            for b in range(DISTANCE_BINS)
+        ]
+    )
     chi_square = float(np.sum((means / errors) ** 2))
     p_value = float(chi2.sf(chi_square, DISTANCE_BINS))
     consistent = p_value >= CONSISTENT_P
     worst = int(np.argmax(np.abs(means)))
     phase = 360.0 * (worst + 0.5) / DISTANCE_BINS
-    found = (f'the module distance follows K(psi) within {np.max(np.abs(means)) * 1000:.2f} mm '
-             f'(largest at crank angle {phase:.0f} deg; chi-square {chi_square:.0f} over '
-             f'{DISTANCE_BINS} phase bins, p = {p_value:.2g})')
+    found = (
+        f'the module distance follows K(psi) within {np.max(np.abs(means)) * 1000:.2f} mm '
+        f'(largest at crank angle {phase:.0f} deg; chi-square {chi_square:.0f} over '
+        f'{DISTANCE_BINS} phase bins, p = {p_value:.2g})'
+    )
     if consistent:
         line = f'crank_backlash ruled out: {found}; play would bend it near the reversals'
     else:
-        line = (f'{found.replace("follows K(psi) within", "departs from K(psi) by up to")}: '
-                'play in the slider-crank, or a crank that does not turn evenly, would do this')
-    return CheckResult('module_distance', 'crank_backlash', float(means[worst]),
-                       float(errors[worst]), consistent, line)
+        line = (
+            f'{found.replace("follows K(psi) within", "departs from K(psi) by up to")}: '
+            'play in the slider-crank, or a crank that does not turn evenly, would do this'
+        )
+    return CheckResult(
+        'module_distance',
+        'crank_backlash',
+        float(means[worst]),
+        float(errors[worst]),
+        consistent,
+        line,
+    )
 
 
 def relative_angle_check(run: Run) -> CheckResult | None:
@@ -128,14 +149,14 @@ def relative_angle_check(run: Run) -> CheckResult | None:
         return None
     mean, se = _mean_se(np.array(per_cycle))
     consistent = abs(mean) < CONSISTENT_SE * se
-    angle = (f'{math.degrees(mean):+.3f} +- {math.degrees(se):.3f} deg from the command '
-             f'over {len(per_cycle)} steady cycles')
+    angle = (
+        f'{math.degrees(mean):+.3f} +- {math.degrees(se):.3f} deg from the command '
+        f'over {len(per_cycle)} steady cycles'
+    )
     if consistent:
-        line = (f'servo_misalignment ruled out: the relative angle phi1 - phi2 is '
-                f'{angle}')
+        line = f'servo_misalignment ruled out: the relative angle phi1 - phi2 is {angle}'
     else:
-        line = (f'the relative angle phi1 - phi2 is {angle}: the servo does not hold its '
-                'command')
+        line = f'the relative angle phi1 - phi2 is {angle}: the servo does not hold its command'
     return CheckResult('relative_angle', 'servo_misalignment', mean, se, consistent, line)
 
 
@@ -146,17 +167,29 @@ def crank_rate_check(run: Run) -> CheckResult | None:
     if starts.size - 1 < MIN_CYCLES:
         return None
     fine = np.linspace(starts[0], starts[-1], 20 * starts.size)
-    turns = np.concatenate([[0.0], np.cumsum(np.diff(fine) * 0.5 * (
-        np.interp(fine[1:], traj.t, traj.crank_hz) + np.interp(fine[:-1], traj.t,
-                                                               traj.crank_hz)))])
+    turns = np.concatenate(
+        [
+            [0.0],
+            np.cumsum(
+                np.diff(fine)
+                * 0.5
+                * (
+                    np.interp(fine[1:], traj.t, traj.crank_hz)
+                    + np.interp(fine[:-1], traj.t, traj.crank_hz)
+                )
+            ),
+        ]
+    )
     commanded = np.diff(np.interp(starts, fine, turns))
     ratio = 1.0 / commanded - 1.0
     mean, se = _mean_se(ratio)
     consistent = abs(mean) < CONSISTENT_SE * se + CRANK_TOLERANCE
     rate = f'{100 * mean:+.2f} +- {100 * se:.2f} % from its command'
     if consistent:
-        line = (f'motor_torque_speed ruled out: the crank turns at {rate}; a crank slowed by '
-                'its load would lag')
+        line = (
+            f'motor_torque_speed ruled out: the crank turns at {rate}; a crank slowed by '
+            'its load would lag'
+        )
     else:
         line = f'the crank turns at {rate}: it does not keep its commanded rate'
     return CheckResult('crank_rate', 'motor_torque_speed', mean, se, consistent, line)
@@ -189,5 +222,6 @@ class DirectChecks:
 
 def check_runs(runs: list[Run]) -> DirectChecks:
     """Run every check on every run."""
-    return DirectChecks([[c for c in (check(run) for check in CHECKS) if c is not None]
-                         for run in runs])
+    return DirectChecks(
+        [[c for c in (check(run) for check in CHECKS) if c is not None] for run in runs]
+    )

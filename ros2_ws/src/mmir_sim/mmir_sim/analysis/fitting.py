@@ -38,9 +38,9 @@ from .campaign import Campaign, EffectFit, effects_on
 from .replay import STEPS_PER_SAMPLE, Replayer, cycle_segments, whole_run_segment
 from .runs import Run
 
-GRID_POINTS = {1: 25, 2: 9, 3: 5}    # grid points per parameter, by number of parameters
-STARTS = 3                          # best grid points refined
-FIT_FRACTION = 0.6                  # share of each run's cycles that is fitted
+GRID_POINTS = {1: 25, 2: 9, 3: 5}  # grid points per parameter, by number of parameters
+STARTS = 3  # best grid points refined
+FIT_FRACTION = 0.6  # share of each run's cycles that is fitted
 
 
 @dataclass
@@ -69,8 +69,12 @@ class Split:
         return self.whole.run
 
 
-def split_run(run: Run, fit_fraction: float = FIT_FRACTION, cycles_per_window: int = 5,
-              steps_per_sample: int = STEPS_PER_SAMPLE) -> Split:
+def split_run(
+    run: Run,
+    fit_fraction: float = FIT_FRACTION,
+    cycles_per_window: int = 5,
+    steps_per_sample: int = STEPS_PER_SAMPLE,
+) -> Split:
     """Windows over the first fit_fraction of the cycles, the rest held out."""
     n_cycles = run.cycle_starts.size - 1
     boundary = min(max(2, round(fit_fraction * n_cycles)), n_cycles - 1)
@@ -83,8 +87,10 @@ def split_run(run: Run, fit_fraction: float = FIT_FRACTION, cycles_per_window: i
         cycles=Replayer(run, fitted, steps_per_sample, scored_windows=per_cycle),
         cycles_fine=Replayer(run, fitted, 2 * steps_per_sample, scored_windows=per_cycle),
         whole=Replayer(run, whole_run_segment(run), steps_per_sample),
-        heldout_from_s=float(run.cycle_starts[boundary]), fit_cycles=boundary,
-        heldout_cycles=n_cycles - boundary)
+        heldout_from_s=float(run.cycle_starts[boundary]),
+        fit_cycles=boundary,
+        heldout_cycles=n_cycles - boundary,
+    )
 
 
 @dataclass
@@ -166,8 +172,11 @@ class Evaluator:
                 self.replays += 1
                 replayer = getattr(split, kind)
                 params = self.campaign.runs[index].params
-                self._memo[key] = (replayer.residual_vector(params, effects) if kind == 'fit'
-                                   else replayer.absolute_residual_vector(params, effects))
+                self._memo[key] = (
+                    replayer.residual_vector(params, effects)
+                    if kind == 'fit'
+                    else replayer.absolute_residual_vector(params, effects)
+                )
             out.append(self._memo[key])
         return out
 
@@ -180,8 +189,9 @@ class Evaluator:
         for index, split in enumerate(self.splits):
             self.replays += 1
             replayer = split.cycles_fine if fine else split.cycles
-            parts += replayer.residual_parts(self.campaign.runs[index].params,
-                                             self._run_effects(index, model))
+            parts += replayer.residual_parts(
+                self.campaign.runs[index].params, self._run_effects(index, model)
+            )
         return parts
 
     def heldout(self, model: list[EffectFit]) -> HeldOut:
@@ -190,26 +200,34 @@ class Evaluator:
         for index, split in enumerate(self.splits):
             self.replays += 1
             run = self.campaign.runs[index]
-            residuals = split.whole.replay(run.params, self._run_effects(index, model)
-                                           ).position_residuals(run)
-            edges = [int(np.searchsorted(run.t, s)) for s in run.cycle_starts[split.fit_cycles:]]
+            residuals = split.whole.replay(
+                run.params, self._run_effects(index, model)
+            ).position_residuals(run)
+            edges = [int(np.searchsorted(run.t, s)) for s in run.cycle_starts[split.fit_cycles :]]
             if edges[-1] < run.t.size:
-                edges.append(run.t.size)    # the samples after the last cycle start
+                edges.append(run.t.size)  # the samples after the last cycle start
             for lo, hi in itertools.pairwise(edges):
                 part = residuals[lo:hi]
                 # Squared planar error of both modules, per sample and module.
-                mse.append(float(np.sum(part ** 2) / (2 * part.shape[0])))
+                mse.append(float(np.sum(part**2) / (2 * part.shape[0])))
                 which.append(index)
                 samples.append(part.shape[0])
                 whole.append(hi <= int(np.searchsorted(run.t, run.cycle_starts[-1])))
-        return HeldOut(np.array(mse), np.array(which), np.array(samples, dtype=float),
-                       np.array(whole))
+        return HeldOut(
+            np.array(mse), np.array(which), np.array(samples, dtype=float), np.array(whole)
+        )
 
     def score(self, model: list[EffectFit], extra_parameters: int = 0) -> Score:
         """Score a model without fitting anything."""
         residuals = np.concatenate(self.residuals(model, 'fit'))
-        return Score(list(model), float(residuals @ residuals), residuals.size,
-                     self.heldout(model), 1, extra_parameters)
+        return Score(
+            list(model),
+            float(residuals @ residuals),
+            residuals.size,
+            self.heldout(model),
+            1,
+            extra_parameters,
+        )
 
     def forget(self) -> None:
         """Drop the remembered replays (they are only reused within one fit)."""
@@ -236,15 +254,19 @@ class Coordinates:
         self.upper = np.array([p.upper for p in specs], dtype=float)
         self.geometric = (self.lower > 0.0) & (self.upper > 20.0 * self.lower)
         self.from_zero = (self.lower == 0.0) & (self.upper > 0.0)
-        self.ratio = np.where(self.geometric, self.upper / np.where(self.geometric, self.lower,
-                                                                    1.0), 1.0)
+        self.ratio = np.where(
+            self.geometric, self.upper / np.where(self.geometric, self.lower, 1.0), 1.0
+        )
 
     def to_values(self, z: np.ndarray) -> np.ndarray:
         z = np.clip(np.asarray(z, dtype=float), 0.0, 1.0)
         values = self.lower + z * (self.upper - self.lower)
-        values = np.where(self.geometric, self.lower * self.ratio ** z, values)
-        values = np.where(self.from_zero, self.upper * np.expm1(z * np.log(self.SPAN))
-                          / (self.SPAN - 1.0), values)
+        values = np.where(self.geometric, self.lower * self.ratio**z, values)
+        values = np.where(
+            self.from_zero,
+            self.upper * np.expm1(z * np.log(self.SPAN)) / (self.SPAN - 1.0),
+            values,
+        )
         return np.clip(values, self.lower, self.upper)
 
     def to_z(self, values: np.ndarray) -> np.ndarray:
@@ -253,8 +275,9 @@ class Coordinates:
         g = self.geometric
         z[g] = np.log(np.maximum(values[g], self.lower[g]) / self.lower[g]) / np.log(self.ratio[g])
         f = self.from_zero
-        z[f] = np.log1p(np.maximum(values[f], 0.0) / self.upper[f] * (self.SPAN - 1.0)) \
-            / np.log(self.SPAN)
+        z[f] = np.log1p(np.maximum(values[f], 0.0) / self.upper[f] * (self.SPAN - 1.0)) / np.log(
+            self.SPAN
+        )
         return np.clip(z, 0.0, 1.0)
 
 
@@ -269,9 +292,10 @@ class FreeParameters:
 
     def __init__(self, model: list[EffectFit], free: list[int], held: dict | None = None):
         held = held or {}
-        self.model = [EffectFit(f.name, dict(f.values),
-                                {s: dict(v) for s, v in f.surface_values.items()})
-                      for f in model]
+        self.model = [
+            EffectFit(f.name, dict(f.values), {s: dict(v) for s, v in f.surface_values.items()})
+            for f in model
+        ]
         for fit in self.model:
             for parameter, value in held.get(fit.name, {}).items():
                 if parameter in fit.values:
@@ -280,7 +304,7 @@ class FreeParameters:
                     if parameter in values:
                         values[parameter] = value
         self.slots = []
-        self.tied = []          # tied coordinate of each slot
+        self.tied = []  # tied coordinate of each slot
         tied_keys: dict = {}
         for index in free:
             fit = self.model[index]
@@ -295,8 +319,11 @@ class FreeParameters:
         self.n_tied = len(tied_keys)
         self.coordinates = Coordinates([spec for _, spec, _ in self.slots])
         self.tied_coordinates = Coordinates(
-            [next(spec for (i, spec, _), t in zip(self.slots, self.tied, strict=True)
-                  if t == k) for k in range(self.n_tied)])
+            [
+                next(spec for (i, spec, _), t in zip(self.slots, self.tied, strict=True) if t == k)
+                for k in range(self.n_tied)
+            ]
+        )
 
     @property
     def size(self) -> int:
@@ -306,9 +333,10 @@ class FreeParameters:
     def model_at(self, z) -> list[EffectFit]:
         """The model with the free values at z."""
         values = self.coordinates.to_values(z)
-        model = [EffectFit(f.name, dict(f.values), {s: dict(v) for s, v in
-                                                     f.surface_values.items()})
-                 for f in self.model]
+        model = [
+            EffectFit(f.name, dict(f.values), {s: dict(v) for s, v in f.surface_values.items()})
+            for f in self.model
+        ]
         for (index, spec, surface), value in zip(self.slots, values, strict=True):
             if surface is None:
                 model[index].values[spec.name] = float(value)
@@ -318,8 +346,7 @@ class FreeParameters:
 
     def z_of(self, model: list[EffectFit]) -> np.ndarray:
         """The z of a model's free values."""
-        values = np.array([model[i].value(spec.name, surface) for i, spec, surface in
-                           self.slots])
+        values = np.array([model[i].value(spec.name, surface) for i, spec, surface in self.slots])
         return self.coordinates.to_z(values)
 
     def untie(self, z_tied: np.ndarray) -> np.ndarray:
@@ -332,13 +359,23 @@ class FreeParameters:
 
 
 def _least_squares(function, z0, diff_step, x_scale, max_nfev, xtol, ftol):
-    return least_squares(function, z0, bounds=(0.0, 1.0), diff_step=diff_step,
-                         x_scale=x_scale, max_nfev=max_nfev, xtol=xtol, ftol=ftol)
+    return least_squares(
+        function,
+        z0,
+        bounds=(0.0, 1.0),
+        diff_step=diff_step,
+        x_scale=x_scale,
+        max_nfev=max_nfev,
+        xtol=xtol,
+        ftol=ftol,
+    )
 
 
-def optimise(evaluator: Evaluator, free: FreeParameters, starts: list[np.ndarray],
-             start_costs: list[float]) -> np.ndarray:
+def optimise(
+    evaluator: Evaluator, free: FreeParameters, starts: list[np.ndarray], start_costs: list[float]
+) -> np.ndarray:
     """Refine each start on the windows, polish on the fitted parts as wholes; the best z."""
+
     def windows(z):
         return np.concatenate(evaluator.residuals(free.model_at(z), 'fit'))
 
@@ -356,8 +393,9 @@ def optimise(evaluator: Evaluator, free: FreeParameters, starts: list[np.ndarray
     return best_z
 
 
-def fit_effect(evaluator: Evaluator, fixed: list[EffectFit], name: str,
-               held: dict | None = None) -> Score:
+def fit_effect(
+    evaluator: Evaluator, fixed: list[EffectFit], name: str, held: dict | None = None
+) -> Score:
     """Fit the parameters of effect `name` on top of the fixed effects.
 
     held: {effect: {parameter: value}} kept at those values. Returns the
@@ -387,8 +425,7 @@ def fit_effect(evaluator: Evaluator, fixed: list[EffectFit], name: str,
     return result
 
 
-def refit_jointly(evaluator: Evaluator, model: list[EffectFit],
-                  held: dict | None = None) -> Score:
+def refit_jointly(evaluator: Evaluator, model: list[EffectFit], held: dict | None = None) -> Score:
     """Refine every effect of a model together, from its current values."""
     evaluator.forget()
     before = evaluator.replays
@@ -402,8 +439,9 @@ def refit_jointly(evaluator: Evaluator, model: list[EffectFit],
     return result
 
 
-def fit_named(evaluator: Evaluator, names: list[str], held: dict | None = None,
-              progress=None) -> list[Score]:
+def fit_named(
+    evaluator: Evaluator, names: list[str], held: dict | None = None, progress=None
+) -> list[Score]:
     """Fit effects one after another, each on top of those before it; a score per step."""
     fixed: list[EffectFit] = []
     scores = []

@@ -40,9 +40,9 @@ from scipy.stats import chi2
 from ..model.effects import effect_class
 from .fitting import Coordinates, Evaluator, FreeParameters, Score
 
-CONFIDENCE_Z = 1.96     # two-sided 95 % normal quantile
-DIFF_STEP = 0.01        # finite-difference step in the [0, 1] coordinates
-MAX_LAG = 2             # neighbouring cycles whose scores may correlate
+CONFIDENCE_Z = 1.96  # two-sided 95 % normal quantile
+DIFF_STEP = 0.01  # finite-difference step in the [0, 1] coordinates
+MAX_LAG = 2  # neighbouring cycles whose scores may correlate
 
 
 def _lagged_scores(scores: np.ndarray, runs: np.ndarray) -> np.ndarray:
@@ -79,8 +79,9 @@ class Uncertainty:
         Judged jointly (chi-square of the covariance's block), not value by
         value; values the data does not constrain are left out.
         """
-        keep = [i for i, label in enumerate(self.labels)
-                if label in values and self.constrained[i]]
+        keep = [
+            i for i, label in enumerate(self.labels) if label in values and self.constrained[i]
+        ]
         if not keep:
             return True
         specs = [_spec(self.labels[i]) for i in keep]
@@ -95,16 +96,18 @@ def _spec(label):
     return next(p for p in effect_class(name).parameters if p.name == parameter)
 
 
-def parameter_uncertainty(evaluator: Evaluator, score: Score, held: dict | None = None
-                          ) -> Uncertainty:
+def parameter_uncertainty(
+    evaluator: Evaluator, score: Score, held: dict | None = None
+) -> Uncertainty:
     """The Uncertainty of a fitted model's free values."""
     free = FreeParameters(score.effects, list(range(len(score.effects))), held)
     if free.size == 0:
         return Uncertainty([], np.zeros(0), np.zeros((0, 0)), np.zeros(0, bool), {})
     z0 = free.z_of(free.model)
     base = evaluator.cycle_residuals(free.model_at(z0))
-    runs = np.concatenate([[index] * split.fit_cycles
-                           for index, split in enumerate(evaluator.splits)])
+    runs = np.concatenate(
+        [[index] * split.fit_cycles for index, split in enumerate(evaluator.splits)]
+    )
     k = free.size
     jacobians = [np.empty((part.size, k)) for part in base]
     for j in range(k):
@@ -126,16 +129,23 @@ def parameter_uncertainty(evaluator: Evaluator, score: Score, held: dict | None 
     # How far the fit would move with half the integrator step; the error of the step itself
     # is about twice that (first-order convergence).
     fine = evaluator.cycle_residuals(free.model_at(z0), fine=True)
-    step = 2.0 * a_inv @ sum(jc.T @ (rf - rc) for jc, rf, rc in zip(jacobians, fine, base,
-                                                                      strict=True))
-    covariance = a_inv @ b @ a_inv + np.diag((shift / CONFIDENCE_Z) ** 2
-                                             + (step / CONFIDENCE_Z) ** 2)
+    step = (
+        2.0
+        * a_inv
+        @ sum(jc.T @ (rf - rc) for jc, rf, rc in zip(jacobians, fine, base, strict=True))
+    )
+    covariance = a_inv @ b @ a_inv + np.diag(
+        (shift / CONFIDENCE_Z) ** 2 + (step / CONFIDENCE_Z) ** 2
+    )
     constrained = np.diag(a) > 1e-12 * max(float(np.max(np.diag(a))), 1e-300)
-    half = np.where(constrained, CONFIDENCE_Z * np.sqrt(np.maximum(np.diag(covariance), 0.0)),
-                    1.0)
+    half = np.where(constrained, CONFIDENCE_Z * np.sqrt(np.maximum(np.diag(covariance), 0.0)), 1.0)
     low = free.coordinates.to_values(np.clip(z0 - half, 0.0, 1.0))
     high = free.coordinates.to_values(np.clip(z0 + half, 0.0, 1.0))
     labels = free.labels()
-    return Uncertainty(labels, z0, covariance, constrained,
-                       {label: (float(lo), float(hi))
-                        for label, lo, hi in zip(labels, low, high, strict=True)})
+    return Uncertainty(
+        labels,
+        z0,
+        covariance,
+        constrained,
+        {label: (float(lo), float(hi)) for label, lo, hi in zip(labels, low, high, strict=True)},
+    )

@@ -30,13 +30,16 @@ MODULES = ('electronics', 'motor')
 DIRECTIONS = ('longitudinal', 'transverse', 'yaw')
 STROKES = ('contraction', 'expansion')
 PHASE_BINS = 24
-ENDPOINT_SAMPLES = 2      # samples averaged at each end of a stroke
-YAW_LEVER_M = 0.05        # a yaw residual of 1 rad weighs like 50 mm (about a module's reach)
-MIN_SIGNIFICANCE = 5.0    # standard errors for a stroke residual to count
-TIE = 0.25                # relative weight within which two modules' residuals tie
-REPLAYS = 2               # replays of the run one localisation takes (two offset sets)
-CONTACT_STATES = (('stick', L.STICK), ('slide_forward', L.SLIDE_POS),
-                  ('slide_backward', L.SLIDE_NEG))
+ENDPOINT_SAMPLES = 2  # samples averaged at each end of a stroke
+YAW_LEVER_M = 0.05  # a yaw residual of 1 rad weighs like 50 mm (about a module's reach)
+MIN_SIGNIFICANCE = 5.0  # standard errors for a stroke residual to count
+TIE = 0.25  # relative weight within which two modules' residuals tie
+REPLAYS = 2  # replays of the run one localisation takes (two offset sets)
+CONTACT_STATES = (
+    ('stick', L.STICK),
+    ('slide_forward', L.SLIDE_POS),
+    ('slide_backward', L.SLIDE_NEG),
+)
 
 
 @dataclass
@@ -51,10 +54,10 @@ class StrokeResidual:
     stroke: str
     module: str
     direction: str
-    mean: float           # m per cycle (rad per cycle for yaw)
+    mean: float  # m per cycle (rad per cycle for yaw)
     standard_error: float
     cycles: int
-    anchor_share: float   # share of the stroke the model has this module stuck lengthwise
+    anchor_share: float  # share of the stroke the model has this module stuck lengthwise
     measured_mean: float = 0.0
 
     @property
@@ -70,10 +73,16 @@ class StrokeResidual:
 
     def as_dict(self) -> dict:
         """The JSON form."""
-        return {'stroke': self.stroke, 'module': self.module, 'direction': self.direction,
-                'mean': self.mean, 'standard_error': self.standard_error,
-                'cycles': self.cycles, 'anchor_share': self.anchor_share,
-                'measured_mean': self.measured_mean}
+        return {
+            'stroke': self.stroke,
+            'module': self.module,
+            'direction': self.direction,
+            'mean': self.mean,
+            'standard_error': self.standard_error,
+            'cycles': self.cycles,
+            'anchor_share': self.anchor_share,
+            'measured_mean': self.measured_mean,
+        }
 
 
 @dataclass
@@ -133,10 +142,15 @@ class Localization:
         often show nearly the same residual; then both are named, larger first.
         """
         top = self.largest()
-        twins = [s for s in self.strokes if s.stroke == top.stroke
-                 and s.direction == top.direction and s.module != top.module
-                 and s.weight >= (1.0 - TIE) * top.weight
-                 and math.copysign(1.0, s.mean) == math.copysign(1.0, top.mean)]
+        twins = [
+            s
+            for s in self.strokes
+            if s.stroke == top.stroke
+            and s.direction == top.direction
+            and s.module != top.module
+            and s.weight >= (1.0 - TIE) * top.weight
+            and math.copysign(1.0, s.mean) == math.copysign(1.0, top.mean)
+        ]
         return [top, *twins[:1]]
 
 
@@ -159,10 +173,13 @@ def _frame_residuals(run: Run, poses: np.ndarray) -> tuple[dict, dict]:
         residuals[module] = np.column_stack([longitudinal, transverse, yaw])
         # Measured position in the model module's frame: its changes over a stroke are
         # the measured module's own motion along the model's axes.
-        motion[module] = np.column_stack([
-            np.cos(heading) * measured[:, x] + np.sin(heading) * measured[:, y],
-            -np.sin(heading) * measured[:, x] + np.cos(heading) * measured[:, y],
-            np.unwrap(measured[:, phi])])
+        motion[module] = np.column_stack(
+            [
+                np.cos(heading) * measured[:, x] + np.sin(heading) * measured[:, y],
+                -np.sin(heading) * measured[:, x] + np.cos(heading) * measured[:, y],
+                np.unwrap(measured[:, phi]),
+            ]
+        )
     return residuals, motion
 
 
@@ -171,10 +188,16 @@ def _describe_one(s: StrokeResidual) -> str:
     if s.direction == 'longitudinal':
         backwards = s.measured_mean < 0.0
         if s.mean < 0.0:
-            return (f'slips back {size_mm:.1f} mm per cycle more' if backwards
-                    else f'moves forward {size_mm:.1f} mm per cycle less')
-        return (f'slips back {size_mm:.1f} mm per cycle less' if backwards
-                else f'moves forward {size_mm:.1f} mm per cycle more')
+            return (
+                f'slips back {size_mm:.1f} mm per cycle more'
+                if backwards
+                else f'moves forward {size_mm:.1f} mm per cycle less'
+            )
+        return (
+            f'slips back {size_mm:.1f} mm per cycle less'
+            if backwards
+            else f'moves forward {size_mm:.1f} mm per cycle more'
+        )
     side = 'left' if s.mean > 0 else 'right'
     if s.direction == 'transverse':
         return f'drifts {size_mm:.1f} mm per cycle more to the {side}'
@@ -185,14 +208,18 @@ def describe(strokes: list[StrokeResidual]) -> str:
     """One sentence for a headline (one module, or two of the same stroke and direction)."""
     first = strokes[0]
     if len(strokes) == 1:
-        return (f'during {first.stroke} the {first.module} module {_describe_one(first)} '
-                'than the model predicts')
+        return (
+            f'during {first.stroke} the {first.module} module {_describe_one(first)} '
+            'than the model predicts'
+        )
     second = strokes[1]
     one, two = _describe_one(first), _describe_one(second)
     if one == two:
         return f'during {first.stroke} both modules {one} than the model predicts'
-    return (f'during {first.stroke} the {first.module} module {one} and the {second.module} '
-            f'module {two} than the model predicts')
+    return (
+        f'during {first.stroke} the {first.module} module {one} and the {second.module} '
+        f'module {two} than the model predicts'
+    )
 
 
 def _replay_cycles(run: Run, params, effects, steps_per_sample: int):
@@ -202,8 +229,12 @@ def _replay_cycles(run: Run, params, effects, steps_per_sample: int):
     n_cycles = run.cycle_starts.size - 1
     residuals = {module: np.full((t.size, 3), np.nan) for module in MODULES}
     motion = {module: np.full((t.size, 3), np.nan) for module in MODULES}
-    replay = Replay(np.full((t.size, 6), np.nan), np.full((t.size, L.N_CONTACTS), -1, np.int8),
-                    np.full(t.size, np.nan), np.full(t.size, -1))
+    replay = Replay(
+        np.full((t.size, 6), np.nan),
+        np.full((t.size, L.N_CONTACTS), -1, np.int8),
+        np.full(t.size, np.nan),
+        np.full(t.size, -1),
+    )
     for number, start in enumerate(range(REPLAYS)):
         chosen = segments[start::REPLAYS]
         if not chosen:
@@ -226,8 +257,9 @@ def _replay_cycles(run: Run, params, effects, steps_per_sample: int):
     return residuals, motion, replay
 
 
-def cycle_table(run: Run, params, effects=(), steps_per_sample: int = STEPS_PER_SAMPLE
-                ) -> CycleTable:
+def cycle_table(
+    run: Run, params, effects=(), steps_per_sample: int = STEPS_PER_SAMPLE
+) -> CycleTable:
     """Measure every cycle of one run for the model params + effects."""
     residuals, motion, replay = _replay_cycles(run, params, effects, steps_per_sample)
     t = run.t
@@ -257,24 +289,33 @@ def cycle_table(run: Run, params, effects=(), steps_per_sample: int = STEPS_PER_
         index = np.clip(np.digitize(np.mod(psi, 2 * np.pi), bins) - 1, 0, PHASE_BINS - 1)
         for k_module, module in enumerate(MODULES):
             stuck = replay.modes[lo:hi, 2 * k_module] == L.STICK
-            table.anchored[('contraction', module)].append(stuck[:mid - lo].mean())
-            table.anchored[('expansion', module)].append(stuck[mid - lo:].mean())
-            for source, target in ((residuals[module], table.values),
-                                   (motion[module], table.measured)):
-                start = source[lo:lo + ENDPOINT_SAMPLES].mean(axis=0)
-                middle = source[mid - ENDPOINT_SAMPLES // 2:
-                                mid + ENDPOINT_SAMPLES // 2 + 1].mean(axis=0)
-                end = source[hi - ENDPOINT_SAMPLES:hi].mean(axis=0)
+            table.anchored[('contraction', module)].append(stuck[: mid - lo].mean())
+            table.anchored[('expansion', module)].append(stuck[mid - lo :].mean())
+            for source, target in (
+                (residuals[module], table.values),
+                (motion[module], table.measured),
+            ):
+                start = source[lo : lo + ENDPOINT_SAMPLES].mean(axis=0)
+                middle = source[
+                    mid - ENDPOINT_SAMPLES // 2 : mid + ENDPOINT_SAMPLES // 2 + 1
+                ].mean(axis=0)
+                end = source[hi - ENDPOINT_SAMPLES : hi].mean(axis=0)
                 for d in range(3):
                     target[('contraction', module, d)].append(middle[d] - start[d])
                     target[('expansion', module, d)].append(end[d] - middle[d])
             r = residuals[module]
-            np.add.at(table.folded[module], index, r[lo:hi] - r[lo:lo + ENDPOINT_SAMPLES]
-                      .mean(axis=0))
+            np.add.at(
+                table.folded[module], index, r[lo:hi] - r[lo : lo + ENDPOINT_SAMPLES].mean(axis=0)
+            )
         np.add.at(table.counts, index, 1)
-        whole = np.mean([residuals[module][hi - ENDPOINT_SAMPLES:hi].mean(axis=0)
-                         - residuals[module][lo:lo + ENDPOINT_SAMPLES].mean(axis=0)
-                         for module in MODULES], axis=0)
+        whole = np.mean(
+            [
+                residuals[module][hi - ENDPOINT_SAMPLES : hi].mean(axis=0)
+                - residuals[module][lo : lo + ENDPOINT_SAMPLES].mean(axis=0)
+                for module in MODULES
+            ],
+            axis=0,
+        )
         places.append((t[lo], mid_x[lo], mid_y[lo], path[lo], heading[lo], *whole))
     if places:
         columns = np.array(places).T
@@ -314,37 +355,63 @@ def summarise(table: CycleTable, noise_m: float) -> Localization:
         values = np.array(values)
         if values.size < 2:
             continue
-        strokes.append(StrokeResidual(
-            stroke, module, DIRECTIONS[d], float(values.mean()),
-            float(values.std(ddof=1) / math.sqrt(values.size)), values.size,
-            float(np.mean(table.anchored[(stroke, module)])),
-            float(np.mean(table.measured[(stroke, module, d)]))))
+        strokes.append(
+            StrokeResidual(
+                stroke,
+                module,
+                DIRECTIONS[d],
+                float(values.mean()),
+                float(values.std(ddof=1) / math.sqrt(values.size)),
+                values.size,
+                float(np.mean(table.anchored[(stroke, module)])),
+                float(np.mean(table.measured[(stroke, module, d)])),
+            )
+        )
     bins = np.linspace(0.0, 2.0 * np.pi, PHASE_BINS + 1)
-    phase = {module: {DIRECTIONS[d]: table.folded[module][:, d] / np.maximum(table.counts, 1)
-                      for d in range(3)} for module in MODULES}
-    slip_rates = {module: {name: (table.growth[(module, name)][0]
-                                  / table.growth[(module, name)][1]
-                                  if table.growth.get((module, name), [0, 0])[1] else math.nan)
-                           for name, _ in CONTACT_STATES} for module in MODULES}
+    phase = {
+        module: {
+            DIRECTIONS[d]: table.folded[module][:, d] / np.maximum(table.counts, 1)
+            for d in range(3)
+        }
+        for module in MODULES
+    }
+    slip_rates = {
+        module: {
+            name: (
+                table.growth[(module, name)][0] / table.growth[(module, name)][1]
+                if table.growth.get((module, name), [0, 0])[1]
+                else math.nan
+            )
+            for name, _ in CONTACT_STATES
+        }
+        for module in MODULES
+    }
     trends = find_trends(table.places, noise_m) if table.places is not None else []
-    result = Localization(strokes, 0.5 * (bins[:-1] + bins[1:]), phase, slip_rates, '', table,
-                          trends)
+    result = Localization(
+        strokes, 0.5 * (bins[:-1] + bins[1:]), phase, slip_rates, '', table, trends
+    )
     if strokes:
         top = result.largest()
         # Below half the tracking noise per cycle a stroke residual is the restart's
         # own imprecision, not a physical effect.
         floor = 0.5 * noise_m / (YAW_LEVER_M if top.direction == 'yaw' else 1.0)
         if abs(top.mean) < floor or top.significance < MIN_SIGNIFICANCE:
-            result.summary = ('no stroke residual stands out: the largest, '
-                              + describe([top]) + ', is within the tracking noise')
+            result.summary = (
+                'no stroke residual stands out: the largest, '
+                + describe([top])
+                + ', is within the tracking noise'
+            )
         else:
-            result.summary = (describe(result.headline()) + f' ({top.significance:.0f} '
-                              f'standard errors over {top.cycles} cycles)')
+            result.summary = (
+                describe(result.headline()) + f' ({top.significance:.0f} '
+                f'standard errors over {top.cycles} cycles)'
+            )
     return result
 
 
-def localize(run: Run, params, effects=(),
-             steps_per_sample: int = STEPS_PER_SAMPLE) -> Localization:
+def localize(
+    run: Run, params, effects=(), steps_per_sample: int = STEPS_PER_SAMPLE
+) -> Localization:
     """Break down the residual of the model (params + effects) on a run."""
     return summarise(cycle_table(run, params, effects, steps_per_sample), run.noise_m)
 

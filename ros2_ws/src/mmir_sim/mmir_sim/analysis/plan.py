@@ -38,7 +38,7 @@ from .synthetic import THETA_RAMP_S
 
 DEFAULT_THETAS_DEG = (-30.0, -15.0, 0.0, 15.0, 30.0)
 DEFAULT_DURATIONS_S = (10.0, 20.0)
-SAMPLE_HZ = 50.0              # prediction samples compared (Hz)
+SAMPLE_HZ = 50.0  # prediction samples compared (Hz)
 
 
 @dataclass(frozen=True)
@@ -55,16 +55,23 @@ class Experiment:
     def describe(self, noise_floor_m: float) -> str:
         """One line for the terminal."""
         times = self.separation_m / noise_floor_m if noise_floor_m > 0 else math.inf
-        return (f'{self.crank_hz:g} Hz, theta {self.theta_deg:+g} deg, on {self.surface}, '
-                f'{self.duration_s:g} s: the rivals\' predictions are '
-                f'{self.separation_m * 1000:.1f} mm apart ({times:.1f} times the noise floor); '
-                f'it favours {self.favours}')
+        return (
+            f'{self.crank_hz:g} Hz, theta {self.theta_deg:+g} deg, on {self.surface}, '
+            f"{self.duration_s:g} s: the rivals' predictions are "
+            f'{self.separation_m * 1000:.1f} mm apart ({times:.1f} times the noise floor); '
+            f'it favours {self.favours}'
+        )
 
     def as_dict(self) -> dict:
         """The JSON form."""
-        return {'crank_hz': self.crank_hz, 'theta_deg': self.theta_deg,
-                'surface': self.surface, 'duration_s': self.duration_s,
-                'separation_m': self.separation_m, 'favours': self.favours}
+        return {
+            'crank_hz': self.crank_hz,
+            'theta_deg': self.theta_deg,
+            'surface': self.surface,
+            'duration_s': self.duration_s,
+            'separation_m': self.separation_m,
+            'favours': self.favours,
+        }
 
 
 def _on_surface(model: list[EffectFit], surface: str):
@@ -77,19 +84,22 @@ def _on_surface(model: list[EffectFit], surface: str):
         values = dict(fit.values)
         for spec in effect_class(fit.name).parameters:
             if spec.scope == 'surface':
-                values[spec.name] = float(np.mean([v[spec.name] for v in
-                                                   fit.surface_values.values()]))
+                values[spec.name] = float(
+                    np.mean([v[spec.name] for v in fit.surface_values.values()])
+                )
         effects.append(effect_class(fit.name)(**values))
     return effects
 
 
-def _predict(params: ModelParameters, crank_hz: float, theta_rad: float, duration_s: float,
-             effects) -> np.ndarray:
+def _predict(
+    params: ModelParameters, crank_hz: float, theta_rad: float, duration_s: float, effects
+) -> np.ndarray:
     """(n, 4) x1, y1, x2, y2 of the model from rest (m), at SAMPLE_HZ."""
     ramp = np.linspace(0.0, THETA_RAMP_S, 16)
     times = np.concatenate([ramp, [duration_s + 1.0]])
-    thetas = np.concatenate([theta_rad * 0.5 * (1 - np.cos(np.pi * ramp / THETA_RAMP_S)),
-                             [theta_rad]])
+    thetas = np.concatenate(
+        [theta_rad * 0.5 * (1 - np.cos(np.pi * ramp / THETA_RAMP_S)), [theta_rad]]
+    )
     schedule = CommandSchedule(times, np.full(times.size, crank_hz), thetas)
     run = simulate(params, schedule, duration_s, effects=effects, sample_hz=200.0)
     step = round(200.0 / SAMPLE_HZ)
@@ -98,12 +108,18 @@ def _predict(params: ModelParameters, crank_hz: float, theta_rad: float, duratio
 
 def _distance(a: np.ndarray, b: np.ndarray) -> float:
     d = a - b
-    return float(np.sqrt(np.mean(0.5 * (d[:, 0] ** 2 + d[:, 1] ** 2 + d[:, 2] ** 2
-                                        + d[:, 3] ** 2))))
+    return float(
+        np.sqrt(np.mean(0.5 * (d[:, 0] ** 2 + d[:, 1] ** 2 + d[:, 2] ** 2 + d[:, 3] ** 2)))
+    )
 
 
-def grid(campaign: Campaign, surfaces: list[str] | None = None, max_hz: float | None = None,
-         thetas_deg=DEFAULT_THETAS_DEG, durations_s=DEFAULT_DURATIONS_S) -> list[tuple]:
+def grid(
+    campaign: Campaign,
+    surfaces: list[str] | None = None,
+    max_hz: float | None = None,
+    thetas_deg=DEFAULT_THETAS_DEG,
+    durations_s=DEFAULT_DURATIONS_S,
+) -> list[tuple]:
     """The feasible runs (crank_hz, theta_deg, surface, duration_s) to consider."""
     robot = campaign.runs[0].params
     limit = ModelParameters.load(robot.robot, robot.surface).max_crank_hz
@@ -111,13 +127,13 @@ def grid(campaign: Campaign, surfaces: list[str] | None = None, max_hz: float | 
     if not (math.isfinite(top) and top >= 1.0):
         raise ValueError(f'--max-hz must be finite and >= 1, got {top:g}')
     if top > limit:
-        raise ValueError(f'--max-hz {top:g} is above {robot.robot}\'s crank limit {limit:g} Hz')
+        raise ValueError(f"--max-hz {top:g} is above {robot.robot}'s crank limit {limit:g} Hz")
     frequencies = sorted({float(f) for f in range(1, math.floor(top) + 1)} | {float(top)})
     max_theta = math.degrees(ModelParameters.load(robot.robot, robot.surface).max_theta_rad)
     thetas = [t for t in thetas_deg if abs(t) <= max_theta + 1e-9]
     chosen = surfaces or campaign.surfaces
     for surface in chosen:
-        ModelParameters.load(robot.robot, surface)      # an unknown surface fails here
+        ModelParameters.load(robot.robot, surface)  # an unknown surface fails here
     return list(itertools.product(frequencies, thetas, chosen, durations_s))
 
 
@@ -129,12 +145,13 @@ def _experiment(run: tuple, data: tuple) -> Experiment:
     base, rivals, names = data
     crank_hz, theta_deg, surface, duration_s = run
     params = ModelParameters.load(base.robot, surface)
-    params.crank_radius_m, params.coupler_length_m = (base.crank_radius_m,
-                                                      base.coupler_length_m)
+    params.crank_radius_m, params.coupler_length_m = (base.crank_radius_m, base.coupler_length_m)
     params.set_module_masses(base.mass1_kg, base.mass2_kg)
     theta = math.radians(theta_deg)
-    predictions = [_predict(params, crank_hz, theta, duration_s, _on_surface(model, surface))
-                   for model in rivals]
+    predictions = [
+        _predict(params, crank_hz, theta, duration_s, _on_surface(model, surface))
+        for model in rivals
+    ]
     reference = _predict(params, crank_hz, theta, duration_s, [])
     k = len(rivals)
     apart = np.full((k, k), np.inf)
@@ -143,13 +160,20 @@ def _experiment(run: tuple, data: tuple) -> Experiment:
     nearest = apart.min(axis=1)
     from_base = [_distance(p, reference) for p in predictions]
     favoured = max(range(k), key=lambda i: (round(nearest[i], 9), from_base[i]))
-    return Experiment(crank_hz, theta_deg, surface, duration_s, float(nearest.min()),
-                      names[favoured])
+    return Experiment(
+        crank_hz, theta_deg, surface, duration_s, float(nearest.min()), names[favoured]
+    )
 
 
-def plan(campaign: Campaign, rivals: list[list[EffectFit]], names: list[str],
-         surfaces: list[str] | None = None, max_hz: float | None = None,
-         progress=None, batch=None) -> list[Experiment]:
+def plan(
+    campaign: Campaign,
+    rivals: list[list[EffectFit]],
+    names: list[str],
+    surfaces: list[str] | None = None,
+    max_hz: float | None = None,
+    progress=None,
+    batch=None,
+) -> list[Experiment]:
     """Every feasible run with its separation of the rivals, best first.
 
     rivals: the rival models (two or more), names: a label for each.
@@ -165,7 +189,8 @@ def plan(campaign: Campaign, rivals: list[list[EffectFit]], names: list[str],
         if progress:
             progress(f'simulated the rivals on {done} of {total} runs', done, total)
 
-    out = batch.map(_experiment, runs, batch.share((campaign.runs[0].params, rivals, names)),
-                    progress=report)
+    out = batch.map(
+        _experiment, runs, batch.share((campaign.runs[0].params, rivals, names)), progress=report
+    )
     out.sort(key=lambda e: (-e.separation_m, e.duration_s))
     return out

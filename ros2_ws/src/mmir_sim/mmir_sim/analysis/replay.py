@@ -22,9 +22,9 @@ from ..model.hooks import kernel_hooks
 from ..model.slider_crank import extension
 from .runs import Run
 
-POSITION_HALF_WIDTH = 4    # samples either side of a restart used for its pose
-REFERENCE_SAMPLES = 9      # samples averaged for a scored window's reference residual
-STEPS_PER_SAMPLE = 4       # model steps per sample of a replay (1.25 ms at 200 Hz)
+POSITION_HALF_WIDTH = 4  # samples either side of a restart used for its pose
+REFERENCE_SAMPLES = 9  # samples averaged for a scored window's reference residual
+STEPS_PER_SAMPLE = 4  # model steps per sample of a replay (1.25 ms at 200 Hz)
 
 
 @dataclass
@@ -52,8 +52,9 @@ class Replay:
         return np.column_stack([np.hypot(r[:, 0], r[:, 1]), np.hypot(r[:, 2], r[:, 3])])
 
 
-def _local_fit(t: np.ndarray, values: np.ndarray, at: float, half_width: int,
-               degree: int) -> float:
+def _local_fit(
+    t: np.ndarray, values: np.ndarray, at: float, half_width: int, degree: int
+) -> float:
     """Value at time at of a polynomial fitted to the samples around it."""
     index = int(np.clip(np.searchsorted(t, at), 0, t.size - 1))
     lo = max(0, index - half_width)
@@ -72,8 +73,11 @@ def starts_at_origin(run: Run) -> bool:
     """
     traj = run.trajectory
     tolerance = 3.0 * run.noise_m + 1e-4
-    return (abs(traj.x2[0]) < tolerance and abs(traj.y2[0]) < tolerance
-            and abs(traj.phi2[0]) < 30.0 * tolerance)
+    return (
+        abs(traj.x2[0]) < tolerance
+        and abs(traj.y2[0]) < tolerance
+        and abs(traj.phi2[0]) < 30.0 * tolerance
+    )
 
 
 def restart_state(run: Run, at: float, model: ModelParameters) -> np.ndarray:
@@ -103,8 +107,9 @@ def restart_state(run: Run, at: float, model: ModelParameters) -> np.ndarray:
         phi2 = _local_fit(traj.t, np.unwrap(traj.phi2), at, POSITION_HALF_WIDTH, 2)
         x2 = mid_x - 0.5 * ext * math.cos(phi2)
         y2 = mid_y - 0.5 * ext * math.sin(phi2)
-    pose = np.array([x2 + ext * math.cos(phi2), y2 + ext * math.sin(phi2), phi2 + theta,
-                     x2, y2, phi2])
+    pose = np.array(
+        [x2 + ext * math.cos(phi2), y2 + ext * math.sin(phi2), phi2 + theta, x2, y2, phi2]
+    )
     rate = 2.0 * math.pi * float(np.interp(at, traj.t, traj.crank_hz))
     state = kernel.initial_state(pose, 0.0, theta, rate)
     state[kernel.GAP] = gap
@@ -121,19 +126,25 @@ class Replayer:
     drift before a window, cancel); by default the segments themselves.
     """
 
-    def __init__(self, run: Run, segments: list[tuple[float, float]],
-                 steps_per_sample: int = STEPS_PER_SAMPLE,
-                 scored_windows: list[tuple[float, float]] | None = None):
+    def __init__(
+        self,
+        run: Run,
+        segments: list[tuple[float, float]],
+        steps_per_sample: int = STEPS_PER_SAMPLE,
+        scored_windows: list[tuple[float, float]] | None = None,
+    ):
         self.run = run
         self.segments = segments
         self.steps_per_sample = steps_per_sample
         traj = run.trajectory
         self._dt = float(np.median(np.diff(traj.t)))
-        self._cmd = (np.ascontiguousarray(traj.t), np.ascontiguousarray(traj.crank_hz),
-                     np.ascontiguousarray(traj.theta_cmd))
+        self._cmd = (
+            np.ascontiguousarray(traj.t),
+            np.ascontiguousarray(traj.crank_hz),
+            np.ascontiguousarray(traj.theta_cmd),
+        )
         self._ranges = [self._samples(start, stop) for start, stop in segments]
-        self._scored = [self._samples(start, stop)
-                        for start, stop in (scored_windows or segments)]
+        self._scored = [self._samples(start, stop) for start, stop in (scored_windows or segments)]
         self.covered = np.zeros(len(traj), dtype=bool)
         for lo, hi in self._ranges:
             self.covered[lo:hi] = True
@@ -156,19 +167,29 @@ class Replayer:
         segment = np.full(n, -1, dtype=int)
         h = self._dt / self.steps_per_sample
         modes0 = np.zeros(L.MAX_CONTACTS, np.int8)
-        for number, ((start, stop), (lo, hi)) in enumerate(zip(self.segments, self._ranges,
-                                                              strict=True)):
+        for number, ((start, stop), (lo, hi)) in enumerate(
+            zip(self.segments, self._ranges, strict=True)
+        ):
             n_out = math.ceil((stop - start) / self._dt) + 2
             states, seg_modes, _ = kernel.integrate(
-                p, fr, *self._cmd, h, n_out, self.steps_per_sample,
-                restart_state(self.run, start, model), modes0, start, hooks)
+                p,
+                fr,
+                *self._cmd,
+                h,
+                n_out,
+                self.steps_per_sample,
+                restart_state(self.run, start, model),
+                modes0,
+                start,
+                hooks,
+            )
             grid = start + self._dt * np.arange(n_out)
             times = traj.t[lo:hi]
             for column in range(6):
                 poses[lo:hi, column] = np.interp(times, grid, states[:, kernel.POSE + column])
             crank[lo:hi] = np.interp(times, grid, states[:, kernel.PSI])
             nearest = np.clip(np.rint((times - start) / self._dt).astype(int), 0, n_out - 1)
-            modes[lo:hi] = seg_modes[nearest, :L.N_CONTACTS]
+            modes[lo:hi] = seg_modes[nearest, : L.N_CONTACTS]
             segment[lo:hi] = number
         return Replay(poses, modes, crank, segment)
 
@@ -196,8 +217,9 @@ class Replayer:
         return np.concatenate(self.residual_parts(params, effects))
 
 
-def cycle_segments(run: Run, cycles_per_segment: int, first: int = 0,
-                   last: int | None = None, overlap: int = 0) -> list[tuple[float, float]]:
+def cycle_segments(
+    run: Run, cycles_per_segment: int, first: int = 0, last: int | None = None, overlap: int = 0
+) -> list[tuple[float, float]]:
     """Segments of whole gait cycles between cycle numbers first and last.
 
     Each spans cycles_per_segment cycles; consecutive segments share overlap
@@ -206,8 +228,10 @@ def cycle_segments(run: Run, cycles_per_segment: int, first: int = 0,
     starts = run.cycle_starts
     last = starts.size - 1 if last is None else min(last, starts.size - 1)
     stride = max(1, cycles_per_segment - overlap)
-    return [(float(starts[k]), float(starts[min(k + cycles_per_segment, last)]))
-            for k in range(first, last - overlap, stride)]
+    return [
+        (float(starts[k]), float(starts[min(k + cycles_per_segment, last)]))
+        for k in range(first, last - overlap, stride)
+    ]
 
 
 def whole_run_segment(run: Run, first_cycle: int = 0) -> list[tuple[float, float]]:

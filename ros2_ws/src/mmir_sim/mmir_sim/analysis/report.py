@@ -45,14 +45,14 @@ from .campaign import effects_on, model_name
 from .compare import Comparison, compare
 from .localize import DIRECTIONS, MODULES, STROKES, Localization, StrokeResidual
 
-ZOOM_S = 2.0                # length of the zoomed displacement window (s), as Figs. 6-8
-RESIDUAL_ZOOM_S = 1.0       # length of the zoomed residual window (s)
-VELOCITY_WINDOW_S = 0.055   # Savitzky-Golay window of the velocities (s)
+ZOOM_S = 2.0  # length of the zoomed displacement window (s), as Figs. 6-8
+RESIDUAL_ZOOM_S = 1.0  # length of the zoomed residual window (s)
+VELOCITY_WINDOW_S = 0.055  # Savitzky-Golay window of the velocities (s)
 DPI = 110
 MODULE_COLOURS = ('tab:blue', 'tab:orange')
 MODEL_STYLES = {'measured': '-', 'base': '--', 'final': ':'}
 CONTRACTION_SHADE = '#e8e8f4'
-LOG_SCALE_RATIO = 10.0      # bar charts switch to a log axis when values span this much
+LOG_SCALE_RATIO = 10.0  # bar charts switch to a log axis when values span this much
 
 
 def _model_label(effects) -> str:
@@ -103,8 +103,16 @@ def _frame_residuals(comparison: Comparison) -> np.ndarray:
 def _shade_contraction(ax, t: np.ndarray, crank_angle: np.ndarray) -> None:
     """Shade the samples where the crank is in its contraction half (0 to pi)."""
     contraction = np.isfinite(crank_angle) & (np.mod(crank_angle, 2.0 * np.pi) < np.pi)
-    ax.fill_between(t, 0.0, 1.0, where=contraction, color=CONTRACTION_SHADE, linewidth=0,
-                    transform=ax.get_xaxis_transform(), label='contraction stroke')
+    ax.fill_between(
+        t,
+        0.0,
+        1.0,
+        where=contraction,
+        color=CONTRACTION_SHADE,
+        linewidth=0,
+        transform=ax.get_xaxis_transform(),
+        label='contraction stroke',
+    )
 
 
 def _save(fig: Figure, path: Path) -> None:
@@ -133,17 +141,40 @@ def _plot_displacement_zoom(path: Path, models: dict, t: np.ndarray, start: floa
     for k, module in enumerate(MODULES):
         colour = MODULE_COLOURS[k]
         measured = first['displacement']['measured'][:, k]
-        ax_x.plot(t[window], 1000 * measured[window], MODEL_STYLES['measured'], color=colour,
-                  lw=1.0, label=f'{module}: measured')
+        ax_x.plot(
+            t[window],
+            1000 * measured[window],
+            MODEL_STYLES['measured'],
+            color=colour,
+            lw=1.0,
+            label=f'{module}: measured',
+        )
         velocity = _smoothed_velocity(measured, width, dt)
-        ax_v.plot(t[window], 1000 * velocity[window], MODEL_STYLES['measured'], color=colour,
-                  lw=1.0, label=f'{module}: measured')
+        ax_v.plot(
+            t[window],
+            1000 * velocity[window],
+            MODEL_STYLES['measured'],
+            color=colour,
+            lw=1.0,
+            label=f'{module}: measured',
+        )
         for key, model in models.items():
             displacement = model['displacement']['model'][:, k]
-            ax_x.plot(t[window], 1000 * displacement[window], MODEL_STYLES[key], color=colour,
-                      lw=1.6, label=f'{module}: {model["label"]}')
-            ax_v.plot(t[window], 1000 * _smoothed_velocity(displacement, width, dt)[window],
-                      MODEL_STYLES[key], color=colour, lw=1.6)
+            ax_x.plot(
+                t[window],
+                1000 * displacement[window],
+                MODEL_STYLES[key],
+                color=colour,
+                lw=1.6,
+                label=f'{module}: {model["label"]}',
+            )
+            ax_v.plot(
+                t[window],
+                1000 * _smoothed_velocity(displacement, width, dt)[window],
+                MODEL_STYLES[key],
+                color=colour,
+                lw=1.6,
+            )
     ax_x.set_ylabel('forward displacement (mm)')
     ax_v.set_ylabel('forward velocity (mm/s)')
     ax_v.set_xlabel('time (s)')
@@ -160,11 +191,23 @@ def _plot_displacement_run(path: Path, models: dict, t: np.ndarray) -> None:
     first = next(iter(models.values()))
     for k, module in enumerate(MODULES):
         colour = MODULE_COLOURS[k]
-        ax.plot(t, 1000 * first['displacement']['measured'][:, k], MODEL_STYLES['measured'],
-                color=colour, lw=1.0, label=f'{module}: measured')
+        ax.plot(
+            t,
+            1000 * first['displacement']['measured'][:, k],
+            MODEL_STYLES['measured'],
+            color=colour,
+            lw=1.0,
+            label=f'{module}: measured',
+        )
         for key, model in models.items():
-            ax.plot(t, 1000 * model['displacement']['model'][:, k], MODEL_STYLES[key],
-                    color=colour, lw=1.6, label=f'{module}: {model["label"]}')
+            ax.plot(
+                t,
+                1000 * model['displacement']['model'][:, k],
+                MODEL_STYLES[key],
+                color=colour,
+                lw=1.6,
+                label=f'{module}: {model["label"]}',
+            )
     ax.set_xlabel('time (s)')
     ax.set_ylabel('forward displacement (mm)')
     ax.set_title('Measured vs model over the whole run')
@@ -188,15 +231,24 @@ def _plot_residual(path: Path, models: dict, t: np.ndarray, shade_model: str) ->
             for key, model in models.items():
                 residual = model['residual']
                 for d, style in ((0, '-'), (1, '--')):
-                    ax.plot(t[mask], 1000 * residual[mask, k, d], style, color=colours[key],
-                            lw=1.0, label=f'{model["label"]}, {DIRECTIONS[d]}')
+                    ax.plot(
+                        t[mask],
+                        1000 * residual[mask, k, d],
+                        style,
+                        color=colours[key],
+                        lw=1.0,
+                        label=f'{model["label"]}, {DIRECTIONS[d]}',
+                    )
             ax.axhline(0.0, color='k', lw=0.5)
             ax.grid(alpha=0.3)
             if column == 0:
                 ax.set_ylabel(f'{module} module\nmeasured - model (mm)')
         axes[k, 1].set_title(f'{module}: {RESIDUAL_ZOOM_S:g} s in the middle', fontsize=9)
-    axes[0, 0].set_title('Position residual in each module\'s frame; shaded: contraction '
-                         f'stroke of the {models[shade_model]["label"]}', fontsize=10)
+    axes[0, 0].set_title(
+        "Position residual in each module's frame; shaded: contraction "
+        f'stroke of the {models[shade_model]["label"]}',
+        fontsize=10,
+    )
     axes[0, 0].legend(fontsize=8, loc='upper left')
     for ax in axes[1]:
         ax.set_xlabel('time (s)')
@@ -212,11 +264,23 @@ def _plot_phase(path: Path, before: Localization, after: Localization, labels: t
             ax = axes[k, d]
             ax.axvspan(0.0, 180.0, color=CONTRACTION_SHADE, lw=0)
             scale, unit = (math.degrees(1.0), 'deg') if direction == 'yaw' else (1000.0, 'mm')
-            ax.plot(phase_deg, scale * before.phase_residual[module][direction], '-o',
-                    ms=3, color='tab:red', label=labels[0])
+            ax.plot(
+                phase_deg,
+                scale * before.phase_residual[module][direction],
+                '-o',
+                ms=3,
+                color='tab:red',
+                label=labels[0],
+            )
             if after is not None:
-                ax.plot(phase_deg, scale * after.phase_residual[module][direction], '-o',
-                        ms=3, color='tab:green', label=labels[1])
+                ax.plot(
+                    phase_deg,
+                    scale * after.phase_residual[module][direction],
+                    '-o',
+                    ms=3,
+                    color='tab:green',
+                    label=labels[1],
+                )
             ax.axhline(0.0, color='k', lw=0.5)
             ax.set_title(f'{module}, {direction}', fontsize=9)
             ax.set_ylabel(f'residual ({unit})')
@@ -225,21 +289,31 @@ def _plot_phase(path: Path, before: Localization, after: Localization, labels: t
     for ax in axes[1]:
         ax.set_xlabel('crank angle (deg)')
     axes[0, 0].legend(fontsize=8)
-    fig.suptitle('Residual since the start of the cycle, folded over the crank angle (mean '
-                 'over cycles); 0 deg = full extension, shaded: contraction stroke', fontsize=10)
+    fig.suptitle(
+        'Residual since the start of the cycle, folded over the crank angle (mean '
+        'over cycles); 0 deg = full extension, shaded: contraction stroke',
+        fontsize=10,
+    )
     _save(fig, path)
 
 
-def _plot_trends(path: Path, before: Localization, after: Localization | None,
-                 labels: tuple) -> None:
+def _plot_trends(
+    path: Path, before: Localization, after: Localization | None, labels: tuple
+) -> None:
     """Each cycle's residual against time, distance along the path and heading."""
     fig = Figure(figsize=(11, 7.5), layout='constrained')
     axes = fig.subplots(3, 3, sharey='row')
-    for column, (key, xlabel) in enumerate((('t_s', 'time at the cycle start (s)'),
-                                            ('path_m', 'distance along the path (m)'),
-                                            ('heading_rad', 'heading (deg)'))):
-        for localization, colour, label in ((before, 'tab:red', labels[0]),
-                                            (after, 'tab:green', labels[1])):
+    for column, (key, xlabel) in enumerate(
+        (
+            ('t_s', 'time at the cycle start (s)'),
+            ('path_m', 'distance along the path (m)'),
+            ('heading_rad', 'heading (deg)'),
+        )
+    ):
+        for localization, colour, label in (
+            (before, 'tab:red', labels[0]),
+            (after, 'tab:green', labels[1]),
+        ):
             places = localization.table.places if localization is not None else None
             if places is None:
                 continue
@@ -248,8 +322,9 @@ def _plot_trends(path: Path, before: Localization, after: Localization | None,
                 x = np.degrees(np.angle(np.exp(1j * x)))
             for row, direction in enumerate(('forward', 'sideways', 'yaw')):
                 scale = math.degrees(1.0) if direction == 'yaw' else 1000.0
-                axes[row, column].plot(x, scale * places.residual[:, row], 'o', ms=3,
-                                       color=colour, label=label)
+                axes[row, column].plot(
+                    x, scale * places.residual[:, row], 'o', ms=3, color=colour, label=label
+                )
         for row, direction in enumerate(('forward', 'sideways', 'yaw')):
             ax = axes[row, column]
             ax.axhline(0.0, color='k', lw=0.5)
@@ -259,8 +334,11 @@ def _plot_trends(path: Path, before: Localization, after: Localization | None,
                 ax.set_ylabel(f'{direction} residual\nper cycle ({unit})')
         axes[2, column].set_xlabel(xlabel)
     axes[0, 0].legend(fontsize=8)
-    fig.suptitle('What the model gets wrong in each cycle (replayed on its own), against when, '
-                 'where and which way the robot was', fontsize=10)
+    fig.suptitle(
+        'What the model gets wrong in each cycle (replayed on its own), against when, '
+        'where and which way the robot was',
+        fontsize=10,
+    )
     _save(fig, path)
 
 
@@ -272,8 +350,14 @@ def _plot_trajectory(path: Path, models: dict, run) -> None:
     colours = {'base': 'tab:red', 'final': 'tab:green'}
     for key, model in models.items():
         poses = model['comparison'].replay.poses
-        ax.plot(1000 * poses[:, 0], 1000 * poses[:, 1], MODEL_STYLES[key], color=colours[key],
-                lw=1.8, label=model['label'])
+        ax.plot(
+            1000 * poses[:, 0],
+            1000 * poses[:, 1],
+            MODEL_STYLES[key],
+            color=colours[key],
+            lw=1.8,
+            label=model['label'],
+        )
     ax.plot(1000 * traj.x1[0], 1000 * traj.y1[0], 'ko', ms=5, label='start')
     ax.set_aspect('equal', adjustable='datalim')
     ax.set_xlabel('x (mm)')
@@ -294,8 +378,13 @@ def _plot_ladder(path: Path, diagnosis) -> None:
     bars = ax.bar(x - 0.2, heldout, 0.4, color='tab:blue', label='held-out RMSE')
     ax.bar(x + 0.2, fitted, 0.4, color='tab:gray', label='fitted windows RMSE')
     ax.bar_label(bars, fmt='%.2f', fontsize=8)
-    ax.axhline(1000 * diagnosis.noise_floor_m, color='k', ls='--', lw=1,
-               label=f'tracking-noise floor {1000 * diagnosis.noise_floor_m:.2f} mm')
+    ax.axhline(
+        1000 * diagnosis.noise_floor_m,
+        color='k',
+        ls='--',
+        lw=1,
+        label=f'tracking-noise floor {1000 * diagnosis.noise_floor_m:.2f} mm',
+    )
     if max(heldout + fitted) > LOG_SCALE_RATIO * min(heldout + fitted):
         ax.set_yscale('log')
     ax.set_xticks(x, labels)
@@ -310,27 +399,35 @@ def _plot_ranking(path: Path, diagnosis) -> None:
     ranking = diagnosis.ranking
     rivals = {tuple(c.names) for c in diagnosis.rivals}
     ruled_out = list(diagnosis.ruled_out)
-    fig = Figure(figsize=(7.5, 0.5 * (len(ranking) + len(ruled_out)) + 1.8),
-                 layout='constrained')
+    fig = Figure(figsize=(7.5, 0.5 * (len(ranking) + len(ruled_out)) + 1.8), layout='constrained')
     ax = fig.subplots()
     names = [c.effect for c in ranking][::-1] + ruled_out
     values = [1000 * c.score.heldout_rmse_m for c in ranking][::-1] + [0.0] * len(ruled_out)
-    colours = [('tab:blue' if tuple(c.names) in rivals else 'tab:green') if c.accepted
-               else 'tab:gray' for c in ranking][::-1] + ['white'] * len(ruled_out)
+    colours = [
+        ('tab:blue' if tuple(c.names) in rivals else 'tab:green') if c.accepted else 'tab:gray'
+        for c in ranking
+    ][::-1] + ['white'] * len(ruled_out)
     bars = ax.barh(names, values, color=colours, edgecolor='k', linewidth=0.3)
-    ax.bar_label(bars, labels=[f'{v:.2f}' for v in values[:len(ranking)]]
-                 + ['ruled out by a direct check'] * len(ruled_out), fontsize=8)
-    ax.axvline(1000 * diagnosis.baseline.heldout_rmse_m, color='tab:red', lw=1,
-               label='base model')
-    ax.axvline(1000 * diagnosis.noise_floor_m, color='k', ls='--', lw=1,
-               label='tracking-noise floor')
-    scale = [v for v in values if v > 0] + [1000 * diagnosis.baseline.heldout_rmse_m,
-                                           1000 * diagnosis.noise_floor_m]
+    ax.bar_label(
+        bars,
+        labels=[f'{v:.2f}' for v in values[: len(ranking)]]
+        + ['ruled out by a direct check'] * len(ruled_out),
+        fontsize=8,
+    )
+    ax.axvline(1000 * diagnosis.baseline.heldout_rmse_m, color='tab:red', lw=1, label='base model')
+    ax.axvline(
+        1000 * diagnosis.noise_floor_m, color='k', ls='--', lw=1, label='tracking-noise floor'
+    )
+    scale = [v for v in values if v > 0] + [
+        1000 * diagnosis.baseline.heldout_rmse_m,
+        1000 * diagnosis.noise_floor_m,
+    ]
     if max(scale) > LOG_SCALE_RATIO * min(scale):
         ax.set_xscale('log')
         ax.set_xlim(left=0.5 * min(scale))
-    ax.set_xlabel('held-out position RMSE (mm); green: accepted, blue: a rival, '
-                  'grey: not accepted')
+    ax.set_xlabel(
+        'held-out position RMSE (mm); green: accepted, blue: a rival, grey: not accepted'
+    )
     ax.set_title('Candidates, each fitted alone on top of the base model')
     fig.legend(fontsize=8, loc='outside lower center', ncol=2)
     ax.grid(alpha=0.3, axis='x')
@@ -352,19 +449,34 @@ def _stroke_value(s: StrokeResidual) -> tuple[str, str]:
 
 
 def _stroke_table(before: Localization, after: Localization | None) -> str:
-    after_by_key = {(s.stroke, s.module, s.direction): s for s in (after.strokes if after
-                                                                   else [])}
+    after_by_key = {(s.stroke, s.module, s.direction): s for s in (after.strokes if after else [])}
     largest = before.largest() if before.strokes else None
-    header = ['stroke', 'module', 'direction', 'unit per cycle', 'base: mean', 'base: SE',
-              'base: significance', 'cycles']
+    header = [
+        'stroke',
+        'module',
+        'direction',
+        'unit per cycle',
+        'base: mean',
+        'base: SE',
+        'base: significance',
+        'cycles',
+    ]
     if after is not None:
         header += ['final: mean', 'final: SE', 'final: significance']
     rows, classes = [], []
     for stroke in STROKES:
         for s in [s for s in before.strokes if s.stroke == stroke]:
             mean, error = _stroke_value(s)
-            row = [s.stroke, s.module, s.direction, 'deg' if s.direction == 'yaw' else 'mm',
-                   mean, error, f'{s.significance:.1f}', str(s.cycles)]
+            row = [
+                s.stroke,
+                s.module,
+                s.direction,
+                'deg' if s.direction == 'yaw' else 'mm',
+                mean,
+                error,
+                f'{s.significance:.1f}',
+                str(s.cycles),
+            ]
             other = after_by_key.get((s.stroke, s.module, s.direction))
             if after is not None:
                 if other is None:
@@ -374,8 +486,6 @@ def _stroke_table(before: Localization, after: Localization | None) -> str:
             rows.append(row)
             classes.append('largest' if s is largest else '')
     return _table(header, rows, classes)
-
-
 
 
 def _params_of(params: dict) -> str:
@@ -393,8 +503,9 @@ def _intervals_of(intervals: dict) -> str:
     parts = []
     for name, value in intervals.items():
         if isinstance(value, dict):
-            parts += [f'{name}[{surface}]: [{lo:.4g}, {hi:.4g}]'
-                      for surface, (lo, hi) in value.items()]
+            parts += [
+                f'{name}[{surface}]: [{lo:.4g}, {hi:.4g}]' for surface, (lo, hi) in value.items()
+            ]
         else:
             parts.append(f'{name}: [{value[0]:.4g}, {value[1]:.4g}]')
     return ', '.join(parts)
@@ -404,43 +515,98 @@ def _verdict(data: dict) -> list[str]:
     parts = []
     if data['identified']:
         selected = data['selected']
-        text = ('none' if not selected else html.escape(', '.join(
-            f'{name} ({_params_of(data["selected_params"][name])})' for name in selected)))
-        parts.append(f'<p><strong>Identified. Selected effects:</strong> {text}. '
-                     'Unexplained share of the model error above noise: '
-                     f'{data["unexplained_fraction"]:.0%}.</p>')
+        text = (
+            'none'
+            if not selected
+            else html.escape(
+                ', '.join(
+                    f'{name} ({_params_of(data["selected_params"][name])})' for name in selected
+                )
+            )
+        )
+        parts.append(
+            f'<p><strong>Identified. Selected effects:</strong> {text}. '
+            'Unexplained share of the model error above noise: '
+            f'{data["unexplained_fraction"]:.0%}.</p>'
+        )
     else:
-        parts.append(f'<p><strong>Not identified:</strong> {len(data["rivals"])} models '
-                     'explain the held-out cycles equally well (paired test over held-out '
-                     'cycles); nothing is selected.</p>')
-    rows = [[str(n), ' + '.join(r['effects']),
-             '; '.join(f'{e}: {_params_of(p)}' for e, p in r['params'].items()),
-             '; '.join(f'{e}: {_intervals_of(i)}' for e, i in r['intervals'].items() if i),
-             '; '.join(f'{e}: {", ".join(b)}' for e, b in r['at_bound'].items() if b),
-             _mm(r['heldout_rmse_position_m'])] for n, r in enumerate(data['rivals'], start=1)]
+        parts.append(
+            f'<p><strong>Not identified:</strong> {len(data["rivals"])} models '
+            'explain the held-out cycles equally well (paired test over held-out '
+            'cycles); nothing is selected.</p>'
+        )
+    rows = [
+        [
+            str(n),
+            ' + '.join(r['effects']),
+            '; '.join(f'{e}: {_params_of(p)}' for e, p in r['params'].items()),
+            '; '.join(f'{e}: {_intervals_of(i)}' for e, i in r['intervals'].items() if i),
+            '; '.join(f'{e}: {", ".join(b)}' for e, b in r['at_bound'].items() if b),
+            _mm(r['heldout_rmse_position_m']),
+        ]
+        for n, r in enumerate(data['rivals'], start=1)
+    ]
     if rows:
         parts.append('<h2>Rivals</h2>')
-        parts.append(_table(['rival', 'effects', 'fitted parameters', 'intervals (95 %)',
-                             'at a bound', 'held-out RMSE (mm)'], rows))
+        parts.append(
+            _table(
+                [
+                    'rival',
+                    'effects',
+                    'fitted parameters',
+                    'intervals (95 %)',
+                    'at a bound',
+                    'held-out RMSE (mm)',
+                ],
+                rows,
+            )
+        )
     return parts
 
 
 def _plan_table(diagnosis) -> str:
     floor = diagnosis.noise_floor_m
-    rows = [[str(n), f'{e.crank_hz:g}', f'{e.theta_deg:+g}', e.surface, f'{e.duration_s:g}',
-             f'{e.separation_m * 1000:.1f}', f'{e.separation_m / floor:.1f}', e.favours]
-            for n, e in enumerate(diagnosis.plan[:5], start=1)]
-    return _table(['', 'crank (Hz)', 'theta (deg)', 'surface', 'duration (s)',
-                   'separation (mm)', 'x noise floor', 'favours'], rows)
+    rows = [
+        [
+            str(n),
+            f'{e.crank_hz:g}',
+            f'{e.theta_deg:+g}',
+            e.surface,
+            f'{e.duration_s:g}',
+            f'{e.separation_m * 1000:.1f}',
+            f'{e.separation_m / floor:.1f}',
+            e.favours,
+        ]
+        for n, e in enumerate(diagnosis.plan[:5], start=1)
+    ]
+    return _table(
+        [
+            '',
+            'crank (Hz)',
+            'theta (deg)',
+            'surface',
+            'duration (s)',
+            'separation (mm)',
+            'x noise floor',
+            'favours',
+        ],
+        rows,
+    )
 
 
 def _checks_table(diagnosis) -> str:
     rows = []
     for index, checks in enumerate(diagnosis.checks.per_run):
         for check in checks:
-            rows.append([diagnosis.campaign.label(index), check.check, check.effect,
-                         'ruled out' if check.consistent else 'departure found',
-                         check.line])
+            rows.append(
+                [
+                    diagnosis.campaign.label(index),
+                    check.check,
+                    check.effect,
+                    'ruled out' if check.consistent else 'departure found',
+                    check.line,
+                ]
+            )
     return _table(['run', 'check', 'effect', 'verdict', 'finding'], rows)
 
 
@@ -448,38 +614,53 @@ def _run_section(diagnosis, index: int, models: dict, plots: dict) -> list[str]:
     run = diagnosis.campaign.runs[index]
     before, after = diagnosis.run_localizations[index]
     explaining = bool(diagnosis.explaining.effects)
-    parts = [f'<h2>Run {index + 1}: {html.escape(diagnosis.campaign.label(index))}</h2>',
-             f'<p class="meta">{html.escape(run.source)}: {html.escape(run.params.robot)} on '
-             f'{html.escape(run.params.surface)}, {run.t[-1] - run.t[0]:.1f} s, '
-             f'{run.cycle_starts.size - 1} gait cycles, tracking noise '
-             f'{run.noise_m * 1000:.2f} mm; held-out RMSE: base '
-             f'{_mm(diagnosis.baseline.heldout.rmse_m(index))} mm, '
-             f'{html.escape(_model_label(diagnosis.explaining.effects))} '
-             f'{_mm(diagnosis.explaining.heldout.rmse_m(index))} mm</p>', '<ul>']
+    parts = [
+        f'<h2>Run {index + 1}: {html.escape(diagnosis.campaign.label(index))}</h2>',
+        f'<p class="meta">{html.escape(run.source)}: {html.escape(run.params.robot)} on '
+        f'{html.escape(run.params.surface)}, {run.t[-1] - run.t[0]:.1f} s, '
+        f'{run.cycle_starts.size - 1} gait cycles, tracking noise '
+        f'{run.noise_m * 1000:.2f} mm; held-out RMSE: base '
+        f'{_mm(diagnosis.baseline.heldout.rmse_m(index))} mm, '
+        f'{html.escape(_model_label(diagnosis.explaining.effects))} '
+        f'{_mm(diagnosis.explaining.heldout.rmse_m(index))} mm</p>',
+        '<ul>',
+    ]
     for model in models.values():
-        parts.append(f'<li><strong>{html.escape(model["label"])}</strong><pre>'
-                     + html.escape('\n'.join(model['comparison'].summary_lines()))
-                     + '</pre></li>')
+        parts.append(
+            f'<li><strong>{html.escape(model["label"])}</strong><pre>'
+            + html.escape('\n'.join(model['comparison'].summary_lines()))
+            + '</pre></li>'
+        )
     parts.append('</ul>')
     parts += [plots['displacement'], plots['displacement_run'], plots['trajectory']]
-    parts.append(f'<h3>Where the model fails</h3><p>Base model: {html.escape(before.summary)}.'
-                 '</p>')
+    parts.append(
+        f'<h3>Where the model fails</h3><p>Base model: {html.escape(before.summary)}.</p>'
+    )
     if explaining:
-        parts.append(f'<p>With {html.escape(_model_label(diagnosis.explaining.effects))}: '
-                     f'{html.escape(after.summary)}.</p>')
-    parts.append('<p>Residual per gait cycle over each stroke (measured minus model, each '
-                 'cycle replayed on its own from its measured start; longitudinal forward, '
-                 'transverse and yaw to the left positive). Highlighted: the largest.</p>')
+        parts.append(
+            f'<p>With {html.escape(_model_label(diagnosis.explaining.effects))}: '
+            f'{html.escape(after.summary)}.</p>'
+        )
+    parts.append(
+        '<p>Residual per gait cycle over each stroke (measured minus model, each '
+        'cycle replayed on its own from its measured start; longitudinal forward, '
+        'transverse and yaw to the left positive). Highlighted: the largest.</p>'
+    )
     parts.append(_stroke_table(before, after if explaining else None))
     parts += [plots['residual'], plots['phase']]
     parts.append('<h3>Over the run</h3>')
     lines = [f'Base model: {line}.' for line in before.trend_lines]
     if explaining:
-        lines += [f'With {_model_label(diagnosis.explaining.effects)}: {line}.'
-                  for line in after.trend_lines]
-    parts.append('<ul>' + ''.join(f'<li>{html.escape(line)}</li>' for line in lines) + '</ul>'
-                 if lines else '<p>No step, trend or dependence on the heading stands out in '
-                 'the per-cycle residual.</p>')
+        lines += [
+            f'With {_model_label(diagnosis.explaining.effects)}: {line}.'
+            for line in after.trend_lines
+        ]
+    parts.append(
+        '<ul>' + ''.join(f'<li>{html.escape(line)}</li>' for line in lines) + '</ul>'
+        if lines
+        else '<p>No step, trend or dependence on the heading stands out in '
+        'the per-cycle residual.</p>'
+    )
     parts.append(plots['trends'])
     return parts
 
@@ -487,24 +668,32 @@ def _run_section(diagnosis, index: int, models: dict, plots: dict) -> list[str]:
 def _page(diagnosis, run_models: list[dict], figures: list[dict], shared: dict) -> str:
     data = diagnosis.as_dict()
     campaign = diagnosis.campaign
-    title = ('Model vs measurement: ' + (campaign.label(0) if len(campaign.runs) == 1
-                                         else f'{len(campaign.runs)} runs'))
-    parts = [f'<!DOCTYPE html><html lang="en"><head><meta charset="utf-8">'
-             f'<title>{html.escape(title)}</title><style>{CSS}</style></head><body>',
-             f'<h1>{html.escape(title)}</h1>',
-             f'<p class="meta">{html.escape(data["robot"])}; '
-             + html.escape('; '.join(f'{campaign.label(i)} on {r.params.surface}'
-                                     for i, r in enumerate(campaign.runs)))
-             + f'; tracking-noise floor {_mm(diagnosis.noise_floor_m)} mm; diagnosis: '
-             f'{data["model_runs"]} model runs in {data["seconds"]:.1f} s</p>',
-             '<h2>Summary</h2><ul class="summary">']
+    title = 'Model vs measurement: ' + (
+        campaign.label(0) if len(campaign.runs) == 1 else f'{len(campaign.runs)} runs'
+    )
+    parts = [
+        f'<!DOCTYPE html><html lang="en"><head><meta charset="utf-8">'
+        f'<title>{html.escape(title)}</title><style>{CSS}</style></head><body>',
+        f'<h1>{html.escape(title)}</h1>',
+        f'<p class="meta">{html.escape(data["robot"])}; '
+        + html.escape(
+            '; '.join(
+                f'{campaign.label(i)} on {r.params.surface}' for i, r in enumerate(campaign.runs)
+            )
+        )
+        + f'; tracking-noise floor {_mm(diagnosis.noise_floor_m)} mm; diagnosis: '
+        f'{data["model_runs"]} model runs in {data["seconds"]:.1f} s</p>',
+        '<h2>Summary</h2><ul class="summary">',
+    ]
     parts += [f'<li>{html.escape(line)}</li>' for line in data['summary']]
     parts.append('</ul>')
     parts += _verdict(data)
     if diagnosis.plan:
-        parts.append('<h2>The next run</h2><p>Feasible runs ranked by how far apart the '
-                     'rivals\' predicted trajectories are (the closest pair of rivals, RMS '
-                     'planar distance over the run):</p>')
+        parts.append(
+            '<h2>The next run</h2><p>Feasible runs ranked by how far apart the '
+            "rivals' predicted trajectories are (the closest pair of rivals, RMS "
+            'planar distance over the run):</p>'
+        )
         parts.append(_plan_table(diagnosis))
     parts.append('<h2>Direct checks</h2>')
     parts.append(_checks_table(diagnosis))
@@ -515,40 +704,80 @@ def _page(diagnosis, run_models: list[dict], figures: list[dict], shared: dict) 
         header += [f'{campaign.label(i)} held-out (mm)' for i in range(len(campaign.runs))]
     rows = []
     for n, (step, score) in enumerate(zip(data['ladder'], diagnosis.ladder, strict=True)):
-        row = [str(n), ' + '.join(step['effects']) or 'base model',
-               '; '.join(f'{e}: {_params_of(p)}' for e, p in step['params'].items()),
-               _mm(step['heldout_rmse_position_m']), _mm(step['fit_rmse_position_m'])]
+        row = [
+            str(n),
+            ' + '.join(step['effects']) or 'base model',
+            '; '.join(f'{e}: {_params_of(p)}' for e, p in step['params'].items()),
+            _mm(step['heldout_rmse_position_m']),
+            _mm(step['fit_rmse_position_m']),
+        ]
         if len(campaign.runs) > 1:
             row += [_mm(score.heldout.rmse_m(i)) for i in range(len(campaign.runs))]
         rows.append(row)
     parts.append(_table(header, rows))
-    parts.append(f'<p>Tracking-noise floor: {_mm(data["baseline"]["noise_floor_m"])} mm. '
-                 f'Whole-run position RMSE of the base model: '
-                 f'{_mm(data["baseline"]["rmse_position_m"])} mm.</p>')
+    parts.append(
+        f'<p>Tracking-noise floor: {_mm(data["baseline"]["noise_floor_m"])} mm. '
+        f'Whole-run position RMSE of the base model: '
+        f'{_mm(data["baseline"]["rmse_position_m"])} mm.</p>'
+    )
     parts.append(shared['ladder'])
     parts.append('<h2>Candidates</h2>')
     if data['ruled_out']:
-        parts.append('<p>Ruled out by the direct checks, not fitted: '
-                     + html.escape(', '.join(data['ruled_out'])) + '.</p>')
-    parts.append(_table(
-        ['rank', 'effect', 'fitted parameters', 'intervals (95 %)', 'at a bound',
-         'held-out RMSE (mm)', 'fitted windows RMSE (mm)', 'delta BIC', 'verdict',
-         'model runs'],
-        [[str(n), c['effect'], _params_of(c['params']), _intervals_of(c['intervals']),
-          ', '.join(c['at_bound']), _mm(c['heldout_rmse_position_m']),
-          _mm(c['fit_rmse_position_m']), f'{c["delta_bic"]:+.0f}',
-          'accepted' if c['accepted'] else c['reason'], str(c['model_runs'])]
-         for n, c in enumerate(data['ranking'], start=1)],
-        ['accepted' if c['accepted'] else '' for c in data['ranking']]))
+        parts.append(
+            '<p>Ruled out by the direct checks, not fitted: '
+            + html.escape(', '.join(data['ruled_out']))
+            + '.</p>'
+        )
+    parts.append(
+        _table(
+            [
+                'rank',
+                'effect',
+                'fitted parameters',
+                'intervals (95 %)',
+                'at a bound',
+                'held-out RMSE (mm)',
+                'fitted windows RMSE (mm)',
+                'delta BIC',
+                'verdict',
+                'model runs',
+            ],
+            [
+                [
+                    str(n),
+                    c['effect'],
+                    _params_of(c['params']),
+                    _intervals_of(c['intervals']),
+                    ', '.join(c['at_bound']),
+                    _mm(c['heldout_rmse_position_m']),
+                    _mm(c['fit_rmse_position_m']),
+                    f'{c["delta_bic"]:+.0f}',
+                    'accepted' if c['accepted'] else c['reason'],
+                    str(c['model_runs']),
+                ]
+                for n, c in enumerate(data['ranking'], start=1)
+            ],
+            ['accepted' if c['accepted'] else '' for c in data['ranking']],
+        )
+    )
     parts.append(shared['ranking'])
     if data['pairs']:
         parts.append('<h3>Pairs</h3>')
-        parts.append(_table(
-            ['effects', 'fitted parameters', 'held-out RMSE (mm)', 'verdict'],
-            [[' + '.join(c['effects']), _params_of(c['params']),
-              _mm(c['heldout_rmse_position_m']), 'accepted' if c['accepted'] else c['reason']]
-             for c in data['pairs']],
-            ['accepted' if c['accepted'] else '' for c in data['pairs']]))
+        parts.append(
+            _table(
+                ['effects', 'fitted parameters', 'held-out RMSE (mm)', 'verdict'],
+                [
+                    [
+                        ' + '.join(c['effects']),
+                        _params_of(c['params']),
+                        _mm(c['heldout_rmse_position_m']),
+                        'accepted' if c['accepted'] else c['reason'],
+                    ]
+                    for c in data['pairs']
+                ],
+                ['accepted' if c['accepted'] else '' for c in data['pairs']],
+            )
+        )
     for index, models in enumerate(run_models):
         parts += _run_section(diagnosis, index, models, figures[index])
     parts.append('</body></html>')
@@ -566,49 +795,76 @@ def _run_plots(diagnosis, index: int, out: Path, suffix: str) -> tuple[dict, dic
             continue
         effects = effects_on(model, run.params.surface)
         comparison = compare(run, run.params, effects)
-        models[key] = {'label': _model_label(model), 'comparison': comparison,
-                       'displacement': _displacements(comparison),
-                       'residual': _frame_residuals(comparison)}
+        models[key] = {
+            'label': _model_label(model),
+            'comparison': comparison,
+            'displacement': _displacements(comparison),
+            'residual': _frame_residuals(comparison),
+        }
     shade = 'final' if 'final' in models else 'base'
     final_label = models[shade]['label']
     before, after = diagnosis.run_localizations[index]
     plots = {
-        'displacement': Plot(f'displacement{suffix}.png',
-                             f'Displacement and velocity, first {ZOOM_S:g} s',
-                             'Forward displacement of each module along the robot\'s own '
-                             'heading, and its velocity (a Savitzky-Golay derivative of '
-                             f'{VELOCITY_WINDOW_S * 1000:.0f} ms, measurement and models '
-                             'alike), measured against the base model and the '
-                             f'{final_label}, both replayed from the first gait cycle.'),
-        'displacement_run': Plot(f'displacement_run{suffix}.png',
-                                 'Displacement over the whole run',
-                                 'The same over the whole run: a small error per cycle '
-                                 'accumulates.'),
-        'trajectory': Plot(f'trajectory{suffix}.png', 'Plane trajectory',
-                           'Path of the electronics module centre, measured and modelled.'),
-        'residual': Plot(f'residual{suffix}.png', 'Position residual over time',
-                         'Measured minus model position of each module in the model module\'s'
-                         ' frame (solid longitudinal, dashed transverse), shaded where the '
-                         f'{final_label}\'s crank is in its contraction stroke; right: a zoom.'),
-        'trends': Plot(f'trends{suffix}.png', 'Residual over time, place and heading',
-                       'Each cycle\'s residual (forward, sideways, yaw), against the time of '
-                       'the cycle, the distance travelled and the heading: an effect that '
-                       'starts somewhere, drifts or depends on the heading shows here, not in '
-                       'the phase-folded residual.'),
-        'phase': Plot(f'phase{suffix}.png', 'Phase-folded residual',
-                      'Each gait cycle replayed on its own; the residual since its start, '
-                      'averaged over cycles by crank angle, for the base model and the '
-                      f'{final_label}.'),
+        'displacement': Plot(
+            f'displacement{suffix}.png',
+            f'Displacement and velocity, first {ZOOM_S:g} s',
+            "Forward displacement of each module along the robot's own "
+            'heading, and its velocity (a Savitzky-Golay derivative of '
+            f'{VELOCITY_WINDOW_S * 1000:.0f} ms, measurement and models '
+            'alike), measured against the base model and the '
+            f'{final_label}, both replayed from the first gait cycle.',
+        ),
+        'displacement_run': Plot(
+            f'displacement_run{suffix}.png',
+            'Displacement over the whole run',
+            'The same over the whole run: a small error per cycle accumulates.',
+        ),
+        'trajectory': Plot(
+            f'trajectory{suffix}.png',
+            'Plane trajectory',
+            'Path of the electronics module centre, measured and modelled.',
+        ),
+        'residual': Plot(
+            f'residual{suffix}.png',
+            'Position residual over time',
+            "Measured minus model position of each module in the model module's"
+            ' frame (solid longitudinal, dashed transverse), shaded where the '
+            f"{final_label}'s crank is in its contraction stroke; right: a zoom.",
+        ),
+        'trends': Plot(
+            f'trends{suffix}.png',
+            'Residual over time, place and heading',
+            "Each cycle's residual (forward, sideways, yaw), against the time of "
+            'the cycle, the distance travelled and the heading: an effect that '
+            'starts somewhere, drifts or depends on the heading shows here, not in '
+            'the phase-folded residual.',
+        ),
+        'phase': Plot(
+            f'phase{suffix}.png',
+            'Phase-folded residual',
+            'Each gait cycle replayed on its own; the residual since its start, '
+            'averaged over cycles by crank angle, for the base model and the '
+            f'{final_label}.',
+        ),
     }
-    _plot_displacement_zoom(out / plots['displacement'].file, models, t,
-                            float(run.cycle_starts[0]))
+    _plot_displacement_zoom(
+        out / plots['displacement'].file, models, t, float(run.cycle_starts[0])
+    )
     _plot_displacement_run(out / plots['displacement_run'].file, models, t)
     _plot_trajectory(out / plots['trajectory'].file, models, run)
     _plot_residual(out / plots['residual'].file, models, t, shade)
-    _plot_phase(out / plots['phase'].file, before, after if 'final' in models else None,
-                ('base model', final_label))
-    _plot_trends(out / plots['trends'].file, before, after if 'final' in models else None,
-                 ('base model', final_label))
+    _plot_phase(
+        out / plots['phase'].file,
+        before,
+        after if 'final' in models else None,
+        ('base model', final_label),
+    )
+    _plot_trends(
+        out / plots['trends'].file,
+        before,
+        after if 'final' in models else None,
+        ('base model', final_label),
+    )
     return models, {key: _figure(plot) for key, plot in plots.items()}
 
 
@@ -622,15 +878,27 @@ def write_report(diagnosis, out_dir) -> Path:
         models, plots = _run_plots(diagnosis, index, out, f'_{index + 1}' if several else '')
         run_models.append(models)
         figures.append(plots)
-    ladder = Plot('ladder.png', 'Error ladder',
-                  'Held-out position RMSE after each added effect (fitted on the first part '
-                  'of each run, scored on the rest), and on the fitted windows.')
-    ranking = Plot('ranking.png', 'Candidate ranking',
-                   'Held-out position RMSE of each candidate effect fitted alone.')
+    ladder = Plot(
+        'ladder.png',
+        'Error ladder',
+        'Held-out position RMSE after each added effect (fitted on the first part '
+        'of each run, scored on the rest), and on the fitted windows.',
+    )
+    ranking = Plot(
+        'ranking.png',
+        'Candidate ranking',
+        'Held-out position RMSE of each candidate effect fitted alone.',
+    )
     _plot_ladder(out / ladder.file, diagnosis)
     _plot_ranking(out / ranking.file, diagnosis)
     page = out / 'index.html'
-    page.write_text(_page(diagnosis, run_models, figures,
-                          {'ladder': _figure(ladder), 'ranking': _figure(ranking)}),
-                    encoding='utf-8')
+    page.write_text(
+        _page(
+            diagnosis,
+            run_models,
+            figures,
+            {'ladder': _figure(ladder), 'ranking': _figure(ranking)},
+        ),
+        encoding='utf-8',
+    )
     return page

@@ -36,8 +36,8 @@ import numpy as np
 
 from .fitting import HeldOut
 
-T_CRITICAL = 3.0        # one-sided, about 0.1 % for a normal statistic
-MISMATCH_SHARE = 0.25   # of the noise floor: smaller differences are the model's own
+T_CRITICAL = 3.0  # one-sided, about 0.1 % for a normal statistic
+MISMATCH_SHARE = 0.25  # of the noise floor: smaller differences are the model's own
 
 
 @dataclass(frozen=True)
@@ -45,8 +45,8 @@ class PairedTest:
     """b against a over the held-out cycles: positive statistic = b worse."""
 
     statistic: float
-    excess_m: float           # b's forecast error above a's (m)
-    margin_m: float           # the excess below which no difference is claimed (m)
+    excess_m: float  # b's forecast error above a's (m)
+    margin_m: float  # the excess below which no difference is claimed (m)
     cycles: int
 
     @property
@@ -74,5 +74,5 @@ def paired_test(a: HeldOut, b: HeldOut, noise_floor_m: float) -> PairedTest:
     mean = float(d.mean())
     statistic = mean / se if se > 0.0 else (math.inf if mean > 0.0 else 0.0)
     excess = math.sqrt(max(b.rmse_m() ** 2 - a.rmse_m() ** 2, 0.0))
-    misfit = math.sqrt(max(a.rmse_m() ** 2 - noise_floor_m ** 2, 0.0))
+    misfit = math.sqrt(max(a.rmse_m() ** 2 - noise_floor_m**2, 0.0))
     return PairedTest(statistic, excess, MISMATCH_SHARE * max(noise_floor_m, misfit), d.size)

@@ -60,8 +60,9 @@ def nominal_parameters(trajectory: Trajectory) -> ModelParameters:
     if 'coupler_length_m' in overrides:
         params.coupler_length_m = overrides['coupler_length_m']
     if 'mass1_kg' in overrides or 'mass2_kg' in overrides:
-        params.set_module_masses(overrides.get('mass1_kg', params.mass1_kg),
-                                 overrides.get('mass2_kg', params.mass2_kg))
+        params.set_module_masses(
+            overrides.get('mass1_kg', params.mass1_kg), overrides.get('mass2_kg', params.mass2_kg)
+        )
     params.max_crank_hz = max(params.max_crank_hz, float(trajectory.crank_hz.max()))
     params.max_theta_rad = max(params.max_theta_rad, float(np.abs(trajectory.theta_cmd).max()))
     params.validate()
@@ -82,8 +83,9 @@ def tracking_noise(trajectory: Trajectory) -> float:
     return float(np.median(estimates))
 
 
-def find_cycle_starts(trajectory: Trajectory, crank_radius_m: float,
-                      coupler_length_m: float) -> np.ndarray:
+def find_cycle_starts(
+    trajectory: Trajectory, crank_radius_m: float, coupler_length_m: float
+) -> np.ndarray:
     """Times (s) at which the crank is at full extension, from the module distance.
 
     The distance between the module centres is the slider extension K(psi).
@@ -104,32 +106,45 @@ def find_cycle_starts(trajectory: Trajectory, crank_radius_m: float,
         return np.array([])
     smooth = savgol_filter(distance, width, 2, mode='interp')
     stroke = 2.0 * crank_radius_m
-    peaks, _ = find_peaks(smooth, distance=max(1, int(0.6 * period_samples)),
-                          prominence=0.3 * stroke)
+    peaks, _ = find_peaks(
+        smooth, distance=max(1, int(0.6 * period_samples)), prominence=0.3 * stroke
+    )
     times = []
     half = int(0.45 * period_samples)
     for peak in peaks:
         lo, hi = max(0, peak - half), min(t.size, peak + half + 1)
         if hi - lo < 8:
             continue
-        times.append(_fit_extension_peak(t[lo:hi], distance[lo:hi], t[peak],
-                                         2.0 * np.pi / (period_samples * dt),
-                                         crank_radius_m, coupler_length_m))
+        times.append(
+            _fit_extension_peak(
+                t[lo:hi],
+                distance[lo:hi],
+                t[peak],
+                2.0 * np.pi / (period_samples * dt),
+                crank_radius_m,
+                coupler_length_m,
+            )
+        )
     times = np.array([x for x in times if t[0] <= x <= t[-1]])
     # A run that starts at full extension (as the trajectory format has it) starts a
     # cycle at its first sample, which the search for interior maxima misses.
-    if times.size and abs(smooth[0] - smooth[peaks].mean()) < 0.1 * stroke \
-            and times[0] > 0.5 * period_samples * dt + t[0]:
+    if (
+        times.size
+        and abs(smooth[0] - smooth[peaks].mean()) < 0.1 * stroke
+        and times[0] > 0.5 * period_samples * dt + t[0]
+    ):
         times = np.concatenate([[t[0]], times])
     return times
 
 
 def _fit_extension_peak(t, distance, t_guess, omega_guess, r, l_c) -> float:
     """Time of full extension near t_guess, by least squares on the extension curve."""
+
     def residual(x):
         t0, omega, offset = x
         psi = omega * (t - t0)
         return extension_array(psi, r, l_c) + offset - distance
+
     fit = least_squares(residual, [t_guess, omega_guess, 0.0], x_scale=[0.01, 1.0, 0.001])
     return float(fit.x[0])
 
@@ -140,8 +155,10 @@ MIN_SAMPLES = 16  # fewer cannot hold the cycles and the noise estimate's differ
 def run_from_trajectory(trajectory: Trajectory) -> Run:
     """Attach the nominal model, inputs, cycles and noise to a trajectory."""
     if len(trajectory) < MIN_SAMPLES:
-        raise RunError(f'{trajectory.source}: {len(trajectory)} samples, the model tools need '
-                       f'at least {MIN_SAMPLES}')
+        raise RunError(
+            f'{trajectory.source}: {len(trajectory)} samples, the model tools need '
+            f'at least {MIN_SAMPLES}'
+        )
     try:
         params = nominal_parameters(trajectory)
     except ValueError as error:
@@ -174,8 +191,10 @@ def load_run(path: str | Path, robot: str | None = None, surface: str | None = N
         trajectory.metadata['surface'] = surface
     run = run_from_trajectory(trajectory)
     if run.cycle_starts.size < 4:
-        raise RunError(f'{path}: found {run.cycle_starts.size} gait cycles, need at least 4 '
-                       '(is the crank running?)')
+        raise RunError(
+            f'{path}: found {run.cycle_starts.size} gait cycles, need at least 4 '
+            '(is the crank running?)'
+        )
     return run
 
 

@@ -32,9 +32,9 @@ from dataclasses import dataclass
 import numpy as np
 
 MIN_SIGNIFICANCE = 5.0
-MIN_SIDE = 4                    # cycles on each side of a step
+MIN_SIDE = 4  # cycles on each side of a step
 MIN_HEADING_SPAN_DEG = 120.0
-YAW_LEVER_M = 0.05              # as localize: 1 rad weighs like 50 mm
+YAW_LEVER_M = 0.05  # as localize: 1 rad weighs like 50 mm
 DIRECTIONS = ('forward', 'sideways', 'yaw')
 
 
@@ -61,20 +61,24 @@ class CyclePlaces:
 class Trend:
     """One shape found in the per-cycle residual of one direction."""
 
-    kind: str               # 'step', 'trend' or 'heading'
-    direction: str          # forward, sideways, yaw
-    significance: float     # standard errors
-    size: float             # m (rad for yaw) per cycle: the step, the change over the run,
-                            # or the amplitude with the heading
+    kind: str  # 'step', 'trend' or 'heading'
+    direction: str  # forward, sideways, yaw
+    significance: float  # standard errors
+    size: float  # m (rad for yaw) per cycle: the step, the change over the run,
+    # or the amplitude with the heading
     sentence: str
-    at_index: int = -1      # first cycle after a step
-    heading_rad: float = math.nan   # heading at which a heading-dependent residual peaks
+    at_index: int = -1  # first cycle after a step
+    heading_rad: float = math.nan  # heading at which a heading-dependent residual peaks
 
     def as_dict(self) -> dict:
         """The JSON form."""
-        return {'kind': self.kind, 'direction': self.direction,
-                'significance': self.significance, 'size': self.size,
-                'sentence': self.sentence}
+        return {
+            'kind': self.kind,
+            'direction': self.direction,
+            'significance': self.significance,
+            'size': self.size,
+            'sentence': self.sentence,
+        }
 
 
 def _amount(direction: str, value: float, third_person: bool = True) -> str:
@@ -122,10 +126,12 @@ def _step(places: CyclePlaces, r: np.ndarray, d: int, floor: float):
     if t < MIN_SIGNIFICANCE or abs(after - before) < floor:
         return None, None
     direction = DIRECTIONS[d]
-    sentence = (f'from t = {places.t_s[k]:.1f} s (x = {places.x_m[k]:.2f} m, y = '
-                f'{places.y_m[k]:.2f} m, {places.path_m[k]:.2f} m along the path) the robot '
-                f'{_amount(direction, after)} than the model predicts (before: '
-                f'{_signed(direction, before)} per cycle; {t:.0f} standard errors)')
+    sentence = (
+        f'from t = {places.t_s[k]:.1f} s (x = {places.x_m[k]:.2f} m, y = '
+        f'{places.y_m[k]:.2f} m, {places.path_m[k]:.2f} m along the path) the robot '
+        f'{_amount(direction, after)} than the model predicts (before: '
+        f'{_signed(direction, before)} per cycle; {t:.0f} standard errors)'
+    )
     fitted = np.where(np.arange(r.size) < k, before, after)
     return Trend('step', direction, t, after - before, sentence, at_index=k), fitted
 
@@ -147,11 +153,13 @@ def _trend(places: CyclePlaces, r: np.ndarray, d: int, floor: float):
     if significance < MIN_SIGNIFICANCE or abs(last - first) < floor:
         return None, None
     direction = DIRECTIONS[d]
-    sentence = (f'over the run the robot comes to {_amount(direction, last, False)} than the '
-                'model predicts: the residual changes steadily from '
-                f'{_signed(direction, first)} per cycle at t = {t[0]:.1f} s to '
-                f'{_signed(direction, last)} at t = {t[-1]:.1f} s ({significance:.0f} standard '
-                'errors)')
+    sentence = (
+        f'over the run the robot comes to {_amount(direction, last, False)} than the '
+        'model predicts: the residual changes steadily from '
+        f'{_signed(direction, first)} per cycle at t = {t[0]:.1f} s to '
+        f'{_signed(direction, last)} at t = {t[-1]:.1f} s ({significance:.0f} standard '
+        'errors)'
+    )
     return Trend('trend', direction, significance, last - first, sentence), design @ coefficients
 
 
@@ -177,13 +185,17 @@ def _heading(places: CyclePlaces, r: np.ndarray, d: int, floor: float):
         return None, None
     peak = math.atan2(c, b)
     direction = DIRECTIONS[d]
-    sentence = (f'the {direction} residual varies with the heading by +-'
-                f'{_signed(direction, amplitude)[1:]} per cycle (about '
-                f'{_signed(direction, float(coefficients[0]))}), largest {_compass(peak)} '
-                f'({significance:.0f} standard errors)')
+    sentence = (
+        f'the {direction} residual varies with the heading by +-'
+        f'{_signed(direction, amplitude)[1:]} per cycle (about '
+        f'{_signed(direction, float(coefficients[0]))}), largest {_compass(peak)} '
+        f'({significance:.0f} standard errors)'
+    )
     fitted = design @ coefficients - coefficients[0]
-    return (Trend('heading', direction, significance, amplitude, sentence, heading_rad=peak),
-            fitted)
+    return (
+        Trend('heading', direction, significance, amplitude, sentence, heading_rad=peak),
+        fitted,
+    )
 
 
 def _over_time(places: CyclePlaces, r: np.ndarray, d: int, floor: float):

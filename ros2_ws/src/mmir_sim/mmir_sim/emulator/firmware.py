@@ -59,7 +59,8 @@ class FirmwareCounters:
     pc_frames: int = 0  # frames accepted from the PC
     pc_gap_max_s: float = 0.0  # longest time between two accepted PC frames, s
     pc_gaps_over_ms: dict[str, int] = field(
-        default_factory=lambda: dict.fromkeys(map(str, PC_GAP_BINS_MS), 0))
+        default_factory=lambda: dict.fromkeys(map(str, PC_GAP_BINS_MS), 0)
+    )
     # gaps between accepted PC frames longer than each bin (ms): what the failsafe sees
 
     def pc_frame(self, gap_s: float | None) -> None:

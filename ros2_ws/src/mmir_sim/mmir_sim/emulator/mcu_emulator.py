@@ -182,23 +182,43 @@ def build_parser() -> argparse.ArgumentParser:
         metavar=('X', 'Y', 'Z'),
         help="Earth's field in odom (ENU: x east, y north, z up), T; as the sim's mag_field",
     )
-    robot.add_argument('--mag-noise-t', type=nonnegative, default=0.0,
-                       help='magnetometer noise, T')
+    robot.add_argument(
+        '--mag-noise-t', type=nonnegative, default=0.0, help='magnetometer noise, T'
+    )
     robot.add_argument(
         '--camera',
         choices=('jpeg', 'gray', 'off'),
         default='jpeg',
         help='stills: JPEG of the floor seen from the robot (VGA), a small GRAY8 test image',
     )
-    robot.add_argument('--battery-v', type=battery_voltage, default=7.4,
-                       help=f'battery voltage, 0..{MAX_BATTERY_V:g} V')
-    robot.add_argument('--effect', action='append', default=[], metavar='NAME',
-                       help='model effect hidden in the emulated robot (repeatable; '
-                            'mmir-model effects lists them)')
-    robot.add_argument('--param', action='append', default=[], metavar='[EFFECT.]NAME=VALUE',
-                       help="an effect's parameter (repeatable)")
-    robot.add_argument('--effect-file', action='append', default=[], metavar='FILE.py',
-                       help='load effects defined in a Python file (repeatable)')
+    robot.add_argument(
+        '--battery-v',
+        type=battery_voltage,
+        default=7.4,
+        help=f'battery voltage, 0..{MAX_BATTERY_V:g} V',
+    )
+    robot.add_argument(
+        '--effect',
+        action='append',
+        default=[],
+        metavar='NAME',
+        help='model effect hidden in the emulated robot (repeatable; '
+        'mmir-model effects lists them)',
+    )
+    robot.add_argument(
+        '--param',
+        action='append',
+        default=[],
+        metavar='[EFFECT.]NAME=VALUE',
+        help="an effect's parameter (repeatable)",
+    )
+    robot.add_argument(
+        '--effect-file',
+        action='append',
+        default=[],
+        metavar='FILE.py',
+        help='load effects defined in a Python file (repeatable)',
+    )
     faults = parser.add_argument_group(
         'fault injection (both directions; times in s from the first session)'
     )
@@ -273,7 +293,6 @@ class Emulator:
         self.tx.settings = self.rx.settings = self.settings
         when = f't = {t:.3f} s' if self.origin_s is not None else 'now (no session yet)'
         return f'SIGUSR1: link cut both ways for {self.settings.blackout_s:g} s from {when}'
-
 
     def run(self):
         while self.running:
@@ -462,13 +481,15 @@ def main(argv: list[str] | None = None) -> int:
     except (ValueError, OSError) as err:  # PskError, ParameterError, a port in use
         print(f'mcu_emulator: error: {err}', file=sys.stderr, flush=True)
         return 2
+
     def stop(signum, frame):
         emulator.running = False
 
     signal.signal(signal.SIGINT, stop)
     signal.signal(signal.SIGTERM, stop)
-    signal.signal(signal.SIGUSR1, lambda signum, frame: setattr(emulator, 'blackout_requested',
-                                                                  True))
+    signal.signal(
+        signal.SIGUSR1, lambda signum, frame: setattr(emulator, 'blackout_requested', True)
+    )
     # Announced once the signals are handled: a SIGUSR1 right after the line is not fatal.
     if args.pty:
         print(f'mcu_emulator: serial on {endpoint.slave_path}', flush=True)
@@ -479,7 +500,7 @@ def main(argv: list[str] | None = None) -> int:
     status = 0
     try:
         emulator.run()
-    except EffectError as err:    # an effect's per-step function failed mid-run
+    except EffectError as err:  # an effect's per-step function failed mid-run
         print(f'mcu_emulator: error: {err}', file=sys.stderr, flush=True)
         status = 1
     finally:

@@ -33,8 +33,7 @@ class CommandSchedule:
             object.__setattr__(self, name, np.asarray(getattr(self, name), dtype=float))
         n = self.times_s.size
         if n == 0 or self.crank_hz.shape != (n,) or self.theta_rad.shape != (n,):
-            raise CommandError('commands: times, crank_hz and theta need the same '
-                               'non-zero length')
+            raise CommandError('commands: times, crank_hz and theta need the same non-zero length')
         for name in ('times_s', 'crank_hz', 'theta_rad'):
             if not np.all(np.isfinite(getattr(self, name))):
                 raise CommandError(f'commands: {name} holds a NaN or inf')
@@ -62,10 +61,15 @@ class CommandSchedule:
 
     def at(self, t_s: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
         """Crank frequency and theta command at the given times."""
-        return (np.interp(t_s, self.times_s, self.crank_hz),
-                np.interp(t_s, self.times_s, self.theta_rad))
+        return (
+            np.interp(t_s, self.times_s, self.crank_hz),
+            np.interp(t_s, self.times_s, self.theta_rad),
+        )
 
     def clamped(self, max_crank_hz: float, max_theta_rad: float) -> 'CommandSchedule':
         """The schedule limited to a robot's ranges."""
-        return CommandSchedule(self.times_s, np.clip(self.crank_hz, 0.0, max_crank_hz),
-                               np.clip(self.theta_rad, -max_theta_rad, max_theta_rad))
+        return CommandSchedule(
+            self.times_s,
+            np.clip(self.crank_hz, 0.0, max_crank_hz),
+            np.clip(self.theta_rad, -max_theta_rad, max_theta_rad),
+        )

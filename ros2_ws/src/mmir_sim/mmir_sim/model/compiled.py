@@ -23,8 +23,15 @@ from mmir_robot import slider_crank as kinematics
 
 compiled = njit(cache=True, _nrt=False)
 
-KERNEL_SOURCES = ('compiled.py', 'contact_solver.py', 'hooks.py', 'kernel.py', 'layout.py',
-                  'slider_crank.py', kinematics.__file__)  # names in the model's folder, or paths
+KERNEL_SOURCES = (
+    'compiled.py',
+    'contact_solver.py',
+    'hooks.py',
+    'kernel.py',
+    'layout.py',
+    'slider_crank.py',
+    kinematics.__file__,
+)  # names in the model's folder, or paths
 STAMP = 'mmir-kernel-sources.sha256'
 
 

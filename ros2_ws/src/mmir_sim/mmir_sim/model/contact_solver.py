@@ -44,14 +44,14 @@ from .compiled import compiled
 from .layout import SLIDE_NEG, SLIDE_POS, STICK
 
 MAX_CORRECTIONS = 8
-SPEED_TOL = 1e-10      # m/s: a stuck contact's residual speed, a slide's sign margin
-FORCE_TOL = 1e-9       # relative to the force limit
-RIDGE = 1e-12          # relative ridge on rigid stick rows (redundant constraints)
+SPEED_TOL = 1e-10  # m/s: a stuck contact's residual speed, a slide's sign margin
+FORCE_TOL = 1e-9  # relative to the force limit
+RIDGE = 1e-12  # relative ridge on rigid stick rows (redundant constraints)
 
 # Slots of the prepared step in the workspace's vectors and matrices.
-_U0 = 0        # vectors[_U0, :n]: u0
-_W0 = 1        # vectors[_W0, :m]: w0
-_RHS = 2       # vectors[_RHS, :max(n, m)]: right-hand side of a solve
+_U0 = 0  # vectors[_U0, :n]: u0
+_W0 = 1  # vectors[_W0, :m]: w0
+_RHS = 2  # vectors[_RHS, :max(n, m)]: right-hand side of a solve
 
 
 @njit(cache=True)
@@ -64,11 +64,18 @@ def make_workspace(n, m):
     trial: int8[m]).
     """
     k = max(n, m)
-    return (np.zeros((n, n)), np.zeros((m, n)), np.zeros((m, m)), np.zeros((m, m)),
-            np.zeros((3, k)), np.zeros(m, np.int8), np.zeros(m, np.int8))
+    return (
+        np.zeros((n, n)),
+        np.zeros((m, n)),
+        np.zeros((m, m)),
+        np.zeros((m, m)),
+        np.zeros((3, k)),
+        np.zeros(m, np.int8),
+        np.zeros(m, np.int8),
+    )
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline='always')
 def _cholesky_solve(chol, n, b, x):
     """Solve (L L') x = b for the leading n values; chol holds L with 1 / L_ii on its diagonal."""
     for i in range(n):
@@ -120,7 +127,7 @@ def prepare(H, g, A, d, n, m, work):
             W[k, j] = v
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline='always')
 def _gauss_solve(a, b, k, x):
     """Solve the k x k system a x = b by elimination with pivoting (a and b are overwritten)."""
     for col in range(k):
@@ -223,15 +230,14 @@ def solve(modes, Fp, Fn, visc, stiff, defl, h, n, m, u, eta, w, work):
     tries = 0
     for _ in range(MAX_CORRECTIONS):
         tries += 1
-        if try_active_set(modes, Fp, Fn, visc, stiff, defl, h, n, m, u, eta, w,
-                          work) <= FORCE_TOL:
+        if try_active_set(modes, Fp, Fn, visc, stiff, defl, h, n, m, u, eta, w, work) <= FORCE_TOL:
             return tries
         for j in range(m):
             modes[j] = proposal[j]
     best = math.inf
     best_code = 0
     trial = work[6]
-    for code in range(3 ** m):
+    for code in range(3**m):
         c = code
         for j in range(m):
             trial[j] = c % 3

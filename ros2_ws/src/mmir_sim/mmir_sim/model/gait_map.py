@@ -55,9 +55,12 @@ def speed_points(params: ModelParameters) -> list[float]:
 
 def turn_points(params: ModelParameters) -> list[tuple[float, float]]:
     """(crank Hz, signed angle in rad) of the turn curves' runs, left then right per cell."""
-    return [(float(f), sign * float(theta))
-            for f in _frequencies(params, TURN_FREQUENCIES)[1:]
-            for theta in _angles(params)[1:] for sign in (1.0, -1.0)]
+    return [
+        (float(f), sign * float(theta))
+        for f in _frequencies(params, TURN_FREQUENCIES)[1:]
+        for theta in _angles(params)[1:]
+        for sign in (1.0, -1.0)
+    ]
 
 
 def forward_speed_at(params: ModelParameters, effects, crank_hz: float) -> float:
@@ -88,8 +91,9 @@ def yaw_rate_at(params: ModelParameters, effects, crank_hz: float, theta_rad: fl
 def speed_curve_from(params: ModelParameters, speeds) -> SpeedCurve:
     """The speed curve from the speeds (m/s) at speed_points, in order."""
     values = np.concatenate([[0.0], np.asarray(speeds, dtype=float)])
-    return SpeedCurve(_frequencies(params, SPEED_POINTS),
-                      np.maximum.accumulate(np.maximum(values, 0.0)))
+    return SpeedCurve(
+        _frequencies(params, SPEED_POINTS), np.maximum.accumulate(np.maximum(values, 0.0))
+    )
 
 
 def turn_curves_from(params: ModelParameters, yaw_rates) -> TurnCurves:
@@ -111,8 +115,9 @@ def turn_curves_from(params: ModelParameters, yaw_rates) -> TurnCurves:
 
 def speed_curve(params: ModelParameters, effects: tuple[Effect, ...] | list = ()) -> SpeedCurve:
     """Average forward speed at SPEED_POINTS frequencies from 0 to the robot's maximum."""
-    return speed_curve_from(params, [forward_speed_at(params, effects, f)
-                                     for f in speed_points(params)])
+    return speed_curve_from(
+        params, [forward_speed_at(params, effects, f) for f in speed_points(params)]
+    )
 
 
 def turn_curves(params: ModelParameters, effects: tuple[Effect, ...] | list = ()) -> TurnCurves:
@@ -120,8 +125,9 @@ def turn_curves(params: ModelParameters, effects: tuple[Effect, ...] | list = ()
 
     A robot without a servo (max_theta_rad 0) gets one angle, 0, and no runs.
     """
-    return turn_curves_from(params, [yaw_rate_at(params, effects, f, theta)
-                                     for f, theta in turn_points(params)])
+    return turn_curves_from(
+        params, [yaw_rate_at(params, effects, f, theta) for f, theta in turn_points(params)]
+    )
 
 
 def command_curves(

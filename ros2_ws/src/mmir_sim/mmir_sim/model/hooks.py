@@ -50,12 +50,19 @@ from .effects import Effect, EffectError
 
 FUNCTIONS = ('forces', 'normal_load', 'friction')
 RESULT_SIZES = {'forces': 6, 'normal_load': 2, 'friction': 6}
-RESULT_NAMES = {'forces': '(fx1, fy1, tau1, fx2, fy2, tau2)', 'normal_load': '(n1, n2)',
-                'friction': '(mu_F, mu_B, mu_T static, mu_F, mu_B, mu_T sliding)'}
+RESULT_NAMES = {
+    'forces': '(fx1, fy1, tau1, fx2, fy2, tau2)',
+    'normal_load': '(n1, n2)',
+    'friction': '(mu_F, mu_B, mu_T static, mu_F, mu_B, mu_T sliding)',
+}
 FRAMES = ('world', 'module')
-SIGNATURE = types.void(types.float64, types.CPointer(types.float64),
-                       types.CPointer(types.float64), types.CPointer(types.float64),
-                       types.CPointer(types.float64))
+SIGNATURE = types.void(
+    types.float64,
+    types.CPointer(types.float64),
+    types.CPointer(types.float64),
+    types.CPointer(types.float64),
+    types.CPointer(types.float64),
+)
 FAULT_NONFINITE = 1.0
 FAULT_RAISED = 2.0
 
@@ -71,8 +78,10 @@ def _where(message: str) -> str:
     location = re.search(r'File "([^"]+)", line (\d+)', message)
     head = message.split('File "')[0]
     lines = [line.strip() for line in head.splitlines() if line.strip()]
-    core = next((line for line in lines if not line.startswith(('Failed in', 'During:'))),
-                lines[0] if lines else 'cannot be compiled')
+    core = next(
+        (line for line in lines if not line.startswith(('Failed in', 'During:'))),
+        lines[0] if lines else 'cannot be compiled',
+    )
     if location:
         return f'{Path(location.group(1)).name}, line {location.group(2)}: {core}'
     return core
@@ -120,39 +129,58 @@ def _compile_function(cls: type[Effect], function: str):
     try:
         result = dispatcher.compile(_argument_types(function, len(cls.parameters)))
     except NumbaError as error:
-        raise EffectError(f'effect {cls.name}: function {function} cannot be compiled: '
-                          f'{_where(str(error))}') from None
-    except AttributeError as error:    # an unknown module attribute, such as a layout name
-        raise EffectError(f'effect {cls.name}: function {function} cannot be compiled: '
-                          f'{_attribute_line(source, error)}') from None
+        raise EffectError(
+            f'effect {cls.name}: function {function} cannot be compiled: {_where(str(error))}'
+        ) from None
+    except AttributeError as error:  # an unknown module attribute, such as a layout name
+        raise EffectError(
+            f'effect {cls.name}: function {function} cannot be compiled: '
+            f'{_attribute_line(source, error)}'
+        ) from None
     returned = getattr(result, 'signature', None)
-    returned = returned.return_type if returned is not None else \
-        dispatcher.overloads[dispatcher.signatures[-1]].signature.return_type
+    returned = (
+        returned.return_type
+        if returned is not None
+        else dispatcher.overloads[dispatcher.signatures[-1]].signature.return_type
+    )
     size = RESULT_SIZES[function]
-    ok = isinstance(returned, types.BaseTuple) and len(returned) == size and all(
-        isinstance(item, (types.Float, types.Integer)) for item in returned)
+    ok = (
+        isinstance(returned, types.BaseTuple)
+        and len(returned) == size
+        and all(isinstance(item, (types.Float, types.Integer)) for item in returned)
+    )
     if not ok:
-        raise EffectError(f'effect {cls.name}: function {function} must return {size} numbers '
-                          f'{RESULT_NAMES[function]}, it returns {returned}')
+        raise EffectError(
+            f'effect {cls.name}: function {function} must return {size} numbers '
+            f'{RESULT_NAMES[function]}, it returns {returned}'
+        )
     return dispatcher
 
 
 def _frame(cls) -> str:
     frame = getattr(cls, 'forces_frame', 'world')
     if frame not in FRAMES:
-        raise EffectError(f"effect {cls.name}: forces_frame must be 'world' or 'module', "
-                          f'got {frame!r}')
+        raise EffectError(
+            f"effect {cls.name}: forces_frame must be 'world' or 'module', got {frame!r}"
+        )
     return frame
 
 
 def _guarded_call(call: str, size: int, code: int) -> list[str]:
     """Lines that call one function into r, recording a raise or a non-finite result."""
     finite = ' and '.join(f'math.isfinite(r[{i}])' for i in range(size))
-    return ['    try:', f'        r = {call}', '    except Exception:',
-            f'        out[{L.HOOK_FAULT}] = {code}.0',
-            f'        out[{L.HOOK_FAULT_KIND}] = {FAULT_RAISED}', '        return',
-            f'    if not ({finite}):', f'        out[{L.HOOK_FAULT}] = {code}.0',
-            f'        out[{L.HOOK_FAULT_KIND}] = {FAULT_NONFINITE}', '        return']
+    return [
+        '    try:',
+        f'        r = {call}',
+        '    except Exception:',
+        f'        out[{L.HOOK_FAULT}] = {code}.0',
+        f'        out[{L.HOOK_FAULT_KIND}] = {FAULT_RAISED}',
+        '        return',
+        f'    if not ({finite}):',
+        f'        out[{L.HOOK_FAULT}] = {code}.0',
+        f'        out[{L.HOOK_FAULT_KIND}] = {FAULT_NONFINITE}',
+        '        return',
+    ]
 
 
 def _add_forces(frame: str) -> list[str]:
@@ -163,20 +191,25 @@ def _add_forces(frame: str) -> list[str]:
     for module, phi in ((0, L.STATE_PHI1), (1, L.STATE_PHI2)):
         k = L.HOOK_FORCES + 3 * module
         i = 3 * module
-        lines += [f'    c = math.cos(state[{phi}])', f'    s = math.sin(state[{phi}])',
-                  f'    out[{k}] += c * r[{i}] - s * r[{i + 1}]',
-                  f'    out[{k + 1}] += s * r[{i}] + c * r[{i + 1}]',
-                  f'    out[{k + 2}] += r[{i + 2}]']
+        lines += [
+            f'    c = math.cos(state[{phi}])',
+            f'    s = math.sin(state[{phi}])',
+            f'    out[{k}] += c * r[{i}] - s * r[{i + 1}]',
+            f'    out[{k + 1}] += s * r[{i}] + c * r[{i + 1}]',
+            f'    out[{k + 2}] += r[{i + 2}]',
+        ]
     return lines
 
 
 def _source(classes: list[type[Effect]], offsets: list[int], n_values: int) -> str:
     """Python source of the combined hook for these classes (see the module docstring)."""
-    lines = ['def hook(t, state_p, values_p, model_p, out_p):',
-             f'    state = carray(state_p, ({L.N_STATE_VALUES},))',
-             f'    values = carray(values_p, ({max(n_values, 1)},))',
-             f'    model = carray(model_p, ({L.N_PARAMS},))',
-             f'    out = carray(out_p, ({L.N_HOOK_OUT},))']
+    lines = [
+        'def hook(t, state_p, values_p, model_p, out_p):',
+        f'    state = carray(state_p, ({L.N_STATE_VALUES},))',
+        f'    values = carray(values_p, ({max(n_values, 1)},))',
+        f'    model = carray(model_p, ({L.N_PARAMS},))',
+        f'    out = carray(out_p, ({L.N_HOOK_OUT},))',
+    ]
     for index, cls in enumerate(classes):
         start, stop = offsets[index], offsets[index] + len(cls.parameters)
         for number, function in enumerate(FUNCTIONS):
@@ -190,15 +223,17 @@ def _source(classes: list[type[Effect]], offsets: list[int], n_values: int) -> s
                 lines += _add_forces(_frame(cls))
             elif function == 'normal_load':
                 one, two = L.HOOK_NORMAL_1, L.HOOK_NORMAL_2
-                lines += _guarded_call(f'{name}(t, state, v, model, out[{one}], out[{two}])',
-                                       2, code)
+                lines += _guarded_call(
+                    f'{name}(t, state, v, model, out[{one}], out[{two}])', 2, code
+                )
                 lines += [f'    out[{one}] = r[0]', f'    out[{two}] = r[1]']
             else:
                 for module in (0, 1):
                     first = L.HOOK_MU + 6 * module
                     so_far = ', '.join(f'out[{first + i}]' for i in range(6))
-                    lines += _guarded_call(f'{name}(t, state, v, model, {module}, ({so_far}))',
-                                           6, code)
+                    lines += _guarded_call(
+                        f'{name}(t, state, v, model, {module}, ({so_far}))', 6, code
+                    )
                     lines += [f'    out[{first + i}] = r[{i}]' for i in range(6)]
     return '\n'.join(lines) + '\n'
 
@@ -229,16 +264,20 @@ class KernelHooks:
         function = FUNCTIONS[number]
         t = float(fault[L.FAULT_TIME])
         if fault[L.FAULT_KIND] == FAULT_NONFINITE:
-            return (f'effect {effect.name}: function {function} returned NaN or inf at '
-                    f'simulated time t = {t:.4f} s')
-        return (f'effect {effect.name}: function {function} raised '
-                f'{_exception_text(effect, function, t, fault, model_params)} at simulated '
-                f'time t = {t:.4f} s')
+            return (
+                f'effect {effect.name}: function {function} returned NaN or inf at '
+                f'simulated time t = {t:.4f} s'
+            )
+        return (
+            f'effect {effect.name}: function {function} raised '
+            f'{_exception_text(effect, function, t, fault, model_params)} at simulated '
+            f'time t = {t:.4f} s'
+        )
 
 
 def _exception_text(effect, function, t, fault, model_params) -> str:
     """Call the function again from Python at the fault's state for its message."""
-    state = np.ascontiguousarray(fault[L.FAULT_STATE:L.FAULT_STATE + L.N_STATE_VALUES])
+    state = np.ascontiguousarray(fault[L.FAULT_STATE : L.FAULT_STATE + L.N_STATE_VALUES])
     values = np.array(list(effect.values.values()), dtype=float)
     arguments = [t, state, values, np.ascontiguousarray(model_params)]
     if function == 'normal_load':
@@ -252,8 +291,8 @@ def _exception_text(effect, function, t, fault, model_params) -> str:
     return 'an exception'
 
 
-_COMPILED: dict = {}     # combined hook per tuple of effect classes
-_FUNCTIONS: dict = {}    # each effect function compiled, per (class, function)
+_COMPILED: dict = {}  # combined hook per tuple of effect classes
+_FUNCTIONS: dict = {}  # each effect function compiled, per (class, function)
 NO_HOOKS = KernelHooks(None, np.zeros(1), ())
 
 
@@ -275,12 +314,13 @@ def kernel_hooks(effects) -> KernelHooks:
         for index, cls in enumerate(classes):
             for function in hooked_functions(cls):
                 namespace[f'f_{index}_{function}'] = compile_function(cls, function)
-        exec(_source(list(classes), [int(o) for o in offsets], values.size),
-             namespace)
+        exec(_source(list(classes), [int(o) for o in offsets], values.size), namespace)
         try:
             _COMPILED[classes] = cfunc(SIGNATURE)(namespace['hook'])
         except NumbaError as error:
             names = ', '.join(c.name for c in classes)
-            raise EffectError(f'effects {names}: their per-step functions cannot be combined: '
-                              f'{_where(str(error))}') from None
+            raise EffectError(
+                f'effects {names}: their per-step functions cannot be combined: '
+                f'{_where(str(error))}'
+            ) from None
     return KernelHooks(_COMPILED[classes], values, tuple(hooked))

@@ -7,9 +7,12 @@ import numpy as np
 from .parameters import STANDARD_GRAVITY
 
 
-def imu_signals(t: np.ndarray, pose1: np.ndarray, velocity1: np.ndarray,
-                lever_arm_m: tuple[float, float] = (0.0, 0.0)
-                ) -> tuple[np.ndarray, np.ndarray]:
+def imu_signals(
+    t: np.ndarray,
+    pose1: np.ndarray,
+    velocity1: np.ndarray,
+    lever_arm_m: tuple[float, float] = (0.0, 0.0),
+) -> tuple[np.ndarray, np.ndarray]:
     """Specific force (m/s^2) and angular rate (rad/s) in the IMU frame, (n, 3) each.
 
     pose1 and velocity1 are the electronics module's (x, y, phi) and
@@ -21,8 +24,9 @@ def imu_signals(t: np.ndarray, pose1: np.ndarray, velocity1: np.ndarray,
     """
     omega = velocity1[:, 2]
     accel = np.gradient(velocity1[:, :2], t, axis=0)
-    specific_force = specific_force_at(pose1[:, 2], accel, np.gradient(omega, t), omega,
-                                       lever_arm_m)
+    specific_force = specific_force_at(
+        pose1[:, 2], accel, np.gradient(omega, t), omega, lever_arm_m
+    )
     angular_rate = np.column_stack([np.zeros_like(omega), np.zeros_like(omega), omega])
     return specific_force, angular_rate
 
@@ -38,7 +42,8 @@ def specific_force_at(phi, accel_xy, alpha, omega, lever_arm_m):
     lx, ly = lever_arm_m
     rx = cos * lx - sin * ly
     ry = sin * lx + cos * ly
-    ax = accel_xy[..., 0] - alpha * ry - omega ** 2 * rx
-    ay = accel_xy[..., 1] + alpha * rx - omega ** 2 * ry
-    return np.stack([cos * ax + sin * ay, -sin * ax + cos * ay,
-                     np.full_like(ax, STANDARD_GRAVITY)], axis=-1)
+    ax = accel_xy[..., 0] - alpha * ry - omega**2 * rx
+    ay = accel_xy[..., 1] + alpha * rx - omega**2 * ry
+    return np.stack(
+        [cos * ax + sin * ay, -sin * ax + cos * ay, np.full_like(ax, STANDARD_GRAVITY)], axis=-1
+    )

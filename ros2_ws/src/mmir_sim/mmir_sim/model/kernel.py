@@ -55,35 +55,35 @@ from .hooks import NO_HOOKS, KernelHooks, no_hook
 from .slider_crank import extension, extension_rate
 
 # Layout of the float state vector of one instant.
-POSE = 0          # 6 values: x1, y1, phi1, x2, y2, phi2 (m, rad)
-VEL = 6           # 6 values: body velocities (m/s, rad/s)
-PSI = 12          # crank angle (rad)
-RATE = 13         # crank rate (rad/s)
-THETA = 14        # servo angle (rad)
-GAP = 15          # position of the slider in its play, from the middle (m)
-GAP_RATE = 16     # its rate (m/s)
-SPEED = 17        # 5 values: contact sliding speeds at the end of the step (m/s)
-FORCE = 22        # 5 values: contact forces over the step (N)
-DEFLECTION = 27   # 4 values: bristle deflection of the friction contacts (m)
+POSE = 0  # 6 values: x1, y1, phi1, x2, y2, phi2 (m, rad)
+VEL = 6  # 6 values: body velocities (m/s, rad/s)
+PSI = 12  # crank angle (rad)
+RATE = 13  # crank rate (rad/s)
+THETA = 14  # servo angle (rad)
+GAP = 15  # position of the slider in its play, from the middle (m)
+GAP_RATE = 16  # its rate (m/s)
+SPEED = 17  # 5 values: contact sliding speeds at the end of the step (m/s)
+FORCE = 22  # 5 values: contact forces over the step (N)
+DEFLECTION = 27  # 4 values: bristle deflection of the friction contacts (m)
 N_STATE = 31
 
 STOP_FORCE = 1e6  # N: force bound of the slider's end stops, far above any real force
 
-EVENT_MARGIN = 0.02   # events nearer a sub-step's end than this fraction of h are not split
-MAX_SUBSTEPS = 4      # a step is split into at most this many sub-steps
+EVENT_MARGIN = 0.02  # events nearer a sub-step's end than this fraction of h are not split
+MAX_SUBSTEPS = 4  # a step is split into at most this many sub-steps
 EVENT_TOLERANCE = 0.005  # an event is located to within this fraction of the step, each way
-EVENT_PROBES = 6      # sub-steps tried at most to locate one event
+EVENT_PROBES = 6  # sub-steps tried at most to locate one event
 
 # Layout of the work counts of a run (integrate's third result).
-WORK_STEPS = 0           # steps of h taken
+WORK_STEPS = 0  # steps of h taken
 WORK_EVENT_SUBSTEPS = 1  # extra sub-steps of steps split at events
-WORK_PROBES = 2          # sub-steps tried to locate events
-WORK_ACTIVE_SETS = 3     # active sets tried by the contact solver, in all of these
-WORK_MOST_SETS = 4       # most active sets one step or sub-step needed
+WORK_PROBES = 2  # sub-steps tried to locate events
+WORK_ACTIVE_SETS = 3  # active sets tried by the contact solver, in all of these
+WORK_MOST_SETS = 4  # most active sets one step or sub-step needed
 N_WORK = 5
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline='always')
 def _interpolate(times, values, t, hint):
     """Piecewise-linear value at t (held constant outside); returns (value, hint)."""
     last = times.shape[0] - 1
@@ -100,7 +100,7 @@ def _interpolate(times, values, t, hint):
     return values[hint] + f * (values[hint + 1] - values[hint]), hint
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline='always')
 def _friction_levels(fr, mu, j, t, was_stuck, speed_prev, normal, out_pos, out_neg):
     """Force levels (N) for sliding contact j each way during this step.
 
@@ -117,14 +117,14 @@ def _friction_levels(fr, mu, j, t, was_stuck, speed_prev, normal, out_pos, out_n
         v_s = fr[j, L.STRIBECK_SPEED]
         share = 0.0
         if v_s > 0.0:
-            share = math.exp(-(abs(speed_prev) / v_s) ** fr[j, L.STRIBECK_EXPONENT])
+            share = math.exp(-((abs(speed_prev) / v_s) ** fr[j, L.STRIBECK_EXPONENT]))
         mu_pos = mu[j, 2] + share * (mu_pos - mu[j, 2])
         mu_neg = mu[j, 3] + share * (mu_neg - mu[j, 3])
     out_pos[j] = max(mu_pos * drift_pos, 0.0) * normal
     out_neg[j] = max(mu_neg * drift_neg, 0.0) * normal
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline='always')
 def _step_coefficients(p, fr, mu, loads):
     """This step's friction coefficients and normal loads, as the parameters give them."""
     for j in range(L.N_CONTACTS):
@@ -188,16 +188,33 @@ def _call_hooks(p, s, t, hook, hook_values, mu, q, out, loads, fault):
     return True
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline='always')
 def _servo_target(p, command):
     """Servo angle the joint settles at for a commanded theta (rad)."""
     gain = p[L.THETA_GAIN_LEFT] if command >= 0.0 else p[L.THETA_GAIN_RIGHT]
     return gain * command + p[L.THETA_OFFSET]
 
 
-@njit(cache=True, inline="always")
-def _estimate_switches(s, modes, modes_new, reference, Fp, Fn, visc, stiff, defl, h, n, m,
-                       u_old, eta_old, w_old, work, switch):
+@njit(cache=True, inline='always')
+def _estimate_switches(
+    s,
+    modes,
+    modes_new,
+    reference,
+    Fp,
+    Fn,
+    visc,
+    stiff,
+    defl,
+    h,
+    n,
+    m,
+    u_old,
+    eta_old,
+    w_old,
+    work,
+    switch,
+):
     """Fill switch with the fraction of the step at which each contact changed mode.
 
     Estimated for the contacts that changed and are in their old mode in
@@ -229,8 +246,12 @@ def _estimate_switches(s, modes, modes_new, reference, Fp, Fn, visc, stiff, defl
 @njit(cache=True)
 def _hook_scratch():
     """Scratch arrays of the per-step coefficients, loads and hook call (see _step)."""
-    return (np.zeros((L.N_CONTACTS, 4)), np.zeros(2), np.zeros(L.N_STATE_VALUES),
-            np.zeros(L.N_HOOK_OUT))
+    return (
+        np.zeros((L.N_CONTACTS, 4)),
+        np.zeros(2),
+        np.zeros(L.N_STATE_VALUES),
+        np.zeros(L.N_HOOK_OUT),
+    )
 
 
 @njit(cache=True)
@@ -240,16 +261,55 @@ def _scratch(n, m):
     The last two are the per-contact switching estimates and reference modes
     (_step), the first of which _march reads.
     """
-    return (np.zeros((6, n)), np.zeros(6), np.empty((n, n)), np.empty(n),
-            np.zeros((m, n)), np.zeros(m), np.zeros(m), np.zeros(m),
-            np.zeros(m), np.zeros(n), np.zeros(m), np.zeros(m), make_workspace(n, m),
-            np.empty(m), np.empty(m), np.empty(n), np.zeros(m), np.zeros(m), np.ones(m),
-            np.zeros(m, np.int8))
+    return (
+        np.zeros((6, n)),
+        np.zeros(6),
+        np.empty((n, n)),
+        np.empty(n),
+        np.zeros((m, n)),
+        np.zeros(m),
+        np.zeros(m),
+        np.zeros(m),
+        np.zeros(m),
+        np.zeros(n),
+        np.zeros(m),
+        np.zeros(m),
+        make_workspace(n, m),
+        np.empty(m),
+        np.empty(m),
+        np.empty(n),
+        np.zeros(m),
+        np.zeros(m),
+        np.ones(m),
+        np.zeros(m, np.int8),
+    )
 
 
 @compiled
-def _step(p, fr, cmd_t, cmd_hz, cmd_theta, hints, t, h, s, modes, s_new, modes_new, scratch,
-          n, m, settled, confirm_s, hooked, hook, hook_values, hook_scratch, fault):
+def _step(
+    p,
+    fr,
+    cmd_t,
+    cmd_hz,
+    cmd_theta,
+    hints,
+    t,
+    h,
+    s,
+    modes,
+    s_new,
+    modes_new,
+    scratch,
+    n,
+    m,
+    settled,
+    confirm_s,
+    hooked,
+    hook,
+    hook_values,
+    hook_scratch,
+    fault,
+):
     """Advance state s (modes) over [t, t + h] into s_new (modes_new).
 
     n velocities, m contacts (the sizes of the scratch arrays); settled flags
@@ -262,8 +322,28 @@ def _step(p, fr, cmd_t, cmd_hz, cmd_theta, hints, t, h, s, modes, s_new, modes_n
     the scratch array ``switch`` the estimated fraction of the step at which
     each contact not settled changed mode (1.0 for the others).
     """
-    (T, c, H, g, A, d, Fp, Fn, visc, u, eta, w, work, w_old, eta_old, u_old, stiff,
-     defl, switch, reference) = scratch
+    (
+        T,
+        c,
+        H,
+        g,
+        A,
+        d,
+        Fp,
+        Fn,
+        visc,
+        u,
+        eta,
+        w,
+        work,
+        w_old,
+        eta_old,
+        u_old,
+        stiff,
+        defl,
+        switch,
+        reference,
+    ) = scratch
     mu, loads, q, hook_out = hook_scratch
     _step_coefficients(p, fr, mu, loads)
     if hooked and not _call_hooks(p, s, t, hook, hook_values, mu, q, hook_out, loads, fault):
@@ -335,8 +415,9 @@ def _step(p, fr, cmd_t, cmd_hz, cmd_theta, hints, t, h, s, modes, s_new, modes_n
         duty = min(max(rate_cmd / no_load, 0.0), 1.0)
         slope = p[L.MOTOR_STALL_TORQUE] / no_load
         H[i_psi, i_psi] += p[L.CRANK_INERTIA] + 0.5 * h * slope
-        g[i_psi] -= (p[L.CRANK_INERTIA] * s[RATE]
-                     + h * (p[L.MOTOR_STALL_TORQUE] * duty - 0.5 * slope * s[RATE]))
+        g[i_psi] -= p[L.CRANK_INERTIA] * s[RATE] + h * (
+            p[L.MOTOR_STALL_TORQUE] * duty - 0.5 * slope * s[RATE]
+        )
 
     # Friction contact speeds w = A u + d in each module's own frame.
     sin_rel = math.sin(theta1)
@@ -383,8 +464,7 @@ def _step(p, fr, cmd_t, cmd_hz, cmd_theta, hints, t, h, s, modes, s_new, modes_n
     for j in range(L.N_CONTACTS):
         if fr[j, L.STRIBECK_SPEED] > 0.0 and modes[j] != L.STICK and modes_new[j] != L.STICK:
             normal = loads[0] if j < 2 else loads[1]
-            _friction_levels(fr, mu, j, t1, False, 0.5 * (s[SPEED + j] + w[j]), normal, Fp,
-                             Fn)
+            _friction_levels(fr, mu, j, t1, False, 0.5 * (s[SPEED + j] + w[j]), normal, Fp, Fn)
             resolve = True
     if resolve:
         tries += solve(modes_new, Fp, Fn, visc, stiff, defl, h, n, m, u, eta, w, work)
@@ -396,8 +476,25 @@ def _step(p, fr, cmd_t, cmd_hz, cmd_theta, hints, t, h, s, modes, s_new, modes_n
     # settled ones in their new modes, since those alter their motion from the start.
     for j in range(m):
         reference[j] = modes[j]
-    if _estimate_switches(s, modes, modes_new, reference, Fp, Fn, visc, stiff, defl, h, n, m,
-                          u_old, eta_old, w_old, work, switch):
+    if _estimate_switches(
+        s,
+        modes,
+        modes_new,
+        reference,
+        Fp,
+        Fn,
+        visc,
+        stiff,
+        defl,
+        h,
+        n,
+        m,
+        u_old,
+        eta_old,
+        w_old,
+        work,
+        switch,
+    ):
         again = False
         for j in range(m):
             if settled[j] and confirm_s > 0.0:
@@ -406,8 +503,25 @@ def _step(p, fr, cmd_t, cmd_hz, cmd_theta, hints, t, h, s, modes, s_new, modes_n
                 reference[j] = modes_new[j]
                 again = True
         if again:
-            _estimate_switches(s, modes, modes_new, reference, Fp, Fn, visc, stiff, defl, h,
-                               n, m, u_old, eta_old, w_old, work, switch)
+            _estimate_switches(
+                s,
+                modes,
+                modes_new,
+                reference,
+                Fp,
+                Fn,
+                visc,
+                stiff,
+                defl,
+                h,
+                n,
+                m,
+                u_old,
+                eta_old,
+                w_old,
+                work,
+                switch,
+            )
 
     for i in range(6):
         acc = c[i]
@@ -467,15 +581,27 @@ def initial_state(pose0, psi0, theta0, crank_rate0):
     (rad/s), theta0: servo angle (rad).
     """
     s = np.zeros(N_STATE)
-    s[POSE:POSE + 6] = pose0
+    s[POSE : POSE + 6] = pose0
     s[PSI] = psi0
     s[RATE] = crank_rate0
     s[THETA] = theta0
     return s
 
 
-def integrate(p, fr, cmd_t, cmd_hz, cmd_theta, h, n_out, n_sub, state0, modes0, t0,
-              hooks: KernelHooks = NO_HOOKS):
+def integrate(
+    p,
+    fr,
+    cmd_t,
+    cmd_hz,
+    cmd_theta,
+    h,
+    n_out,
+    n_sub,
+    state0,
+    modes0,
+    t0,
+    hooks: KernelHooks = NO_HOOKS,
+):
     """Integrate the model from state0 at time t0 and sample it every n_sub steps of h s.
 
     p: scalar parameters (layout), fr: friction table (layout), cmd_*: the
@@ -494,8 +620,22 @@ def integrate(p, fr, cmd_t, cmd_hz, cmd_theta, h, n_out, n_sub, state0, modes0, 
     m = L.N_CONTACTS + backlash
     fault = np.zeros(L.N_FAULT)
     states, modes, work = _SIZED_INTEGRATORS[n, m](
-        p, fr, cmd_t, cmd_hz, cmd_theta, h, n_out, n_sub, state0, modes0, t0, hooks.active,
-        hooks.function if hooks.active else no_hook, hooks.values, fault)
+        p,
+        fr,
+        cmd_t,
+        cmd_hz,
+        cmd_theta,
+        h,
+        n_out,
+        n_sub,
+        state0,
+        modes0,
+        t0,
+        hooks.active,
+        hooks.function if hooks.active else no_hook,
+        hooks.values,
+        fault,
+    )
     if fault[L.FAULT_CODE] != 0.0:
         raise EffectError(hooks.fault_message(fault, p))
     return states, modes, work
@@ -508,28 +648,65 @@ def _sized_integrator(n, m):
     small loops of the step and the solver are unrolled: 1.6 times faster
     than sizes read at run time.
     """
+
     @njit(cache=True)
-    def integrate_sized(p, fr, cmd_t, cmd_hz, cmd_theta, h, n_out, n_sub, state0, modes0, t0,
-                        hooked, hook, hook_values, fault):
+    def integrate_sized(
+        p,
+        fr,
+        cmd_t,
+        cmd_hz,
+        cmd_theta,
+        h,
+        n_out,
+        n_sub,
+        state0,
+        modes0,
+        t0,
+        hooked,
+        hook,
+        hook_values,
+        fault,
+    ):
         states = np.zeros((n_out, N_STATE))
         modes_out = np.zeros((n_out, L.MAX_CONTACTS), np.int8)
         states[0] = state0
         modes_out[0] = modes0
         work = np.zeros(N_WORK, np.int64)
-        _march(p, fr, cmd_t, cmd_hz, cmd_theta, h, n_sub, t0, n, m, states, modes_out,
-               _scratch(n, m), np.zeros((4, N_STATE)), np.zeros((6, L.MAX_CONTACTS), np.int8),
-               np.zeros(2, np.int64), work, hooked, hook, hook_values, _hook_scratch(), fault)
+        _march(
+            p,
+            fr,
+            cmd_t,
+            cmd_hz,
+            cmd_theta,
+            h,
+            n_sub,
+            t0,
+            n,
+            m,
+            states,
+            modes_out,
+            _scratch(n, m),
+            np.zeros((4, N_STATE)),
+            np.zeros((6, L.MAX_CONTACTS), np.int8),
+            np.zeros(2, np.int64),
+            work,
+            hooked,
+            hook,
+            hook_values,
+            _hook_scratch(),
+            fault,
+        )
         return states, modes_out, work
+
     return integrate_sized
 
 
 # Velocities: body 2's pose, plus the crank with a motor, plus the slider's play with
 # backlash; contacts: the four friction components, plus the play's end stops.
-_SIZED_INTEGRATORS = {(n, m): _sized_integrator(n, m)
-                      for n, m in ((3, 4), (4, 4), (4, 5), (5, 5))}
+_SIZED_INTEGRATORS = {(n, m): _sized_integrator(n, m) for n, m in ((3, 4), (4, 4), (4, 5), (5, 5))}
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline='always')
 def _next_change(modes, modes_new, switch, settled, m):
     """Earliest estimated mode change (fraction of the step) of the contacts not settled."""
     fraction = 1.0
@@ -539,7 +716,7 @@ def _next_change(modes, modes_new, switch, settled, m):
     return fraction
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline='always')
 def _copy(source, target):
     """target[:] = source, element by element (no temporary, so no allocation)."""
     for i in range(source.shape[0]):
@@ -547,9 +724,30 @@ def _copy(source, target):
 
 
 @compiled
-def _march(p, fr, cmd_t, cmd_hz, cmd_theta, h, n_sub, t0, n, m, states, modes_out, scratch,
-           state_buffers, mode_buffers, hints, work, hooked, hook, hook_values, hook_scratch,
-           fault):
+def _march(
+    p,
+    fr,
+    cmd_t,
+    cmd_hz,
+    cmd_theta,
+    h,
+    n_sub,
+    t0,
+    n,
+    m,
+    states,
+    modes_out,
+    scratch,
+    state_buffers,
+    mode_buffers,
+    hints,
+    work,
+    hooked,
+    hook,
+    hook_values,
+    hook_scratch,
+    fault,
+):
     """Fill states[1:] and modes_out[1:] from their first rows (see integrate).
 
     n velocities and m contacts, compiled as constants (see _sized_integrator).
@@ -572,7 +770,7 @@ def _march(p, fr, cmd_t, cmd_hz, cmd_theta, h, n_sub, t0, n, m, states, modes_ou
     modes_lo = mode_buffers[3]
     modes_hi = mode_buffers[4]
     settled = mode_buffers[5]
-    switch = scratch[-2]    # the step's switching estimates (see _scratch)
+    switch = scratch[-2]  # the step's switching estimates (see _scratch)
     steps_done = 0
     for k in range(1, states.shape[0]):
         for _ in range(n_sub):
@@ -581,9 +779,30 @@ def _march(p, fr, cmd_t, cmd_hz, cmd_theta, h, n_sub, t0, n, m, states, modes_ou
             for j in range(m):
                 settled[j] = False
             for substep in range(MAX_SUBSTEPS):
-                tries = _step(p, fr, cmd_t, cmd_hz, cmd_theta, hints, t, remaining,
-                              s, modes, s_new, modes_new, scratch, n, m, settled,
-                              EVENT_MARGIN * h, hooked, hook, hook_values, hook_scratch, fault)
+                tries = _step(
+                    p,
+                    fr,
+                    cmd_t,
+                    cmd_hz,
+                    cmd_theta,
+                    hints,
+                    t,
+                    remaining,
+                    s,
+                    modes,
+                    s_new,
+                    modes_new,
+                    scratch,
+                    n,
+                    m,
+                    settled,
+                    EVENT_MARGIN * h,
+                    hooked,
+                    hook,
+                    hook_values,
+                    hook_scratch,
+                    fault,
+                )
                 if tries < 0:
                     work[WORK_STEPS] = steps_done
                     return
@@ -603,10 +822,30 @@ def _march(p, fr, cmd_t, cmd_hz, cmd_theta, h, n_sub, t0, n, m, states, modes_ou
                 target = fraction - EVENT_TOLERANCE
                 for _ in range(EVENT_PROBES):
                     alpha = min(max(target, lo + 0.1 * (hi - lo)), hi - 0.1 * (hi - lo))
-                    tries = _step(p, fr, cmd_t, cmd_hz, cmd_theta, hints, t,
-                                  alpha * remaining, s, modes, s_mid, modes_mid, scratch, n,
-                                  m, settled, 0.0, hooked, hook, hook_values, hook_scratch,
-                                  fault)
+                    tries = _step(
+                        p,
+                        fr,
+                        cmd_t,
+                        cmd_hz,
+                        cmd_theta,
+                        hints,
+                        t,
+                        alpha * remaining,
+                        s,
+                        modes,
+                        s_mid,
+                        modes_mid,
+                        scratch,
+                        n,
+                        m,
+                        settled,
+                        0.0,
+                        hooked,
+                        hook,
+                        hook_values,
+                        hook_scratch,
+                        fault,
+                    )
                     if tries < 0:
                         work[WORK_STEPS] = steps_done
                         return
@@ -624,8 +863,10 @@ def _march(p, fr, cmd_t, cmd_hz, cmd_theta, h, n_sub, t0, n, m, states, modes_ou
                     else:
                         hi = alpha
                         _copy(modes_mid, modes_hi)
-                        target = alpha * _next_change(modes, modes_mid, switch, settled,
-                                                      m) - EVENT_TOLERANCE
+                        target = (
+                            alpha * _next_change(modes, modes_mid, switch, settled, m)
+                            - EVENT_TOLERANCE
+                        )
                     if hi - lo <= 2.5 * EVENT_TOLERANCE:
                         break
                 if lo < EVENT_MARGIN:

@@ -7,8 +7,9 @@ import math
 import numpy as np
 
 
-def average_forward_velocity(t: np.ndarray, x1: np.ndarray, x2: np.ndarray,
-                             crank_hz: np.ndarray, skip_s: float = 1.0) -> float:
+def average_forward_velocity(
+    t: np.ndarray, x1: np.ndarray, x2: np.ndarray, crank_hz: np.ndarray, skip_s: float = 1.0
+) -> float:
     """Average forward velocity of the robot (m/s) over whole crank cycles.
 
     The robot's position is the midpoint of the two module centres along the
@@ -30,8 +31,9 @@ def average_forward_velocity(t: np.ndarray, x1: np.ndarray, x2: np.ndarray,
     return float((np.interp(end, t, centre) - np.interp(start, t, centre)) / span)
 
 
-def average_path_velocity(t: np.ndarray, poses: np.ndarray, crank_hz: np.ndarray,
-                          skip_s: float = 1.0) -> float:
+def average_path_velocity(
+    t: np.ndarray, poses: np.ndarray, crank_hz: np.ndarray, skip_s: float = 1.0
+) -> float:
     """Average forward velocity (m/s) along the robot's own heading, over whole crank cycles.
 
     poses: (n, 6) x1, y1, phi1, x2, y2, phi2. The midpoint's motion is projected, step by
@@ -53,8 +55,9 @@ def peak_module_speed(velocities: np.ndarray, t: np.ndarray, skip_s: float = 1.0
     return float(max(velocities[keep, 0].max(), velocities[keep, 3].max()))
 
 
-def back_slip_percent(velocities: np.ndarray, t: np.ndarray, skip_s: float = 1.0
-                      ) -> tuple[float, float]:
+def back_slip_percent(
+    velocities: np.ndarray, t: np.ndarray, skip_s: float = 1.0
+) -> tuple[float, float]:
     """Each module's backward speed peak as % of its forward peak after start-up.
 
     (electronics, motor): the paper's slip measure (Section 7.2.1.1), from the

@@ -17,7 +17,7 @@ from .slider_crank import extension, extension_array
 from .trajectory import Trajectory
 
 DEFAULT_SAMPLE_HZ = 200.0
-DEFAULT_STEPS_PER_SAMPLE = 4     # 1.25 ms steps at 200 Hz; see docs/model.md
+DEFAULT_STEPS_PER_SAMPLE = 4  # 1.25 ms steps at 200 Hz; see docs/model.md
 
 
 @dataclass(frozen=True)
@@ -39,9 +39,18 @@ class StepWork:
     @classmethod
     def from_counts(cls, counts: np.ndarray) -> StepWork:
         """From the kernel's work counts."""
-        return cls(*(int(counts[i]) for i in (kernel.WORK_STEPS, kernel.WORK_EVENT_SUBSTEPS,
-                                              kernel.WORK_PROBES, kernel.WORK_ACTIVE_SETS,
-                                              kernel.WORK_MOST_SETS)))
+        return cls(
+            *(
+                int(counts[i])
+                for i in (
+                    kernel.WORK_STEPS,
+                    kernel.WORK_EVENT_SUBSTEPS,
+                    kernel.WORK_PROBES,
+                    kernel.WORK_ACTIVE_SETS,
+                    kernel.WORK_MOST_SETS,
+                )
+            )
+        )
 
     @property
     def step_calls(self) -> int:
@@ -77,23 +86,28 @@ class Simulation:
     @property
     def slider_extension_m(self) -> np.ndarray:
         """Distance between the module centres K(psi) (m)."""
-        return extension_array(self.crank_angle, self.params.crank_radius_m,
-                               self.params.coupler_length_m)
+        return extension_array(
+            self.crank_angle, self.params.crank_radius_m, self.params.coupler_length_m
+        )
 
     def to_trajectory(self, metadata: dict | None = None) -> Trajectory:
         """The run as an mmir-trajectory-v1 trajectory."""
         crank_hz, theta_cmd = self.commands.at(self.t)
-        meta = {'robot': self.params.robot, 'surface': self.params.surface,
-                'crank_radius_m': f'{self.params.crank_radius_m:.6g}',
-                'coupler_length_m': f'{self.params.coupler_length_m:.6g}',
-                'mass1_kg': f'{self.params.mass1_kg:.6g}',
-                'mass2_kg': f'{self.params.mass2_kg:.6g}'}
+        meta = {
+            'robot': self.params.robot,
+            'surface': self.params.surface,
+            'crank_radius_m': f'{self.params.crank_radius_m:.6g}',
+            'coupler_length_m': f'{self.params.coupler_length_m:.6g}',
+            'mass1_kg': f'{self.params.mass1_kg:.6g}',
+            'mass2_kg': f'{self.params.mass2_kg:.6g}',
+        }
         meta.update(metadata or {})
         return Trajectory(self.t, *self.poses.T, crank_hz, theta_cmd, metadata=meta)
 
 
-def apply_effects(params: ModelParameters, effects: tuple[Effect, ...] | list[Effect]
-                  ) -> ModelParameters:
+def apply_effects(
+    params: ModelParameters, effects: tuple[Effect, ...] | list[Effect]
+) -> ModelParameters:
     """A copy of the parameters with every effect applied in order."""
     model = params.copy()
     for effect in effects:
@@ -101,12 +115,16 @@ def apply_effects(params: ModelParameters, effects: tuple[Effect, ...] | list[Ef
     return model
 
 
-def simulate(params: ModelParameters, commands: CommandSchedule, duration_s: float,
-             effects: tuple[Effect, ...] | list[Effect] = (),
-             sample_hz: float = DEFAULT_SAMPLE_HZ,
-             steps_per_sample: int = DEFAULT_STEPS_PER_SAMPLE,
-             initial_pose: tuple[float, float, float] = (0.0, 0.0, 0.0),
-             initial_crank_angle_rad: float = 0.0) -> Simulation:
+def simulate(
+    params: ModelParameters,
+    commands: CommandSchedule,
+    duration_s: float,
+    effects: tuple[Effect, ...] | list[Effect] = (),
+    sample_hz: float = DEFAULT_SAMPLE_HZ,
+    steps_per_sample: int = DEFAULT_STEPS_PER_SAMPLE,
+    initial_pose: tuple[float, float, float] = (0.0, 0.0, 0.0),
+    initial_crank_angle_rad: float = 0.0,
+) -> Simulation:
     """Simulate from rest for duration_s seconds.
 
     The run starts at rest with the servo at zero; initial_pose is the motor
@@ -123,10 +141,8 @@ def simulate(params: ModelParameters, commands: CommandSchedule, duration_s: flo
     n_out = round(duration_s * sample_hz) + 1
     h = 1.0 / (sample_hz * steps_per_sample)
     x2, y2, phi2 = (float(v) for v in initial_pose)
-    ext = float(extension(initial_crank_angle_rad, model.crank_radius_m,
-                          model.coupler_length_m))
-    pose0 = np.array([x2 + ext * math.cos(phi2), y2 + ext * math.sin(phi2), phi2,
-                      x2, y2, phi2])
+    ext = float(extension(initial_crank_angle_rad, model.crank_radius_m, model.coupler_length_m))
+    pose0 = np.array([x2 + ext * math.cos(phi2), y2 + ext * math.sin(phi2), phi2, x2, y2, phi2])
     cmd_t = commands.times_s
     if cmd_t.size == 1:
         cmd_t = np.array([cmd_t[0], cmd_t[0] + 1.0])
@@ -134,21 +150,32 @@ def simulate(params: ModelParameters, commands: CommandSchedule, duration_s: flo
         cmd_theta = np.repeat(commands.theta_rad, 2)
     else:
         cmd_hz, cmd_theta = commands.crank_hz, commands.theta_rad
-    state0 = kernel.initial_state(pose0, initial_crank_angle_rad, 0.0,
-                                  2.0 * math.pi * float(cmd_hz[0]))
-    states, modes, work = kernel.integrate(p, fr, cmd_t, cmd_hz, cmd_theta, h, n_out,
-                                           steps_per_sample, state0,
-                                           np.zeros(L.MAX_CONTACTS, np.int8), 0.0,
-                                           kernel_hooks(effects))
+    state0 = kernel.initial_state(
+        pose0, initial_crank_angle_rad, 0.0, 2.0 * math.pi * float(cmd_hz[0])
+    )
+    states, modes, work = kernel.integrate(
+        p,
+        fr,
+        cmd_t,
+        cmd_hz,
+        cmd_theta,
+        h,
+        n_out,
+        steps_per_sample,
+        state0,
+        np.zeros(L.MAX_CONTACTS, np.int8),
+        0.0,
+        kernel_hooks(effects),
+    )
     return Simulation(
         t=np.arange(n_out) / sample_hz,
-        poses=states[:, kernel.POSE:kernel.POSE + 6],
-        velocities=states[:, kernel.VEL:kernel.VEL + 6],
+        poses=states[:, kernel.POSE : kernel.POSE + 6],
+        velocities=states[:, kernel.VEL : kernel.VEL + 6],
         crank_angle=states[:, kernel.PSI],
         crank_rate=states[:, kernel.RATE],
         theta=states[:, kernel.THETA],
-        modes=modes[:, :L.N_CONTACTS],
-        friction_n=states[:, kernel.FORCE:kernel.FORCE + L.N_CONTACTS],
+        modes=modes[:, : L.N_CONTACTS],
+        friction_n=states[:, kernel.FORCE : kernel.FORCE + L.N_CONTACTS],
         commands=commands,
         params=model,
         effects=tuple(effects),

@@ -22,8 +22,9 @@ from mmir_robot.trajectory import (  # noqa: F401 - the model's API
 )
 
 
-def add_tracking_noise(trajectory: Trajectory, noise_m: float, noise_rad: float,
-                       seed: int) -> None:
+def add_tracking_noise(
+    trajectory: Trajectory, noise_m: float, noise_rad: float, seed: int
+) -> None:
     """Add Gaussian tracker noise in place: noise_m (m) on x, y; noise_rad (rad) on phi."""
     rng = np.random.default_rng(seed)
     for name in ('x1', 'y1', 'x2', 'y2'):

@@ -27,13 +27,13 @@ from .numbers import SURFACES, accuracies, relative_errors
 
 ROBOT = 'mmir_v2'
 CRANK_HZ = 6.0
-DURATION_S = 4.0            # checked against a longer run in the page
-GRID_POINTS_1D = 13         # grid per parameter for one-parameter candidates
-GRID_POINTS_2D = 7          # per parameter for two-parameter candidates
-GRID_POINTS_PAIR = 5        # per parameter for pairs of effects (at most 3 for 3+ parameters)
-REFINE_EVALUATIONS = 40     # least-squares function evaluations after the grid
-PAIR_COUNT = 3              # pairs are formed among this many best single effects
-SNAP = 1e-4                 # coordinates this close to a bound are tried on the bound
+DURATION_S = 4.0  # checked against a longer run in the page
+GRID_POINTS_1D = 13  # grid per parameter for one-parameter candidates
+GRID_POINTS_2D = 7  # per parameter for two-parameter candidates
+GRID_POINTS_PAIR = 5  # per parameter for pairs of effects (at most 3 for 3+ parameters)
+REFINE_EVALUATIONS = 40  # least-squares function evaluations after the grid
+PAIR_COUNT = 3  # pairs are formed among this many best single effects
+SNAP = 1e-4  # coordinates this close to a bound are tried on the bound
 
 
 @dataclass(frozen=True)
@@ -113,8 +113,12 @@ class SpeedModel:
 
     def run_speed(self, surface: str, effects) -> float:
         """Path speed (m/s) of one run with these effect objects."""
-        run = simulate(self.params[surface], CommandSchedule.constant(CRANK_HZ),
-                       self.duration_s, effects=effects)
+        run = simulate(
+            self.params[surface],
+            CommandSchedule.constant(CRANK_HZ),
+            self.duration_s,
+            effects=effects,
+        )
         return path_speed(run)
 
     def speeds(self, candidate: Candidate, unit_x, surfaces=SURFACES) -> np.ndarray:
@@ -144,7 +148,7 @@ class Fit:
     candidate: Candidate
     fitted_on: tuple[str, ...]
     unit_x: np.ndarray
-    cost: float                     # 0.5 * sum of squared relative errors on fitted_on
+    cost: float  # 0.5 * sum of squared relative errors on fitted_on
     values: dict[str, dict[str, float]] = field(init=False)
 
     def __post_init__(self):
@@ -163,14 +167,21 @@ def fit(model: SpeedModel, candidate: Candidate, surfaces=SURFACES, starts=()) -
     start = points[int(np.argmin(costs))]
     best = Fit(candidate, surfaces, start, min(costs))
     # Finite differences over 2 % of each range: the speed is not smooth at stick-slip changes.
-    result = least_squares(residuals, start, bounds=(0.0, 1.0), diff_step=0.02,
-                           max_nfev=REFINE_EVALUATIONS, method='trf')
+    result = least_squares(
+        residuals,
+        start,
+        bounds=(0.0, 1.0),
+        diff_step=0.02,
+        max_nfev=REFINE_EVALUATIONS,
+        method='trf',
+    )
     if result.cost < best.cost:
         best = Fit(candidate, surfaces, result.x, float(result.cost))
     # A parameter left a hair inside its bound is set on it, unless that costs more
     # than a millionth.
-    snapped = np.where(best.unit_x < SNAP, 0.0, np.where(best.unit_x > 1.0 - SNAP, 1.0,
-                                                            best.unit_x))
+    snapped = np.where(
+        best.unit_x < SNAP, 0.0, np.where(best.unit_x > 1.0 - SNAP, 1.0, best.unit_x)
+    )
     snapped_cost = 0.5 * float(np.sum(residuals(snapped) ** 2))
     if snapped_cost <= best.cost * (1.0 + 1e-6) + 1e-12:
         best = Fit(candidate, surfaces, snapped, snapped_cost)
@@ -186,9 +197,9 @@ class CandidateReport:
 
     candidate: Candidate
     full: Fit
-    model_mm_s: np.ndarray                  # at the full fit, every surface
-    loso: dict[str, Fit]                    # held-out surface -> fit without it
-    loso_mm_s: dict[str, float]             # held-out surface -> predicted speed
+    model_mm_s: np.ndarray  # at the full fit, every surface
+    loso: dict[str, Fit]  # held-out surface -> fit without it
+    loso_mm_s: dict[str, float]  # held-out surface -> predicted speed
     runs: int = 0
 
     def in_sample_accuracy(self) -> dict[str, float]:
@@ -207,14 +218,17 @@ def evaluate(model: SpeedModel, candidate: Candidate, members=()) -> CandidateRe
     on the same surfaces, joined, are extra starting points (so a pair does
     no worse than either of its effects alone).
     """
+
     def joined(pick):
         """All members at their own fits, and each alone with the others neutral."""
         if not members:
             return []
         fitted = [pick(m) for m in members]
         neutral = [m.candidate.neutral_unit() for m in members]
-        alone = [np.concatenate([fitted[j] if j == i else neutral[j]
-                                 for j in range(len(members))]) for i in range(len(members))]
+        alone = [
+            np.concatenate([fitted[j] if j == i else neutral[j] for j in range(len(members))])
+            for i in range(len(members))
+        ]
         return [np.concatenate(fitted), *alone]
 
     before = model.runs
@@ -222,11 +236,13 @@ def evaluate(model: SpeedModel, candidate: Candidate, members=()) -> CandidateRe
     loso, predicted = {}, {}
     for held_out in SURFACES:
         others = tuple(s for s in SURFACES if s != held_out)
-        loso[held_out] = fit(model, candidate, others,
-                             starts=joined(lambda m, h=held_out: m.loso[h].unit_x))
+        loso[held_out] = fit(
+            model, candidate, others, starts=joined(lambda m, h=held_out: m.loso[h].unit_x)
+        )
         predicted[held_out] = model.speed(candidate, loso[held_out].unit_x, held_out)
-    return CandidateReport(candidate, full, model.speeds(candidate, full.unit_x), loso,
-                           predicted, model.runs - before)
+    return CandidateReport(
+        candidate, full, model.speeds(candidate, full.unit_x), loso, predicted, model.runs - before
+    )
 
 
 def _evaluate_task(job: tuple, duration_s: float) -> CandidateReport:
@@ -240,8 +256,9 @@ def worst(accuracy: dict[str, float]) -> float:
     return min(accuracy.values())
 
 
-def evaluate_catalogue(batch=None, progress=None, duration_s: float = DURATION_S,
-                       names=None) -> tuple[list, list]:
+def evaluate_catalogue(
+    batch=None, progress=None, duration_s: float = DURATION_S, names=None
+) -> tuple[list, list]:
     """Every catalogue effect (or those named), then pairs of the best few; best first each.
 
     Ranked by the worst leave-one-surface-out accuracy over the moving
@@ -259,16 +276,25 @@ def evaluate_catalogue(batch=None, progress=None, duration_s: float = DURATION_S
         return sorted(reports, key=lambda r: -worst(r.loso_accuracy()))
 
     def report(offset, what):
-        return (lambda done, n: progress(f'fitted {done} of {n} {what}', offset + done, total)
-                if progress else None)
+        return lambda done, n: (
+            progress(f'fitted {done} of {n} {what}', offset + done, total) if progress else None
+        )
 
-    singles = batch.map(_evaluate_task, [(Candidate((name,)), ()) for name in names],
-                        duration_s, chunk=1, progress=report(0, 'single effects'))
+    singles = batch.map(
+        _evaluate_task,
+        [(Candidate((name,)), ()) for name in names],
+        duration_s,
+        chunk=1,
+        progress=report(0, 'single effects'),
+    )
     singles = rank(singles)
     # Pairs among the effects that lower the in-sample cost most.
     leaders = sorted(singles, key=lambda r: r.full.cost)[:PAIR_COUNT]
-    jobs = [(Candidate(first.candidate.effects + second.candidate.effects), (first, second))
-            for first, second in itertools.combinations(leaders, 2)]
-    pairs = batch.map(_evaluate_task, jobs, duration_s, chunk=1,
-                      progress=report(len(names), 'pairs'))
+    jobs = [
+        (Candidate(first.candidate.effects + second.candidate.effects), (first, second))
+        for first, second in itertools.combinations(leaders, 2)
+    ]
+    pairs = batch.map(
+        _evaluate_task, jobs, duration_s, chunk=1, progress=report(len(names), 'pairs')
+    )
     return singles, rank(pairs)

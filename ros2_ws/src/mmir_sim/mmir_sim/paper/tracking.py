@@ -26,34 +26,40 @@ from ..model.effects import effect_class
 from .numbers import MASS_SPLIT_PAPER, PAPER_SLIP_PERCENT, PAPER_TRACKING
 
 ROBOT = 'mmir_v2'
-TRACKING_WINDOW_S = 2.0     # Figs. 7-8 span about two seconds
+TRACKING_WINDOW_S = 2.0  # Figs. 7-8 span about two seconds
 
 
 def _run(crank_hz: float, effects, duration_s: float):
-    return simulate(ModelParameters.load(ROBOT, 'carpet'), CommandSchedule.constant(crank_hz),
-                    duration_s, effects=effects)
+    return simulate(
+        ModelParameters.load(ROBOT, 'carpet'),
+        CommandSchedule.constant(crank_hz),
+        duration_s,
+        effects=effects,
+    )
 
 
 def _average_speed_mm_s(run, crank_hz: float) -> float:
-    return 1000.0 * average_forward_velocity(run.t, run.poses[:, 0], run.poses[:, 3],
-                                             np.full(run.t.size, crank_hz))
+    return 1000.0 * average_forward_velocity(
+        run.t, run.poses[:, 0], run.poses[:, 3], np.full(run.t.size, crank_hz)
+    )
 
 
-def tracking_error(sim, reference, window_s: float = TRACKING_WINDOW_S
-                   ) -> tuple[tuple[float, float], tuple[float, float]]:
+def tracking_error(
+    sim, reference, window_s: float = TRACKING_WINDOW_S
+) -> tuple[tuple[float, float], tuple[float, float]]:
     """(mean, std) of sim minus reference over both modules: position (mm), velocity (mm/s).
 
     Forward (x) positions and velocities, samples in [0, window_s].
     """
     keep = sim.t <= window_s + 1e-9
     dx = np.concatenate([sim.poses[keep, c] - reference.poses[keep, c] for c in (0, 3)])
-    dv = np.concatenate([sim.velocities[keep, c] - reference.velocities[keep, c]
-                         for c in (0, 3)])
+    dv = np.concatenate([sim.velocities[keep, c] - reference.velocities[keep, c] for c in (0, 3)])
     return ((1000.0 * dx.mean(), 1000.0 * dx.std()), (1000.0 * dv.mean(), 1000.0 * dv.std()))
 
 
-def shift_spread(run, shift_s: float, window_s: float = TRACKING_WINDOW_S,
-                 skip_s: float = 1.0) -> tuple[float, float]:
+def shift_spread(
+    run, shift_s: float, window_s: float = TRACKING_WINDOW_S, skip_s: float = 1.0
+) -> tuple[float, float]:
     """Std of position (mm) and velocity (mm/s) differences between a run and itself shifted.
 
     Over both modules and a window of window_s after skip_s: the spread a pure
@@ -62,10 +68,13 @@ def shift_spread(run, shift_s: float, window_s: float = TRACKING_WINDOW_S,
     t = run.t[(run.t >= skip_s) & (run.t <= skip_s + window_s)]
     dx, dv = [], []
     for c in (0, 3):
-        dx.append(np.interp(t + shift_s, run.t, run.poses[:, c]) - np.interp(t, run.t,
-                                                                             run.poses[:, c]))
-        dv.append(np.interp(t + shift_s, run.t, run.velocities[:, c])
-                  - np.interp(t, run.t, run.velocities[:, c]))
+        dx.append(
+            np.interp(t + shift_s, run.t, run.poses[:, c]) - np.interp(t, run.t, run.poses[:, c])
+        )
+        dv.append(
+            np.interp(t + shift_s, run.t, run.velocities[:, c])
+            - np.interp(t, run.t, run.velocities[:, c])
+        )
     return 1000.0 * float(np.concatenate(dx).std()), 1000.0 * float(np.concatenate(dv).std())
 
 
@@ -91,8 +100,11 @@ def slip_matching_split(crank_hz: float = 6.0) -> tuple[float, tuple[float, floa
     bounds = next(p for p in effect_class('mass_split').parameters)
 
     def slips(fraction):
-        run = _run(crank_hz, [create_effect('mass_split', front_fraction=fraction)],
-                   TRACKING_WINDOW_S + 2.0)
+        run = _run(
+            crank_hz,
+            [create_effect('mass_split', front_fraction=fraction)],
+            TRACKING_WINDOW_S + 2.0,
+        )
         return np.array(back_slip_percent(run.velocities, run.t))
 
     def cost(fraction):
@@ -101,8 +113,7 @@ def slip_matching_split(crank_hz: float = 6.0) -> tuple[float, tuple[float, floa
     fractions = np.linspace(bounds.lower, bounds.upper, 41)
     best = int(np.argmin([cost(f) for f in fractions]))
     low, high = fractions[max(best - 1, 0)], fractions[min(best + 1, fractions.size - 1)]
-    found = minimize_scalar(cost, bounds=(low, high), method='bounded',
-                            options={'xatol': 1e-4})
+    found = minimize_scalar(cost, bounds=(low, high), method='bounded', options={'xatol': 1e-4})
     fraction = float(found.x) if found.fun <= cost(fractions[best]) else float(fractions[best])
     peaks = slips(fraction)
     return fraction, (float(peaks[0]), float(peaks[1]))
@@ -112,8 +123,9 @@ def tracking_comparison(crank_hz: float) -> dict:
     """What the model says about Section 7.2's tracking figures at one crank frequency."""
     duration = TRACKING_WINDOW_S + 2.0
     even = _run(crank_hz, [], duration)
-    split = _run(crank_hz, [create_effect('mass_split', front_fraction=MASS_SPLIT_PAPER)],
-                 duration)
+    split = _run(
+        crank_hz, [create_effect('mass_split', front_fraction=MASS_SPLIT_PAPER)], duration
+    )
     paper = PAPER_TRACKING[crank_hz]
     shift = shift_for_velocity_spread(split, paper['velocity_mm_s'][1], crank_hz)
     shifted = shift_spread(split, shift) if math.isfinite(shift) else (math.nan, math.nan)

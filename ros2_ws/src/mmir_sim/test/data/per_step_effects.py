@@ -11,16 +11,25 @@ class Slope(Effect):
 
     name = 'slope'
     summary = 'tilted floor: gravity along it pulls both modules downhill'
-    parameters = (EffectParameter('angle_deg', 'deg', 0.0, 0.0, 10.0, 'tilt of the floor'),
-                  EffectParameter('downhill_deg', 'deg', 0.0, -180.0, 180.0,
-                                  'world direction in which the floor falls'))
+    parameters = (
+        EffectParameter('angle_deg', 'deg', 0.0, 0.0, 10.0, 'tilt of the floor'),
+        EffectParameter(
+            'downhill_deg', 'deg', 0.0, -180.0, 180.0, 'world direction in which the floor falls'
+        ),
+    )
 
     @staticmethod
     def forces(t, state, values, model):
         pull = 9.80665 * math.sin(math.radians(values[0]))
         cx, cy = math.cos(math.radians(values[1])), math.sin(math.radians(values[1]))
-        return (model[L.MASS_1] * pull * cx, model[L.MASS_1] * pull * cy, 0.0,
-                model[L.MASS_2] * pull * cx, model[L.MASS_2] * pull * cy, 0.0)
+        return (
+            model[L.MASS_1] * pull * cx,
+            model[L.MASS_1] * pull * cy,
+            0.0,
+            model[L.MASS_2] * pull * cx,
+            model[L.MASS_2] * pull * cy,
+            0.0,
+        )
 
 
 class Pitch(Effect):
@@ -28,8 +37,11 @@ class Pitch(Effect):
 
     name = 'pitch'
     summary = 'normal load moves between the modules with the crank angle'
-    parameters = (EffectParameter('transfer', '1', 0.0, -0.5, 0.5,
-                                  'share of each module weight moved at full extension'),)
+    parameters = (
+        EffectParameter(
+            'transfer', '1', 0.0, -0.5, 0.5, 'share of each module weight moved at full extension'
+        ),
+    )
 
     @staticmethod
     def normal_load(t, state, values, model, n1, n2):
@@ -42,13 +54,22 @@ class DustyPatch(Effect):
 
     name = 'dusty_patch'
     summary = 'the skins lose part of their anisotropy beyond a line across the floor'
-    parameters = (EffectParameter('start_m', 'm', 0.5, 0.0, 2.0, 'x where the patch starts'),
-                  EffectParameter('hook', '1', 1.0, 0.0, 1.0,
-                                  'share of mu_B - mu_F and mu_T - mu_F kept on the patch'))
+    parameters = (
+        EffectParameter('start_m', 'm', 0.5, 0.0, 2.0, 'x where the patch starts'),
+        EffectParameter(
+            'hook', '1', 1.0, 0.0, 1.0, 'share of mu_B - mu_F and mu_T - mu_F kept on the patch'
+        ),
+    )
 
     @staticmethod
     def friction(t, state, values, model, module, mu):
         x = state[L.STATE_X1] if module == 0 else state[L.STATE_X2]
         k = values[1] if x > values[0] else 1.0
-        return (mu[0], mu[0] + k * (mu[1] - mu[0]), mu[0] + k * (mu[2] - mu[0]),
-                mu[3], mu[3] + k * (mu[4] - mu[3]), mu[3] + k * (mu[5] - mu[3]))
+        return (
+            mu[0],
+            mu[0] + k * (mu[1] - mu[0]),
+            mu[0] + k * (mu[2] - mu[0]),
+            mu[3],
+            mu[3] + k * (mu[4] - mu[3]),
+            mu[3] + k * (mu[5] - mu[3]),
+        )

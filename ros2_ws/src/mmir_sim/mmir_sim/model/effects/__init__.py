@@ -3,12 +3,21 @@
 from .base import Effect, EffectError, EffectParameter
 from .builtin import CATALOGUE
 from .registry import (
-                       create_effect,
-                       effect_class,
-                       effect_names,
-                       load_effect_file,
-                       parse_assignments,
+    create_effect,
+    effect_class,
+    effect_names,
+    load_effect_file,
+    parse_assignments,
 )
 
-__all__ = ['CATALOGUE', 'Effect', 'EffectError', 'EffectParameter', 'create_effect',
-           'effect_class', 'effect_names', 'load_effect_file', 'parse_assignments']
+__all__ = [
+    'CATALOGUE',
+    'Effect',
+    'EffectError',
+    'EffectParameter',
+    'create_effect',
+    'effect_class',
+    'effect_names',
+    'load_effect_file',
+    'parse_assignments',
+]

@@ -61,8 +61,10 @@ class EffectParameter:
 
     def __post_init__(self):
         if self.scope not in SCOPES:
-            raise EffectError(f'parameter {self.name}: scope must be one of '
-                              f'{", ".join(SCOPES)}, got {self.scope!r}')
+            raise EffectError(
+                f'parameter {self.name}: scope must be one of '
+                f'{", ".join(SCOPES)}, got {self.scope!r}'
+            )
 
     def check(self, effect: str, value: float) -> float:
         """The value as a float, or EffectError if it is NaN or out of bounds."""
@@ -73,8 +75,10 @@ class EffectParameter:
         if not math.isfinite(value):
             raise EffectError(f'{effect}.{self.name}: must be finite, got {value}')
         if not self.lower <= value <= self.upper:
-            raise EffectError(f'{effect}.{self.name}: {format_value(value, self.unit)} is '
-                              f'outside [{self.lower:g}, {self.upper:g}]')
+            raise EffectError(
+                f'{effect}.{self.name}: {format_value(value, self.unit)} is '
+                f'outside [{self.lower:g}, {self.upper:g}]'
+            )
         return value
 
 
@@ -90,10 +94,13 @@ class Effect:
         known = {p.name: p for p in self.parameters}
         unknown = sorted(set(values) - set(known))
         if unknown:
-            raise EffectError(f'{self.name}: unknown parameter(s) {", ".join(unknown)} '
-                              f'(known: {", ".join(known) or "none"})')
-        self.values = {p.name: p.check(self.name, values.get(p.name, p.neutral))
-                       for p in self.parameters}
+            raise EffectError(
+                f'{self.name}: unknown parameter(s) {", ".join(unknown)} '
+                f'(known: {", ".join(known) or "none"})'
+            )
+        self.values = {
+            p.name: p.check(self.name, values.get(p.name, p.neutral)) for p in self.parameters
+        }
 
     def apply(self, model) -> None:
         """Change the model parameters in place (model is a private copy).

@@ -23,8 +23,16 @@ class MassSplit(Effect):
 
     name = 'mass_split'
     summary = 'uneven front/rear mass (share of the total on the electronics module)'
-    parameters = (EffectParameter('front_fraction', '1', 0.5, 0.3, 0.7,
-                                  'share of the total mass on the electronics module'),)
+    parameters = (
+        EffectParameter(
+            'front_fraction',
+            '1',
+            0.5,
+            0.3,
+            0.7,
+            'share of the total mass on the electronics module',
+        ),
+    )
 
     def apply(self, model) -> None:
         total = model.mass1_kg + model.mass2_kg
@@ -42,10 +50,24 @@ class Stribeck(Effect):
     name = 'stribeck'
     summary = 'sliding friction falls from static to kinetic with speed'
     parameters = (
-        EffectParameter('kinetic_ratio', '1', 1.0, 0.2, 1.0,
-                        'kinetic over static coefficient at high speed', 'surface'),
-        EffectParameter('stribeck_speed_m_s', 'm/s', 0.02, 0.001, 0.5,
-                        'speed over which friction falls to kinetic', 'surface'),
+        EffectParameter(
+            'kinetic_ratio',
+            '1',
+            1.0,
+            0.2,
+            1.0,
+            'kinetic over static coefficient at high speed',
+            'surface',
+        ),
+        EffectParameter(
+            'stribeck_speed_m_s',
+            'm/s',
+            0.02,
+            0.001,
+            0.5,
+            'speed over which friction falls to kinetic',
+            'surface',
+        ),
     )
 
     def apply(self, model) -> None:
@@ -61,9 +83,17 @@ class ViscousFriction(Effect):
 
     name = 'viscous_friction'
     summary = 'friction coefficient grows linearly with sliding speed'
-    parameters = (EffectParameter('mu_per_speed_s_per_m', 's/m', 0.0, 0.0, 5.0,
-                                  'increase of the friction coefficient per m/s of '
-                                  'sliding speed', 'surface'),)
+    parameters = (
+        EffectParameter(
+            'mu_per_speed_s_per_m',
+            's/m',
+            0.0,
+            0.0,
+            5.0,
+            'increase of the friction coefficient per m/s of sliding speed',
+            'surface',
+        ),
+    )
 
     def apply(self, model) -> None:
         normals = (model.normal1_n, model.normal1_n, model.normal2_n, model.normal2_n)
@@ -83,19 +113,34 @@ class FrictionDrift(Effect):
     name = 'friction_drift'
     summary = 'friction coefficients and their anisotropy change linearly over the run'
     parameters = (
-        EffectParameter('scale_rate_per_s', '1/s', 0.0, -0.05, 0.05,
-                        'relative change of every coefficient per second', 'surface'),
-        EffectParameter('anisotropy_loss_per_s', '1/s', 0.0, -0.05, 0.05,
-                        'share of the backward and transverse excess over forward friction '
-                        'lost per second', 'surface'),
+        EffectParameter(
+            'scale_rate_per_s',
+            '1/s',
+            0.0,
+            -0.05,
+            0.05,
+            'relative change of every coefficient per second',
+            'surface',
+        ),
+        EffectParameter(
+            'anisotropy_loss_per_s',
+            '1/s',
+            0.0,
+            -0.05,
+            0.05,
+            'share of the backward and transverse excess over forward friction lost per second',
+            'surface',
+        ),
     )
 
     def apply(self, model) -> None:
         scale = self.values['scale_rate_per_s']
         loss = self.values['anisotropy_loss_per_s']
         table = model.friction
-        for longitudinal, transverse in ((L.CONTACT_1L, L.CONTACT_1T),
-                                         (L.CONTACT_2L, L.CONTACT_2T)):
+        for longitudinal, transverse in (
+            (L.CONTACT_1L, L.CONTACT_1T),
+            (L.CONTACT_2L, L.CONTACT_2T),
+        ):
             forward = table[longitudinal, L.MU_STATIC_POS]
             backward = table[longitudinal, L.MU_STATIC_NEG]
             sideways = table[transverse, L.MU_STATIC_POS]
@@ -112,10 +157,10 @@ class ServoMisalignment(Effect):
     name = 'servo_misalignment'
     summary = 'servo zero offset and left/right gain asymmetry'
     parameters = (
-        EffectParameter('offset_deg', 'deg', 0.0, -10.0, 10.0,
-                        'angle added to every command'),
-        EffectParameter('asymmetry', '1', 0.0, -0.5, 0.5,
-                        'left commands scaled by 1 + a, right ones by 1 - a'),
+        EffectParameter('offset_deg', 'deg', 0.0, -10.0, 10.0, 'angle added to every command'),
+        EffectParameter(
+            'asymmetry', '1', 0.0, -0.5, 0.5, 'left commands scaled by 1 + a, right ones by 1 - a'
+        ),
     )
 
     def apply(self, model) -> None:
@@ -137,10 +182,15 @@ class MotorTorqueSpeed(Effect):
     summary = 'the crank slows under load along the DC motor torque-speed line'
     neutral_is_identity = False
     parameters = (
-        EffectParameter('torque_scale', '1', 1.0, 0.1, 3.0,
-                        'delivered over rated stall torque'),
-        EffectParameter('crank_inertia_kg_m2', 'kg m^2', 2e-5, 1e-6, 1e-3,
-                        'inertia of rotor, gears and crank about the crank axis'),
+        EffectParameter('torque_scale', '1', 1.0, 0.1, 3.0, 'delivered over rated stall torque'),
+        EffectParameter(
+            'crank_inertia_kg_m2',
+            'kg m^2',
+            2e-5,
+            1e-6,
+            1e-3,
+            'inertia of rotor, gears and crank about the crank axis',
+        ),
     )
 
     def apply(self, model) -> None:
@@ -157,8 +207,16 @@ class CrankBacklash(Effect):
 
     name = 'crank_backlash'
     summary = 'axial play of the slider-crank, with inelastic stops at both ends'
-    parameters = (EffectParameter('gap_m', 'm', 0.0, 0.0, 0.003,
-                                  'total axial play between the crank drive and the slider'),)
+    parameters = (
+        EffectParameter(
+            'gap_m',
+            'm',
+            0.0,
+            0.0,
+            0.003,
+            'total axial play between the crank drive and the slider',
+        ),
+    )
 
     def apply(self, model) -> None:
         model.backlash_gap_m = self.values['gap_m']
@@ -174,9 +232,17 @@ class BristleCompliance(Effect):
 
     name = 'bristle_compliance'
     summary = 'stuck modules creep elastically on their bristles before sliding'
-    parameters = (EffectParameter('compliance_m', 'm', 0.0, 0.0, 0.003,
-                                  'bristle deflection under a tangential force equal to the '
-                                  'module weight', 'surface'),)
+    parameters = (
+        EffectParameter(
+            'compliance_m',
+            'm',
+            0.0,
+            0.0,
+            0.003,
+            'bristle deflection under a tangential force equal to the module weight',
+            'surface',
+        ),
+    )
 
     def apply(self, model) -> None:
         compliance = self.values['compliance_m']
@@ -185,5 +251,13 @@ class BristleCompliance(Effect):
             model.friction[contact, L.STIFFNESS] = normal / compliance if compliance else 0.0
 
 
-CATALOGUE = (MassSplit, MotorTorqueSpeed, ViscousFriction, BristleCompliance, CrankBacklash,
-             ServoMisalignment, FrictionDrift, Stribeck)
+CATALOGUE = (
+    MassSplit,
+    MotorTorqueSpeed,
+    ViscousFriction,
+    BristleCompliance,
+    CrankBacklash,
+    ServoMisalignment,
+    FrictionDrift,
+    Stribeck,
+)

@@ -24,8 +24,9 @@ def effect_class(name: str) -> type[Effect]:
     try:
         return _REGISTRY[name]
     except KeyError:
-        raise EffectError(f"unknown effect '{name}' (known: {', '.join(effect_names())})"
-                          ) from None
+        raise EffectError(
+            f"unknown effect '{name}' (known: {', '.join(effect_names())})"
+        ) from None
 
 
 def create_effect(name: str, **values: float) -> Effect:
@@ -48,17 +49,22 @@ def load_effect_file(path: str | Path) -> list[str]:
         sys.modules[spec.name] = module
         spec.loader.exec_module(module)
     except SyntaxError as error:
-        raise EffectError(f'{path}, line {error.lineno}: {type(error).__name__}: '
-                          f'{error.msg}') from None
+        raise EffectError(
+            f'{path}, line {error.lineno}: {type(error).__name__}: {error.msg}'
+        ) from None
     except Exception as error:  # noqa: BLE001 - report any failure of user code in one line
-        frames = [f for f in traceback.extract_tb(error.__traceback__)
-                  if Path(f.filename).resolve() == path.resolve()]
+        frames = [
+            f
+            for f in traceback.extract_tb(error.__traceback__)
+            if Path(f.filename).resolve() == path.resolve()
+        ]
         where = f'{path}, line {frames[-1].lineno}' if frames else f'{path}'
-        raise EffectError(f'{where}: failed to import: {type(error).__name__}: {error}'
-                          ) from None
-    found = [obj for _, obj in inspect.getmembers(module, inspect.isclass)
-             if issubclass(obj, Effect) and obj is not Effect
-             and obj.__module__ == module.__name__]
+        raise EffectError(f'{where}: failed to import: {type(error).__name__}: {error}') from None
+    found = [
+        obj
+        for _, obj in inspect.getmembers(module, inspect.isclass)
+        if issubclass(obj, Effect) and obj is not Effect and obj.__module__ == module.__name__
+    ]
     if not found:
         raise EffectError(f'{path}: defines no subclass of mmir_sim.model.effects.Effect')
     for cls in found:
@@ -82,11 +88,14 @@ def parse_assignments(assignments: list[str], effects: list[str]) -> dict[str, d
             raise EffectError(f"--param '{item}': expected NAME=VALUE")
         effect, dot, param = key.strip().rpartition('.')
         if not dot:
-            owners = [e for e in effects
-                      if any(p.name == param for p in effect_class(e).parameters)]
+            owners = [
+                e for e in effects if any(p.name == param for p in effect_class(e).parameters)
+            ]
             if len(owners) != 1:
-                raise EffectError(f"--param '{item}': parameter '{param}' belongs to "
-                                  f"{'no' if not owners else 'more than one'} chosen effect")
+                raise EffectError(
+                    f"--param '{item}': parameter '{param}' belongs to "
+                    f'{"no" if not owners else "more than one"} chosen effect'
+                )
             effect = owners[0]
         if effect not in values:
             raise EffectError(f"--param '{item}': effect '{effect}' is not switched on")
