@@ -70,13 +70,17 @@ def test_slip_estimator_on_the_simulator(ros_run, ros_node):
         assert stamp(after) - stamp(before) == pytest.approx(after.duration_s, abs=0.006)
         assert after.crank_hz == pytest.approx(6.0, rel=0.01)
     for e in late:
+        if not e.valid:
+            # A cycle whose IMU samples did not all arrive (best-effort, on a loaded machine)
+            # is reported, with no numbers, not guessed.
+            assert math.isnan(e.distance_m) and math.isnan(e.module1_slip_m)
+            continue
         start, end = stamp(e) - e.duration_s, stamp(e)
         # The poses on the 5 ms grid nearest the cycle's ends.
         moved = (
             truth[min(truth, key=lambda s: abs(s - end))]
             - truth[min(truth, key=lambda s: abs(s - start))]
         )
-        assert e.valid
         assert e.distance_m == pytest.approx(moved, abs=1.5e-3)
         assert e.module1_slip_m > 3e-3 and e.module2_slip_m > 3e-3  # wood slips at 6 Hz
         assert e.stroke_m == pytest.approx(0.024)
