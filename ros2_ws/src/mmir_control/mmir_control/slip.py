@@ -340,6 +340,7 @@ class SlipEstimator:
         ]
         process = self._imu_var * dt * dt
         mean, var = _smooth_offset(t.size, process, measurements)
+        var = var * _scatter_factor(support, mean)
         v1 = velocity + mean
         v2 = v1 * cos_theta - k_rate
         self._learn(segments, a, g)
@@ -632,6 +633,23 @@ def _changes(segments, jump_min):
             elif after.start > before.stop:
                 yield before, (before.stop, after.start), after
         i += 1
+
+
+def _scatter_factor(support, mean) -> float:
+    """How much more the agreeing anchors scatter about the offset than their variances say.
+
+    Each anchor counts once (its points share one placing): chi-square of the anchors' mean
+    residuals over their variances, per degree of freedom, and at least 1 (the Birge ratio).
+    Where the changes had to be placed by the pulse rule their residuals show it, and the
+    offset's variance grows by that factor.
+    """
+    if len(support) < 2:
+        return 1.0
+    chi2 = sum(
+        float(np.mean(values - mean[anchor.points])) ** 2 / anchor.variance
+        for anchor, values in support
+    )
+    return max(1.0, chi2 / (len(support) - 1))
 
 
 def _std_times_duration(std, mask, dt) -> float:

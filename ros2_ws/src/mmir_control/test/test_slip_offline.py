@@ -146,3 +146,24 @@ def test_segmentation_finds_the_laws():
     assert segments[2].beta == pytest.approx(0.8, abs=0.05)
     assert segments[3].beta == pytest.approx(-1.5, abs=0.05)
     assert locate_change(0.25, 0.0, 1.0) == pytest.approx(0.25)
+
+
+def test_anchors_that_scatter_more_than_their_variance_widen_the_offset_uncertainty():
+    from mmir_control.slip import _Anchor, _scatter_factor
+
+    mean = np.zeros(20)
+    sigma = 2.0e-3
+
+    def support(residuals):
+        return [
+            (_Anchor(np.array([k]), [], 1.0, sigma**2), np.array([r]))
+            for k, r in enumerate(residuals)
+        ]
+
+    # Within their variance: the smoother's own figure stands.
+    assert _scatter_factor(support([0.5 * sigma, -0.5 * sigma, 0.3 * sigma]), mean) == 1.0
+    # Three times their standard deviation apart: the variance grows about ninefold.
+    scattered = support([3 * sigma, -3 * sigma, 3 * sigma, -3 * sigma])
+    assert _scatter_factor(scattered, mean) == pytest.approx(4 * 9 / 3)
+    # One anchor alone shows no scatter.
+    assert _scatter_factor(support([5 * sigma]), mean) == 1.0
