@@ -17,6 +17,7 @@ import contextlib
 import os
 import re
 import sys
+import time
 from collections.abc import Callable, Iterable
 
 import rclpy
@@ -32,6 +33,7 @@ from .parameter_spec import STRING_ARRAY, ParameterSpec
 
 RCLError = rclpy_implementation.RCLError
 EXIT_BAD_PARAMETER = 2
+SHUTDOWN_WAIT_S = 2.0  # how long an error in spin may wait for a shutdown under way (s)
 # rclpy raises a bare RuntimeError for a QoS override that names no policy value
 # (``qos_overrides./odom.publisher.reliability:=sometimes``); it starts with this.
 BAD_QOS_OVERRIDE = 'Unexpected QoS override'
@@ -114,6 +116,22 @@ def init_rclpy(args=None, **kwargs) -> None:
         raise RosArgumentsError(f'bad ROS arguments: {text}') from None
 
 
+def _shutting_down(wait_s: float = SHUTDOWN_WAIT_S) -> bool:
+    """True if the context is shut down, or is within wait_s (s) of it.
+
+    rclpy shuts the context down on SIGINT from a thread of its own; while that is under way
+    (rcl versions differ in whether the middleware goes before the context is marked
+    invalid) a publish can fail with rclpy.ok() still true. An error that no shutdown
+    follows is a real one.
+    """
+    deadline = time.monotonic() + wait_s
+    while rclpy.ok():
+        if time.monotonic() >= deadline:
+            return False
+        time.sleep(0.01)
+    return True
+
+
 def run_node(
     name: str,
     create: Callable[[], Node],
@@ -148,7 +166,7 @@ def run_node(
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except (RCLError, RuntimeError):
-        if rclpy.ok():
+        if not _shutting_down():
             raise
         # A signal shut the context down while a callback was publishing or a message
         # was being taken: a normal stop.

@@ -21,10 +21,15 @@ SPECS = (
 )
 
 # A node for run_node: MODE 'bad' fails as a bad parameter does, 'fail' marks itself failed
-# and shuts the context down, 'spin' spins until a signal. destroy_node() says it ran.
+# and shuts the context down, 'spin' spins until a signal; 'racing' has a callback fail as a
+# publish does while rclpy's signal thread is shutting the context down (it is shut down
+# 0.2 s later), 'broken' fails the same way with no shutdown. destroy_node() says it ran.
 CHILD = textwrap.dedent("""
     import sys
+    import threading
+    import time
     import rclpy
+    from rclpy.impl.implementation_singleton import rclpy_implementation
     from rclpy.node import Node
     from mmir_common.node_runner import run_node
 
@@ -39,7 +44,14 @@ CHILD = textwrap.dedent("""
             self.failed = mode == 'fail'
             if self.failed:
                 self.create_timer(0.05, rclpy.shutdown)
+            if mode in ('racing', 'broken'):
+                self.create_timer(0.05, lambda: self.fail_publishing(mode == 'racing'))
             print('spinning', flush=True)
+
+        def fail_publishing(self, shutting_down):
+            if shutting_down:
+                threading.Thread(target=lambda: (time.sleep(0.2), rclpy.shutdown())).start()
+            raise rclpy_implementation.RCLError('failed to publish: context is shutting down')
 
         def destroy_node(self):
             print('destroy_node ran', flush=True)
@@ -107,6 +119,18 @@ def test_a_failed_node_exits_1_after_destroy_node(run_probe):
     probe = run_probe('fail')
     assert probe.wait(30.0) == 1, probe.tail()
     assert 'destroy_node ran' in probe.output
+
+
+def test_an_error_while_the_context_shuts_down_is_a_clean_stop(run_probe):
+    probe = run_probe('racing')
+    assert probe.wait(30.0) == 0, probe.tail()
+    assert 'destroy_node ran' in probe.output and 'Traceback' not in probe.output
+
+
+def test_the_same_error_without_a_shutdown_is_not_hidden(run_probe):
+    probe = run_probe('broken')
+    assert probe.wait(30.0) == 1, probe.tail()
+    assert 'failed to publish' in probe.output and 'destroy_node ran' in probe.output
 
 
 def test_ctrl_c_is_a_clean_stop(run_probe):
