@@ -19,6 +19,12 @@ ahrs_node:
     tilt_gain: 0.2
     # x/y gyro bias gain from the accelerometer (Mahony integral) [1/s^2]
     tilt_bias_gain: 0.02
+    # after the first sample: tilt gain falls from startup_tilt_gain, no x/y bias learned [s]
+    startup_s: 3.0
+    # tilt correction gain at the first sample (a start while moving converges fast) [1/s]
+    startup_tilt_gain: 2.0
+    # tilt correction fades out as the yaw rate rises to this (centripetal is not g) [rad/s]
+    turn_gate_rad_s: 0.1
     # time constant of the accelerometer low-pass before the tilt correction [s]
     accel_lowpass_s: 0.5
     # relative departure of low-passed |a| from g below which tilt gain is full

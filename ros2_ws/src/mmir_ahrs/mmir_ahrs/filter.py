@@ -44,6 +44,13 @@ class AhrsConfig:
     Attributes:
         tilt_gain: Mahony proportional gain of the accelerometer tilt correction, 1/s.
         tilt_bias_gain: Mahony integral gain (x/y gyro bias), 1/s^2.
+        startup_s: for this long after the first sample the tilt gain falls linearly from
+            startup_tilt_gain to tilt_gain and the x/y bias is not learned, s (the first
+            sample may be taken while the robot still moves: the servo settling, say).
+        startup_tilt_gain: the tilt gain at the first sample, 1/s.
+        turn_gate_rad_s: the tilt correction and the x/y bias fade out linearly as the
+            low-passed yaw rate rises to this, rad/s (in a turn the accelerometer also feels
+            the centripetal acceleration, speed times yaw rate, which is not gravity).
         accel_lowpass_s: time constant of the accelerometer low-pass used for tilt, s.
         accel_gate_low, accel_gate_high: relative departure of the low-passed |a| from g below
             which the tilt gain is full and above which it is zero (linear in between).
@@ -70,6 +77,9 @@ class AhrsConfig:
 
     tilt_gain: float = 0.2
     tilt_bias_gain: float = 0.02
+    startup_s: float = 3.0
+    startup_tilt_gain: float = 2.0
+    turn_gate_rad_s: float = 0.1
     accel_lowpass_s: float = 0.5
     accel_gate_low: float = 0.1
     accel_gate_high: float = 0.2
@@ -91,6 +101,8 @@ class AhrsConfig:
     def __post_init__(self):
         positive = (
             'tilt_gain',
+            'startup_tilt_gain',
+            'turn_gate_rad_s',
             'accel_lowpass_s',
             'gyro_noise_density',
             'initial_bias_std',
@@ -106,7 +118,7 @@ class AhrsConfig:
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0.0):
                 raise ValueError(f'{name} must be finite and > 0, got {value}')
-        for name in ('tilt_bias_gain', 'gyro_bias_walk'):
+        for name in ('tilt_bias_gain', 'gyro_bias_walk', 'startup_s'):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):
                 raise ValueError(f'{name} must be finite and >= 0, got {value}')
@@ -198,10 +210,12 @@ class AhrsFilter:
     def __init__(self, config: AhrsConfig | None = None, imu_rate_hz: float = 200.0):
         self.config = config or AhrsConfig()
         self.t: float | None = None
+        self._t_start: float | None = None
         self.t_mag: float | None = None
         self._q = quat.IDENTITY
         self._bias = [0.0, 0.0, 0.0]
         self._accel_lp = [0.0, 0.0, 0.0]
+        self._yaw_rate_lp = 0.0
         self._accel_weight = 0.0
         self._tilt_var = 0.1**2
         self._still = False
@@ -268,7 +282,7 @@ class AhrsFilter:
         cfg = self.config
         if self.t is None:
             self._start(accel)
-            self.t = t
+            self.t = self._t_start = t
             self._history.append((t, quat.yaw(self._q)))
             return self.estimate()
         dt = t - self.t
@@ -293,9 +307,9 @@ class AhrsFilter:
             # rate times the missing time.
             self.missing_s += dt - self._nominal_dt
             self._Pyy += (self._peak_rate * (dt - self._nominal_dt)) ** 2
-        correction = self._tilt_correction(accel, dt)
         b = self._bias
         rate = (gyro[0] - b[0], gyro[1] - b[1], gyro[2] - b[2])
+        correction = self._tilt_correction(accel, rate[2], dt, t - self._t_start)
         # Trapezoidal: the mean of this and the previous rate (point-sampled gyros).
         last = self._last_rate if self._last_rate is not None else rate
         self._last_rate = rate
@@ -322,13 +336,28 @@ class AhrsFilter:
             angle = math.atan2(s, up[2])
             self._q = quat.from_rotation_vector(*(a / s * angle for a in axis))
 
-    def _tilt_correction(self, accel, dt: float) -> tuple[float, float, float]:
-        """Mahony accelerometer term (rad/s, body frame); updates the x/y bias."""
+    def _tilt_correction(
+        self, accel, yaw_rate: float, dt: float, age_s: float
+    ) -> tuple[float, float, float]:
+        """Mahony accelerometer term (rad/s, body frame); updates the x/y bias.
+
+        yaw_rate: the bias-corrected z rate (rad/s), low-passed like the accelerometer: the
+        correction fades out in a turn.
+        age_s: time since the first sample. Within startup_s the gain starts higher (so a tilt
+        taken from a first sample that was not at rest converges in about a second) and the
+        bias integral waits (else it would take that convergence for a bias and keep it).
+        """
         cfg = self.config
+        starting = age_s < cfg.startup_s
+        tilt_gain = cfg.tilt_gain
+        if starting:
+            share = age_s / cfg.startup_s
+            tilt_gain = cfg.startup_tilt_gain + share * (cfg.tilt_gain - cfg.startup_tilt_gain)
         alpha = dt / (cfg.accel_lowpass_s + dt)
         lp = self._accel_lp
         for i in range(3):
             lp[i] += alpha * (accel[i] - lp[i])
+        self._yaw_rate_lp += alpha * (yaw_rate - self._yaw_rate_lp)
         norm = math.hypot(*lp)
         departure = abs(norm - cfg.gravity_m_s2) / cfg.gravity_m_s2
         weight = min(
@@ -336,7 +365,7 @@ class AhrsFilter:
             max(
                 0.0, (cfg.accel_gate_high - departure) / (cfg.accel_gate_high - cfg.accel_gate_low)
             ),
-        )
+        ) * max(0.0, 1.0 - abs(self._yaw_rate_lp) / cfg.turn_gate_rad_s)
         self._accel_weight = weight
         up_est = quat.rotate_inverse(self._q, _UP)
         error = (
@@ -344,7 +373,7 @@ class AhrsFilter:
             if norm > 0.0
             else (0.0, 0.0, 0.0)
         )
-        gain = weight * cfg.tilt_gain
+        gain = weight * tilt_gain
         # Tilt variance: a first-order filter of gain k driven by gyro noise, corrected by
         # the accelerometer's residual direction error.
         residual = error[0] ** 2 + error[1] ** 2 + error[2] ** 2
@@ -352,7 +381,7 @@ class AhrsFilter:
             cfg.gyro_noise_density**2 + gain**2 * residual - 2.0 * gain * self._tilt_var
         ) * dt
         self._tilt_var = max(self._tilt_var, 1e-12)
-        k = weight * cfg.tilt_bias_gain * dt
+        k = 0.0 if starting else weight * cfg.tilt_bias_gain * dt
         self._bias[0] -= k * error[0]
         self._bias[1] -= k * error[1]
         return (gain * error[0], gain * error[1], gain * error[2])

@@ -65,6 +65,24 @@ PARAMETERS = (
         'x/y gyro bias gain from the accelerometer (Mahony integral)',
     ),
     ParameterSpec(
+        'startup_s',
+        _DEFAULTS.startup_s,
+        's',
+        'after the first sample: tilt gain falls from startup_tilt_gain, no x/y bias learned',
+    ),
+    ParameterSpec(
+        'startup_tilt_gain',
+        _DEFAULTS.startup_tilt_gain,
+        '1/s',
+        'tilt correction gain at the first sample (a start while moving converges fast)',
+    ),
+    ParameterSpec(
+        'turn_gate_rad_s',
+        _DEFAULTS.turn_gate_rad_s,
+        'rad/s',
+        'tilt correction fades out as the yaw rate rises to this (centripetal is not g)',
+    ),
+    ParameterSpec(
         'accel_lowpass_s',
         _DEFAULTS.accel_lowpass_s,
         's',

@@ -81,6 +81,50 @@ def test_shaking_accelerometer_keeps_tilt(run):
     assert np.allclose(ahrs.estimate().gyro_bias_rad_s[:2], (0.01, -0.01), atol=0.003)
 
 
+def tilt_deg(ahrs) -> float:
+    """The estimated tilt: angle between the body's z axis and world up (deg)."""
+    x, y, z, w = ahrs.estimate().quaternion_xyzw
+    up = quat.rotate((w, x, y, z), (0.0, 0.0, 1.0))
+    return math.degrees(math.acos(min(1.0, up[2])))
+
+
+@pytest.mark.parametrize('startup_s', [3.0, 0.0])
+def test_a_first_sample_in_motion_is_forgotten_within_the_start(startup_s):
+    # The first sample caught the module swinging (a servo settling): 10 deg of false roll.
+    ahrs = AhrsFilter(AhrsConfig(use_mag=False, startup_s=startup_s))
+    ahrs.update_imu(0.0, (0.0, -1.7, 9.65), (0.0, 0.0, 0.0))
+    for k in range(1, 601):
+        ahrs.update_imu(0.005 * k, (0.0, 0.0, 9.80665), (0.0, 0.0, 0.0))
+    bias_xy = max(abs(b) for b in ahrs.estimate().gyro_bias_rad_s[:2])
+    if startup_s:
+        assert tilt_deg(ahrs) < 2.0 and bias_xy < 1e-5
+    else:  # the plain Mahony gain: still tilted, and part of it taken for a gyro bias
+        assert tilt_deg(ahrs) > 4.0 and bias_xy > 5e-4
+
+
+def test_centripetal_acceleration_in_turns_does_not_tilt():
+    # Four 90 deg left turns of 1 s each, 4 s apart; the turns' centripetal acceleration
+    # (0.18 m/s^2 to the left) against the same run without it (the noise's own tilt).
+    def worst_tilt(config, centripetal):
+        rng = np.random.default_rng(1)
+        ahrs, t, worst = AhrsFilter(config), 0.0, 0.0
+        legs = [(4.0, 0.0, 0.0)] + [(1.0, math.pi / 2, centripetal), (4.0, 0.0, 0.0)] * 4
+        for seconds, rate, lateral in legs:
+            for _ in range(round(seconds / 0.005)):
+                shake = rng.normal(0.0, 0.3) if t > 4.0 else 0.0  # the gait shakes the module
+                gyro = (*rng.normal(0.0, 0.003, 2), rate + rng.normal(0.0, 0.003))
+                ahrs.update_imu(t, (0.0, lateral, 9.80665 + shake), gyro)
+                t += 0.005
+                worst = max(worst, tilt_deg(ahrs)) if t > 3.0 else worst
+        return worst
+
+    config = AhrsConfig(use_mag=False)
+    noise_only = worst_tilt(config, 0.0)
+    gated = worst_tilt(config, 0.18)
+    ungated = worst_tilt(AhrsConfig(use_mag=False, turn_gate_rad_s=1e6), 0.18)
+    assert gated < noise_only + 0.02 < ungated - 0.1, (noise_only, gated, ungated)
+
+
 def test_bad_samples_are_refused():
     ahrs = AhrsFilter()
     assert 'NaN' in ahrs.check_imu(0.0, (math.nan, 0.0, 9.8), (0.0, 0.0, 0.0))
