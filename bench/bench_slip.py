@@ -5,9 +5,11 @@ IMU noise, here with a 0.01 rad/s z gyro bias) at each surface and crank frequen
 mmir_control.slip.SlipEstimator sees only the IMU samples and the 50 Hz gait state. Prints, per
 run, the true mean slips, the RMS error of each module's slip and of the distance per cycle,
 the estimator's own 1-sigma figure, invalid cycles, and the estimator's time per IMU sample.
-The issue's target: RMS error <= 1 mm at 6 Hz on carpet and polished wood.
+Target: RMS error <= 1 mm at 6 Hz on carpet and polished wood. --loss-pct drops IMU samples
+at random, as a lossy Wi-Fi link does (one sample per telemetry frame).
 
     source env.sh && python bench/bench_slip.py [--surfaces S ...] [--hz F ...] [--seconds T]
+        [--loss-pct P]
 """
 
 import argparse
@@ -32,18 +34,21 @@ def run(
     gyro_bias: float,
     seed: int,
     effects: dict | None,
+    loss: float = 0.0,
 ) -> dict:
     """One straight run; the figures of its cycles after the start-up."""
     rig = ModelRig(surface, gyro_bias=(0.0, 0.0, gyro_bias), seed=seed, effects=effects)
+    lost = np.random.default_rng(seed + 1000).random(rig.samples(seconds) + 1000) < loss
     estimator = SlipEstimator()
     truth, estimates, busy = [], [], 0.0
-    for _ in range(rig.samples(max(seconds, SKIP_S + 3.0 / crank_hz))):
+    for k in range(rig.samples(max(seconds, SKIP_S + 3.0 / crank_hz))):
         sample = rig.step(crank_hz, 0.0)
         truth += sample.cycles
         start = time.perf_counter()
         if sample.crank:
             estimator.add_crank(sample.t_s, *sample.crank)
-        estimates += estimator.add_imu(sample.t_s, float(sample.accel[0]), rig.accel_variance)
+        if not lost[k]:
+            estimates += estimator.add_imu(sample.t_s, float(sample.accel[0]), rig.accel_variance)
         busy += time.perf_counter() - start
     rows, invalid = [], 0
     for estimate in estimates:
@@ -94,6 +99,7 @@ def main() -> None:
         default=None,
         help='front mass fraction (mass_split effect), e.g. 0.45',
     )
+    parser.add_argument('--loss-pct', type=float, default=0.0, help='IMU samples lost, %%')
     parser.add_argument('--seed', type=int, default=1)
     args = parser.parse_args()
     effects = (
@@ -105,6 +111,7 @@ def main() -> None:
         f'straight runs of {args.seconds:g} s, cycles after {SKIP_S:g} s; IMU as the '
         f'simulator (accel 0.002 m/s^2/sqrt(Hz)), z gyro bias {args.gyro_bias:g} rad/s'
         + (f', mass split {args.mass_split:g}' if effects else '')
+        + (f', {args.loss_pct:g} % of IMU samples lost' if args.loss_pct else '')
     )
     print(
         f'{"surface":18s} {"Hz":>4s} {"cycles":>6s} {"inval":>5s} {"true slip1":>10s} '
@@ -113,7 +120,15 @@ def main() -> None:
     )
     for surface in args.surfaces:
         for crank_hz in args.hz:
-            r = run(surface, crank_hz, args.seconds, args.gyro_bias, args.seed, effects)
+            r = run(
+                surface,
+                crank_hz,
+                args.seconds,
+                args.gyro_bias,
+                args.seed,
+                effects,
+                args.loss_pct / 100.0,
+            )
             mm = {
                 k: 1e3 * r[k]
                 for k in ('slip1', 'slip2', 'distance', 'rms1', 'rms2', 'rms_distance', 'sigma')

@@ -147,6 +147,38 @@ def _integral(t, v, ta, tb, negative_only=False):
     return total
 
 
+def _fill_lost(t: np.ndarray, a: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Samples lost in transit put back, at the median spacing, by linear interpolation.
+
+    The velocity integral takes each sample for its whole interval: a lost sample would hand
+    its interval to the next one, whose acceleration may differ by gravity's worth at a
+    friction change; its neighbours' mean is closer. Returns times, accelerations and each
+    sample's variance beyond the sensor's ((m/s^2)^2: half its neighbours' difference,
+    squared, for a sample put back; 0 for a measured one).
+    """
+    extra_var = np.zeros(t.size)
+    if t.size < 3:
+        return t, a, extra_var
+    dt = np.diff(t)
+    nominal = float(np.median(dt))
+    missing = np.rint(dt / nominal).astype(int) - 1 if nominal > 0.0 else np.zeros(dt.size)
+    if not missing.any():
+        return t, a, extra_var
+    extra = np.concatenate(
+        [t[k] + dt[k] * np.arange(1, m + 1) / (m + 1) for k, m in enumerate(missing) if m > 0]
+    )
+    spread = np.concatenate(
+        [np.full(m, (0.5 * (a[k + 1] - a[k])) ** 2) for k, m in enumerate(missing) if m > 0]
+    )
+    filled = np.concatenate([t, extra])
+    order = np.argsort(filled, kind='stable')
+    return (
+        filled[order],
+        np.interp(filled[order], t, a),
+        np.concatenate([extra_var, spread])[order],
+    )
+
+
 def _smooth_offset(n_points, process_var, measurements):
     """Kalman smoother of a random-walk offset over n_points; measurements: (point, value, var).
 
@@ -299,17 +331,18 @@ class SlipEstimator:
         first = max(0, bisect_left(self._imu_t, w0) - 1)
         last = bisect_left(self._imu_t, w1) + 1
         t = imu_t[first:last]
-        a = np.asarray(self._imu_a[first + 1 : last]) - self.accel_bias
         crank_t = np.asarray(self._crank_t)
         if t.size < 8 or t[0] > b0 or t[-1] < b1 or crank_t[0] > t[0]:
             return self._invalid(b0, b1, 'IMU or crank data do not cover the cycle')
-        dt = np.diff(t)
         if (
-            dt.max() > cfg.max_gap_s
+            np.diff(t).max() > cfg.max_gap_s
             or np.diff(crank_t[(crank_t >= t[0]) & (crank_t <= t[-1])]).max(initial=0.0)
             > 2.0 * cfg.max_gap_s
         ):
             return self._invalid(b0, b1, 'gap in the IMU or crank data')
+        t, a, filled_var = _fill_lost(t, np.asarray(self._imu_a[first:last]))
+        a = a[1:] - self.accel_bias
+        dt = np.diff(t)
         psi = np.interp(t, crank_t, self._crank_psi)
         rate = np.interp(t, crank_t, self._crank_rate)
         theta = np.interp(t, crank_t, self._crank_theta)
@@ -338,7 +371,7 @@ class SlipEstimator:
             for anchor, values in support
             for point, value in zip(anchor.points, values, strict=True)
         ]
-        process = self._imu_var * dt * dt
+        process = (self._imu_var + filled_var[1:]) * dt * dt
         mean, var = _smooth_offset(t.size, process, measurements)
         var = var * _scatter_factor(support, mean)
         v1 = velocity + mean

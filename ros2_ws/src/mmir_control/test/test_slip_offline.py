@@ -113,6 +113,27 @@ def test_gap_in_the_imu_invalidates_only_its_cycle():
     assert indices == list(range(len(indices)))
 
 
+def test_samples_lost_in_transit_are_put_back_and_widen_the_uncertainty():
+    # 5 % of the IMU samples lost one by one, as a lossy link loses telemetry frames.
+    lost = np.random.default_rng(7).random(2000) < 0.05
+    _, estimates, truth = run_estimator(
+        'polished_wood', 6.0, 6.0, drop=lambda t: bool(lost[round(t * 200.0)])
+    )
+    pairs = paired(estimates, truth)
+    assert len(pairs) >= 25 and all(e.valid for e, _ in pairs)
+    errors = np.array(
+        [
+            (e.module1_slip_m - c.module1_slip_m, e.module2_slip_m - c.module2_slip_m)
+            for e, c in pairs
+        ]
+    )
+    # Each lost sample's interval handed to the next sample: 1.3-1.5 mm RMS on this floor.
+    assert np.sqrt(np.mean(errors**2)) < 0.4e-3
+    _, clean, _ = run_estimator('polished_wood', 6.0, 6.0)
+    clean_sigma = np.mean([e.slip_stddev_m for e, _ in paired(clean, truth)])
+    assert np.mean([e.slip_stddev_m for e, _ in pairs]) > 1.5 * clean_sigma
+
+
 def test_stopped_crank_gives_no_cycles():
     estimator, estimates, _ = run_estimator('carpet', 6.0, 6.0, stop_at=2.0)
     assert all(e.t_end_s <= 2.05 for e in estimates)
