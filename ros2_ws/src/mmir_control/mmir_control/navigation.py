@@ -14,7 +14,8 @@ error is a gain per metre as well.
 Modes (``state``):
 
 * a goal (``set_goal``): drive there at ``cruise_crank_hz``, slowing down within
-  ``slow_radius_m``, and stop within ``goal_tolerance_m`` (REACHED). A goal inside one of the
+  ``slow_radius_m``, and stop within ``goal_tolerance_m`` once the goal is no longer ahead,
+  where the path passes closest to it (REACHED). A goal inside one of the
   turning circles (radius ``turn_radius_m``) that the robot is not about to pass within the
   tolerance, a timeout, or no progress, stops the robot (FAILED, with the reason);
 * no goal, ``heading_hold``: while the operator drives with the steering centred, keep the
@@ -424,6 +425,11 @@ class Navigator:
             return math.nan
         return math.hypot(goal[0] - position[0], goal[1] - position[1])
 
+    def _goal_ahead_m(self) -> float:
+        """How far the goal is ahead of base_link along the heading (m)."""
+        x, y = self.position()
+        return (self.goal[0] - x) * math.cos(self.yaw) + (self.goal[1] - y) * math.sin(self.yaw)
+
     def _goal_command(self, t: float, dt: float, operator: Command) -> Command:
         cfg = self.config
         if operator.moving:
@@ -439,7 +445,7 @@ class Navigator:
             return STOP
         self._driving_s += dt
         remaining = self.remaining()
-        if remaining <= cfg.goal_tolerance_m:
+        if remaining <= cfg.goal_tolerance_m and self._goal_ahead_m() <= 0.0:
             goal = self.goal
             self.goal = None
             self.setpoint = None

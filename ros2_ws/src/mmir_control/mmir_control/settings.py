@@ -164,7 +164,10 @@ NAVIGATOR_PARAMETERS = (
         'without a goal, keep the heading at which the operator centred the steering',
     ),
     ParameterSpec(
-        'goal_tolerance_m', _NAV.goal_tolerance_m, 'm', 'a goal closer than this is reached'
+        'goal_tolerance_m',
+        _NAV.goal_tolerance_m,
+        'm',
+        'a goal closer than this and no longer ahead is reached',
     ),
     ParameterSpec('cruise_crank_hz', _NAV.cruise_crank_hz, 'Hz', 'crank frequency to a goal'),
     ParameterSpec(

@@ -39,9 +39,17 @@ def test_goal_straight_ahead_is_driven_to_and_reached():
     fed(nav, 0.1, 0.45, 0.0)
     slow = nav.update(0.1)
     assert 1.0 <= slow.crank_hz < 6.0  # slowing down within slow_radius_m
-    fed(nav, 0.2, 0.49, 0.0)
-    assert nav.update(0.2) == Command(False, 0.0, 0.0)
-    assert nav.state == REACHED and '0.010 m left' in nav.reason
+    fed(nav, 0.2, 0.49, 0.0)  # within the tolerance, the goal still ahead: on to it, slowly
+    assert nav.update(0.2) == Command(True, 1.0, 0.0) and nav.state == DRIVING
+    fed(nav, 0.3, 0.503, 0.0)  # the goal abeam: the closest the path comes to it
+    assert nav.update(0.3) == Command(False, 0.0, 0.0)
+    assert nav.state == REACHED and '0.003 m left' in nav.reason
+
+
+def test_goal_within_the_tolerance_behind_is_reached_at_once():
+    nav = fed(Navigator(NavigatorConfig(goal_tolerance_m=0.02)), 0.0)
+    nav.set_goal(0.0, -0.01, 0.005)
+    assert nav.update(0.0) == Command(False, 0.0, 0.0) and nav.state == REACHED
 
 
 def test_goal_to_the_left_steers_left():
