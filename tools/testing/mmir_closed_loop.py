@@ -3,8 +3,9 @@
 :class:`RobotLoop` adds to :class:`mmir_model_rig.ModelRig` what the stack computes on the
 robot's side: the heading (mmir_ahrs.filter.AhrsFilter on the IMU and magnetometer, as
 ahrs_node), the odometry (mmir_robot.odometry.CrankOdometry on the crank and gyro, as the
-simulator's and the driver's odom, with the model's speed-frequency curve for the surface and
-effects) and the gait state; each call advances one IMU period (5 ms) with the command held.
+simulator's and the driver's odom, with the model's speed-frequency curve for the surface
+alone: the effects stay hidden from it as from the backends' odometry) and the gait state;
+each call advances one IMU period (5 ms) with the command held.
 The controller under test sees only these, never the model.
 """
 
@@ -33,7 +34,7 @@ class RobotLoop:
 
     def __init__(self, surface: str = 'carpet', **rig_options):
         self.rig = ModelRig(surface, **rig_options)
-        speed = speed_curve(self.rig.params, self.rig.effects)
+        speed = speed_curve(self.rig.params)  # as the backends: the effects are hidden
         x, y, yaw = rig_options.get('initial_pose', (0.0, 0.0, 0.0))
         extension = self.rig.params.crank_radius_m + self.rig.params.coupler_length_m
         self.odometry = CrankOdometry(

@@ -3,7 +3,8 @@
 Position: the distance odometry travels (odom's increments, which come from the crank) laid
 along the heading estimate (which the magnetometer keeps from drifting), starting from odom's
 pose, in odom's frame as it was at the start (the heading's frame is turned onto odom's by
-their difference then). Steering: the relative angle theta = trim + steer_gain * error, the
+their difference then). Each crank cycle the slip estimator measures replaces odometry's
+distance over it (``on_cycle``). Steering: the relative angle theta = trim + steer_gain * error, the
 error being the setpoint minus the heading; the trim integrates the error over the distance
 travelled while the error is small (so it learns a servo offset or an uneven mass split, and
 winds up neither while the robot stands nor while it turns towards a new goal). The robot
@@ -49,6 +50,7 @@ ODOM_HISTORY = 600  # odom samples kept to compare with measured cycles (12 s at
 STRAIGHT_RAD = 0.1  # cycles with less steering than this calibrate odometry's distance
 MIN_CALIBRATION_M = 0.002  # cycles shorter than this (odometry) do not calibrate
 CALIBRATION_GAIN = 0.2  # share of a cycle's ratio taken into the distance scale
+MIN_RATIO, MAX_RATIO = 0.5, 2.0  # measured over odometry's distance outside: not used
 TRIM_ERROR_RAD = 0.1  # the trim integrates heading errors smaller than this only
 HOLD_SETTLE_S = 0.3  # heading hold takes the heading up to this long after centring ...
 SERVO_STILL_RAD_S = 0.1  # ... while the servo still turns faster than this
@@ -160,7 +162,8 @@ class Navigator:
         self.theta_cmd = 0.0
         self._yaw_offset = None  # odom yaw minus heading yaw (rad)
         self._moved = False  # has odometry moved since the start?
-        self._travelled = []  # (time, odometry's distance so far), recent samples
+        # (time, odometry's distance so far, the distance laid down so far, heading), recent
+        self._travelled = []
         self.distance_scale = 1.0  # measured distance per odometry distance
         self._heading = None  # last heading yaw (heading frame)
         self._odom_xy = None
@@ -198,62 +201,78 @@ class Navigator:
         if not (math.isfinite(x_m) and math.isfinite(y_m) and math.isfinite(yaw_rad)):
             return
         self._last['odom'] = t
+        odometer, applied = self._travelled[-1][1:3] if self._travelled else (0.0, 0.0)
         if self._odom_xy is None:
             self.x, self.y = x_m, y_m
-        elif self.yaw is not None:
-            step = self.distance_scale * math.hypot(x_m - self._odom_xy[0], y_m - self._odom_xy[1])
-            self.x += step * math.cos(self.yaw)
-            self.y += step * math.sin(self.yaw)
-            # The trim learns only near the setpoint: not from a turn towards a new goal.
-            if (
-                self.setpoint is not None
-                and math.isfinite(self.error)
-                and abs(self.error) < TRIM_ERROR_RAD
-            ):
-                limit = self.config.max_trim_rad
-                self.trim = min(
-                    max(self.trim + self.config.trim_gain * self.error * step, -limit), limit
-                )
-        moved = self._odom_xy is not None and (x_m, y_m) != self._odom_xy
-        so_far = (
-            0.0
-            if self._odom_xy is None
-            else self._travelled[-1][1]
-            + math.hypot(x_m - self._odom_xy[0], y_m - self._odom_xy[1])
-        )
-        self._travelled.append((t, so_far))
+        else:
+            length = math.hypot(x_m - self._odom_xy[0], y_m - self._odom_xy[1])
+            odometer += length
+            if self.yaw is not None:
+                step = self.distance_scale * length
+                applied += step
+                self.x += step * math.cos(self.yaw)
+                self.y += step * math.sin(self.yaw)
+                self._learn_trim(step)
+        self._travelled.append((t, odometer, applied, self.yaw))
         del self._travelled[:-ODOM_HISTORY]
+        moved = self._odom_xy is not None and (x_m, y_m) != self._odom_xy
         self._moved = self._moved or moved
         self._odom_xy = (x_m, y_m)
         self._odom_yaw = yaw_rad
         self._align(moved)
 
+    def _learn_trim(self, step: float) -> None:
+        """The trim integrates the heading error over a step (m), near the setpoint only.
+
+        Not from a turn towards a new goal: there the error is large by design.
+        """
+        if self.setpoint is None or not math.isfinite(self.error):
+            return
+        if abs(self.error) < TRIM_ERROR_RAD:
+            limit = self.config.max_trim_rad
+            self.trim = min(
+                max(self.trim + self.config.trim_gain * self.error * step, -limit), limit
+            )
+
     def on_cycle(
         self, t_start: float, t_end: float, distance_m: float, servo_angle_rad: float
     ) -> None:
-        """A crank cycle's distance measured from the IMU (mmir_control.slip): calibrates odom.
+        """A crank cycle's distance measured from the IMU (mmir_control.slip).
 
         Odometry's distance per cycle comes from a speed-frequency curve that knows nothing of
-        this floor; the ratio of the measured distance to odometry's over straight cycles
-        scales odometry's steps from then on (times are those of the odom messages).
+        this floor or of the robot's own effects. The measured distance of a straight cycle
+        replaces what odometry laid down over it (the difference is added along the heading
+        the robot had then), and their ratio scales odometry's steps from then on, until their
+        own cycles are measured (times are those of the odom messages). Cycles that steer
+        are left to odometry: the IMU's forward axis turns within them, and the estimator is
+        made for straight crawling.
         """
         if not (
             self.config.calibrate_distance
             and math.isfinite(distance_m)
             and abs(servo_angle_rad) < STRAIGHT_RAD
-            and len(self._travelled) > 1
         ):
             return
-        times = [p[0] for p in self._travelled]
-        if t_start < times[0] or t_end > times[-1]:
+        history = self._travelled
+        if len(history) < 2 or t_start < history[0][0] or t_end > history[-1][0]:
             return
-        odometer = [p[1] for p in self._travelled]
-        odom_distance = float(
-            np.interp(t_end, times, odometer) - np.interp(t_start, times, odometer)
+        times = [p[0] for p in history]
+        odom_distance, applied = (
+            float(np.interp(t_end, times, column) - np.interp(t_start, times, column))
+            for column in ([p[1] for p in history], [p[2] for p in history])
         )
         if odom_distance < MIN_CALIBRATION_M or distance_m <= 0.0:
             return
-        ratio = min(max(distance_m / odom_distance, 0.5), 2.0)
+        ratio = distance_m / odom_distance
+        if not MIN_RATIO <= ratio <= MAX_RATIO:
+            return  # a measurement that far off odometry is the measurement's fault
+        headings = [p[3] for p in history if t_start <= p[0] <= t_end and p[3] is not None]
+        if headings:
+            heading = math.atan2(
+                sum(math.sin(h) for h in headings), sum(math.cos(h) for h in headings)
+            )
+            self.x += (distance_m - applied) * math.cos(heading)
+            self.y += (distance_m - applied) * math.sin(heading)
         self.distance_scale += CALIBRATION_GAIN * (ratio - self.distance_scale)
 
     def on_crank(

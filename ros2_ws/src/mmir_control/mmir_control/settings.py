@@ -246,7 +246,7 @@ NAVIGATOR_PARAMETERS = (
         'calibrate_distance',
         _NAV.calibrate_distance,
         '',
-        "scale odom's distance by slip_estimate's measured distance per cycle",
+        "slip_estimate's measured cycles replace odom's distance over them and scale it",
     ),
     ParameterSpec('goal_frame_id', 'odom', '', 'frame goals must be given in'),
     COMMAND_RATE,

@@ -189,3 +189,37 @@ def test_sensors_not_yet_heard_are_waited_for():
     assert nav.state == DRIVING and 'waiting for heading' in nav.reason
     fed(nav, 0.3)
     assert nav.update(0.3).crank_hz == 6.0
+
+
+def drive_along(nav, heading, metres_per_s, seconds, t0=0.0):
+    """Odometry moving the robot at a speed along a heading, 50 samples a second."""
+    for k in range(1, round(50 * seconds) + 1):
+        t = t0 + k / 50.0
+        d = metres_per_s * (t - t0)
+        fed(nav, t, d * math.cos(heading), d * math.sin(heading), heading)
+    return nav
+
+
+def test_a_measured_cycle_replaces_odometry_over_it_and_straight_ones_scale_it():
+    nav = drive_along(fed(Navigator(NavigatorConfig()), 0.0), 0.0, 0.1, 2.0)
+    assert nav.position()[0] == pytest.approx(0.2)
+    # The IMU measured 11 cm over [0.5, 1.5] s where odometry laid down 10 cm, steering 0.3 rad:
+    # left to odometry.
+    nav.on_cycle(0.5, 1.5, 0.11, 0.3)
+    assert nav.position()[0] == pytest.approx(0.2) and nav.distance_scale == 1.0
+    # Straight: the measurement replaces odometry's 10 cm.
+    nav.on_cycle(0.5, 1.5, 0.11, 0.0)
+    assert nav.position()[0] == pytest.approx(0.21)
+    # The next cycle: 5.5 cm for odometry's 5; the scale has moved towards 1.1.
+    nav.on_cycle(1.5, 2.0, 0.055, 0.0)
+    assert nav.position()[0] == pytest.approx(0.215)
+    assert 1.0 < nav.distance_scale < 1.1
+    # A measurement far off odometry (three times) is the measurement's fault: not used.
+    nav.on_cycle(0.0, 0.5, 0.15, 0.0)
+    assert nav.position()[0] == pytest.approx(0.215)
+    # With calibrate_distance false, odometry alone.
+    nav = drive_along(
+        fed(Navigator(NavigatorConfig(calibrate_distance=False)), 0.0), 0.0, 0.1, 2.0
+    )
+    nav.on_cycle(0.5, 1.5, 0.11, 0.0)
+    assert nav.position()[0] == pytest.approx(0.2) and nav.distance_scale == 1.0
