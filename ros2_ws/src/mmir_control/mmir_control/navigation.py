@@ -3,14 +3,14 @@
 Position: the distance odometry travels (odom's increments, which come from the crank) laid
 along the heading estimate (which the magnetometer keeps from drifting), starting from odom's
 pose, in odom's frame as it was at the start (the heading's frame is turned onto odom's by
-their difference then). Each crank cycle the slip estimator measures replaces odometry's
-distance over it (``on_cycle``). Steering: the relative angle theta = trim + steer_gain * error, the
-error being the setpoint minus the heading; the trim integrates the error over the distance
-travelled while the error is small (so it learns a servo offset or an uneven mass split, and
-winds up neither while the robot stands nor while it turns towards a new goal). The robot
-turns by crawling with the modules at an angle: its path's curvature is about theta over a
-length (4 cm for MMIR V2 on carpet), whatever the crank frequency, so a gain per radian of
-error is a gain per metre as well.
+their difference then). Each straight crank cycle the slip estimator measures replaces
+odometry's distance over it (``on_cycle``). Steering: the relative angle theta = trim +
+steer_gain * error, the error being the setpoint minus the heading; the trim integrates the
+error over the distance travelled while the error is small (so it learns a servo offset or
+an uneven mass split, and winds up neither while the robot stands nor while it turns towards
+a new goal). The robot turns by crawling with the modules at an angle: its path's curvature
+is about theta over a length (4 cm for MMIR V2 on carpet), whatever the crank frequency, so a
+gain per radian of error is a gain per metre as well.
 
 Modes (``state``):
 
