@@ -16,8 +16,8 @@ navigator:
     slow_radius_m: 0.08
     # relative angle commanded per radian of heading error [rad/rad]
     steer_gain: 0.8
-    # trim learned per radian of heading error per metre travelled [1/m]
-    trim_gain: 3.0
+    # travel over which an old curvature measurement loses half its weight in the trim [m]
+    trim_memory_m: 0.6
     # largest trim (servo offset, mass split) the navigator may learn [rad]
     max_trim_rad: 0.15
     # largest relative angle the navigator commands [rad]

@@ -5,12 +5,12 @@ along the heading estimate (which the magnetometer keeps from drifting), startin
 pose, in odom's frame as it was at the start (the heading's frame is turned onto odom's by
 their difference then). Each straight crank cycle the slip estimator measures replaces
 odometry's distance over it (``on_cycle``). Steering: the relative angle theta = trim +
-steer_gain * error, the error being the setpoint minus the heading; the trim integrates the
-error over the distance travelled while the error is small (so it learns a servo offset or
-an uneven mass split, and winds up neither while the robot stands nor while it turns towards
-a new goal). The robot turns by crawling with the modules at an angle: its path's curvature
-is about theta over a length (4 cm for MMIR V2 on carpet), whatever the crank frequency, so a
-gain per radian of error is a gain per metre as well.
+steer_gain * error, the error being the setpoint minus the heading; the trim is the angle at
+which the path is straight, learned from the path's curvature against the angle commanded
+(:mod:`mmir_control.trim`: a servo offset or an uneven mass split, learned whoever drives).
+The robot turns by crawling with the modules at an angle: its path's curvature is about theta
+over a length (4 cm for MMIR V2 on carpet), whatever the crank frequency, so a gain per radian
+of error is a gain per metre as well.
 
 Modes (``state``):
 
@@ -41,6 +41,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .kinematics import SliderCrank, wrap_angle
+from .trim import CurvatureTrim
 
 IDLE, HOLDING, DRIVING, OVERRIDE, REACHED, FAILED, STOPPED = range(7)
 STATE_NAMES = ('idle', 'holding', 'driving', 'override', 'reached', 'failed', 'stopped')
@@ -51,7 +52,6 @@ STRAIGHT_RAD = 0.1  # cycles with less steering than this calibrate odometry's d
 MIN_CALIBRATION_M = 0.002  # cycles shorter than this (odometry) do not calibrate
 CALIBRATION_GAIN = 0.2  # share of a cycle's ratio taken into the distance scale
 MIN_RATIO, MAX_RATIO = 0.5, 2.0  # measured over odometry's distance outside: not used
-TRIM_ERROR_RAD = 0.1  # the trim integrates heading errors smaller than this only
 HOLD_SETTLE_S = 0.3  # heading hold takes the heading up to this long after centring ...
 SERVO_STILL_RAD_S = 0.1  # ... while the servo still turns faster than this
 
@@ -66,7 +66,7 @@ class NavigatorConfig:
     approach_crank_hz: float = 1.0
     slow_radius_m: float = 0.08
     steer_gain: float = 0.8
-    trim_gain: float = 3.0
+    trim_memory_m: float = 0.6
     max_trim_rad: float = 0.15
     max_steer_rad: float = 0.5
     steer_deadband_rad: float = 0.01
@@ -87,6 +87,7 @@ class NavigatorConfig:
             'slow_radius_m',
             'max_steer_rad',
             'turn_radius_m',
+            'trim_memory_m',
             'goal_timeout_s',
             'progress_window_s',
             'sensor_timeout_s',
@@ -94,7 +95,6 @@ class NavigatorConfig:
         )
         non_negative = (
             'steer_gain',
-            'trim_gain',
             'max_trim_rad',
             'steer_deadband_rad',
             'progress_min_m',
@@ -157,6 +157,9 @@ class Navigator:
         self.x = self.y = None  # position estimate (m), odom frame
         self.yaw = None  # heading in odom's frame (rad)
         self.trim = 0.0
+        self._trim_learner = CurvatureTrim(
+            memory_m=self.config.trim_memory_m, max_trim_rad=self.config.max_trim_rad
+        )
         self.setpoint: float | None = None
         self.error = math.nan
         self.theta_cmd = 0.0
@@ -212,7 +215,9 @@ class Navigator:
                 applied += step
                 self.x += step * math.cos(self.yaw)
                 self.y += step * math.sin(self.yaw)
-                self._learn_trim(step)
+                servo = self._servo[1] if self._servo is not None else self._command.theta_rad
+                self._trim_learner.add(applied, self.yaw, self._command.theta_rad, servo)
+                self.trim = self._trim_learner.trim_rad
         self._travelled.append((t, odometer, applied, self.yaw))
         del self._travelled[:-ODOM_HISTORY]
         moved = self._odom_xy is not None and (x_m, y_m) != self._odom_xy
@@ -220,19 +225,6 @@ class Navigator:
         self._odom_xy = (x_m, y_m)
         self._odom_yaw = yaw_rad
         self._align(moved)
-
-    def _learn_trim(self, step: float) -> None:
-        """The trim integrates the heading error over a step (m), near the setpoint only.
-
-        Not from a turn towards a new goal: there the error is large by design.
-        """
-        if self.setpoint is None or not math.isfinite(self.error):
-            return
-        if abs(self.error) < TRIM_ERROR_RAD:
-            limit = self.config.max_trim_rad
-            self.trim = min(
-                max(self.trim + self.config.trim_gain * self.error * step, -limit), limit
-            )
 
     def on_cycle(
         self, t_start: float, t_end: float, distance_m: float, servo_angle_rad: float

@@ -189,10 +189,10 @@ NAVIGATOR_PARAMETERS = (
         'relative angle commanded per radian of heading error',
     ),
     ParameterSpec(
-        'trim_gain',
-        _NAV.trim_gain,
-        '1/m',
-        'trim learned per radian of heading error per metre travelled',
+        'trim_memory_m',
+        _NAV.trim_memory_m,
+        'm',
+        'travel over which an old curvature measurement loses half its weight in the trim',
     ),
     ParameterSpec(
         'max_trim_rad',
