@@ -3,11 +3,12 @@
 The robot turns by crawling with its modules at an angle, so its path's curvature kappa (rad/m)
 grows with the servo angle theta: kappa = a (theta - theta_0). A servo offset or an uneven mass
 split moves theta_0, the angle of a straight path; the trim is theta_0. Every ``window_m`` of
-travel during which the servo held still (its angle varied by less than ``steady_rad``), the
-heading's change over the distance gives one (theta, kappa) point; a least-squares line
-through the recent points (each ``memory_m`` of travel halves a point's weight), pulled
-towards a prior slope (1 / ``turn_length_m``) and a zero trim by a little pseudo-data, gives
-a and theta_0 = -b / a. Near a straight path kappa is small, so theta_0 hardly depends on the
+travel during which the servo held still (its angle varied by less than ``steady_rad``), but
+the first such window after it moved (the curvature still settles), the heading's change
+over the distance gives one (theta, kappa) point; a least-squares line through the recent
+points (each ``memory_m`` of travel halves a point's weight), pulled towards a prior slope
+(1 / ``turn_length_m``) and a zero trim by a little pseudo-data, gives a and
+theta_0 = -b / a. Near a straight path kappa is small, so theta_0 hardly depends on the
 slope: the points that matter most are those the robot drives most. Unlike integrating the
 heading error, this does not wind up after a turn: the error's decay towards a new setpoint is
 curvature the line expects from the angle commanded.
@@ -43,6 +44,7 @@ class CurvatureTrim:
         self._start: tuple[float, float] | None = None  # (distance, heading) at window start
         self._servo_range = (0.0, 0.0)  # lowest and highest servo angle in the window
         self._commands = (0.0, 0)  # sum and count of the commands in the window
+        self._settled = False  # a window has passed since the servo last moved
         self.trim_rad = 0.0
         self.points = 0
 
@@ -63,9 +65,14 @@ class CurvatureTrim:
                 travelled = distance_m - self._start[0]
                 if travelled < self.window_m:
                     return
-                turned = math.remainder(heading_rad - self._start[1], math.tau)
-                self._add_point(self._commands[0] / self._commands[1], turned / travelled)
-            # else the servo moved, and swung the module with it: start again from here.
+                if self._settled:
+                    turned = math.remainder(heading_rad - self._start[1], math.tau)
+                    self._add_point(self._commands[0] / self._commands[1], turned / travelled)
+                self._settled = True
+            else:
+                # The servo moved, and swung the module with it: start again from here, and
+                # leave the next window out too (the path's curvature still settles in it).
+                self._settled = False
         self._start = (distance_m, heading_rad)
         self._servo_range = (servo_rad, servo_rad)
         self._commands = (command_rad, 1)

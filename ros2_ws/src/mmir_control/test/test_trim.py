@@ -61,3 +61,12 @@ def test_a_moving_servo_starts_the_window_again():
     commands = [(0.01, math.radians(20.0 if k % 2 else -20.0)) for k in range(40)]
     drive(trim, commands, servo_lag=3)
     assert trim.points == 0 and trim.trim_rad == 0.0
+
+
+def test_the_first_window_after_the_servo_moved_is_left_out():
+    trim = CurvatureTrim(window_m=0.03)
+    state = drive(trim, [(0.0, THETA_0), (0.002, math.radians(10.0))])  # a window starts
+    state = drive(trim, [(0.045, THETA_0)], start=state)  # the servo moved: 1.5 windows
+    assert trim.points == 0
+    drive(trim, [(0.02, THETA_0)], start=state)  # the second window completes
+    assert trim.points == 1
