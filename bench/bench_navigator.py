@@ -18,13 +18,14 @@ MMIR V2 on carpet with two effects the navigator is not told of: a 2 deg servo o
    (wall clock) until gait_command carries it, in command periods of the navigator (50 ms),
    and until it hands back after the operator's stop; 10 times; then 60 s of heading hold (a
    new navigator, heading_hold true) with the operator driving 6 Hz, steering centred
-   (heading error and drift against the true heading when the navigator took the heading to
-   hold).
+   (heading error and drift against the heading the navigator holds, and against the true
+   heading at the first sample after it took that heading).
 3. ROS, MCU emulator with 5 % frame loss both ways (--loss-pct 5) and the same two effects
    hidden in its model (--effect), and driver_node, the same square three times; ground truth
    from the emulator's --report (its model's poses, turned into odom by the pose at link-up).
 
     source env.sh && python bench/bench_navigator.py [--skip-model] [--skip-sim] [--skip-emulator]
+        [--emulator-without-effects]
 """
 
 from __future__ import annotations
@@ -70,10 +71,17 @@ START = (0.0, 0.0)  # base_link at rest, in odom (both backends start odom there
 LOG_DIR = Path(os.environ.get('TMPDIR', '/tmp'))
 
 
-def drift(truth: np.ndarray) -> dict:
-    """Heading error RMS (deg), lateral drift (m, and per metre along), of (t, poses) rows."""
+def drift(truth: np.ndarray, held_rad: float | None = None) -> dict:
+    """Heading error RMS (deg), lateral drift (m, and per metre along), of (t, poses) rows.
+
+    held_rad: the heading to hold (default: the true heading of the first row).
+    """
     heading = np.unwrap(truth[:, 3])
-    held = heading[0]
+    held = (
+        heading[0]
+        if held_rad is None
+        else heading[0] + math.remainder(held_rad - heading[0], 2 * math.pi)
+    )
     error = np.degrees(heading - held)
     dx, dy = truth[:, 1] - truth[0, 1], truth[:, 2] - truth[0, 2]
     along = dx * math.cos(held) + dy * math.sin(held)
@@ -360,24 +368,35 @@ def hold(bench: RosBench, pose, seconds: float = 60.0) -> None:
     if start is None:
         print(f'   heading hold: never engaged: {bench.states[-1].reason}')
         return
-    d = drift(np.array(rows))
+    # Against the heading the navigator holds (the heading's frame is the simulator's
+    # world here), and against the true heading when the hold began: the module may still
+    # swing on after the servo has centred, which the hold then steers back.
+    d = drift(np.array(rows), setpoint)
+    swing = math.degrees(math.remainder(rows[0][3] - setpoint, 2 * math.pi))
+    from_start = drift(np.array(rows))
     print(
         f'   heading hold: {seconds:g} s, {d["path"]:5.2f} m of path; heading error RMS '
-        f'{d["rms"]:.2f} deg; lateral drift up to {d["lateral"]:.3f} m, '
-        f'{d["per_metre"] * 100:.2f} cm/m; trim learned '
+        f'{d["rms"]:.2f} deg, lateral drift up to {d["lateral"]:.3f} m, '
+        f'{d["per_metre"] * 100:.2f} cm/m against the heading held; trim learned '
         f"{math.degrees(bench.states[-1].theta_trim_rad):+.2f} deg; the heading estimate's "
         f'own error meanwhile: RMS {math.degrees(rms(estimate_errors)):.2f} deg; heading to '
-        f'hold taken {takes} times (measured from the last)'
+        f'hold taken {takes} times (measured from the last); the true heading at the first '
+        f'sample after it was {swing:+.2f} deg off it (against that heading: RMS '
+        f'{from_start["rms"]:.2f} deg, {from_start["per_metre"] * 100:.2f} cm/m)'
     )
 
 
-def emulator_part() -> None:
-    """The square on the MCU emulator with 5 % frame loss and the hardware driver."""
+def emulator_part(hidden: bool = True) -> None:
+    """The square on the MCU emulator with 5 % frame loss and the hardware driver.
+
+    hidden: the two effects in the emulator's model (else none, for comparison).
+    """
     from nav_msgs.msg import Odometry
 
     print(
-        '3. ROS, MCU emulator (--loss-pct 5, the effects hidden in it) and driver_node, '
-        'ahrs_node, slip_estimator, navigator'
+        '3. ROS, MCU emulator (--loss-pct 5, '
+        + ('the effects hidden in it' if hidden else 'no hidden effects')
+        + ') and driver_node, ahrs_node, slip_estimator, navigator'
     )
     bench = RosBench('bench_navigator_emulator')
     report = LOG_DIR / f'bench_navigator-mcu-{os.getpid()}.json'
@@ -393,7 +412,7 @@ def emulator_part() -> None:
             str(report),
             '--seed',
             '3',
-            *EMULATOR_EFFECTS,
+            *(EMULATOR_EFFECTS if hidden else ()),
         )
         port = int(emulator.wait_for_output(r'listening on udp://127\.0\.0\.1:(\d+)', 30.0)[1])
         driver = bench.start(
@@ -452,13 +471,18 @@ def main() -> None:
     parser.add_argument('--skip-model', action='store_true')
     parser.add_argument('--skip-sim', action='store_true')
     parser.add_argument('--skip-emulator', action='store_true')
+    parser.add_argument(
+        '--emulator-without-effects',
+        action='store_true',
+        help="no effects in the emulator's model (a comparison for its square)",
+    )
     args = parser.parse_args()
     if not args.skip_model:
         model_part()
     if not args.skip_sim:
         sim_part()
     if not args.skip_emulator:
-        emulator_part()
+        emulator_part(hidden=not args.emulator_without_effects)
 
 
 if __name__ == '__main__':
