@@ -8,10 +8,12 @@ the first such window after it moved (the curvature still settles), the heading'
 over the distance gives one (theta, kappa) point; a least-squares line through the recent
 points (each ``memory_m`` of travel halves a point's weight), pulled towards a prior slope
 (1 / ``turn_length_m``) and a zero trim by a little pseudo-data, gives a and
-theta_0 = -b / a. Near a straight path kappa is small, so theta_0 hardly depends on the
-slope: the points that matter most are those the robot drives most. Unlike integrating the
-heading error, this does not wind up after a turn: the error's decay towards a new setpoint is
-curvature the line expects from the angle commanded.
+theta_0 = -b / a. Only windows curving less than 0.15 rad of angle's worth (a radius of
+more than about 27 cm for MMIR V2) count: tighter turns curve less than the line says, and a
+long circle would pull its intercept away. Near a straight path kappa is small, so theta_0
+hardly depends on the slope: the points that matter most are those the robot drives most.
+Unlike integrating the heading error, this does not wind up after a turn: the error's decay
+towards a new setpoint is curvature the line expects from the angle commanded.
 
 Plain Python, no ROS; SI units (m, rad).
 """
@@ -21,6 +23,7 @@ from __future__ import annotations
 import math
 
 PRIOR_POINTS = 0.5  # weight of the prior slope and trim, in points' worth
+LINEAR_RAD = 0.15  # windows curving more than this angle's worth are left out (not linear)
 
 
 class CurvatureTrim:
@@ -39,6 +42,7 @@ class CurvatureTrim:
         self.max_trim_rad = max_trim_rad
         self.keep = 0.5 ** (window_m / memory_m)  # a point's weight after one more window
         self.prior_slope = 1.0 / turn_length_m
+        self.max_curvature = LINEAR_RAD * self.prior_slope
         # Weighted sums over points: n, theta, kappa, theta^2, theta kappa.
         self._sums = [0.0] * 5
         self._start: tuple[float, float] | None = None  # (distance, heading) at window start
@@ -65,9 +69,9 @@ class CurvatureTrim:
                 travelled = distance_m - self._start[0]
                 if travelled < self.window_m:
                     return
-                if self._settled:
-                    turned = math.remainder(heading_rad - self._start[1], math.tau)
-                    self._add_point(self._commands[0] / self._commands[1], turned / travelled)
+                kappa = math.remainder(heading_rad - self._start[1], math.tau) / travelled
+                if self._settled and abs(kappa) <= self.max_curvature:
+                    self._add_point(self._commands[0] / self._commands[1], kappa)
                 self._settled = True
             else:
                 # The servo moved, and swung the module with it: start again from here, and

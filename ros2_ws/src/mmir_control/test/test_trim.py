@@ -70,3 +70,18 @@ def test_the_first_window_after_the_servo_moved_is_left_out():
     assert trim.points == 0
     drive(trim, [(0.02, THETA_0)], start=state)  # the second window completes
     assert trim.points == 1
+
+
+def test_tight_turns_do_not_bend_the_line():
+    # Circles at a radius of 10 cm curve less than the line through straight crawling says:
+    # they are left out, and a long circle does not move the trim.
+    trim = CurvatureTrim()
+    state = drive(trim, [(0.3, THETA_0)])
+    learned = trim.trim_rad
+    points = trim.points
+    distance, heading = state
+    for _ in range(200):  # 2 m of a 0.1 m radius circle at 0.5 rad
+        distance += 0.01
+        heading += 0.1
+        trim.add(distance, heading, 0.5, 0.5)
+    assert trim.points == points and trim.trim_rad == learned
