@@ -27,7 +27,13 @@ LINEAR_RAD = 0.15  # windows curving more than this angle's worth are left out (
 
 
 class CurvatureTrim:
-    """Learns theta_0 from (distance travelled, heading, servo angle) samples."""
+    """Learns theta_0 from samples of distance travelled, heading, command and servo angle.
+
+    window_m: travel per point (m); memory_m: travel that halves a point's weight (m);
+    steady_rad: the servo's spread within a window that still counts as still (rad);
+    turn_length_m: the prior slope's length (curvature = angle / length); max_trim_rad:
+    the trim is clipped to +-this (rad).
+    """
 
     def __init__(
         self,
