@@ -2,7 +2,7 @@
 
     python bench/bench_diagnose.py
 
-Prints the wall time and the number of model runs (target, issue 9: at most
+Prints the wall time and the number of model runs (target: at most
 60 s on this 2-core machine). The run is synthetic: the model with a hidden
 45/55 mass split on carpet at 6 Hz, 0.5 mm tracking noise.
 """

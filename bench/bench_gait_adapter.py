@@ -8,7 +8,7 @@ asks for 6 Hz, mmir_control.slip.SlipEstimator sees the IMU and the gait state, 
 mmir_control.adaptation.GaitAdapter (not told the surface) picks the crank frequency, for
 each target. Prints the frequency it settled at and when, what the model gives at that fixed
 frequency as a share of the best, and the true distance per cycle / speed over the closed
-loop's last 5 s. The issue's targets: settled within 20 s; >= 90 % of the best distance per
+loop's last 5 s. Targets: settled within 20 s; >= 90 % of the best distance per
 cycle (efficiency) and of the best speed (max speed).
 
     source env.sh && python bench/bench_gait_adapter.py [--surfaces S ...] [--seconds T]

@@ -2,7 +2,7 @@
 
     python bench/bench_lockstep.py
 
-The batch target of issue 3 (20,000 simulated s per wall s for 64 variants)
+The batch target (20,000 simulated s per wall s for 64 variants)
 is far beyond one variant at a time (bench_model.py). The usual way out is
 to lay the variants side by side and let the compiler step them with SIMD
 instructions. This measures that gain on the half of a model step that

@@ -5,7 +5,7 @@
 Prints the figure for a single 10 s MMIR V2 run at 6 Hz on carpet and for a
 batch of 64 parameter variants (mass split and friction scale), each at the
 default step (1.25 ms, which the analysis tools use too) and at 5 ms (one
-step per 200 Hz sample). Targets (issue 3): 1000x real time single, 20,000
+step per 200 Hz sample). Targets: 1000x real time single, 20,000
 simulated s per wall s for the batch. It also counts the calls of the step
 function (steps, sub-steps of steps split at stick-slip events, and the
 probes that locate the events) and prints the time per call beside the time
@@ -19,7 +19,7 @@ import numpy as np
 from mmir_sim.model import CommandSchedule, ModelParameters, create_effect, simulate
 
 DURATION_S = 10.0
-BATCH_TARGET = 20000.0  # simulated s per wall s (issue 3)
+BATCH_TARGET = 20000.0  # simulated s per wall s
 
 
 def best_time(function, repeats=10):
