@@ -1,4 +1,4 @@
-"""Diagnosis on synthetic measured runs with a hidden effect: its acceptance tests."""
+"""Diagnosis on synthetic measured runs with a hidden effect: its acceptance tests.
 
 Each run is the model with one catalogue effect at a realistic strength,
 200 Hz, 0.5 mm tracking noise, only nominal parameters in its header. The
