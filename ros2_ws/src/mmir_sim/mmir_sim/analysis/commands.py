@@ -240,17 +240,7 @@ def run_fit(args, effects_from_args) -> int:
             if len(campaign.runs) == 1
             else [r.source for r in campaign.runs],
             'held': held,
-            'ladder': [
-                {
-                    'effects': s.names,
-                    'params': {e.name: e.as_params() for e in s.effects},
-                    'heldout_rmse_position_m': s.heldout_rmse_m,
-                    'runs_heldout_rmse_position_m': [
-                        s.heldout.rmse_m(i) for i in range(len(campaign.runs))
-                    ],
-                }
-                for s in [baseline, *steps]
-            ],
+            'ladder': [s.ladder_dict(len(campaign.runs)) for s in [baseline, *steps]],
             'intervals': {
                 f'{n}.{p}' + (f'[{s}]' if s and len(campaign.surfaces) > 1 else ''): [lo, hi]
                 for (n, p, s), (lo, hi) in intervals.items()

@@ -404,15 +404,7 @@ class Diagnosis:
             'selected': [e.name for e in self.selected],
             'selected_params': {e.name: e.as_params() for e in self.selected},
             'ladder': [
-                {
-                    'effects': s.names,
-                    'params': {e.name: e.as_params() for e in s.effects},
-                    'heldout_rmse_position_m': s.heldout_rmse_m,
-                    'runs_heldout_rmse_position_m': [
-                        s.heldout.rmse_m(i) for i in range(len(campaign.runs))
-                    ],
-                    'fit_rmse_position_m': s.fit_rmse_m,
-                }
+                {**s.ladder_dict(len(campaign.runs)), 'fit_rmse_position_m': s.fit_rmse_m}
                 for s in self.ladder
             ],
             'unexplained_fraction': self.unexplained_fraction,

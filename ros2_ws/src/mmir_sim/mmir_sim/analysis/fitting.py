@@ -149,6 +149,15 @@ class Score:
         """Names of the model's effects."""
         return [fit.name for fit in self.effects]
 
+    def ladder_dict(self, n_runs: int) -> dict:
+        """The model as a step of the JSON reports' error ladder (held-out RMSE in m)."""
+        return {
+            'effects': self.names,
+            'params': {e.name: e.as_params() for e in self.effects},
+            'heldout_rmse_position_m': self.heldout_rmse_m,
+            'runs_heldout_rmse_position_m': [self.heldout.rmse_m(i) for i in range(n_runs)],
+        }
+
 
 class Evaluator:
     """Replays a campaign's runs for models, counting replays and reusing unchanged ones."""
