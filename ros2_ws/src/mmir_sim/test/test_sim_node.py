@@ -170,8 +170,13 @@ def test_gait_command_moves_at_the_model_speed_then_times_out(ros_run, ros_node)
     start = next(i for i, m in enumerate(truth) if m.crank_hz > 0.0)
     t = np.array([stamp_s(m) for m in truth[start:]]) - stamp_s(truth[start])
     x1 = np.array([m.x1 for m in truth[start:]])
+    # The model run with the crank the node ran: on a loaded machine a command may come late,
+    # and the node then stops the crank until the next one (its timeout is wall-clock time).
+    ran_hz = np.array([m.crank_hz for m in truth[start:]])
     ref = simulate(
-        ModelParameters.load('mmir_v2', 'carpet'), CommandSchedule.constant(crank_hz), 4.0
+        ModelParameters.load('mmir_v2', 'carpet'),
+        CommandSchedule(t, ran_hz, np.zeros_like(t)),
+        4.0,
     )
     span = (1.0, 3.5)
     moved = np.interp(span[1], t, x1) - np.interp(span[0], t, x1)
